@@ -1,0 +1,1 @@
+//! LZF decompression (PCD `binary_compressed`).

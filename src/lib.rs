@@ -1,0 +1,26 @@
+//! # place-cloud
+//!
+//! Where objects should go in a real RGB-D scan, which way they should face, and why:
+//! an implementation of Jiang, Lim & Saxena, *Learning Object Arrangements in 3D Scenes
+//! using Human Context* (ICML 2012).
+//!
+//! The stages, in order (see [`pipeline::Perception`]):
+//! 1. **ingest** ([`cloud`]): PLY, PCD, RGB-D frames, to a [`cloud::PointCloud`];
+//! 2. **preprocess** ([`cloud`]): voxel down-sampling, outlier removal, normals;
+//! 3. **gravity** ([`scene`]): up and floor, `canonical_from_sensor`;
+//! 4. **surfaces** ([`scene`]): support surfaces with kind, height, area, headroom;
+//! 5. **voxels** ([`scene`]): occupancy with free/unknown space for physical checks;
+//! 6. **candidates** ([`objects`]): feasible placements per category, 8 yaws.
+
+#![warn(missing_docs)]
+
+pub mod cloud;
+pub mod error;
+pub mod math;
+pub mod objects;
+pub mod pipeline;
+pub mod rng;
+pub mod scene;
+
+pub use error::{Error, Result};
+pub use pipeline::{Perception, PerceptionConfig, Scene};

@@ -1,0 +1,133 @@
+//! The orchestrator: one object per stage, built from one flat config whose fields
+//! carry defaults. `Perception::run` reads like SPEC section 3: preprocess, gravity,
+//! surfaces, voxels. Later stages (poses, sampling, arrangement) build on [`Scene`].
+
+use crate::cloud::{self, NormalSettings, Orientation, OutlierSettings, PointCloud};
+use crate::math::{Point3, Vector3};
+use crate::scene::{self, Frame, GravitySettings, Surface, SurfaceSettings, VoxelGrid, VoxelSettings};
+use std::time::Instant;
+
+/// Every setting of the perception stages, with defaults.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PerceptionConfig {
+    /// Voxel down-sampling size, metres (default 0.02).
+    pub downsample: f32,
+    /// Statistical outlier removal.
+    pub outliers: OutlierSettings,
+    /// Normal estimation.
+    pub normals: NormalSettings,
+    /// Up and floor.
+    pub gravity: GravitySettings,
+    /// Support surfaces.
+    pub surfaces: SurfaceSettings,
+    /// Occupancy grid.
+    pub voxels: VoxelSettings,
+    /// Seed of every random choice (RANSAC).
+    pub seed: u64,
+}
+
+impl Default for PerceptionConfig {
+    fn default() -> Self {
+        PerceptionConfig {
+            downsample: 0.02,
+            outliers: OutlierSettings::default(),
+            normals: NormalSettings::default(),
+            gravity: GravitySettings::default(),
+            surfaces: SurfaceSettings::default(),
+            voxels: VoxelSettings::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// A perceived scene in the canonical frame (z up, floor at z = 0).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The preprocessed cloud, canonical frame, with normals.
+    pub cloud: PointCloud,
+    /// Up, floor, and `canonical_from_sensor`.
+    pub frame: Frame,
+    /// Support surfaces.
+    pub surfaces: Vec<Surface>,
+    /// Occupancy for collision and support checks.
+    pub voxels: VoxelGrid,
+    /// Sensor origin in the canonical frame, for single views.
+    pub sensor: Option<Point3>,
+    /// Milliseconds per stage, in order.
+    pub timings_ms: Vec<(&'static str, f64)>,
+}
+
+/// The perception pipeline.
+#[derive(Debug, Clone, Default)]
+pub struct Perception {
+    config: PerceptionConfig,
+}
+
+impl Perception {
+    /// A pipeline with `config`.
+    pub fn new(config: &PerceptionConfig) -> Self {
+        Perception { config: *config }
+    }
+
+    /// Its settings.
+    pub fn config(&self) -> &PerceptionConfig {
+        &self.config
+    }
+
+    /// Raw sensor-frame cloud in, canonical scene out.
+    pub fn run(&self, raw: &PointCloud) -> crate::Result<Scene> {
+        let c = &self.config;
+        let mut timings = Vec::new();
+        let mut clock = Instant::now();
+        let mut lap = |name: &'static str, timings: &mut Vec<(&'static str, f64)>| {
+            timings.push((name, clock.elapsed().as_secs_f64() * 1e3));
+            clock = Instant::now();
+        };
+
+        let mut cloud = cloud::voxel_downsample(raw, c.downsample);
+        lap("downsample", &mut timings);
+        cloud = cloud::remove_statistical_outliers(&cloud, &c.outliers);
+        lap("outliers", &mut timings);
+        let orientation = match raw.sensor_origin {
+            Some(o) => Orientation::Toward(o),
+            None => Orientation::Toward(Point3::origin()),
+        };
+        cloud::estimate_normals(&mut cloud, &c.normals, orientation);
+        lap("normals", &mut timings);
+
+        let mut rng = crate::rng::stream(c.seed, "gravity", 0);
+        let frame = scene::find_frame(&cloud, &c.gravity, &mut rng)?;
+        cloud.transform(&frame.canonical_from_sensor);
+        lap("gravity", &mut timings);
+
+        let surfaces = scene::extract_surfaces(&cloud, &c.surfaces);
+        lap("surfaces", &mut timings);
+
+        let sensor = if raw.is_organised() {
+            Some(cloud.sensor_origin.unwrap_or(Point3::from(
+                frame.canonical_from_sensor.translation.vector.cast::<f32>(),
+            )))
+        } else {
+            None
+        };
+        let voxels = VoxelGrid::build(&cloud, sensor, &c.voxels);
+        lap("voxels", &mut timings);
+
+        Ok(Scene {
+            cloud,
+            frame,
+            surfaces,
+            voxels,
+            sensor,
+            timings_ms: timings,
+        })
+    }
+}
+
+/// Up in the canonical frame (for orienting fused-scan normals).
+pub fn canonical_up() -> Vector3 {
+    Vector3::z()
+}
+
+#[allow(dead_code)]
+fn _settings_are_copy(_: NormalSettings, _: OutlierSettings, _: GravitySettings, _: SurfaceSettings, _: VoxelSettings) {}

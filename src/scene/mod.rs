@@ -1,0 +1,12 @@
+//! The scene in the canonical frame: gravity and floor, support surfaces, and voxel
+//! occupancy for physical checks.
+
+mod gravity;
+mod plane;
+mod surfaces;
+mod voxels;
+
+pub use gravity::{find_frame, Frame, GravitySettings, UpSource};
+pub use plane::{fit_plane_ransac, Plane, RansacSettings};
+pub use surfaces::{extract_surfaces, Surface, SurfaceGrid, SurfaceKind, SurfaceSettings};
+pub use voxels::{OrientedBox, VoxelGrid, VoxelSettings, VoxelState};
