@@ -14,6 +14,7 @@
 
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod cloud;
 pub mod error;
 pub mod math;
