@@ -1,12 +1,14 @@
 //! Point clouds: the type, the readers and writer (PLY, PCD, RGB-D frames), and the
 //! preprocessing stages (voxel down-sampling, outlier removal, normals).
 
-mod kdtree;
 mod filter;
+mod kdtree;
 mod lzf;
 mod normals;
 mod pcd;
 mod ply;
+mod ply_body;
+mod ply_header;
 mod read;
 mod rgbd;
 
@@ -14,7 +16,7 @@ pub use filter::{remove_statistical_outliers, voxel_downsample, OutlierSettings}
 pub use kdtree::KdTree;
 pub use normals::{estimate_normals, NormalSettings, Orientation};
 pub use pcd::read_pcd;
-pub use ply::{read_ply, write_ply, PlyEncoding};
+pub use ply::{read_ply, read_ply_bytes, write_ply, PlyEncoding};
 pub use read::{read_scan, ScanSource};
 pub use rgbd::{read_rgbd, Intrinsics};
 
@@ -127,8 +129,14 @@ impl PointCloud {
         let pick = |v: &Vec<_>| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
         PointCloud {
             points: keep.iter().map(|&i| self.points[i]).collect(),
-            colors: self.colors.as_ref().map(|c| keep.iter().map(|&i| c[i]).collect()),
-            normals: self.normals.as_ref().map(|n| keep.iter().map(|&i| n[i]).collect()),
+            colors: self
+                .colors
+                .as_ref()
+                .map(|c| keep.iter().map(|&i| c[i]).collect()),
+            normals: self
+                .normals
+                .as_ref()
+                .map(|n| keep.iter().map(|&i| n[i]).collect()),
             labels: self.labels.as_ref().map(pick),
             layout: match &self.layout {
                 Layout::Unorganised => Layout::Unorganised,
@@ -167,8 +175,10 @@ impl PointCloud {
     /// Axis-aligned bounds (min, max); `None` for an empty cloud.
     pub fn bounds(&self) -> Option<(Point3, Point3)> {
         let first = *self.points.first()?;
-        Some(self.points.iter().fold((first, first), |(lo, hi), p| {
-            (lo.inf(p), hi.sup(p))
-        }))
+        Some(
+            self.points
+                .iter()
+                .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
+        )
     }
 }

@@ -1,0 +1,484 @@
+//! PLY body decoding: the vertex element of an ascii or binary (LE/BE) body straight
+//! into a [`PointCloud`], skipping other elements and unknown properties (SPEC 3.1).
+//!
+//! ply-rs-bw builds a `HashMap` per vertex, far too slow for a million points, so only
+//! its header parser is used and the body is read here: fixed-stride records are read
+//! by byte offset, records with list properties are walked.
+
+use super::ply_header::{BodyEncoding, ElementSpec, PlyHeader, PropKind, Scalar};
+use super::{Layout, PointCloud, Provenance, SourceFormat};
+use crate::math::{Point3, Vector3};
+use crate::{Error, Result};
+use std::path::Path;
+
+/// Where a wanted vertex attribute lives in a record.
+#[derive(Debug, Clone, Copy)]
+struct Field {
+    /// Property index within the element.
+    index: usize,
+    /// Byte offset in a fixed-stride binary record (0 otherwise).
+    offset: usize,
+    ty: Scalar,
+}
+
+/// Which vertex properties we read.
+#[derive(Debug, Clone)]
+struct VertexPlan {
+    xyz: [Field; 3],
+    color: Option<[Field; 3]>,
+    normal: Option<[Field; 3]>,
+    label: Option<Field>,
+}
+
+fn find_scalar(el: &ElementSpec, names: &[&str], path: &Path) -> Result<Option<Field>> {
+    let mut offset = 0usize;
+    for (index, p) in el.props.iter().enumerate() {
+        let here = offset;
+        if let PropKind::Scalar(s) = p.kind {
+            offset += s.size();
+        }
+        if names.contains(&p.name.as_str()) {
+            return match p.kind {
+                PropKind::Scalar(ty) => Ok(Some(Field {
+                    index,
+                    offset: here,
+                    ty,
+                })),
+                PropKind::List { .. } => Err(Error::format(
+                    path,
+                    format!(
+                        "PLY vertex property '{}' is a list; expected a scalar",
+                        p.name
+                    ),
+                )),
+            };
+        }
+    }
+    Ok(None)
+}
+
+fn find_triple(el: &ElementSpec, names: [&[&str]; 3], path: &Path) -> Result<Option<[Field; 3]>> {
+    let a = find_scalar(el, names[0], path)?;
+    let b = find_scalar(el, names[1], path)?;
+    let c = find_scalar(el, names[2], path)?;
+    Ok(match (a, b, c) {
+        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+        _ => None,
+    })
+}
+
+impl VertexPlan {
+    fn new(el: &ElementSpec, path: &Path) -> Result<VertexPlan> {
+        let Some(xyz) = find_triple(el, [&["x"], &["y"], &["z"]], path)? else {
+            let names: Vec<&str> = el.props.iter().map(|p| p.name.as_str()).collect();
+            return Err(Error::format(
+                path,
+                format!(
+                    "PLY vertex element has no x, y and z properties (it has: {})",
+                    names.join(" ")
+                ),
+            ));
+        };
+        let color = find_triple(
+            el,
+            [
+                &["red", "r", "diffuse_red"],
+                &["green", "g", "diffuse_green"],
+                &["blue", "b", "diffuse_blue"],
+            ],
+            path,
+        )?;
+        let normal = find_triple(
+            el,
+            [
+                &["nx", "normal_x"],
+                &["ny", "normal_y"],
+                &["nz", "normal_z"],
+            ],
+            path,
+        )?;
+        let label = find_scalar(el, &["label"], path)?;
+        Ok(VertexPlan {
+            xyz,
+            color,
+            normal,
+            label,
+        })
+    }
+}
+
+/// Colour channel value on the 0-255 scale, except floats which are resolved later.
+#[inline]
+fn colour_scale(ty: Scalar) -> f32 {
+    match ty {
+        Scalar::U16 => 1.0 / 257.0,
+        _ => 1.0,
+    }
+}
+
+/// Collects the decoded vertices, dropping non-finite ones.
+struct Accum<'a> {
+    plan: &'a VertexPlan,
+    points: Vec<Point3>,
+    colors: Vec<[f32; 3]>,
+    normals: Vec<Vector3>,
+    labels: Vec<u32>,
+    dropped: usize,
+}
+
+impl<'a> Accum<'a> {
+    fn new(plan: &'a VertexPlan, capacity: usize) -> Self {
+        let cap = |on: bool| if on { capacity } else { 0 };
+        Accum {
+            plan,
+            points: Vec::with_capacity(capacity),
+            colors: Vec::with_capacity(cap(plan.color.is_some())),
+            normals: Vec::with_capacity(cap(plan.normal.is_some())),
+            labels: Vec::with_capacity(cap(plan.label.is_some())),
+            dropped: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, get: impl Fn(Field) -> f64) {
+        let [fx, fy, fz] = self.plan.xyz;
+        let p = Point3::new(get(fx) as f32, get(fy) as f32, get(fz) as f32);
+        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+            self.dropped += 1;
+            return;
+        }
+        self.points.push(p);
+        if let Some(c) = self.plan.color {
+            self.colors
+                .push(c.map(|f| get(f) as f32 * colour_scale(f.ty)));
+        }
+        if let Some(n) = self.plan.normal {
+            let v = Vector3::new(get(n[0]) as f32, get(n[1]) as f32, get(n[2]) as f32);
+            let len = v.norm();
+            self.normals.push(if len.is_finite() && len > 0.0 {
+                v / len
+            } else {
+                Vector3::zeros()
+            });
+        }
+        if let Some(l) = self.plan.label {
+            let v = get(l);
+            // Negative labels (e.g. -1, "none") wrap, so -1 becomes u32::MAX.
+            self.labels
+                .push(if v < 0.0 { v as i64 as u32 } else { v as u32 });
+        }
+    }
+
+    fn finish(self, path: &Path, declared: usize) -> PointCloud {
+        let colors = self.plan.color.map(|chan| {
+            // Float colours are 0-1 by convention; a few writers use 0-255. Decide
+            // from the data: any float channel above 1 means the 0-255 scale.
+            let float_max = self
+                .colors
+                .iter()
+                .flat_map(|c| (0..3).filter(|&k| chan[k].ty.is_float()).map(move |k| c[k]))
+                .fold(0.0f32, |m, v| if v > m { v } else { m });
+            let factor = chan.map(|f| {
+                if f.ty.is_float() && float_max <= 1.0 {
+                    255.0
+                } else {
+                    1.0
+                }
+            });
+            self.colors
+                .iter()
+                .map(|c| {
+                    [0, 1, 2].map(|k| {
+                        let v = (c[k] * factor[k]).round();
+                        if v.is_nan() {
+                            0
+                        } else {
+                            v.clamp(0.0, 255.0) as u8
+                        }
+                    })
+                })
+                .collect()
+        });
+        PointCloud {
+            points: self.points,
+            colors,
+            normals: self.plan.normal.map(|_| self.normals),
+            labels: self.plan.label.map(|_| self.labels),
+            layout: Layout::Unorganised,
+            sensor_origin: None,
+            provenance: Provenance {
+                path: path.to_path_buf(),
+                format: SourceFormat::Ply,
+                declared,
+                invalid_dropped: self.dropped,
+            },
+        }
+    }
+}
+
+#[inline(always)]
+fn read_scalar<const BE: bool>(b: &[u8], off: usize, ty: Scalar) -> f64 {
+    macro_rules! get {
+        ($t:ty, $n:expr) => {{
+            let mut a = [0u8; $n];
+            a.copy_from_slice(&b[off..off + $n]);
+            (if BE {
+                <$t>::from_be_bytes(a)
+            } else {
+                <$t>::from_le_bytes(a)
+            }) as f64
+        }};
+    }
+    match ty {
+        Scalar::I8 => b[off] as i8 as f64,
+        Scalar::U8 => b[off] as f64,
+        Scalar::I16 => get!(i16, 2),
+        Scalar::U16 => get!(u16, 2),
+        Scalar::I32 => get!(i32, 4),
+        Scalar::U32 => get!(u32, 4),
+        Scalar::F32 => get!(f32, 4),
+        Scalar::F64 => get!(f64, 8),
+    }
+}
+
+/// Reads a list count as an element count.
+#[inline]
+fn list_len<const BE: bool>(b: &[u8], off: usize, ty: Scalar) -> Option<usize> {
+    let v = read_scalar::<BE>(b, off, ty);
+    (v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64).then_some(v as usize)
+}
+
+fn truncated(path: &Path, what: &str, declared: usize, got: usize) -> Error {
+    Error::format(
+        path,
+        format!(
+            "header declares {declared} {what} but the body ends after {got} (truncated file?)"
+        ),
+    )
+}
+
+fn plural(el: &ElementSpec) -> String {
+    match el.name.as_str() {
+        "vertex" => "vertices".into(),
+        "face" => "faces".into(),
+        n => format!("'{n}' elements"),
+    }
+}
+
+/// Walks one binary record with list properties from `pos`; fills `starts` with the
+/// byte offset of each property and returns the offset after the record.
+#[inline]
+fn walk_record<const BE: bool>(
+    body: &[u8],
+    mut pos: usize,
+    el: &ElementSpec,
+    starts: &mut Vec<usize>,
+) -> Option<usize> {
+    starts.clear();
+    for p in &el.props {
+        starts.push(pos);
+        match p.kind {
+            PropKind::Scalar(s) => pos = pos.checked_add(s.size())?,
+            PropKind::List { count, item } => {
+                if pos + count.size() > body.len() {
+                    return None;
+                }
+                let n = list_len::<BE>(body, pos, count)?;
+                pos = pos
+                    .checked_add(count.size())?
+                    .checked_add(n.checked_mul(item.size())?)?;
+            }
+        }
+        if pos > body.len() {
+            return None;
+        }
+    }
+    Some(pos)
+}
+
+fn decode_binary<const BE: bool>(
+    header: &PlyHeader,
+    body: &[u8],
+    vi: usize,
+    plan: &VertexPlan,
+    path: &Path,
+) -> Result<PointCloud> {
+    let mut pos = 0usize;
+    let mut starts = Vec::new();
+    // Skip the elements before the vertices.
+    for el in &header.elements[..vi] {
+        if let Some(stride) = el.fixed_stride() {
+            let need = el
+                .count
+                .checked_mul(stride)
+                .and_then(|n| n.checked_add(pos))
+                .filter(|&end| end <= body.len());
+            match need {
+                Some(end) => pos = end,
+                None => {
+                    let got = (body.len() - pos) / stride.max(1);
+                    return Err(truncated(path, &plural(el), el.count, got));
+                }
+            }
+        } else {
+            for i in 0..el.count {
+                pos = walk_record::<BE>(body, pos, el, &mut starts)
+                    .ok_or_else(|| truncated(path, &plural(el), el.count, i))?;
+            }
+        }
+    }
+    let el = &header.elements[vi];
+    let n = el.count;
+    let rest = &body[pos..];
+    if let Some(stride) = el.fixed_stride() {
+        let need = n.checked_mul(stride);
+        if need.is_none_or(|need| need > rest.len()) {
+            let got = rest.len().checked_div(stride).unwrap_or(0);
+            return Err(truncated(path, "vertices", n, got));
+        }
+        let mut acc = Accum::new(plan, n);
+        if stride == 0 {
+            // Unreachable in practice: x, y and z take bytes.
+            return Ok(acc.finish(path, n));
+        }
+        for rec in rest.chunks_exact(stride).take(n) {
+            acc.push(|f| read_scalar::<BE>(rec, f.offset, f.ty));
+        }
+        Ok(acc.finish(path, n))
+    } else {
+        // Records with lists: walk each one. Cap the reservation by what the bytes
+        // could hold so a lying header cannot make us allocate gigabytes.
+        let min_stride = el
+            .props
+            .iter()
+            .map(|p| match p.kind {
+                PropKind::Scalar(s) => s.size(),
+                PropKind::List { count, .. } => count.size(),
+            })
+            .sum::<usize>()
+            .max(1);
+        let mut acc = Accum::new(plan, n.min(rest.len() / min_stride));
+        let mut at = 0usize;
+        for i in 0..n {
+            let next = walk_record::<BE>(rest, at, el, &mut starts)
+                .ok_or_else(|| truncated(path, "vertices", n, i))?;
+            let rec = &rest[..next];
+            acc.push(|f| read_scalar::<BE>(rec, starts[f.index], f.ty));
+            at = next;
+        }
+        Ok(acc.finish(path, n))
+    }
+}
+
+/// Whitespace-separated tokens of an ascii body.
+struct Tokens<'a> {
+    body: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Tokens<'a> {
+    #[inline]
+    fn next(&mut self) -> Option<&'a [u8]> {
+        let b = self.body;
+        let mut i = self.pos;
+        while i < b.len() && b[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        if i == b.len() {
+            self.pos = i;
+            return None;
+        }
+        let start = i;
+        while i < b.len() && !b[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        self.pos = i;
+        Some(&b[start..i])
+    }
+}
+
+fn parse_number(tok: &[u8]) -> Option<f64> {
+    std::str::from_utf8(tok).ok()?.parse::<f64>().ok()
+}
+
+fn decode_ascii(
+    header: &PlyHeader,
+    body: &[u8],
+    vi: usize,
+    plan: &VertexPlan,
+    path: &Path,
+) -> Result<PointCloud> {
+    let mut toks = Tokens { body, pos: 0 };
+    let bad = |el: &ElementSpec, i: usize, prop: &str, tok: &[u8]| {
+        Error::format(
+            path,
+            format!(
+                "{} {i}: cannot read '{}' as a number (property '{prop}')",
+                el.name,
+                String::from_utf8_lossy(&tok[..tok.len().min(40)])
+            ),
+        )
+    };
+    let mut values: Vec<f64> = Vec::new();
+    for (ei, el) in header.elements[..=vi].iter().enumerate() {
+        let is_vertex = ei == vi;
+        if el.props.is_empty() {
+            // An element with no properties takes no tokens, whatever its count.
+            continue;
+        }
+        let mut acc = is_vertex.then(|| Accum::new(plan, el.count.min(body.len() / 6)));
+        for i in 0..el.count {
+            values.clear();
+            for p in &el.props {
+                let tok = toks
+                    .next()
+                    .ok_or_else(|| truncated(path, &plural(el), el.count, i))?;
+                let v = parse_number(tok).ok_or_else(|| bad(el, i, &p.name, tok))?;
+                values.push(v);
+                if let PropKind::List { .. } = p.kind {
+                    if !(v >= 0.0 && v.fract() == 0.0) {
+                        return Err(bad(el, i, &p.name, tok));
+                    }
+                    for _ in 0..v as u64 {
+                        let t = toks
+                            .next()
+                            .ok_or_else(|| truncated(path, &plural(el), el.count, i))?;
+                        parse_number(t).ok_or_else(|| bad(el, i, &p.name, t))?;
+                    }
+                }
+            }
+            if let Some(acc) = acc.as_mut() {
+                acc.push(|f| values[f.index]);
+            }
+        }
+        if let Some(acc) = acc {
+            return Ok(acc.finish(path, el.count));
+        }
+    }
+    unreachable!("the vertex element index is within the element list")
+}
+
+/// Decodes the vertex element of a PLY body.
+pub(super) fn decode_vertices(header: &PlyHeader, bytes: &[u8], path: &Path) -> Result<PointCloud> {
+    let Some(vi) = header.elements.iter().position(|e| e.name == "vertex") else {
+        let names: Vec<&str> = header.elements.iter().map(|e| e.name.as_str()).collect();
+        return Err(Error::format(
+            path,
+            format!(
+                "PLY file has no 'vertex' element (elements: {})",
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            ),
+        ));
+    };
+    let plan = VertexPlan::new(&header.elements[vi], path)?;
+    let body = &bytes[header.body_offset..];
+    match header.encoding {
+        BodyEncoding::Ascii => decode_ascii(header, body, vi, &plan, path),
+        BodyEncoding::LittleEndian => decode_binary::<false>(header, body, vi, &plan, path),
+        BodyEncoding::BigEndian => decode_binary::<true>(header, body, vi, &plan, path),
+    }
+}
