@@ -17,8 +17,8 @@ pub use kdtree::KdTree;
 pub use normals::{estimate_normals, NormalSettings, Orientation};
 pub use pcd::read_pcd;
 pub use ply::{read_ply, read_ply_bytes, write_ply, PlyEncoding};
-pub use read::{read_scan, ScanSource};
-pub use rgbd::{read_rgbd, Intrinsics};
+pub use read::{read_scan, read_scan_with, ReadOptions, ScanSource, Units};
+pub use rgbd::{read_rgbd, read_rgbd_with, Intrinsics};
 
 use crate::math::{Point3, Vector3};
 use std::path::PathBuf;
