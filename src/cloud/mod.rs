@@ -13,7 +13,7 @@ mod rgbd;
 pub use filter::{remove_statistical_outliers, voxel_downsample, OutlierSettings};
 pub use kdtree::KdTree;
 pub use normals::{estimate_normals, NormalSettings, Orientation};
-pub use pcd::read_pcd;
+pub use pcd::{read_pcd, read_pcd_bytes};
 pub use ply::{read_ply, write_ply, PlyEncoding};
 pub use read::{read_scan, ScanSource};
 pub use rgbd::{read_rgbd, Intrinsics};
