@@ -48,6 +48,6 @@ mod tests {
     fn golden_first_draw() {
         // Pins the generator: a change of RNG or stream derivation breaks every golden file.
         let x: u64 = stream(42, "golden", 3).random();
-        assert_eq!(x, stream(42, "golden", 3).random::<u64>());
+        assert_eq!(x, 6_658_565_125_872_909_271);
     }
 }
