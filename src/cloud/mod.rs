@@ -10,9 +10,9 @@ mod ply;
 mod read;
 mod rgbd;
 
-pub use filter::{remove_statistical_outliers, voxel_downsample, OutlierSettings};
-pub use kdtree::KdTree;
-pub use normals::{estimate_normals, NormalSettings, Orientation};
+pub use filter::{remove_statistical_outliers, voxel_downsample, voxel_keys, OutlierSettings, VoxelKey};
+pub use kdtree::{KdTree, Neighbours};
+pub use normals::{estimate_normals, normals_with_curvature, NormalSettings, Orientation};
 pub use pcd::read_pcd;
 pub use ply::{read_ply, write_ply, PlyEncoding};
 pub use read::{read_scan, ScanSource};

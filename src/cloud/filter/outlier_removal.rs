@@ -1,0 +1,81 @@
+//! Statistical outlier removal, as Open3D's `remove_statistical_outlier` (SPEC 3.2).
+
+use crate::cloud::{KdTree, PointCloud};
+
+/// Statistical outlier removal settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OutlierSettings {
+    /// Neighbours per point, the point itself included as in Open3D (default 20).
+    pub k: usize,
+    /// Points whose mean neighbour distance exceeds mean + `std_ratio` * std are dropped (default 2.0).
+    pub std_ratio: f32,
+}
+
+impl Default for OutlierSettings {
+    fn default() -> Self {
+        OutlierSettings { k: 20, std_ratio: 2.0 }
+    }
+}
+
+/// Drops statistical outliers, keeping every attribute of the kept points in order.
+///
+/// For each point, `d` is the mean Euclidean distance to its `k` nearest neighbours
+/// (itself included, as Open3D does). With `mu` and `sigma` the mean and sample standard
+/// deviation of `d` over the cloud, points with `d >= mu + std_ratio * sigma` are dropped.
+/// Unlike Open3D, a point whose neighbours all coincide with it (`d = 0`) is kept.
+/// `k < 2`, a non-finite ratio, or fewer than 3 points return the cloud unchanged.
+/// Cost: one kNN query per point (parallel).
+pub fn remove_statistical_outliers(cloud: &PointCloud, settings: &OutlierSettings) -> PointCloud {
+    let keep = statistical_inliers(&cloud.points, settings);
+    if keep.len() == cloud.len() {
+        return cloud.clone();
+    }
+    cloud.retain_indices(&keep)
+}
+
+/// Indices of the points kept by [`remove_statistical_outliers`], ascending.
+pub(crate) fn statistical_inliers(points: &[crate::math::Point3], s: &OutlierSettings) -> Vec<usize> {
+    let n = points.len();
+    if s.k < 2 || !s.std_ratio.is_finite() || n < 3 {
+        return (0..n).collect();
+    }
+    let tree = KdTree::build(points);
+    let mean_d: Vec<f64> = tree.map_knn(s.k, |_, _, d2| {
+        d2.iter().map(|&d| (d as f64).sqrt()).sum::<f64>() / d2.len().max(1) as f64
+    });
+    let mu = mean_d.iter().sum::<f64>() / n as f64;
+    let var = mean_d.iter().map(|d| (d - mu) * (d - mu)).sum::<f64>() / (n - 1) as f64;
+    let threshold = mu + s.std_ratio as f64 * var.sqrt();
+    (0..n).filter(|&i| mean_d[i] < threshold).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Point3;
+
+    #[test]
+    fn far_points_are_dropped_and_the_grid_kept() {
+        let mut pts = Vec::new();
+        for i in 0..30 {
+            for j in 0..30 {
+                pts.push(Point3::new(i as f32 * 0.01, j as f32 * 0.01, 0.0));
+            }
+        }
+        let grid = pts.len();
+        pts.push(Point3::new(5.0, 5.0, 5.0));
+        pts.push(Point3::new(-3.0, 1.0, 2.0));
+        let mut cloud = PointCloud::from_points(pts);
+        cloud.labels = Some((0..cloud.len() as u32).collect());
+        let out = remove_statistical_outliers(&cloud, &OutlierSettings::default());
+        assert_eq!(out.len(), grid);
+        // Attributes follow their points.
+        assert_eq!(out.labels.as_ref().unwrap()[..], (0..grid as u32).collect::<Vec<_>>()[..]);
+    }
+
+    #[test]
+    fn tiny_clouds_are_unchanged() {
+        let cloud = PointCloud::from_points(vec![Point3::origin(), Point3::new(1.0, 0.0, 0.0)]);
+        assert_eq!(remove_statistical_outliers(&cloud, &OutlierSettings::default()).len(), 2);
+    }
+}

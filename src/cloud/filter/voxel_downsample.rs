@@ -1,0 +1,336 @@
+//! Voxel down-sampling: one point per occupied voxel, at the centroid (SPEC 3.2).
+//!
+//! Voxels follow Open3D's `voxel_down_sample` convention, so counts agree exactly: the
+//! grid origin is the cloud's minimum corner minus half a voxel, and a point `p` falls in
+//! voxel `floor((p - origin) / size)`, computed in f64.
+
+use crate::cloud::{Layout, PointCloud};
+use crate::math::{Point3, Vector3};
+use rayon::prelude::*;
+
+/// Integer voxel coordinates `(ix, iy, iz)` from the grid origin, each >= 0.
+pub type VoxelKey = [i64; 3];
+
+/// Points per parallel accumulation task (fixed, so output never depends on threads).
+const TASK: usize = 1 << 16;
+
+/// Centroid, mean colour, mean normal (renormalised) and majority label per occupied
+/// voxel of side `size` metres.
+///
+/// The output is ordered by voxel key `(ix, iy, iz)` ascending, its layout is
+/// `Unorganised`, and the sensor origin and provenance are kept. Label ties go to the
+/// smallest label. A non-positive or non-finite `size` returns an unorganised copy.
+/// Cost: O(n) key computation, an O(n) radix sort, O(n) accumulation (parallel).
+pub fn voxel_downsample(cloud: &PointCloud, size: f32) -> PointCloud {
+    let mut out = cloud.clone();
+    out.layout = Layout::Unorganised;
+    let Some(grid) = Grid::new(&cloud.points, size) else {
+        return out;
+    };
+    let order = sorted_by_voxel(&cloud.points, &grid);
+    let runs = run_starts(&order.keys);
+
+    // Accumulate each voxel's run; tasks cover whole runs so they never share a voxel.
+    let tasks: Vec<(usize, usize)> = task_ranges(&runs, TASK);
+    let parts: Vec<Accumulated> = tasks
+        .par_iter()
+        .map(|&(r0, r1)| accumulate(cloud, &order.indices, &runs, r0, r1))
+        .collect();
+
+    let m = runs.len() - 1;
+    out.points = Vec::with_capacity(m);
+    out.colors = cloud.colors.as_ref().map(|_| Vec::with_capacity(m));
+    out.normals = cloud.normals.as_ref().map(|_| Vec::with_capacity(m));
+    out.labels = cloud.labels.as_ref().map(|_| Vec::with_capacity(m));
+    for part in parts {
+        out.points.extend(part.points);
+        if let Some(c) = &mut out.colors {
+            c.extend(part.colors);
+        }
+        if let Some(n) = &mut out.normals {
+            n.extend(part.normals);
+        }
+        if let Some(l) = &mut out.labels {
+            l.extend(part.labels);
+        }
+    }
+    out
+}
+
+/// The voxel key of every point for voxel side `size` (Open3D's convention), in point
+/// order. Empty for an empty cloud or an invalid size.
+pub fn voxel_keys(points: &[Point3], size: f32) -> Vec<VoxelKey> {
+    match Grid::new(points, size) {
+        Some(g) => points.iter().map(|p| g.key(p)).collect(),
+        None => Vec::new(),
+    }
+}
+
+/// The voxel grid: origin and size in f64, as Open3D computes them.
+struct Grid {
+    origin: [f64; 3],
+    size: f64,
+}
+
+impl Grid {
+    fn new(points: &[Point3], size: f32) -> Option<Grid> {
+        if points.is_empty() || !(size.is_finite() && size > 0.0) {
+            return None;
+        }
+        let lo = points
+            .par_iter()
+            .fold(|| [f32::INFINITY; 3], |m, p| [m[0].min(p.x), m[1].min(p.y), m[2].min(p.z)])
+            .reduce(|| [f32::INFINITY; 3], |a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])]);
+        // The decimal the caller wrote (0.02), not the f32 nearest to it, so voxel
+        // boundaries match a f64 implementation given the same number.
+        let size = size.to_string().parse::<f64>().unwrap_or(size as f64);
+        let half = 0.5 * size;
+        Some(Grid {
+            origin: [lo[0] as f64 - half, lo[1] as f64 - half, lo[2] as f64 - half],
+            size,
+        })
+    }
+
+    #[inline]
+    fn key(&self, p: &Point3) -> VoxelKey {
+        let k = |v: f32, o: f64| ((v as f64 - o) / self.size).floor() as i64;
+        [k(p.x, self.origin[0]), k(p.y, self.origin[1]), k(p.z, self.origin[2])]
+    }
+}
+
+/// Point indices sorted by voxel key, with the packed keys in the same order.
+struct Sorted {
+    keys: Vec<u128>,
+    indices: Vec<u32>,
+}
+
+/// Sorts the points by voxel key: a packed u64 LSD radix sort when the key bits fit,
+/// a general sort otherwise. Stable: points within a voxel stay in index order.
+fn sorted_by_voxel(points: &[Point3], grid: &Grid) -> Sorted {
+    let keys: Vec<VoxelKey> = points.par_iter().map(|p| grid.key(p)).collect();
+    let max = keys
+        .par_iter()
+        .fold(|| [0i64; 3], |m, k| [m[0].max(k[0]), m[1].max(k[1]), m[2].max(k[2])])
+        .reduce(|| [0i64; 3], |a, b| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]);
+    let bits = |m: i64| 64 - (m.max(0) as u64).leading_zeros();
+    let (bx, by, bz) = (bits(max[0]), bits(max[1]), bits(max[2]));
+    let key_bits = bx + by + bz;
+    let idx_bits = 64 - ((points.len() as u64).saturating_sub(1)).leading_zeros();
+    let pack = |k: &VoxelKey| -> u128 {
+        ((k[0].max(0) as u128) << (by + bz)) | ((k[1].max(0) as u128) << bz) | (k[2].max(0) as u128)
+    };
+    if key_bits + idx_bits <= 64 {
+        let mut items: Vec<u64> = keys
+            .par_iter()
+            .enumerate()
+            .map(|(i, k)| ((pack(k) as u64) << idx_bits) | i as u64)
+            .collect();
+        radix_sort_bits(&mut items, idx_bits, idx_bits + key_bits);
+        let mask = if idx_bits == 0 { 0 } else { u64::MAX >> (64 - idx_bits) };
+        let indices = items.par_iter().map(|&x| (x & mask) as u32).collect();
+        let keys = items.par_iter().map(|&x| (x >> idx_bits) as u128).collect();
+        Sorted { keys, indices }
+    } else {
+        let mut items: Vec<(u128, u32)> = if key_bits <= 128 {
+            keys.par_iter().enumerate().map(|(i, k)| (pack(k), i as u32)).collect()
+        } else {
+            // Absurd extents relative to the size: fall back to lexicographic ranks.
+            let mut uniq = keys.clone();
+            uniq.par_sort_unstable();
+            uniq.dedup();
+            keys.par_iter()
+                .enumerate()
+                .map(|(i, k)| (uniq.binary_search(k).unwrap_or(0) as u128, i as u32))
+                .collect()
+        };
+        items.par_sort_unstable();
+        Sorted {
+            keys: items.iter().map(|x| x.0).collect(),
+            indices: items.iter().map(|x| x.1).collect(),
+        }
+    }
+}
+
+/// LSD radix sort of `items` on bits `[lo, hi)`, stable, 11-bit digits.
+fn radix_sort_bits(items: &mut Vec<u64>, lo: u32, hi: u32) {
+    const DIGIT: u32 = 11;
+    let mut buf = vec![0u64; items.len()];
+    let mut shift = lo;
+    while shift < hi {
+        let width = DIGIT.min(hi - shift);
+        let mask = (1u64 << width) - 1;
+        let mut count = vec![0usize; 1 << width];
+        for &x in items.iter() {
+            count[((x >> shift) & mask) as usize] += 1;
+        }
+        let mut sum = 0;
+        for c in count.iter_mut() {
+            let t = *c;
+            *c = sum;
+            sum += t;
+        }
+        for &x in items.iter() {
+            let d = ((x >> shift) & mask) as usize;
+            buf[count[d]] = x;
+            count[d] += 1;
+        }
+        std::mem::swap(items, &mut buf);
+        shift += width;
+    }
+}
+
+/// Start of every run of equal keys, plus `keys.len()` at the end.
+fn run_starts(keys: &[u128]) -> Vec<usize> {
+    let mut starts = Vec::with_capacity(keys.len() / 4 + 2);
+    starts.push(0);
+    for i in 1..keys.len() {
+        if keys[i] != keys[i - 1] {
+            starts.push(i);
+        }
+    }
+    starts.push(keys.len());
+    starts
+}
+
+/// Ranges of runs `[r0, r1)` covering about `task` points each.
+fn task_ranges(runs: &[usize], task: usize) -> Vec<(usize, usize)> {
+    let m = runs.len() - 1;
+    let mut out = Vec::new();
+    let mut r0 = 0;
+    while r0 < m {
+        let target = runs[r0] + task;
+        let r1 = runs.partition_point(|&s| s < target).clamp(r0 + 1, m);
+        out.push((r0, r1));
+        r0 = r1;
+    }
+    out
+}
+
+/// The down-sampled attributes of a range of voxels.
+#[derive(Default)]
+struct Accumulated {
+    points: Vec<Point3>,
+    colors: Vec<[u8; 3]>,
+    normals: Vec<Vector3>,
+    labels: Vec<u32>,
+}
+
+fn accumulate(cloud: &PointCloud, order: &[u32], runs: &[usize], r0: usize, r1: usize) -> Accumulated {
+    let mut acc = Accumulated {
+        points: Vec::with_capacity(r1 - r0),
+        ..Default::default()
+    };
+    let mut label_buf: Vec<u32> = Vec::new();
+    for r in r0..r1 {
+        let members = &order[runs[r]..runs[r + 1]];
+        let count = members.len() as f64;
+        let mut s = [0f64; 3];
+        for &i in members {
+            let p = &cloud.points[i as usize];
+            s[0] += p.x as f64;
+            s[1] += p.y as f64;
+            s[2] += p.z as f64;
+        }
+        acc.points.push(Point3::new((s[0] / count) as f32, (s[1] / count) as f32, (s[2] / count) as f32));
+        if let Some(colors) = &cloud.colors {
+            let mut c = [0u32; 3];
+            for &i in members {
+                let ci = colors[i as usize];
+                c[0] += ci[0] as u32;
+                c[1] += ci[1] as u32;
+                c[2] += ci[2] as u32;
+            }
+            let n = members.len() as u32;
+            acc.colors.push([
+                ((c[0] + n / 2) / n) as u8,
+                ((c[1] + n / 2) / n) as u8,
+                ((c[2] + n / 2) / n) as u8,
+            ]);
+        }
+        if let Some(normals) = &cloud.normals {
+            let sum: Vector3 = members.iter().map(|&i| normals[i as usize]).sum();
+            let len = sum.norm();
+            acc.normals.push(if len > 1e-12 && len.is_finite() {
+                sum / len
+            } else {
+                normals[members[0] as usize]
+            });
+        }
+        if let Some(labels) = &cloud.labels {
+            label_buf.clear();
+            label_buf.extend(members.iter().map(|&i| labels[i as usize]));
+            acc.labels.push(majority(&mut label_buf));
+        }
+    }
+    acc
+}
+
+/// The most frequent value; ties go to the smallest.
+fn majority(values: &mut [u32]) -> u32 {
+    values.sort_unstable();
+    let (mut best, mut best_n) = (values[0], 0);
+    let mut i = 0;
+    while i < values.len() {
+        let mut j = i;
+        while j < values.len() && values[j] == values[i] {
+            j += 1;
+        }
+        if j - i > best_n {
+            best = values[i];
+            best_n = j - i;
+        }
+        i = j;
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_voxels_with_attributes() {
+        let mut cloud = PointCloud::from_points(vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.004, 0.0, 0.0),
+            Point3::new(0.002, 0.002, 0.0),
+            Point3::new(1.0, 1.0, 1.0),
+        ]);
+        cloud.colors = Some(vec![[0, 0, 0], [30, 60, 90], [0, 0, 0], [255, 255, 255]]);
+        cloud.labels = Some(vec![7, 3, 3, 9]);
+        cloud.normals = Some(vec![Vector3::z(), Vector3::z(), Vector3::x(), Vector3::y()]);
+        cloud.sensor_origin = Some(Point3::new(0.0, 0.0, 2.0));
+        let out = voxel_downsample(&cloud, 0.01);
+        assert_eq!(out.len(), 2);
+        assert!((out.points[0] - Point3::new(0.002, 2.0 / 3.0 * 0.001, 0.0)).norm() < 1e-6);
+        assert_eq!(out.colors.as_ref().unwrap()[0], [10, 20, 30]);
+        assert_eq!(out.labels.as_ref().unwrap()[..], [3, 9]);
+        let n0 = out.normals.as_ref().unwrap()[0];
+        assert!((n0.norm() - 1.0).abs() < 1e-6 && n0.z > n0.x);
+        assert_eq!(out.sensor_origin, cloud.sensor_origin);
+        assert_eq!(out.layout, Layout::Unorganised);
+    }
+
+    #[test]
+    fn invalid_sizes_return_a_copy() {
+        let cloud = PointCloud::from_points(vec![Point3::origin(), Point3::new(0.001, 0.0, 0.0)]);
+        for s in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert_eq!(voxel_downsample(&cloud, s).len(), 2);
+        }
+    }
+
+    #[test]
+    fn radix_sort_sorts() {
+        let mut v: Vec<u64> = (0..5000u64).map(|i| (i * 7919 % 5003) << 13 | (i & 0x1fff)).collect();
+        let mut want = v.clone();
+        want.sort();
+        radix_sort_bits(&mut v, 0, 64);
+        assert_eq!(v, want);
+    }
+
+    #[test]
+    fn majority_prefers_smallest_on_ties() {
+        assert_eq!(majority(&mut [5, 2, 5, 2]), 2);
+        assert_eq!(majority(&mut [5, 2, 5]), 5);
+    }
+}
