@@ -134,7 +134,7 @@ pub fn read_scan_with(source: &ScanSource, options: &ReadOptions) -> Result<Poin
             let bytes = read_nonempty(path)?;
             match detect(&bytes, path) {
                 Some(Detected::Ply) => super::ply::read_ply_bytes(&bytes, path)?,
-                Some(Detected::Pcd) => super::pcd::read_pcd(path)?,
+                Some(Detected::Pcd) => super::pcd::read_pcd_bytes(&bytes, path)?,
                 Some(Detected::Png) => {
                     return Err(Error::format(
                         path,
