@@ -5,7 +5,12 @@ use crate::shared_or_skip;
 use place_cloud::cloud::{read_pcd, read_rgbd, Layout, PointCloud};
 
 fn by_pixel(c: &PointCloud) -> Vec<Option<usize>> {
-    let Layout::Organised { width, height, pixels } = &c.layout else {
+    let Layout::Organised {
+        width,
+        height,
+        pixels,
+    } = &c.layout
+    else {
         panic!("expected an organised cloud")
     };
     let mut out = vec![None; (*width * *height) as usize];
@@ -21,7 +26,12 @@ fn explore_grabber() {
     let dir = pcd.parent().unwrap();
     let stem = "frame_20121214T142255.814212";
     let a = read_pcd(&pcd).unwrap();
-    let b = read_rgbd(&dir.join(format!("{stem}_depth.png")), &dir.join(format!("{stem}.xml")), None).unwrap();
+    let b = read_rgbd(
+        &dir.join(format!("{stem}_depth.png")),
+        &dir.join(format!("{stem}.xml")),
+        None,
+    )
+    .unwrap();
     println!("pcd {} valid, rgbd {} valid", a.len(), b.len());
     let (pa, pb) = (by_pixel(&a), by_pixel(&b));
     let (mut only_a, mut only_b, mut both) = (0, 0, 0);

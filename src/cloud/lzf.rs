@@ -1,8 +1,19 @@
 //! LZF decompression (PCD `binary_compressed`), bounds-checked: corrupt input is an
 //! error, never a panic or an over-long allocation.
 
+/// Largest expansion LZF can produce (264 bytes from a 3-byte back reference).
+const MAX_RATIO: usize = 88;
+
 /// Decompresses `input`, which must expand to exactly `out_len` bytes.
 pub fn decompress(input: &[u8], out_len: usize) -> Result<Vec<u8>, String> {
+    // The best LZF can do is 3 input bytes for a 264-byte back reference, so a claim
+    // beyond that ratio is corrupt; checking it first bounds the allocation.
+    if out_len > input.len().saturating_mul(MAX_RATIO) {
+        return Err(format!(
+            "{} compressed bytes cannot expand to the declared {out_len} bytes",
+            input.len()
+        ));
+    }
     let mut out = Vec::with_capacity(out_len);
     let mut i = 0;
     while i < input.len() {
@@ -12,7 +23,9 @@ pub fn decompress(input: &[u8], out_len: usize) -> Result<Vec<u8>, String> {
             // A literal run of ctrl + 1 bytes.
             let len = ctrl + 1;
             if i + len > input.len() {
-                return Err(format!("literal run of {len} bytes at byte {i} overruns the data"));
+                return Err(format!(
+                    "literal run of {len} bytes at byte {i} overruns the data"
+                ));
             }
             if out.len() + len > out_len {
                 return Err(format!("data expands past the declared {out_len} bytes"));
@@ -88,5 +101,21 @@ mod tests {
         assert!(decompress(&[(1 << 5) as u8, 9], 3).is_err());
         assert!(decompress(&[0, 1], 5).is_err());
         assert!(decompress(&[7 << 5], 20).is_err());
+        // A lying size is refused before any allocation.
+        assert!(decompress(&[0, 1], usize::MAX)
+            .unwrap_err()
+            .contains("cannot expand"));
+    }
+
+    #[test]
+    fn max_ratio_is_reachable_and_accepted() {
+        // literal "x", then back references of the maximum length 264 at distance 1.
+        let mut data = vec![0u8, b'x'];
+        for _ in 0..10 {
+            data.extend_from_slice(&[7 << 5, 255, 0]);
+        }
+        let out = decompress(&data, 1 + 10 * 264).unwrap();
+        assert!(out.iter().all(|&b| b == b'x'));
+        assert!(out.len() <= data.len() * MAX_RATIO);
     }
 }

@@ -4,6 +4,7 @@
 use super::{lzf, Layout, PointCloud, Provenance, SourceFormat};
 use crate::math::{Point3, Vector3};
 use crate::{Error, Result};
+use std::borrow::Cow;
 use std::path::Path;
 
 /// Reads a PCD file.
@@ -15,7 +16,7 @@ pub fn read_pcd(path: &Path) -> Result<PointCloud> {
 /// Reads PCD data from memory; `path` is only used in messages and provenance.
 pub fn read_pcd_bytes(bytes: &[u8], path: &Path) -> Result<PointCloud> {
     if bytes.is_empty() {
-        return Err(Error::format(path, "the file is empty"));
+        return Err(Error::format(path, "empty file (0 bytes)"));
     }
     let header = Header::parse(bytes).map_err(|p| Error::format(path, p))?;
     let body = &bytes[header.body_offset..];
@@ -153,16 +154,17 @@ impl Header {
             let numbers = |what: &str| -> std::result::Result<Vec<usize>, String> {
                 rest.iter()
                     .map(|w| {
-                        w.parse::<usize>()
-                            .map_err(|_| format!("header line {line_no}: {what} '{w}' is not a whole number"))
+                        w.parse::<usize>().map_err(|_| {
+                            format!("header line {line_no}: {what} '{w}' is not a whole number")
+                        })
                     })
                     .collect()
             };
             let one = |what: &str| -> std::result::Result<usize, String> {
                 match rest.as_slice() {
-                    [w] => w
-                        .parse::<usize>()
-                        .map_err(|_| format!("header line {line_no}: {what} '{w}' is not a whole number")),
+                    [w] => w.parse::<usize>().map_err(|_| {
+                        format!("header line {line_no}: {what} '{w}' is not a whole number")
+                    }),
                     _ => Err(format!("header line {line_no}: {what} takes one number")),
                 }
             };
@@ -201,7 +203,10 @@ impl Header {
                     let sizes = sizes.ok_or("the header has no SIZE line")?;
                     let types = types.ok_or("the header has no TYPE line")?;
                     let counts = counts.unwrap_or_else(|| vec![1; names.len()]);
-                    if sizes.len() != names.len() || types.len() != names.len() || counts.len() != names.len() {
+                    if sizes.len() != names.len()
+                        || types.len() != names.len()
+                        || counts.len() != names.len()
+                    {
                         return Err(format!(
                             "FIELDS has {} entries but SIZE has {}, TYPE {} and COUNT {}",
                             names.len(),
@@ -245,7 +250,11 @@ impl Header {
                         body_offset: pos,
                     });
                 }
-                _ => return Err(format!("header line {line_no}: unknown keyword '{key}' (not a PCD v0.7 file?)")),
+                _ => {
+                    return Err(format!(
+                        "header line {line_no}: unknown keyword '{key}' (not a PCD v0.7 file?)"
+                    ))
+                }
             }
         }
     }
@@ -260,15 +269,16 @@ impl Header {
 }
 
 /// The decoded body as per-field byte columns, or ascii values.
-enum Columns {
+enum Columns<'a> {
     /// Raw little-endian bytes; field `f`'s first value of point `i` is at
-    /// `starts[f] + i * strides[f]`.
+    /// `starts[f] + i * strides[f]`. Borrowed from the file for `binary`.
     Bytes {
-        buf: Vec<u8>,
+        buf: Cow<'a, [u8]>,
         starts: Vec<usize>,
         strides: Vec<usize>,
     },
-    /// Ascii values: `values[i * width + offsets[f]]`; packed colours keep their bits.
+    /// Ascii values: `values[i * width + offsets[f]]`; `bits[i]` is point `i`'s packed
+    /// colour (the first `rgb`/`rgba` field), when there is one.
     Text {
         values: Vec<f64>,
         bits: Vec<u32>,
@@ -277,8 +287,8 @@ enum Columns {
     },
 }
 
-impl Columns {
-    fn binary(h: &Header, body: &[u8]) -> std::result::Result<Columns, String> {
+impl<'a> Columns<'a> {
+    fn binary(h: &Header, body: &'a [u8]) -> std::result::Result<Columns<'a>, String> {
         let ps = h.point_size();
         let need = ps.checked_mul(h.points).ok_or("POINTS is absurdly large")?;
         if body.len() < need {
@@ -296,15 +306,18 @@ impl Columns {
             off += f.scalar.size() * f.count;
         }
         Ok(Columns::Bytes {
-            buf: body[..need].to_vec(),
+            buf: Cow::Borrowed(&body[..need]),
             starts,
             strides: vec![ps; h.fields.len()],
         })
     }
 
-    fn compressed(h: &Header, body: &[u8]) -> std::result::Result<Columns, String> {
+    fn compressed(h: &Header, body: &[u8]) -> std::result::Result<Columns<'a>, String> {
         if body.len() < 8 {
-            return Err("binary_compressed body is shorter than its 8-byte size prefix: truncated file?".into());
+            return Err(
+                "binary_compressed body is shorter than its 8-byte size prefix: truncated file?"
+                    .into(),
+            );
         }
         let csize = u32::from_le_bytes(body[0..4].try_into().unwrap()) as usize;
         let usize_ = u32::from_le_bytes(body[4..8].try_into().unwrap()) as usize;
@@ -334,10 +347,14 @@ impl Columns {
             strides.push(s);
             off += s * h.points;
         }
-        Ok(Columns::Bytes { buf, starts, strides })
+        Ok(Columns::Bytes {
+            buf: Cow::Owned(buf),
+            starts,
+            strides,
+        })
     }
 
-    fn ascii(h: &Header, body: &[u8]) -> std::result::Result<Columns, String> {
+    fn ascii(h: &Header, body: &[u8]) -> std::result::Result<Columns<'a>, String> {
         let text = std::str::from_utf8(body).map_err(|_| "ascii body is not text")?;
         let width: usize = h.fields.iter().map(|f| f.count).sum();
         let mut offsets = Vec::with_capacity(h.fields.len());
@@ -346,12 +363,15 @@ impl Columns {
             offsets.push(off);
             off += f.count;
         }
-        let packed: Vec<bool> = h
+        // The packed colour is the first value of the first rgb/rgba field.
+        let colour_at = h
             .fields
             .iter()
-            .flat_map(|f| std::iter::repeat_n(is_packed_colour(f), f.count))
-            .collect();
-        let mut values = Vec::with_capacity(h.points.min(1 << 24) * width);
+            .position(is_packed_colour)
+            .map(|f| offsets[f]);
+        // Each value takes at least two bytes ("0 "): cap the reservation by the body so
+        // a lying POINTS cannot allocate more than the file could hold.
+        let mut values = Vec::with_capacity(h.points.saturating_mul(width).min(body.len() / 2 + 1));
         let mut bits = Vec::new();
         let mut lines = text.lines().filter(|l| !l.trim().is_empty());
         for i in 0..h.points {
@@ -366,15 +386,10 @@ impl Columns {
                 if k >= width {
                     return Err(format!("ascii point {i} has more than {width} values"));
                 }
-                let v = parse_ascii(w).ok_or_else(|| format!("ascii point {i}: '{w}' is not a number"))?;
-                if packed[k] {
-                    // Packed colours are written either as a float's value or an integer.
-                    let b = if h.fields.iter().any(|f| is_packed_colour(f) && f.scalar == Scalar::F32) {
-                        (v as f32).to_bits()
-                    } else {
-                        v as u32
-                    };
-                    bits.push(b);
+                let v = parse_ascii(w)
+                    .ok_or_else(|| format!("ascii point {i}: '{w}' is not a number"))?;
+                if Some(k) == colour_at {
+                    bits.push(packed_bits(w, v));
                 }
                 values.push(v);
                 n += 1;
@@ -395,13 +410,20 @@ impl Columns {
     #[inline]
     fn value(&self, h: &Header, f: usize, i: usize, k: usize) -> f64 {
         match self {
-            Columns::Bytes { buf, starts, strides } => {
+            Columns::Bytes {
+                buf,
+                starts,
+                strides,
+            } => {
                 let s = h.fields[f].scalar;
                 let at = starts[f] + i * strides[f] + k * s.size();
                 s.decode(&buf[at..at + s.size()])
             }
             Columns::Text {
-                values, width, offsets, ..
+                values,
+                width,
+                offsets,
+                ..
             } => values[i * width + offsets[f] + k],
         }
     }
@@ -410,7 +432,11 @@ impl Columns {
     #[inline]
     fn colour_bits(&self, h: &Header, f: usize, i: usize) -> Option<u32> {
         match self {
-            Columns::Bytes { buf, starts, strides } => {
+            Columns::Bytes {
+                buf,
+                starts,
+                strides,
+            } => {
                 let s = h.fields[f].scalar;
                 let at = starts[f] + i * strides[f];
                 s.bits32(&buf[at..at + s.size()])
@@ -427,14 +453,22 @@ impl Columns {
                     path,
                     format!(
                         "no x, y, z fields (fields are: {})",
-                        h.fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")
+                        h.fields
+                            .iter()
+                            .map(|f| f.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(" ")
                     ),
                 ))
             }
         };
         let colour = h.fields.iter().position(is_packed_colour);
         let label = h.field("label");
-        let normal = match (h.field("normal_x"), h.field("normal_y"), h.field("normal_z")) {
+        let normal = match (
+            h.field("normal_x"),
+            h.field("normal_y"),
+            h.field("normal_z"),
+        ) {
             (Some(a), Some(b), Some(c)) => Some((a, b, c)),
             _ => None,
         };
@@ -444,9 +478,17 @@ impl Columns {
         let mut colors = colour.map(|_| Vec::with_capacity(n));
         let mut labels = label.map(|_| Vec::with_capacity(n));
         let mut normals = normal.map(|_| Vec::with_capacity(n));
-        let mut pixels = if organised { Vec::with_capacity(n) } else { Vec::new() };
+        let mut pixels = if organised {
+            Vec::with_capacity(n)
+        } else {
+            Vec::new()
+        };
         for i in 0..n {
-            let (x, y, z) = (self.value(h, fx, i, 0), self.value(h, fy, i, 0), self.value(h, fz, i, 0));
+            let (x, y, z) = (
+                self.value(h, fx, i, 0),
+                self.value(h, fy, i, 0),
+                self.value(h, fz, i, 0),
+            );
             if !(x.is_finite() && y.is_finite() && z.is_finite()) {
                 continue;
             }
@@ -457,7 +499,11 @@ impl Columns {
             }
             if let (Some(l), Some(f)) = (labels.as_mut(), label) {
                 let v = self.value(h, f, i, 0);
-                l.push(if v.is_finite() && v >= 0.0 { v as u32 } else { 0 });
+                l.push(if v.is_finite() && v >= 0.0 {
+                    v as u32
+                } else {
+                    0
+                });
             }
             if let (Some(ns), Some((a, b, c))) = (normals.as_mut(), normal) {
                 let v = Vector3::new(
@@ -465,7 +511,13 @@ impl Columns {
                     self.value(h, b, i, 0) as f32,
                     self.value(h, c, i, 0) as f32,
                 );
-                ns.push(if v.iter().all(|c| c.is_finite()) { v } else { Vector3::zeros() });
+                // Unit length, as PointCloud promises; zero when unusable.
+                let len = v.norm();
+                ns.push(if len.is_finite() && len > 0.0 {
+                    v / len
+                } else {
+                    Vector3::zeros()
+                });
             }
             if organised {
                 pixels.push(i as u32);
@@ -473,8 +525,8 @@ impl Columns {
         }
         let vp = h.viewpoint;
         let has_viewpoint = vp[..3].iter().any(|&v| v != 0.0);
-        let sensor_origin =
-            (organised || has_viewpoint).then(|| Point3::new(vp[0] as f32, vp[1] as f32, vp[2] as f32));
+        let sensor_origin = (organised || has_viewpoint)
+            .then(|| Point3::new(vp[0] as f32, vp[1] as f32, vp[2] as f32));
         let kept = points.len();
         Ok(PointCloud {
             points,
@@ -503,6 +555,16 @@ impl Columns {
 
 fn is_packed_colour(f: &Field) -> bool {
     (f.name == "rgb" || f.name == "rgba") && f.scalar.size() == 4
+}
+
+/// The 32 bits of an ascii packed colour. PCL writes `rgb` as the integer of its
+/// bits (PCL >= 1.8) or, in older files, as the float's value: an integer token is
+/// the bits, anything else is a float whose bits are the colour.
+fn packed_bits(token: &str, v: f64) -> u32 {
+    match token.parse::<u64>() {
+        Ok(n) => n as u32,
+        Err(_) => (v as f32).to_bits(),
+    }
 }
 
 fn parse_ascii(w: &str) -> Option<f64> {
@@ -566,14 +628,18 @@ mod tests {
     fn truncated_binary_is_an_error() {
         let mut bin = header("x y z", "binary", 3, 1).into_bytes();
         bin.extend_from_slice(&[0u8; 20]);
-        let e = read_pcd_bytes(&bin, Path::new("cut.pcd")).unwrap_err().to_string();
+        let e = read_pcd_bytes(&bin, Path::new("cut.pcd"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("cut.pcd") && e.contains("truncated"), "{e}");
     }
 
     #[test]
     fn unknown_type_is_an_error() {
         let s = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n";
-        let e = read_pcd_bytes(s.as_bytes(), Path::new("t.pcd")).unwrap_err().to_string();
+        let e = read_pcd_bytes(s.as_bytes(), Path::new("t.pcd"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown type"), "{e}");
     }
 }

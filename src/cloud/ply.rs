@@ -22,7 +22,8 @@ pub enum PlyEncoding {
 /// x/y/z may be any scalar type (Open3D writes double); colours come from
 /// `red/green/blue`, `r/g/b` or `diffuse_*` (uchar as is, ushort / 257, float 0-1
 /// times 255, or 0-255 floats when any value exceeds 1); normals from `nx/ny/nz` or
-/// `normal_x/y/z` (normalised; zero when not finite); `label` (any type) into `labels`.
+/// `normal_x/y/z` (normalised; zero when not finite); `label` (any type; negative
+/// becomes 0) into `labels`.
 /// Other properties and elements are skipped. Points with a non-finite coordinate
 /// are dropped and counted in `provenance.invalid_dropped`. The cloud may be empty:
 /// [`super::read_scan`] rejects that.
@@ -214,7 +215,7 @@ mod tests {
         let s = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty short label\nend_header\n0 0 0 0 0 2 7\n1 1 1 nan 0 0 -1\n";
         let c = read_str(s).unwrap();
         assert_eq!(c.normals.unwrap(), vec![Vector3::z(), Vector3::zeros()]);
-        assert_eq!(c.labels.unwrap(), vec![7, u32::MAX]);
+        assert_eq!(c.labels.unwrap(), vec![7, 0]);
     }
 
     #[test]

@@ -163,9 +163,9 @@ impl<'a> Accum<'a> {
         }
         if let Some(l) = self.plan.label {
             let v = get(l);
-            // Negative labels (e.g. -1, "none") wrap, so -1 becomes u32::MAX.
+            // Negative labels (e.g. -1, "none") become 0, as in the PCD reader.
             self.labels
-                .push(if v < 0.0 { v as i64 as u32 } else { v as u32 });
+                .push(if v.is_finite() && v >= 0.0 { v as u32 } else { 0 });
         }
     }
 
