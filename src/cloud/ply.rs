@@ -229,6 +229,29 @@ mod tests {
     }
 
     #[test]
+    fn ascii_lines_must_match_the_header() {
+        let head = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+        let e = read_str(format!("{head}0 0 0 9\n1 1 1\n").as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("vertex 0: the line has more values"), "{e}");
+        let e = read_str(format!("{head}0 0\n1 1 1\n").as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("vertex 0: the line has fewer values"), "{e}");
+        let e = read_str(format!("{head}0 0 0\n1 1").as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("declares 2 vertices but the body ends after 1"),
+            "{e}"
+        );
+        // CRLF line ends and blank lines are fine.
+        let c = read_str(format!("{head}0 0 0\r\n\r\n1 1 1\r\n").as_bytes()).unwrap();
+        assert_eq!(c.len(), 2);
+    }
+
+    #[test]
     fn missing_xyz_and_vertex() {
         let s = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n";
         assert!(read_str(s)

@@ -164,8 +164,11 @@ impl<'a> Accum<'a> {
         if let Some(l) = self.plan.label {
             let v = get(l);
             // Negative labels (e.g. -1, "none") become 0, as in the PCD reader.
-            self.labels
-                .push(if v.is_finite() && v >= 0.0 { v as u32 } else { 0 });
+            self.labels.push(if v.is_finite() && v >= 0.0 {
+                v as u32
+            } else {
+                0
+            });
         }
     }
 
@@ -370,30 +373,52 @@ fn decode_binary<const BE: bool>(
     }
 }
 
-/// Whitespace-separated tokens of an ascii body.
+/// Whitespace-separated tokens of an ascii body, one element per line.
 struct Tokens<'a> {
     body: &'a [u8],
     pos: usize,
 }
 
+/// Why a token was not there.
+enum Missing {
+    /// The body ended.
+    End,
+    /// The line ended (the element has fewer values than the header declares).
+    Line,
+}
+
 impl<'a> Tokens<'a> {
+    /// The next token; with `same_line`, only if it is on the current line.
     #[inline]
-    fn next(&mut self) -> Option<&'a [u8]> {
+    fn next(&mut self, same_line: bool) -> std::result::Result<&'a [u8], Missing> {
         let b = self.body;
         let mut i = self.pos;
         while i < b.len() && b[i].is_ascii_whitespace() {
+            if same_line && b[i] == b'\n' {
+                self.pos = i;
+                return Err(Missing::Line);
+            }
             i += 1;
         }
         if i == b.len() {
             self.pos = i;
-            return None;
+            return Err(Missing::End);
         }
         let start = i;
         while i < b.len() && !b[i].is_ascii_whitespace() {
             i += 1;
         }
         self.pos = i;
-        Some(&b[start..i])
+        Ok(&b[start..i])
+    }
+
+    /// True when only blanks remain on the current line.
+    fn line_done(&mut self) -> bool {
+        let b = self.body;
+        while self.pos < b.len() && b[self.pos].is_ascii_whitespace() && b[self.pos] != b'\n' {
+            self.pos += 1;
+        }
+        self.pos == b.len() || b[self.pos] == b'\n'
     }
 }
 
@@ -419,6 +444,17 @@ fn decode_ascii(
             ),
         )
     };
+    let missing = |el: &ElementSpec, i: usize, m: Missing| match m {
+        Missing::End => truncated(path, &plural(el), el.count, i),
+        Missing::Line => Error::format(
+            path,
+            format!(
+                "{} {i}: the line has fewer values than the header's {} properties",
+                el.name,
+                el.props.len()
+            ),
+        ),
+    };
     let mut values: Vec<f64> = Vec::new();
     for (ei, el) in header.elements[..=vi].iter().enumerate() {
         let is_vertex = ei == vi;
@@ -429,10 +465,10 @@ fn decode_ascii(
         let mut acc = is_vertex.then(|| Accum::new(plan, el.count.min(body.len() / 6)));
         for i in 0..el.count {
             values.clear();
+            let mut first = true;
             for p in &el.props {
-                let tok = toks
-                    .next()
-                    .ok_or_else(|| truncated(path, &plural(el), el.count, i))?;
+                let tok = toks.next(!first).map_err(|m| missing(el, i, m))?;
+                first = false;
                 let v = parse_number(tok).ok_or_else(|| bad(el, i, &p.name, tok))?;
                 values.push(v);
                 if let PropKind::List { .. } = p.kind {
@@ -440,12 +476,20 @@ fn decode_ascii(
                         return Err(bad(el, i, &p.name, tok));
                     }
                     for _ in 0..v as u64 {
-                        let t = toks
-                            .next()
-                            .ok_or_else(|| truncated(path, &plural(el), el.count, i))?;
+                        let t = toks.next(true).map_err(|m| missing(el, i, m))?;
                         parse_number(t).ok_or_else(|| bad(el, i, &p.name, t))?;
                     }
                 }
+            }
+            if !toks.line_done() {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "{} {i}: the line has more values than the header's {} properties",
+                        el.name,
+                        el.props.len()
+                    ),
+                ));
             }
             if let Some(acc) = acc.as_mut() {
                 acc.push(|f| values[f.index]);
