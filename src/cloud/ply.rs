@@ -1,11 +1,11 @@
 //! PLY reader (ascii, binary LE/BE; float or double xyz; colours, normals, labels) and
 //! writer (binary LE or ascii), SPEC 3.1.
 
-use super::ply_body::decode_vertices;
+use super::ply_body::{decode_stream, decode_vertices};
 use super::ply_header::parse_header;
 use super::PointCloud;
 use crate::{Error, Result};
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 
 /// PLY body encoding for the writer.
@@ -28,9 +28,33 @@ pub enum PlyEncoding {
 /// are dropped and counted in `provenance.invalid_dropped`. The cloud may be empty:
 /// [`super::read_scan`] rejects that.
 pub fn read_ply(path: &Path) -> Result<PointCloud> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    read_ply_bytes(&bytes, path)
+    let io = |e: std::io::Error| Error::io(path, e);
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if meta.is_dir() {
+        return Err(Error::format(path, "is a directory, not a PLY file"));
+    }
+    // Read the first 64 KiB: the header is almost always within it. A binary body
+    // of fixed-size records is then streamed; anything else is read whole.
+    let mut head = Vec::with_capacity(HEAD_BYTES);
+    (&mut file)
+        .take(HEAD_BYTES as u64)
+        .read_to_end(&mut head)
+        .map_err(io)?;
+    if let Ok(header) = parse_header(&head, path) {
+        let body_len = meta.len().saturating_sub(header.body_offset as u64);
+        let mut src = (&head[header.body_offset..]).chain(&mut file);
+        if let Some(cloud) = decode_stream(&header, &mut src, body_len, path)? {
+            return Ok(cloud);
+        }
+    }
+    // decode_stream read nothing when it declined: the file is at head.len().
+    file.read_to_end(&mut head).map_err(io)?;
+    read_ply_bytes(&head, path)
 }
+
+/// How much `read_ply` reads to find the header before deciding how to read the body.
+const HEAD_BYTES: usize = 64 << 10;
 
 /// Reads a PLY file held in memory; `name` is the file named in errors and provenance.
 pub fn read_ply_bytes(bytes: &[u8], name: &Path) -> Result<PointCloud> {

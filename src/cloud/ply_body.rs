@@ -9,6 +9,7 @@ use super::ply_header::{BodyEncoding, ElementSpec, PlyHeader, PropKind, Scalar};
 use super::{Layout, PointCloud, Provenance, SourceFormat};
 use crate::math::{Point3, Vector3};
 use crate::{Error, Result};
+use std::io::Read;
 use std::path::Path;
 
 /// Where a wanted vertex attribute lives in a record.
@@ -107,20 +108,43 @@ impl VertexPlan {
     }
 }
 
-/// Colour channel value on the 0-255 scale, except floats which are resolved later.
-#[inline]
-fn colour_scale(ty: Scalar) -> f32 {
-    match ty {
-        Scalar::U16 => 1.0 / 257.0,
-        _ => 1.0,
+/// Integer colour channel value to 8 bits: ushort is 16-bit colour (/ 257), other
+/// integers are taken as 0-255 and saturated.
+#[inline(always)]
+fn int_colour(v: f64, ty: Scalar) -> u8 {
+    let v = if ty == Scalar::U16 { v / 257.0 } else { v };
+    // `as u8` saturates and maps NaN to 0.
+    (v + 0.5) as u8
+}
+
+/// `v` scaled to unit length; zero when that is impossible. Already-unit normals
+/// (the usual case) skip the square root.
+#[inline(always)]
+fn unit_or_zero(v: Vector3) -> Vector3 {
+    let n2 = v.norm_squared();
+    if (n2 - 1.0).abs() < 1e-6 {
+        v
+    } else if n2.is_finite() && n2 > 0.0 {
+        v / n2.sqrt()
+    } else {
+        Vector3::zeros()
     }
+}
+
+/// Reads the value of a field in the current record.
+trait Source {
+    fn get(&self, f: Field) -> f64;
 }
 
 /// Collects the decoded vertices, dropping non-finite ones.
 struct Accum<'a> {
     plan: &'a VertexPlan,
+    /// True when no colour channel is a float: colours are converted as read.
+    direct_colour: bool,
     points: Vec<Point3>,
-    colors: Vec<[f32; 3]>,
+    colors: Vec<[u8; 3]>,
+    /// Raw float-channel colours, scaled in `finish` once their range is known.
+    raw_colors: Vec<[f32; 3]>,
     normals: Vec<Vector3>,
     labels: Vec<u32>,
     dropped: usize,
@@ -129,10 +153,15 @@ struct Accum<'a> {
 impl<'a> Accum<'a> {
     fn new(plan: &'a VertexPlan, capacity: usize) -> Self {
         let cap = |on: bool| if on { capacity } else { 0 };
+        let direct_colour = plan
+            .color
+            .is_none_or(|c| c.iter().all(|f| !f.ty.is_float()));
         Accum {
             plan,
+            direct_colour,
             points: Vec::with_capacity(capacity),
-            colors: Vec::with_capacity(cap(plan.color.is_some())),
+            colors: Vec::with_capacity(cap(plan.color.is_some() && direct_colour)),
+            raw_colors: Vec::with_capacity(cap(plan.color.is_some() && !direct_colour)),
             normals: Vec::with_capacity(cap(plan.normal.is_some())),
             labels: Vec::with_capacity(cap(plan.label.is_some())),
             dropped: 0,
@@ -140,29 +169,44 @@ impl<'a> Accum<'a> {
     }
 
     #[inline(always)]
-    fn push(&mut self, get: impl Fn(Field) -> f64) {
+    fn push<S: Source>(&mut self, src: &S) {
         let [fx, fy, fz] = self.plan.xyz;
-        let p = Point3::new(get(fx) as f32, get(fy) as f32, get(fz) as f32);
+        let p = Point3::new(src.get(fx) as f32, src.get(fy) as f32, src.get(fz) as f32);
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
             self.dropped += 1;
             return;
         }
         self.points.push(p);
         if let Some(c) = self.plan.color {
-            self.colors
-                .push(c.map(|f| get(f) as f32 * colour_scale(f.ty)));
+            if self.direct_colour {
+                // Written out: `[_; 3]::map` does not always inline here.
+                self.colors.push([
+                    int_colour(src.get(c[0]), c[0].ty),
+                    int_colour(src.get(c[1]), c[1].ty),
+                    int_colour(src.get(c[2]), c[2].ty),
+                ]);
+            } else {
+                let raw = |f: Field| {
+                    let v = src.get(f);
+                    if f.ty.is_float() {
+                        v as f32
+                    } else {
+                        int_colour(v, f.ty) as f32
+                    }
+                };
+                self.raw_colors.push([raw(c[0]), raw(c[1]), raw(c[2])]);
+            }
         }
         if let Some(n) = self.plan.normal {
-            let v = Vector3::new(get(n[0]) as f32, get(n[1]) as f32, get(n[2]) as f32);
-            let len = v.norm();
-            self.normals.push(if len.is_finite() && len > 0.0 {
-                v / len
-            } else {
-                Vector3::zeros()
-            });
+            let v = Vector3::new(
+                src.get(n[0]) as f32,
+                src.get(n[1]) as f32,
+                src.get(n[2]) as f32,
+            );
+            self.normals.push(unit_or_zero(v));
         }
         if let Some(l) = self.plan.label {
-            let v = get(l);
+            let v = src.get(l);
             // Negative labels (e.g. -1, "none") become 0, as in the PCD reader.
             self.labels.push(if v.is_finite() && v >= 0.0 {
                 v as u32
@@ -172,12 +216,12 @@ impl<'a> Accum<'a> {
         }
     }
 
-    fn finish(self, path: &Path, declared: usize) -> PointCloud {
-        let colors = self.plan.color.map(|chan| {
+    fn finish(mut self, path: &Path, declared: usize) -> PointCloud {
+        if let (Some(chan), false) = (self.plan.color, self.direct_colour) {
             // Float colours are 0-1 by convention; a few writers use 0-255. Decide
             // from the data: any float channel above 1 means the 0-255 scale.
             let float_max = self
-                .colors
+                .raw_colors
                 .iter()
                 .flat_map(|c| (0..3).filter(|&k| chan[k].ty.is_float()).map(move |k| c[k]))
                 .fold(0.0f32, |m, v| if v > m { v } else { m });
@@ -188,23 +232,16 @@ impl<'a> Accum<'a> {
                     1.0
                 }
             });
-            self.colors
+            // `as u8` saturates and maps NaN to 0.
+            self.colors = self
+                .raw_colors
                 .iter()
-                .map(|c| {
-                    [0, 1, 2].map(|k| {
-                        let v = (c[k] * factor[k]).round();
-                        if v.is_nan() {
-                            0
-                        } else {
-                            v.clamp(0.0, 255.0) as u8
-                        }
-                    })
-                })
-                .collect()
-        });
+                .map(|c| [0, 1, 2].map(|k| (c[k] * factor[k] + 0.5) as u8))
+                .collect();
+        }
         PointCloud {
             points: self.points,
-            colors,
+            colors: self.plan.color.map(|_| self.colors),
             normals: self.plan.normal.map(|_| self.normals),
             labels: self.plan.label.map(|_| self.labels),
             layout: Layout::Unorganised,
@@ -216,6 +253,39 @@ impl<'a> Accum<'a> {
                 invalid_dropped: self.dropped,
             },
         }
+    }
+}
+
+/// A fixed-stride binary record.
+struct Fixed<'a, const BE: bool>(&'a [u8]);
+
+impl<const BE: bool> Source for Fixed<'_, BE> {
+    #[inline(always)]
+    fn get(&self, f: Field) -> f64 {
+        read_scalar::<BE>(self.0, f.offset, f.ty)
+    }
+}
+
+/// A binary record with lists: property start offsets found by walking it.
+struct Walked<'a, const BE: bool> {
+    rec: &'a [u8],
+    starts: &'a [usize],
+}
+
+impl<const BE: bool> Source for Walked<'_, BE> {
+    #[inline(always)]
+    fn get(&self, f: Field) -> f64 {
+        read_scalar::<BE>(self.rec, self.starts[f.index], f.ty)
+    }
+}
+
+/// An ascii record's values, one per property (lists hold their count).
+struct Values<'a>(&'a [f64]);
+
+impl Source for Values<'_> {
+    #[inline(always)]
+    fn get(&self, f: Field) -> f64 {
+        self.0[f.index]
     }
 }
 
@@ -345,7 +415,7 @@ fn decode_binary<const BE: bool>(
             return Ok(acc.finish(path, n));
         }
         for rec in rest.chunks_exact(stride).take(n) {
-            acc.push(|f| read_scalar::<BE>(rec, f.offset, f.ty));
+            acc.push(&Fixed::<BE>(rec));
         }
         Ok(acc.finish(path, n))
     } else {
@@ -366,7 +436,10 @@ fn decode_binary<const BE: bool>(
             let next = walk_record::<BE>(rest, at, el, &mut starts)
                 .ok_or_else(|| truncated(path, "vertices", n, i))?;
             let rec = &rest[..next];
-            acc.push(|f| read_scalar::<BE>(rec, starts[f.index], f.ty));
+            acc.push(&Walked::<BE> {
+                rec,
+                starts: &starts,
+            });
             at = next;
         }
         Ok(acc.finish(path, n))
@@ -492,7 +565,7 @@ fn decode_ascii(
                 ));
             }
             if let Some(acc) = acc.as_mut() {
-                acc.push(|f| values[f.index]);
+                acc.push(&Values(&values));
             }
         }
         if let Some(acc) = acc {
@@ -500,6 +573,89 @@ fn decode_ascii(
         }
     }
     unreachable!("the vertex element index is within the element list")
+}
+
+/// Bytes read per step when streaming a binary body (a whole number of records).
+const STREAM_CHUNK: usize = 1 << 20;
+
+/// Streams the vertex element of a binary body whose records up to the vertices are
+/// all fixed-size, reading `src` (positioned at the body, `body_len` bytes long) in
+/// ~1 MiB steps instead of holding the whole file: no large buffer to page in.
+/// Returns `None`, having read nothing, when the file is not of that kind or is short
+/// of bytes (the caller then reads it whole, which reports the exact problem).
+pub(super) fn decode_stream(
+    header: &PlyHeader,
+    src: &mut dyn Read,
+    body_len: u64,
+    path: &Path,
+) -> Result<Option<PointCloud>> {
+    if header.encoding == BodyEncoding::Ascii {
+        return Ok(None);
+    }
+    let Some(vi) = header.elements.iter().position(|e| e.name == "vertex") else {
+        return Ok(None);
+    };
+    let mut skip = 0usize;
+    for el in &header.elements[..vi] {
+        match el.fixed_stride().and_then(|s| s.checked_mul(el.count)) {
+            Some(b) => match skip.checked_add(b) {
+                Some(t) => skip = t,
+                None => return Ok(None),
+            },
+            None => return Ok(None),
+        }
+    }
+    let el = &header.elements[vi];
+    let n = el.count;
+    let Some(stride) = el.fixed_stride().filter(|&s| s > 0) else {
+        return Ok(None);
+    };
+    let fits = n
+        .checked_mul(stride)
+        .and_then(|b| b.checked_add(skip))
+        .is_some_and(|need| need as u64 <= body_len);
+    if !fits {
+        return Ok(None);
+    }
+    let plan = VertexPlan::new(el, path)?;
+    match header.encoding {
+        BodyEncoding::BigEndian => stream_fixed::<true>(src, skip, n, stride, &plan, path),
+        _ => stream_fixed::<false>(src, skip, n, stride, &plan, path),
+    }
+    .map(Some)
+}
+
+fn stream_fixed<const BE: bool>(
+    src: &mut dyn Read,
+    skip: usize,
+    n: usize,
+    stride: usize,
+    plan: &VertexPlan,
+    path: &Path,
+) -> Result<PointCloud> {
+    let io = |e: std::io::Error| Error::io(path, e);
+    std::io::copy(&mut src.take(skip as u64), &mut std::io::sink()).map_err(io)?;
+    let per_chunk = (STREAM_CHUNK / stride).max(1);
+    let mut buf = vec![0u8; per_chunk * stride];
+    let mut acc = Accum::new(plan, n);
+    let mut done = 0usize;
+    while done < n {
+        let k = per_chunk.min(n - done);
+        let chunk = &mut buf[..k * stride];
+        src.read_exact(chunk).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::UnexpectedEof {
+                // The file shrank while we read it.
+                truncated(path, "vertices", n, done)
+            } else {
+                io(e)
+            }
+        })?;
+        for rec in chunk.chunks_exact(stride) {
+            acc.push(&Fixed::<BE>(rec));
+        }
+        done += k;
+    }
+    Ok(acc.finish(path, n))
 }
 
 /// Decodes the vertex element of a PLY body.
