@@ -939,3 +939,62 @@ fn content_decides_the_format_not_the_extension() {
     std::fs::write(&p, b"\x00\x01garbage").unwrap();
     assert_names(&scan_err(&p), "noise.bin", "unknown scan format");
 }
+
+#[test]
+fn ply_streamed_file_read_matches_in_memory_read() {
+    // Big enough to cross read_ply's 1 MiB streaming steps, with a fixed-size element
+    // before the vertices, big endian; and one whose header is longer than 64 KiB.
+    let n = 70_001;
+    let vals = |k: usize| {
+        (0..n)
+            .map(|i| ((i * 37 + k) % 1000) as f64 * 0.01 - 3.0)
+            .collect::<Vec<_>>()
+    };
+    let cols = vec![
+        Col::Scalar("x", Ty::F64, vals(0)),
+        Col::Scalar("y", Ty::F32, vals(1)),
+        Col::Scalar("z", Ty::F64, vals(2)),
+        Col::Scalar("red", Ty::U8, (0..n).map(|i| (i % 256) as f64).collect()),
+        Col::Scalar("green", Ty::U8, vec![3.0; n]),
+        Col::Scalar("blue", Ty::U8, vec![4.0; n]),
+    ];
+    let body = build_ply(Enc::Be, n, &cols);
+    let text_end = body.windows(11).position(|w| w == b"end_header\n").unwrap();
+    let header = String::from_utf8(body[..text_end].to_vec()).unwrap();
+    let before = header.replace(
+        "element vertex",
+        "element camera 2\nproperty float view_px\nproperty uchar flag\nelement vertex",
+    );
+    let mut with_camera = before.into_bytes();
+    with_camera.extend_from_slice(b"end_header\n");
+    for _ in 0..2 {
+        with_camera.extend(Ty::F32.bytes(1.5, true));
+        with_camera.push(1);
+    }
+    with_camera.extend_from_slice(&body[text_end + 11..]);
+    let long_comments = "comment padding padding padding padding padding padding\n".repeat(2000);
+    let mut long_header = header
+        .replacen("comment", &format!("{long_comments}comment"), 1)
+        .into_bytes();
+    long_header.extend_from_slice(&body[text_end..]);
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bytes) in [
+        ("camera.ply", with_camera),
+        ("long_header.ply", long_header),
+    ] {
+        let p = dir.path().join(name);
+        std::fs::write(&p, &bytes).unwrap();
+        let a = read_ply(&p).unwrap();
+        let b = read_ply_bytes(&bytes, &p).unwrap();
+        assert_eq!(a.len(), n, "{name}");
+        assert_eq!(a.points, b.points, "{name}");
+        assert_eq!(a.colors, b.colors, "{name}");
+        let v = |k: usize| (((12345 * 37 + k) % 1000) as f64 * 0.01 - 3.0) as f32;
+        assert_eq!(a.points[12345], Point3::new(v(0), v(1), v(2)), "{name}");
+        assert_eq!(
+            a.colors.as_ref().unwrap()[n - 1],
+            [((n - 1) % 256) as u8, 3, 4],
+            "{name}"
+        );
+    }
+}
