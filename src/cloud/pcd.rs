@@ -489,10 +489,12 @@ impl<'a> Columns<'a> {
                 self.value(h, fy, i, 0),
                 self.value(h, fz, i, 0),
             );
-            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            // Check after the cast: a finite double beyond f32's range becomes inf.
+            let p = Point3::new(x as f32, y as f32, z as f32);
+            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
                 continue;
             }
-            points.push(Point3::new(x as f32, y as f32, z as f32));
+            points.push(p);
             if let (Some(c), Some(f)) = (colors.as_mut(), colour) {
                 let b = self.colour_bits(h, f, i).unwrap_or(0);
                 c.push([(b >> 16) as u8, (b >> 8) as u8, b as u8]);
@@ -632,6 +634,15 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("cut.pcd") && e.contains("truncated"), "{e}");
+    }
+
+    #[test]
+    fn double_beyond_f32_range_is_dropped() {
+        // Found by fuzzing: a finite f64 x of 1e300 became an infinite f32 point.
+        let s = "VERSION 0.7\nFIELDS x y z\nSIZE 8 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1e300 0 0\n1 2 3\n";
+        let c = read_pcd_bytes(s.as_bytes(), Path::new("t.pcd")).unwrap();
+        assert_eq!(c.points, vec![Point3::new(1.0, 2.0, 3.0)]);
+        assert_eq!(c.provenance.invalid_dropped, 1);
     }
 
     #[test]
