@@ -184,11 +184,12 @@ fn build_ply(enc: Enc, n: usize, cols: &[Col]) -> Vec<u8> {
     b
 }
 
-/// A PCD header for `fields` (name, TYPE, SIZE, COUNT).
-fn pcd_header(fields: &[(&str, char, usize, usize)], w: usize, h: usize, data: &str) -> String {
-    let join = |f: &dyn Fn(&(&str, char, usize, usize)) -> String| {
-        fields.iter().map(f).collect::<Vec<_>>().join(" ")
-    };
+/// A PCD field: name, TYPE, SIZE, COUNT.
+type PcdField<'a> = (&'a str, char, usize, usize);
+
+/// A PCD header for `fields`.
+fn pcd_header(fields: &[PcdField], w: usize, h: usize, data: &str) -> String {
+    let join = |f: &dyn Fn(&PcdField) -> String| fields.iter().map(f).collect::<Vec<_>>().join(" ");
     format!(
         "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS {}\nSIZE {}\nTYPE {}\nCOUNT {}\nWIDTH {w}\nHEIGHT {h}\nVIEWPOINT 0.5 -1 2 1 0 0 0\nPOINTS {}\nDATA {data}\n",
         join(&|f| f.0.to_string()),
@@ -625,7 +626,7 @@ fn pcd_features_packed_colours_labels_count_viewpoint() {
 
 // ---------------------------------------------------------------- bad input
 
-const XYZ: [(&str, char, usize, usize); 3] = [("x", 'F', 4, 1), ("y", 'F', 4, 1), ("z", 'F', 4, 1)];
+const XYZ: [PcdField; 3] = [("x", 'F', 4, 1), ("y", 'F', 4, 1), ("z", 'F', 4, 1)];
 
 #[test]
 fn bad_empty_files() {
