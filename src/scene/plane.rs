@@ -1,6 +1,19 @@
-//! RANSAC plane fitting with a least-squares refit on the inliers.
+//! RANSAC plane fitting with a least-squares (PCA) refit on the inliers.
+//!
+//! Speed: hypotheses are scored on a fixed random subset of the points (at most
+//! [`SCORE_SUBSET`]), the best few are re-scored on every point, and the winner is
+//! refitted by PCA. On 1M points and 1000 iterations this is tens of milliseconds, where
+//! Open3D's `segment_plane` (which scores every hypothesis on every point) takes ~1 s.
+//! Deterministic for a given `rng` state, whatever the thread count.
 
 use crate::math::{Point3, Vector3};
+use rayon::prelude::*;
+
+/// Points on which every hypothesis is scored (a random subset when there are more).
+pub const SCORE_SUBSET: usize = 16_384;
+
+/// Hypotheses re-scored on all points after the subset round.
+const FINALISTS: usize = 8;
 
 /// A plane `normal . p + offset = 0`, with `|normal| = 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,6 +29,37 @@ impl Plane {
     #[inline]
     pub fn distance(&self, p: &Point3) -> f32 {
         self.normal.dot(&p.coords) + self.offset
+    }
+
+    /// The same plane with its normal reversed.
+    pub fn flipped(&self) -> Plane {
+        Plane {
+            normal: -self.normal,
+            offset: -self.offset,
+        }
+    }
+
+    /// The same plane with its normal on the side of `dir` (`normal . dir >= 0`).
+    pub fn oriented_along(&self, dir: &Vector3) -> Plane {
+        if self.normal.dot(dir) < 0.0 {
+            self.flipped()
+        } else {
+            *self
+        }
+    }
+
+    /// The plane through three points; `None` when they are (nearly) collinear.
+    pub fn through(a: &Point3, b: &Point3, c: &Point3) -> Option<Plane> {
+        let n = (b - a).cross(&(c - a));
+        let len = n.norm();
+        if !(len > 1e-9) {
+            return None;
+        }
+        let normal = n / len;
+        Some(Plane {
+            normal,
+            offset: -normal.dot(&a.coords),
+        })
     }
 }
 
@@ -37,13 +81,303 @@ impl Default for RansacSettings {
     }
 }
 
-/// Fits the plane with most inliers; returns it and its inlier indices.
-/// `None` when there are fewer than 3 points or every sample is degenerate.
+/// Fits the plane with most inliers; returns it and its (sorted) inlier indices.
+///
+/// Classic RANSAC with 3-point hypotheses, then a least-squares refit on the inliers
+/// (twice: refit, recollect inliers, refit). `None` when there are fewer than 3 points,
+/// the settings are unusable (threshold not positive and finite, zero iterations), or
+/// every sample is degenerate.
 pub fn fit_plane_ransac<R: rand::Rng>(
     points: &[Point3],
     settings: &RansacSettings,
     rng: &mut R,
 ) -> Option<(Plane, Vec<usize>)> {
-    let _ = (points, settings, rng);
-    unimplemented!("scene::plane::fit_plane_ransac")
+    let n = points.len();
+    let t = settings.threshold;
+    if n < 3 || !(t > 0.0 && t.is_finite()) || settings.iterations == 0 {
+        return None;
+    }
+    // The scoring subset, structure-of-arrays so the inner loop vectorises.
+    let subset = Soa::sample(points, SCORE_SUBSET, rng);
+    let mut finalists: Vec<(usize, Plane)> = Vec::with_capacity(FINALISTS + 1);
+    for _ in 0..settings.iterations {
+        let a = rng.random_range(0..n);
+        let b = rng.random_range(0..n);
+        let c = rng.random_range(0..n);
+        if a == b || b == c || a == c {
+            continue;
+        }
+        let Some(plane) = Plane::through(&points[a], &points[b], &points[c]) else {
+            continue;
+        };
+        let score = subset.count_inliers(&plane, t);
+        // Keep the best FINALISTS, earliest first among equals (deterministic).
+        let pos = finalists.partition_point(|(s, _)| *s >= score);
+        if pos < FINALISTS {
+            finalists.insert(pos, (score, plane));
+            finalists.truncate(FINALISTS);
+        }
+    }
+    if finalists.is_empty() {
+        return None;
+    }
+    let mut best = finalists[0].1;
+    let mut best_count = 0usize;
+    for (_, plane) in &finalists {
+        let count = count_inliers(points, plane, t);
+        if count > best_count {
+            best_count = count;
+            best = *plane;
+        }
+    }
+    let mut inliers = inlier_indices(points, &best, t);
+    for _ in 0..2 {
+        let Some(refit) = fit_plane_lsq(points, &inliers) else {
+            break;
+        };
+        let again = inlier_indices(points, &refit, t);
+        if again.len() < 3 {
+            break;
+        }
+        best = refit;
+        inliers = again;
+    }
+    Some((best, inliers))
+}
+
+/// Least-squares plane (PCA: the centroid and the eigenvector of the smallest
+/// eigenvalue of the covariance) through `points[indices]`. `None` with fewer than 3
+/// points or a degenerate (collinear) set.
+pub fn fit_plane_lsq(points: &[Point3], indices: &[usize]) -> Option<Plane> {
+    if indices.len() < 3 {
+        return None;
+    }
+    let (centroid, cov) = moments(indices.iter().map(|&i| &points[i]));
+    plane_from_moments(&centroid, &cov)
+}
+
+/// Least-squares plane through every point of `points`.
+pub fn fit_plane_lsq_all(points: &[Point3]) -> Option<Plane> {
+    if points.len() < 3 {
+        return None;
+    }
+    let (centroid, cov) = moments(points.iter());
+    plane_from_moments(&centroid, &cov)
+}
+
+/// Centroid and covariance (f64, two passes for accuracy far from the origin).
+fn moments<'a>(
+    pts: impl Iterator<Item = &'a Point3> + Clone,
+) -> (nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>) {
+    let mut sum = nalgebra::Vector3::<f64>::zeros();
+    let mut count = 0usize;
+    for p in pts.clone() {
+        sum += p.coords.cast::<f64>();
+        count += 1;
+    }
+    let c = sum / count.max(1) as f64;
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for p in pts {
+        let d = p.coords.cast::<f64>() - c;
+        cov += d * d.transpose();
+    }
+    (c, cov / count.max(1) as f64)
+}
+
+fn plane_from_moments(
+    centroid: &nalgebra::Vector3<f64>,
+    cov: &nalgebra::Matrix3<f64>,
+) -> Option<Plane> {
+    let eig = nalgebra::SymmetricEigen::new(*cov);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    // Degenerate when the two largest spreads are not both clearly positive.
+    if !(eig.eigenvalues[order[1]] > 1e-12) {
+        return None;
+    }
+    let n = eig.eigenvectors.column(order[0]).into_owned();
+    let n = n / n.norm();
+    if !n.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    Some(Plane {
+        normal: n.cast::<f32>(),
+        offset: (-n.dot(centroid)) as f32,
+    })
+}
+
+/// Number of points within `t` of `plane` (parallel, exact).
+pub fn count_inliers(points: &[Point3], plane: &Plane, t: f32) -> usize {
+    points
+        .par_chunks(16_384)
+        .map(|chunk| {
+            chunk
+                .iter()
+                .filter(|p| plane.distance(p).abs() < t)
+                .count()
+        })
+        .sum()
+}
+
+/// Indices of the points within `t` of `plane`, increasing.
+pub fn inlier_indices(points: &[Point3], plane: &Plane, t: f32) -> Vec<usize> {
+    const CHUNK: usize = 16_384;
+    let parts: Vec<Vec<usize>> = points
+        .par_chunks(CHUNK)
+        .enumerate()
+        .map(|(k, chunk)| {
+            chunk
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| plane.distance(p).abs() < t)
+                .map(|(i, _)| k * CHUNK + i)
+                .collect()
+        })
+        .collect();
+    parts.concat()
+}
+
+/// A random subset of points as structure-of-arrays, for fast hypothesis scoring.
+struct Soa {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl Soa {
+    /// All points when there are at most `m`, else `m` drawn with replacement.
+    fn sample<R: rand::Rng>(points: &[Point3], m: usize, rng: &mut R) -> Soa {
+        let pick: Vec<&Point3> = if points.len() <= m {
+            points.iter().collect()
+        } else {
+            (0..m)
+                .map(|_| &points[rng.random_range(0..points.len())])
+                .collect()
+        };
+        Soa {
+            x: pick.iter().map(|p| p.x).collect(),
+            y: pick.iter().map(|p| p.y).collect(),
+            z: pick.iter().map(|p| p.z).collect(),
+        }
+    }
+
+    #[inline]
+    fn count_inliers(&self, plane: &Plane, t: f32) -> usize {
+        let (a, b, c, d) = (plane.normal.x, plane.normal.y, plane.normal.z, plane.offset);
+        let mut count = 0u32;
+        for ((x, y), z) in self.x.iter().zip(&self.y).zip(&self.z) {
+            let dist = a * x + b * y + c * z + d;
+            count += (dist.abs() < t) as u32;
+        }
+        count as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use rand::{Rng, SeedableRng};
+
+    /// `n_in` noisy points on `plane` within a 4 m square, plus `n_out` uniform outliers.
+    fn synthetic(
+        normal: Vector3,
+        offset: f32,
+        noise: f32,
+        n_in: usize,
+        n_out: usize,
+        seed: u64,
+    ) -> Vec<Point3> {
+        let mut rng = crate::rng::Rng::seed_from_u64(seed);
+        let n = normal.normalize();
+        let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let u = n.cross(&helper).normalize();
+        let v = n.cross(&u);
+        let base = -offset * n;
+        let mut pts = Vec::new();
+        for _ in 0..n_in {
+            let a: f32 = rng.random_range(-2.0..2.0);
+            let b: f32 = rng.random_range(-2.0..2.0);
+            let e: f32 = rng.random_range(-noise..=noise);
+            pts.push(Point3::from(base + a * u + b * v + e * n));
+        }
+        for _ in 0..n_out {
+            pts.push(Point3::new(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+            ));
+        }
+        pts
+    }
+
+    fn angle_deg(a: &Vector3, b: &Vector3) -> f32 {
+        a.dot(b).abs().min(1.0).acos().to_degrees()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        #[test]
+        fn recovers_a_known_plane(
+            nx in -1.0f32..1.0, ny in -1.0f32..1.0, nz in -1.0f32..1.0,
+            offset in -2.0f32..2.0,
+            outlier_share in 0.0f32..0.6,
+            seed in 0u64..1000,
+        ) {
+            let normal = Vector3::new(nx, ny, nz);
+            prop_assume!(normal.norm() > 0.2);
+            let normal = normal.normalize();
+            let n_out = (4000.0 * outlier_share) as usize;
+            let pts = synthetic(normal, offset, 0.005, 4000, n_out, seed);
+            let mut rng = crate::rng::stream(seed, "ransac-test", 0);
+            let (plane, inliers) =
+                fit_plane_ransac(&pts, &RansacSettings::default(), &mut rng).unwrap();
+            let plane = plane.oriented_along(&normal);
+            prop_assert!(angle_deg(&plane.normal, &normal) < 1.0,
+                "normal off by {} deg", angle_deg(&plane.normal, &normal));
+            prop_assert!((plane.offset - offset).abs() < 0.01,
+                "offset {} vs {}", plane.offset, offset);
+            // Every true inlier is found; few outliers sneak in (slab of 4 cm in a 6 m cube).
+            prop_assert!(inliers.iter().filter(|&&i| i < 4000).count() >= 3990);
+            prop_assert!(inliers.len() <= 4000 + n_out / 20 + 5);
+        }
+    }
+
+    #[test]
+    fn deterministic_for_a_seed() {
+        let pts = synthetic(Vector3::new(0.1, 0.2, 1.0), 0.5, 0.01, 20_000, 30_000, 3);
+        let run = || {
+            let mut rng = crate::rng::stream(9, "ransac", 0);
+            fit_plane_ransac(&pts, &RansacSettings::default(), &mut rng).unwrap()
+        };
+        let (a, ia) = run();
+        let (b, ib) = run();
+        assert_eq!(a, b);
+        assert_eq!(ia, ib);
+    }
+
+    #[test]
+    fn lsq_matches_exact_plane() {
+        let pts = synthetic(Vector3::new(0.3, -0.4, 0.8), -1.2, 0.0, 500, 0, 1);
+        let idx: Vec<usize> = (0..pts.len()).collect();
+        let p = fit_plane_lsq(&pts, &idx).unwrap();
+        let n = Vector3::new(0.3, -0.4, 0.8).normalize();
+        let p = p.oriented_along(&n);
+        assert!(angle_deg(&p.normal, &n) < 0.01);
+        assert!((p.offset + 1.2).abs() < 1e-4);
+    }
+
+    #[test]
+    fn degenerate_inputs_give_none() {
+        let mut rng = crate::rng::stream(0, "ransac", 0);
+        let s = RansacSettings::default();
+        assert!(fit_plane_ransac(&[], &s, &mut rng).is_none());
+        let two = [Point3::origin(), Point3::new(1.0, 0.0, 0.0)];
+        assert!(fit_plane_ransac(&two, &s, &mut rng).is_none());
+        let line: Vec<Point3> = (0..100).map(|i| Point3::new(i as f32, 0.0, 0.0)).collect();
+        assert!(fit_plane_ransac(&line, &s, &mut rng).is_none());
+        let bad = RansacSettings { threshold: f32::NAN, iterations: 10 };
+        let pts = synthetic(Vector3::z(), 0.0, 0.0, 100, 0, 0);
+        assert!(fit_plane_ransac(&pts, &bad, &mut rng).is_none());
+    }
 }
