@@ -1,7 +1,32 @@
 //! Gravity and floor: the up direction and floor plane with no user hint (SPEC 3.3).
+//!
+//! 1. Candidate up directions: the dominant plane orientations of the scan (both signs),
+//!    plus the priors (camera -y for camera views, +z for other scans).
+//! 2. Along each, the floor is the lowest large plane ([`super::floor_candidates`]); it
+//!    must have (almost) nothing below it and the sensor above it.
+//! 3. Each floor is scored by agreement with the prior, its size, and walls
+//!    (large planes perpendicular to it); the best wins, and the margin over the best
+//!    clearly different up is the confidence.
+//! 4. A camera view whose "floor" covers little of the view frustum's footprint on it
+//!    (a table seen from above, with nothing beyond its edges), or a scan where every
+//!    horizontal plane has points below it, has no visible floor: the dominant horizontal
+//!    plane is used instead ([`UpSource::TableFallback`]), see [`Frame`].
 
+use super::floor_candidates::{dominant_orientations, largest_plane, lowest_plane, FloorFit};
+use super::plane::Plane;
 use crate::cloud::PointCloud;
-use crate::math::{Rigid, Vector3};
+use crate::math::{Point3, Rigid, Vector3};
+
+/// Height given to the table plane when a scan shows no floor (the fallback), metres:
+/// the middle of the desk heights of SPEC Appendix A (0.72-0.76).
+pub const FALLBACK_TABLE_HEIGHT: f32 = 0.74;
+
+/// Largest share of points allowed below a floor (noise, reflections), 0-1.
+const MAX_BELOW: f32 = 0.02;
+/// Points used for the candidate search (a deterministic stride sample above this).
+const WORK_POINTS: usize = 80_000;
+/// A camera-view floor must cover at least this share of its frustum footprint.
+const MIN_FLOOR_COVERAGE: f32 = 0.88;
 
 /// Where the up direction came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -37,6 +62,18 @@ impl Default for GravitySettings {
 }
 
 /// The canonical frame of a scan: z up, floor at z = 0.
+///
+/// Axes: +z is up; +y is the sensor's viewing direction (camera +z) projected on the
+/// floor, +x is then the camera's right, so a top-down picture reads like the camera
+/// view. When the sensor looks (nearly) along up, as for z-up fused scans, +y is the
+/// sensor's +y projected instead, so such scans keep their x and y. The sensor origin
+/// (the cloud's `sensor_origin`, else the origin of its coordinates) maps to
+/// `(0, 0, sensor_height)`.
+///
+/// With [`UpSource::TableFallback`] (no floor visible, e.g. a tabletop view) the
+/// dominant horizontal plane is taken to be a table [`FALLBACK_TABLE_HEIGHT`] above an
+/// unseen floor: the table then sits at z = 0.74 and is a `Table` surface, and nothing
+/// of the scan is at floor level.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Frame {
     /// Maps sensor coordinates to canonical ones.
@@ -55,12 +92,478 @@ pub struct Frame {
     pub warnings: Vec<String>,
 }
 
+/// One scored floor hypothesis (kept for diagnostics).
+#[derive(Debug, Clone, Copy)]
+pub struct FloorHypothesis {
+    /// The floor plane, normal = up, sensor frame.
+    pub plane: Plane,
+    /// Share of points on it.
+    pub support: f32,
+    /// Share of points clearly below it.
+    pub below: f32,
+    /// Sensor origin height above it, metres.
+    pub sensor_height: f32,
+    /// Angle between its up and the prior, degrees.
+    pub prior_deg: f32,
+    /// Share of points on planes perpendicular to it (walls).
+    pub walls: f32,
+    /// Share of the view frustum's footprint on the plane that holds points
+    /// (camera views only; 1 otherwise).
+    pub coverage: f32,
+    /// Overall score (higher is better); `-inf` when it cannot be a floor.
+    pub score: f32,
+}
+
 /// Finds up and the floor in `cloud` (sensor frame).
+///
+/// Errors when the cloud has too few points or no plane at all.
 pub fn find_frame<R: rand::Rng>(
     cloud: &PointCloud,
     settings: &GravitySettings,
     rng: &mut R,
 ) -> crate::Result<Frame> {
-    let _ = (cloud, settings, rng);
-    unimplemented!("scene::gravity::find_frame")
+    find_frame_explained(cloud, settings, rng).map(|(f, _)| f)
+}
+
+/// [`find_frame`], also returning every floor hypothesis it scored (best first).
+pub fn find_frame_explained<R: rand::Rng>(
+    cloud: &PointCloud,
+    settings: &GravitySettings,
+    rng: &mut R,
+) -> crate::Result<(Frame, Vec<FloorHypothesis>)> {
+    let t = settings.plane_threshold;
+    if !(t > 0.0 && t < 1.0) {
+        return Err(crate::Error::invalid(
+            "plane_threshold",
+            format!("{t} m; expected a distance in (0, 1) metres"),
+        ));
+    }
+    if !(settings.min_floor_fraction > 0.0 && settings.min_floor_fraction < 1.0) {
+        return Err(crate::Error::invalid(
+            "min_floor_fraction",
+            format!(
+                "{}; expected a fraction in (0, 1)",
+                settings.min_floor_fraction
+            ),
+        ));
+    }
+    if cloud.len() < 100 {
+        return Err(stage(format!(
+            "{}: only {} points; at least 100 are needed to find the floor",
+            cloud.provenance.path.display(),
+            cloud.len()
+        )));
+    }
+    let stride = cloud.len().div_ceil(WORK_POINTS);
+    let pts: Vec<Point3> = cloud.points.iter().step_by(stride).copied().collect();
+    let origin = cloud.sensor_origin.unwrap_or(Point3::origin());
+    let camera = cloud.is_organised() || looks_like_camera_view(&pts, &origin);
+    let mut warnings = Vec::new();
+
+    if let Some(h) = settings.up_hint {
+        let up = Vector3::new(h[0], h[1], h[2]);
+        if !(up.norm() > 1e-6) || !up.iter().all(|v| v.is_finite()) {
+            return Err(crate::Error::invalid(
+                "up",
+                format!("{h:?}: not a direction"),
+            ));
+        }
+        let up = up.normalize();
+        let fit = lowest_plane(&pts, &up, t, settings.min_floor_fraction, true, rng);
+        let plane = match fit {
+            Some(f) => f.plane,
+            None => {
+                warnings.push(
+                    "no floor plane along the given up; the floor is put at the lowest points"
+                        .to_string(),
+                );
+                let mut hs: Vec<f32> = pts.iter().map(|p| up.dot(&p.coords)).collect();
+                let k = hs.len() / 200;
+                let (_, m, _) = hs.select_nth_unstable_by(k, f32::total_cmp);
+                Plane {
+                    normal: up,
+                    offset: -*m,
+                }
+            }
+        };
+        let inliers = count_near(&cloud.points, &plane, t);
+        return Ok((
+            build_frame(&plane, &origin, UpSource::Hint, 1.0, inliers, warnings),
+            Vec::new(),
+        ));
+    }
+
+    let orientations = dominant_orientations(&pts);
+    if orientations.is_empty() {
+        return Err(stage(format!(
+            "{}: no planar structure found; give --up x,y,z",
+            cloud.provenance.path.display()
+        )));
+    }
+    let cam_prior = -Vector3::y();
+    let z_prior = Vector3::z();
+    let mut hyps: Vec<FloorHypothesis> = Vec::new();
+    let mut fallbacks: Vec<FloorHypothesis> = Vec::new();
+    for o in &orientations {
+        for up in [o.dir, -o.dir] {
+            let prior_deg = if camera {
+                angle_deg(&up, &cam_prior)
+            } else {
+                angle_deg(&up, &z_prior).min(angle_deg(&up, &cam_prior) + 15.0)
+            };
+            if prior_deg > 75.0 {
+                continue;
+            }
+            let Some(fit) = lowest_plane(&pts, &up, t, settings.min_floor_fraction, false, rng)
+            else {
+                continue;
+            };
+            let h = hypothesis(&fit, &pts, &origin, &orientations, camera, prior_deg);
+            if h.score > f32::NEG_INFINITY {
+                hyps.push(h);
+            } else {
+                fallbacks.push(h);
+            }
+            // The largest slab along this up may be the table of a tabletop view
+            // (the fallback when no floor is accepted).
+            {
+                if let Some(big) = largest_plane(&pts, &up, t, settings.min_floor_fraction, rng) {
+                    let mut h = hypothesis(&big, &pts, &origin, &orientations, camera, prior_deg);
+                    h.score = f32::NEG_INFINITY;
+                    fallbacks.push(h);
+                }
+            }
+        }
+    }
+    hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
+
+    let best_floor = hyps.first().copied();
+    match best_floor {
+        Some(best) if best.coverage >= MIN_FLOOR_COVERAGE => {
+            let confidence = confidence_of(&best, &hyps);
+            if confidence < 0.3 {
+                warnings.push(format!(
+                    "the floor is uncertain (confidence {confidence:.2}); give --up x,y,z if it is wrong"
+                ));
+            }
+            let inliers = count_near(&cloud.points, &best.plane, t);
+            let frame = build_frame(
+                &best.plane,
+                &origin,
+                UpSource::Floor,
+                confidence,
+                inliers,
+                warnings,
+            );
+            Ok((frame, hyps))
+        }
+        _ => {
+            // No visible floor: the dominant horizontal plane is a table.
+            let mut all: Vec<FloorHypothesis> = hyps.iter().chain(&fallbacks).copied().collect();
+            all.retain(|h| h.sensor_height > 0.05 && h.prior_deg < 75.0);
+            all.sort_by(|a, b| {
+                let key = |h: &FloorHypothesis| h.support * (1.0 - h.prior_deg / 90.0);
+                key(b).total_cmp(&key(a))
+            });
+            let Some(table) = all.first().copied() else {
+                return Err(stage(format!(
+                    "{}: no floor and no horizontal plane found; give --up x,y,z",
+                    cloud.provenance.path.display()
+                )));
+            };
+            let inliers = count_near(&cloud.points, &table.plane, t);
+            warnings.push(format!(
+                "no floor visible: up is the normal of the dominant horizontal plane \
+                 ({:.0}% of the points, {:.2} m below the sensor), taken as a table \
+                 {FALLBACK_TABLE_HEIGHT} m above an unseen floor",
+                100.0 * table.support,
+                table.sensor_height
+            ));
+            let floor = Plane {
+                normal: table.plane.normal,
+                offset: table.plane.offset + FALLBACK_TABLE_HEIGHT,
+            };
+            let confidence = 0.5 * confidence_of(&table, &all);
+            let frame = build_frame(
+                &floor,
+                &origin,
+                UpSource::TableFallback,
+                confidence,
+                inliers,
+                warnings,
+            );
+            let mut report = hyps;
+            report.extend(fallbacks);
+            Ok((frame, report))
+        }
+    }
+}
+
+fn stage(problem: String) -> crate::Error {
+    crate::Error::Stage {
+        stage: "gravity",
+        problem,
+    }
+}
+
+/// Scores one floor fit.
+fn hypothesis(
+    fit: &FloorFit,
+    pts: &[Point3],
+    origin: &Point3,
+    orientations: &[super::floor_candidates::Orientation],
+    camera: bool,
+    prior_deg: f32,
+) -> FloorHypothesis {
+    let up = fit.plane.normal;
+    let sensor_height = fit.plane.distance(origin);
+    let walls: f32 = orientations
+        .iter()
+        .filter(|o| o.dir.dot(&up).abs() < 10f32.to_radians().sin())
+        .map(|o| o.weight)
+        .sum();
+    let coverage = if camera {
+        frustum_coverage(pts, origin, &fit.plane)
+    } else {
+        1.0
+    };
+    let valid = fit.below <= MAX_BELOW && sensor_height > 0.1 && (!camera || sensor_height < 3.5);
+    let prior = 1.0 - (prior_deg / 75.0).powi(2);
+    let score = if valid {
+        2.0 * prior + (fit.support / 0.2).min(1.0) + 0.5 * (walls / 0.2).min(1.0) - 10.0 * fit.below
+    } else {
+        f32::NEG_INFINITY
+    };
+    FloorHypothesis {
+        plane: fit.plane,
+        support: fit.support,
+        below: fit.below,
+        sensor_height,
+        prior_deg,
+        walls,
+        coverage,
+        score,
+    }
+}
+
+/// Margin of `best` over the best hypothesis whose up differs by more than 15 degrees,
+/// mapped to 0-1.
+fn confidence_of(best: &FloorHypothesis, hyps: &[FloorHypothesis]) -> f32 {
+    let rival = hyps
+        .iter()
+        .filter(|h| h.score > f32::NEG_INFINITY)
+        .filter(|h| angle_deg(&h.plane.normal, &best.plane.normal) > 15.0)
+        .map(|h| h.score)
+        .fold(f32::NEG_INFINITY, f32::max);
+    if rival == f32::NEG_INFINITY {
+        return 1.0;
+    }
+    (1.0 - (-(best.score - rival).max(0.0) / 0.7).exp()).clamp(0.0, 1.0)
+}
+
+fn angle_deg(a: &Vector3, b: &Vector3) -> f32 {
+    a.normalize()
+        .dot(&b.normalize())
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+fn count_near(points: &[Point3], plane: &Plane, t: f32) -> usize {
+    super::plane::count_inliers(points, plane, t)
+}
+
+/// Kinect-like field of view, as tangents (horizontal, vertical half angles).
+const FOV_TAN: (f32, f32) = (0.62, 0.47);
+/// The inner part of the field of view used for coverage (Kinect borders are often blank).
+const INNER_TAN: (f32, f32) = (0.56, 0.42);
+/// Farthest floor hit counted in the coverage, metres.
+const COVERAGE_RANGE: f32 = 5.0;
+
+/// True when (almost) every point lies in front of `origin` within a camera frustum
+/// looking along +z: a single view in its camera frame, even if stored unorganised.
+fn looks_like_camera_view(pts: &[Point3], origin: &Point3) -> bool {
+    let inside = pts
+        .iter()
+        .filter(|p| {
+            let d = *p - origin;
+            d.z > 0.1 && (d.x / d.z).abs() < FOV_TAN.0 * 1.3 && (d.y / d.z).abs() < FOV_TAN.1 * 1.3
+        })
+        .count();
+    inside as f32 > 0.99 * pts.len() as f32
+}
+
+/// Share of the angular bins whose ray from the sensor hits `plane` within 5 m that
+/// hold points. A floor fills its footprint (or is hidden by things standing on it); a
+/// table seen from above leaves the rays beyond its edges empty or hitting lower things.
+fn frustum_coverage(pts: &[Point3], origin: &Point3, plane: &Plane) -> f32 {
+    const NX: usize = 40;
+    const NY: usize = 30;
+    let mut seen = vec![false; NX * NY];
+    let bin = |tx: f32, ty: f32| -> Option<usize> {
+        let bx = ((tx / INNER_TAN.0 + 1.0) * 0.5 * NX as f32).floor();
+        let by = ((ty / INNER_TAN.1 + 1.0) * 0.5 * NY as f32).floor();
+        (bx >= 0.0 && by >= 0.0 && bx < NX as f32 && by < NY as f32)
+            .then(|| by as usize * NX + bx as usize)
+    };
+    for p in pts {
+        let d = p - origin;
+        if d.z > 0.05 {
+            if let Some(b) = bin(d.x / d.z, d.y / d.z) {
+                seen[b] = true;
+            }
+        }
+    }
+    let h = plane.distance(origin);
+    let (mut foot, mut covered) = (0usize, 0usize);
+    for by in 0..NY {
+        for bx in 0..NX {
+            let tx = ((bx as f32 + 0.5) / NX as f32 * 2.0 - 1.0) * INNER_TAN.0;
+            let ty = ((by as f32 + 0.5) / NY as f32 * 2.0 - 1.0) * INNER_TAN.1;
+            let r = Vector3::new(tx, ty, 1.0).normalize();
+            let down = -plane.normal.dot(&r);
+            if down <= 1e-3 || h / down > COVERAGE_RANGE {
+                continue;
+            }
+            foot += 1;
+            // A bin counts as seen when it or a 4-neighbour holds points (small
+            // dropouts on dark or glossy things are not a missing floor).
+            let near = |x: usize, y: usize| seen[y * NX + x];
+            let hit = near(bx, by)
+                || (bx > 0 && near(bx - 1, by))
+                || (bx + 1 < NX && near(bx + 1, by))
+                || (by > 0 && near(bx, by - 1))
+                || (by + 1 < NY && near(bx, by + 1));
+            covered += hit as usize;
+        }
+    }
+    if foot < 20 {
+        return 0.0;
+    }
+    covered as f32 / foot as f32
+}
+
+/// The frame with `floor` at z = 0 (normal = up) and the sensor origin above (0, 0).
+fn build_frame(
+    floor: &Plane,
+    origin: &Point3,
+    source: UpSource,
+    confidence: f32,
+    inliers: usize,
+    warnings: Vec<String>,
+) -> Frame {
+    let z = floor.normal.cast::<f64>().normalize();
+    let zs = nalgebra::Vector3::<f64>::z();
+    let forward = if zs.dot(&z).abs() < 0.8 {
+        zs
+    } else {
+        nalgebra::Vector3::<f64>::y()
+    };
+    let y = (forward - forward.dot(&z) * z).normalize();
+    let x = y.cross(&z);
+    let r = nalgebra::Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
+    let rot = nalgebra::UnitQuaternion::from_rotation_matrix(
+        &nalgebra::Rotation3::from_matrix_unchecked(r),
+    );
+    let h = floor.distance(origin) as f64;
+    let o = origin.coords.cast::<f64>();
+    let t = nalgebra::Vector3::new(0.0, 0.0, h) - rot * o;
+    Frame {
+        canonical_from_sensor: Rigid::from_parts(t.into(), rot),
+        normal_sensor: floor.normal,
+        sensor_height: h as f32,
+        source,
+        confidence,
+        floor_inliers: inliers,
+        warnings,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A synthetic camera view: floor 1.2 m below a camera pitched 30 degrees down,
+    /// a wall 4 m ahead, and a desk top.
+    fn room(pitch_deg: f32) -> PointCloud {
+        let mut rng = crate::rng::Rng::seed_from_u64(1);
+        let mut world = Vec::new(); // z up, camera at (0, 0, 1.2) looking along +y
+        for _ in 0..20_000 {
+            let (x, y) = (
+                rng.random_range(-2.0..2.0f32),
+                rng.random_range(0.3..4.0f32),
+            );
+            world.push(Point3::new(x, y, rng.random_range(-0.005..0.005)));
+        }
+        for _ in 0..15_000 {
+            let (x, z) = (
+                rng.random_range(-2.0..2.0f32),
+                rng.random_range(0.0..2.5f32),
+            );
+            world.push(Point3::new(x, 4.0, z));
+        }
+        for _ in 0..5_000 {
+            let (x, y) = (
+                rng.random_range(-0.6..0.6f32),
+                rng.random_range(1.5..2.2f32),
+            );
+            world.push(Point3::new(x, y, 0.75));
+        }
+        // world -> camera: camera x = world x, camera z = forward pitched down.
+        let p = pitch_deg.to_radians();
+        let fwd = Vector3::new(0.0, p.cos(), -p.sin());
+        let down = Vector3::new(0.0, -p.sin(), -p.cos());
+        let pts = world
+            .iter()
+            .map(|w| {
+                let d = w - Point3::new(0.0, 0.0, 1.2);
+                Point3::new(d.x, down.dot(&d), fwd.dot(&d))
+            })
+            .filter(|c| c.z > 0.1 && (c.x / c.z).abs() < 0.6 && (c.y / c.z).abs() < 0.45)
+            .collect();
+        let mut c = PointCloud::from_points(pts);
+        c.sensor_origin = Some(Point3::origin());
+        c
+    }
+
+    #[test]
+    fn finds_a_tilted_floor() {
+        for pitch in [0.0f32, 20.0, 40.0] {
+            let c = room(pitch);
+            let mut rng = crate::rng::stream(0, "gravity", 0);
+            let f = find_frame(&c, &GravitySettings::default(), &mut rng).unwrap();
+            assert_eq!(f.source, UpSource::Floor, "pitch {pitch}");
+            assert!(
+                (f.sensor_height - 1.2).abs() < 0.02,
+                "pitch {pitch}: {}",
+                f.sensor_height
+            );
+            let tilt = angle_deg(&f.normal_sensor, &-Vector3::y());
+            assert!((tilt - pitch).abs() < 1.0, "pitch {pitch}: tilt {tilt}");
+            // The sensor maps to (0, 0, h); the floor to z = 0.
+            let o = f.canonical_from_sensor * nalgebra::Point3::<f64>::origin();
+            assert!(o.x.abs() < 1e-6 && o.y.abs() < 1e-6 && (o.z - 1.2).abs() < 0.02);
+        }
+    }
+
+    #[test]
+    fn up_hint_is_obeyed() {
+        let c = room(10.0);
+        let s = GravitySettings {
+            up_hint: Some([0.0, -1.0, 0.0]),
+            ..GravitySettings::default()
+        };
+        let mut rng = crate::rng::stream(0, "gravity", 0);
+        let f = find_frame(&c, &s, &mut rng).unwrap();
+        assert_eq!(f.source, UpSource::Hint);
+        assert!(angle_deg(&f.normal_sensor, &-Vector3::y()) < 1e-3);
+    }
+
+    #[test]
+    fn tiny_cloud_is_an_error() {
+        let c = PointCloud::from_points(vec![Point3::origin(); 5]);
+        let mut rng = crate::rng::stream(0, "gravity", 0);
+        assert!(find_frame(&c, &GravitySettings::default(), &mut rng).is_err());
+    }
 }

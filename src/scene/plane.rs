@@ -156,15 +156,6 @@ pub fn fit_plane_lsq(points: &[Point3], indices: &[usize]) -> Option<Plane> {
     plane_from_moments(&centroid, &cov)
 }
 
-/// Least-squares plane through every point of `points`.
-pub fn fit_plane_lsq_all(points: &[Point3]) -> Option<Plane> {
-    if points.len() < 3 {
-        return None;
-    }
-    let (centroid, cov) = moments(points.iter());
-    plane_from_moments(&centroid, &cov)
-}
-
 /// Centroid and covariance (f64, two passes for accuracy far from the origin).
 fn moments<'a>(
     pts: impl Iterator<Item = &'a Point3> + Clone,
@@ -210,12 +201,7 @@ fn plane_from_moments(
 pub fn count_inliers(points: &[Point3], plane: &Plane, t: f32) -> usize {
     points
         .par_chunks(16_384)
-        .map(|chunk| {
-            chunk
-                .iter()
-                .filter(|p| plane.distance(p).abs() < t)
-                .count()
-        })
+        .map(|chunk| chunk.iter().filter(|p| plane.distance(p).abs() < t).count())
         .sum()
 }
 
@@ -290,7 +276,11 @@ mod tests {
     ) -> Vec<Point3> {
         let mut rng = crate::rng::Rng::seed_from_u64(seed);
         let n = normal.normalize();
-        let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let helper = if n.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
         let u = n.cross(&helper).normalize();
         let v = n.cross(&u);
         let base = -offset * n;
@@ -376,7 +366,10 @@ mod tests {
         assert!(fit_plane_ransac(&two, &s, &mut rng).is_none());
         let line: Vec<Point3> = (0..100).map(|i| Point3::new(i as f32, 0.0, 0.0)).collect();
         assert!(fit_plane_ransac(&line, &s, &mut rng).is_none());
-        let bad = RansacSettings { threshold: f32::NAN, iterations: 10 };
+        let bad = RansacSettings {
+            threshold: f32::NAN,
+            iterations: 10,
+        };
         let pts = synthetic(Vector3::z(), 0.0, 0.0, 100, 0, 0);
         assert!(fit_plane_ransac(&pts, &bad, &mut rng).is_none());
     }
