@@ -4,6 +4,8 @@
 mod floor_candidates;
 mod gravity;
 mod plane;
+mod polygon;
+mod surface_grid;
 mod surfaces;
 mod voxels;
 
@@ -14,5 +16,9 @@ pub use gravity::{
 pub use plane::{
     count_inliers, fit_plane_lsq, fit_plane_ransac, inlier_indices, Plane, RansacSettings,
 };
-pub use surfaces::{extract_surfaces, Surface, SurfaceGrid, SurfaceKind, SurfaceSettings};
+pub use polygon::{convex_hull, signed_area};
+pub use surfaces::{
+    extract_surfaces, kind_for, surface_point_mask, Surface, SurfaceGrid, SurfaceKind,
+    SurfaceSettings, MAX_HOLE_AREA,
+};
 pub use voxels::{OrientedBox, VoxelGrid, VoxelSettings, VoxelState};

@@ -1,8 +1,17 @@
 //! Support surfaces (SPEC 3.4): horizontal planar regions in the canonical frame, each
 //! a connected component on a 2D grid with height, mask, polygon, area and headroom.
+//!
+//! Method: a height histogram of the horizontal evidence (points whose normal is within
+//! `max_tilt_deg` of up, or every point when the cloud has no normals) gives the
+//! surface heights; each height's slab of points is rasterised on a grid of `cell`
+//! metres, cleaned (closing bridges 1-cell gaps, opening removes wall and edge lines
+//! up to 2 cells wide, enclosed holes up to [`MAX_HOLE_AREA`] are filled: a keyboard on
+//! a desk does not split it) and split into 8-connected components.
 
+use super::polygon::convex_hull;
+use super::surface_grid::Raster;
 use crate::cloud::PointCloud;
-use crate::math::Point2;
+use crate::math::{Point2, Point3};
 
 /// A coarse kind from height above the floor and size.
 #[derive(
@@ -112,9 +121,350 @@ impl Default for SurfaceSettings {
     }
 }
 
+impl Surface {
+    /// True when `p` (canonical frame) lies on this surface: over a mask cell and within
+    /// `tolerance` metres of its height.
+    pub fn contains_point(&self, p: &Point3, tolerance: f32) -> bool {
+        (p.z - self.height).abs() <= tolerance && self.grid.contains(p.x, p.y)
+    }
+}
+
+/// For every point of `cloud` (canonical frame), whether it lies on `surface`
+/// (see [`Surface::contains_point`]).
+pub fn surface_point_mask(cloud: &PointCloud, surface: &Surface, tolerance: f32) -> Vec<bool> {
+    cloud
+        .points
+        .iter()
+        .map(|p| surface.contains_point(p, tolerance))
+        .collect()
+}
+
+/// Largest enclosed hole of a mask that is filled, m² (occluders lying on a surface).
+pub const MAX_HOLE_AREA: f32 = 0.25;
+
+/// Height histogram bin, metres.
+const BIN: f32 = 0.01;
+/// Surfaces are searched between these heights, metres.
+const Z_RANGE: (f32, f32) = (-0.15, 2.6);
+
+/// The coarse kind of a horizontal surface `height` metres above the floor with `area` m².
+///
+/// Floor below 0.1 m; 0.1-0.6 m a seat when small (< 0.45 m², e.g. a chair) and at
+/// least 0.3 m high, else a low table; 0.6-1.1 m table/desk/counter; 1.1-1.6 m shelf;
+/// higher a high shelf.
+pub fn kind_for(height: f32, area: f32) -> SurfaceKind {
+    if height < 0.1 {
+        SurfaceKind::Floor
+    } else if height < 0.6 {
+        if height >= 0.3 && area < 0.45 {
+            SurfaceKind::Seat
+        } else {
+            SurfaceKind::LowTable
+        }
+    } else if height < 1.1 {
+        SurfaceKind::Table
+    } else if height < 1.6 {
+        SurfaceKind::Shelf
+    } else {
+        SurfaceKind::HighShelf
+    }
+}
+
 /// Extracts support surfaces from a cloud in the canonical frame (z up, floor z = 0).
-/// Uses normals when the cloud has them.
+/// Uses normals when the cloud has them. Surfaces come ordered by kind, then by
+/// decreasing area, with `id` their index. Unusable settings give no surfaces.
 pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<Surface> {
-    let _ = (cloud, settings);
-    unimplemented!("scene::surfaces::extract_surfaces")
+    let cell = settings.cell;
+    let tol = settings.height_tolerance;
+    if !(cell > 0.001 && cell.is_finite() && tol > 0.0 && tol.is_finite()) || cloud.is_empty() {
+        return Vec::new();
+    }
+    let cos_tilt = settings.max_tilt_deg.to_radians().cos();
+    let horizontal: Vec<usize> = (0..cloud.len())
+        .filter(|&i| {
+            let z = cloud.points[i].z;
+            z > Z_RANGE.0
+                && z < Z_RANGE.1
+                && cloud.normals.as_ref().is_none_or(|ns| {
+                    let n = ns[i];
+                    let len = n.norm();
+                    len > 0.0 && n.z.abs() >= cos_tilt * len
+                })
+        })
+        .collect();
+    let levels = surface_levels(cloud, &horizontal, tol);
+    let mut out: Vec<Surface> = Vec::new();
+    let min_cells = (settings.min_area / (cell * cell)).ceil().max(1.0) as usize;
+    let max_hole = (MAX_HOLE_AREA / (cell * cell)) as usize;
+    for level in levels {
+        let slab: Vec<usize> = horizontal
+            .iter()
+            .copied()
+            .filter(|&i| (cloud.points[i].z - level).abs() <= tol)
+            .collect();
+        if slab.len() < 3 {
+            continue;
+        }
+        let (mut lo, mut hi) = (
+            Point2::new(f32::MAX, f32::MAX),
+            Point2::new(f32::MIN, f32::MIN),
+        );
+        for &i in &slab {
+            let p = cloud.points[i];
+            lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        // One cell of margin so morphology and hole filling see the outside.
+        let origin = Point2::new(
+            (lo.x / cell).floor() * cell - cell,
+            (lo.y / cell).floor() * cell - cell,
+        );
+        let nx = (((hi.x - origin.x) / cell).floor() as usize + 2).min(20_000);
+        let ny = (((hi.y - origin.y) / cell).floor() as usize + 2).min(20_000);
+        let mut raster = Raster::new(nx, ny);
+        let mut counts = vec![0u32; nx * ny];
+        let cell_of = |p: &Point3| -> Option<usize> {
+            let ix = ((p.x - origin.x) / cell).floor();
+            let iy = ((p.y - origin.y) / cell).floor();
+            (ix >= 0.0 && iy >= 0.0 && (ix as usize) < nx && (iy as usize) < ny)
+                .then(|| iy as usize * nx + ix as usize)
+        };
+        for &i in &slab {
+            if let Some(c) = cell_of(&cloud.points[i]) {
+                raster.on[c] = true;
+                counts[c] += 1;
+            }
+        }
+        let mut clean = raster.dilate(1).erode(1).erode(1).dilate(1);
+        clean.fill_holes(max_hole);
+        for comp in clean.components() {
+            if comp.len() < min_cells {
+                continue;
+            }
+            let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+            for &c in &comp {
+                let (x, y) = (c % nx, c / nx);
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+            let (gw, gh) = (x1 - x0 + 1, y1 - y0 + 1);
+            let mut mask = vec![false; gw * gh];
+            let mut support = 0usize;
+            let mut corners = Vec::new();
+            for &c in &comp {
+                let (x, y) = (c % nx - x0, c / nx - y0);
+                mask[y * gw + x] = true;
+                support += counts[c] as usize;
+                let (cx, cy) = (
+                    origin.x + (c % nx) as f32 * cell,
+                    origin.y + (c / nx) as f32 * cell,
+                );
+                corners.extend([
+                    [cx, cy],
+                    [cx + cell, cy],
+                    [cx, cy + cell],
+                    [cx + cell, cy + cell],
+                ]);
+            }
+            if support == 0 {
+                continue;
+            }
+            let grid_origin = Point2::new(origin.x + x0 as f32 * cell, origin.y + y0 as f32 * cell);
+            let area = comp.len() as f32 * cell * cell;
+            let grid = SurfaceGrid {
+                origin: grid_origin,
+                cell,
+                nx: gw,
+                ny: gh,
+                mask,
+                headroom: vec![f32::INFINITY; gw * gh],
+            };
+            out.push(Surface {
+                id: 0,
+                kind: kind_for(level, area),
+                height: level,
+                area,
+                grid,
+                polygon: convex_hull(&corners),
+                support_points: support,
+            });
+        }
+    }
+    fill_headroom(cloud, &mut out, tol);
+    out.sort_by(|a, b| {
+        a.kind
+            .cmp(&b.kind)
+            .then(b.area.total_cmp(&a.area))
+            .then(a.height.total_cmp(&b.height))
+    });
+    for (i, s) in out.iter_mut().enumerate() {
+        s.id = i;
+    }
+    out
+}
+
+/// Heights of horizontal surfaces: peaks of the slab mass (+-`tol`) of the height
+/// histogram, at least 5 cm apart, each refined to the median height of its slab.
+fn surface_levels(cloud: &PointCloud, idx: &[usize], tol: f32) -> Vec<f32> {
+    let bins = ((Z_RANGE.1 - Z_RANGE.0) / BIN).ceil() as usize;
+    let mut hist = vec![0u32; bins];
+    for &i in idx {
+        let b = ((cloud.points[i].z - Z_RANGE.0) / BIN) as usize;
+        hist[b.min(bins - 1)] += 1;
+    }
+    let half = ((tol / BIN).round() as usize).max(1);
+    let slab: Vec<u32> = (0..bins)
+        .map(|b| {
+            hist[b.saturating_sub(half)..(b + half + 1).min(bins)]
+                .iter()
+                .sum()
+        })
+        .collect();
+    let window = (0.05 / BIN) as usize;
+    let mut levels = Vec::new();
+    for b in 0..bins {
+        let m = slab[b];
+        if m < 30 {
+            continue;
+        }
+        // A peak: the largest in the window (ties go to the lowest bin).
+        let lo = b.saturating_sub(window);
+        let hi = (b + window + 1).min(bins);
+        let is_peak = (lo..hi).all(|k| slab[k] < m || (slab[k] == m && k >= b));
+        if !is_peak {
+            continue;
+        }
+        // Centre on the fullest bin of the slab (walls crossing it add a flat floor).
+        let top = (b.saturating_sub(half)..(b + half + 1).min(bins))
+            .max_by_key(|&k| (hist[k], std::cmp::Reverse(k)))
+            .unwrap_or(b);
+        let centre = Z_RANGE.0 + (top as f32 + 0.5) * BIN;
+        let mut zs: Vec<f32> = idx
+            .iter()
+            .map(|&i| cloud.points[i].z)
+            .filter(|z| (z - centre).abs() <= tol)
+            .collect();
+        if zs.is_empty() {
+            continue;
+        }
+        let mid = zs.len() / 2;
+        let (_, m, _) = zs.select_nth_unstable_by(mid, f32::total_cmp);
+        levels.push(*m);
+    }
+    levels
+}
+
+/// Headroom per mask cell: distance from the surface up to the lowest scan point more
+/// than `tol` above it in that cell (infinite when none).
+fn fill_headroom(cloud: &PointCloud, surfaces: &mut [Surface], tol: f32) {
+    for s in surfaces.iter_mut() {
+        let g = &mut s.grid;
+        for p in &cloud.points {
+            let dz = p.z - s.height;
+            if dz <= tol {
+                continue;
+            }
+            if let Some((ix, iy)) = g.cell_of(p.x, p.y) {
+                let c = iy * g.nx + ix;
+                if g.mask[c] && dz < g.headroom[c] {
+                    g.headroom[c] = dz;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn slab(x0: f32, x1: f32, y0: f32, y1: f32, z: f32, step: f32) -> Vec<Point3> {
+        let mut v = Vec::new();
+        let mut x = x0;
+        while x < x1 {
+            let mut y = y0;
+            while y < y1 {
+                v.push(Point3::new(x, y, z));
+                y += step;
+            }
+            x += step;
+        }
+        v
+    }
+
+    #[test]
+    fn floor_desk_and_keyboard_hole() {
+        let mut pts = slab(-2.0, 2.0, -2.0, 2.0, 0.0, 0.02);
+        // A desk 1.2 x 0.6 at 0.74 with a keyboard-sized hole (no points) in it.
+        pts.extend(
+            slab(0.0, 1.2, 0.0, 0.6, 0.74, 0.02)
+                .into_iter()
+                .filter(|p| !(p.x > 0.4 && p.x < 0.85 && p.y > 0.2 && p.y < 0.35)),
+        );
+        // The keyboard top, 3 cm above the desk.
+        pts.extend(slab(0.4, 0.85, 0.2, 0.35, 0.77, 0.02));
+        // A wall (vertical line of points) at x = -1.9.
+        for i in 0..100 {
+            for j in 0..200 {
+                pts.push(Point3::new(-1.9, -2.0 + j as f32 * 0.02, i as f32 * 0.02));
+            }
+        }
+        let c = PointCloud::from_points(pts);
+        let s = extract_surfaces(&c, &SurfaceSettings::default());
+        let floor: Vec<_> = s.iter().filter(|s| s.kind == SurfaceKind::Floor).collect();
+        let desks: Vec<_> = s.iter().filter(|s| s.kind == SurfaceKind::Table).collect();
+        assert_eq!(
+            floor.len(),
+            1,
+            "{:?}",
+            s.iter()
+                .map(|s| (s.kind, s.height, s.area))
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(desks.len(), 1, "the keyboard must not split the desk");
+        let d = desks[0];
+        assert!((d.height - 0.74).abs() < 0.005);
+        assert!((d.area - 0.72).abs() < 0.06, "desk area {}", d.area);
+        assert!(
+            d.grid.contains(0.6, 0.3),
+            "the hole under the keyboard is filled"
+        );
+        // Headroom: 3 cm under the keyboard, infinite elsewhere on the desk.
+        let (ix, iy) = d.grid.cell_of(0.6, 0.28).unwrap();
+        assert!((d.grid.headroom[iy * d.grid.nx + ix] - 0.03).abs() < 0.01);
+        let (ix, iy) = d.grid.cell_of(0.1, 0.1).unwrap();
+        assert!(d.grid.headroom[iy * d.grid.nx + ix].is_infinite());
+        // The floor under the desk has 0.74 m of headroom.
+        let f = floor[0];
+        let (ix, iy) = f.grid.cell_of(0.1, 0.1).unwrap();
+        assert!((f.grid.headroom[iy * f.grid.nx + ix] - 0.74).abs() < 0.01);
+        // The polygon is counter-clockwise and covers the desk.
+        assert!(super::super::polygon::signed_area(&d.polygon) >= d.area * 0.99);
+        // Ids follow the order.
+        for (i, s) in s.iter().enumerate() {
+            assert_eq!(s.id, i);
+        }
+    }
+
+    #[test]
+    fn kinds_from_height_and_area() {
+        assert_eq!(kind_for(0.02, 10.0), SurfaceKind::Floor);
+        assert_eq!(kind_for(0.45, 0.2), SurfaceKind::Seat);
+        assert_eq!(kind_for(0.42, 0.6), SurfaceKind::LowTable);
+        assert_eq!(kind_for(0.75, 0.5), SurfaceKind::Table);
+        assert_eq!(kind_for(1.3, 0.3), SurfaceKind::Shelf);
+        assert_eq!(kind_for(1.9, 0.3), SurfaceKind::HighShelf);
+    }
+
+    #[test]
+    fn bad_settings_give_nothing() {
+        let c = PointCloud::from_points(slab(0.0, 1.0, 0.0, 1.0, 0.0, 0.02));
+        let bad = SurfaceSettings {
+            cell: 0.0,
+            ..SurfaceSettings::default()
+        };
+        assert!(extract_surfaces(&c, &bad).is_empty());
+    }
 }
