@@ -244,3 +244,65 @@ fn dump_frames() {
         }
     }
 }
+
+/// Reads `path`, down-samples at 2 cm, finds the frame and extracts the surfaces.
+fn perceive(
+    path: &std::path::Path,
+) -> (
+    PointCloud,
+    PointCloud,
+    place_cloud::scene::Frame,
+    Vec<place_cloud::scene::Surface>,
+) {
+    use place_cloud::scene::{extract_surfaces, find_frame, GravitySettings, SurfaceSettings};
+    let raw = read_pcd(path).unwrap();
+    let mut ds = downsample(&raw, 0.02);
+    let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+    let frame = find_frame(&ds, &GravitySettings::default(), &mut rng).unwrap();
+    ds.transform(&frame.canonical_from_sensor);
+    let surfaces = extract_surfaces(&ds, &SurfaceSettings::default());
+    (raw, ds, frame, surfaces)
+}
+
+/// IoU over points between the labelled table (labels 1..=9) and the points on the
+/// largest table-kind surface.
+fn table_iou(name: &str) -> Option<f32> {
+    use place_cloud::scene::{surface_point_mask, SurfaceKind};
+    let path = place_cloud_test_path(name)?;
+    let (mut raw, _, frame, surfaces) = perceive(&path);
+    let table = surfaces
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Table)
+        .max_by(|a, b| a.area.total_cmp(&b.area))?;
+    raw.transform(&frame.canonical_from_sensor);
+    let on = surface_point_mask(&raw, table, 0.02);
+    let labels = raw.labels.as_ref().unwrap();
+    let (mut inter, mut union) = (0usize, 0usize);
+    for (o, l) in on.iter().zip(labels) {
+        let t = (1..=9).contains(l);
+        inter += (*o && t) as usize;
+        union += (*o || t) as usize;
+    }
+    Some(inter as f32 / union as f32)
+}
+
+fn place_cloud_test_path(name: &str) -> Option<std::path::PathBuf> {
+    crate::util::shared_cloud(name)
+}
+
+#[test]
+#[ignore]
+fn dump_surfaces() {
+    for name in ALL {
+        let path = shared_or_skip!(name);
+        let t0 = std::time::Instant::now();
+        let (_, ds, frame, surfaces) = perceive(&path);
+        println!("== {name}: {:?} h {:.3} ({} pts, {:.1} ms incl. read)", frame.source, frame.sensor_height, ds.len(), t0.elapsed().as_secs_f64() * 1e3);
+        for s in &surfaces {
+            println!("   #{} {:?} z {:.3} area {:.3} support {} cells {}x{} poly {}", s.id, s.kind, s.height, s.area, s.support_points, s.grid.nx, s.grid.ny, s.polygon.len());
+        }
+        if name.starts_with("mosd") {
+            println!("   IoU {:?}", table_iou(name));
+        }
+    }
+}

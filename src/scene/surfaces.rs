@@ -5,7 +5,8 @@
 //! `max_tilt_deg` of up, or every point when the cloud has no normals) gives the
 //! surface heights; each height's slab of points is rasterised on a grid of `cell`
 //! metres, cleaned (closing bridges 1-cell gaps, opening removes wall and edge lines
-//! up to 2 cells wide, enclosed holes up to [`MAX_HOLE_AREA`] are filled: a keyboard on
+//! up to 2 cells wide, cells with points just above and just below the slab are walls
+//! and dropped, enclosed holes up to [`MAX_HOLE_AREA`] are filled: a keyboard on
 //! a desk does not split it) and split into 8-connected components.
 
 use super::polygon::convex_hull;
@@ -142,6 +143,10 @@ pub fn surface_point_mask(cloud: &PointCloud, surface: &Surface, tolerance: f32)
 /// Largest enclosed hole of a mask that is filled, m² (occluders lying on a surface).
 pub const MAX_HOLE_AREA: f32 = 0.25;
 
+/// Depth of the band above and below a slab probed for vertical structure, metres.
+const WALL_PROBE: f32 = 0.06;
+/// Depth of the band above a slab probed for objects standing on it, metres.
+const OCCLUDER_PROBE: f32 = 0.3;
 /// Height histogram bin, metres.
 const BIN: f32 = 0.01;
 /// Surfaces are searched between these heights, metres.
@@ -235,10 +240,41 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
                 counts[c] += 1;
             }
         }
-        let mut clean = raster.dilate(1).erode(1).erode(1).dilate(1);
+        // A cell with scan points both just above and just below the slab is a wall or
+        // other vertical structure crossing it, not a surface.
+        let mut above = vec![false; nx * ny];
+        let mut below = vec![false; nx * ny];
+        for p in &cloud.points {
+            let dz = p.z - level;
+            if dz.abs() <= tol || dz > OCCLUDER_PROBE || dz < -(tol + WALL_PROBE) {
+                continue;
+            }
+            if let Some(c) = cell_of(p) {
+                if dz > 0.0 {
+                    above[c] = true;
+                } else {
+                    below[c] = true;
+                }
+            }
+        }
+        // Cells with something just above and nothing below are hidden by an object
+        // standing on the surface: the surface goes on under it. Empty cells and
+        // cells with points below (a real edge) are not bridged.
+        let mut seen = raster.clone();
+        for c in 0..nx * ny {
+            if above[c] && below[c] {
+                raster.on[c] = false;
+                seen.on[c] = false;
+            } else if above[c] {
+                seen.on[c] = true;
+            }
+        }
+        let mut clean = seen.dilate(1).erode(1).erode(1).dilate(1);
         clean.fill_holes(max_hole);
         for comp in clean.components() {
-            if comp.len() < min_cells {
+            // Enough of it must be observed surface, not only objects standing on it.
+            let observed = comp.iter().filter(|&&c| raster.on[c]).count();
+            if comp.len() < min_cells || observed < min_cells || 3 * observed < comp.len() {
                 continue;
             }
             let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
