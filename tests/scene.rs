@@ -102,96 +102,6 @@ fn dump_planes() {
     }
 }
 
-#[test]
-#[ignore]
-fn dump_images() {
-    use place_cloud::cloud::Layout;
-    for name in [
-        "pcl/milk_cartoon_all_small_clorox.pcd",
-        "pcl/grabber/frame_20121214T142255.814212.pcd",
-        "mosd/test50.pcd",
-        "pcl/table_scene_mug_stereo_textured.pcd",
-        "pcl/office1.pcd",
-        "pcl-data/region_growing_rgb_tutorial.pcd",
-    ] {
-        let path = shared_or_skip!(name);
-        let raw = read_pcd(&path).unwrap();
-        let Layout::Organised {
-            width,
-            height,
-            pixels,
-        } = &raw.layout
-        else {
-            continue;
-        };
-        let mut img = vec![0u8; (*width * *height * 3) as usize];
-        if let Some(cs) = &raw.colors {
-            for (c, &px) in cs.iter().zip(pixels) {
-                img[px as usize * 3..px as usize * 3 + 3].copy_from_slice(c);
-            }
-        }
-        let out = format!("/tmp/scene_{}.png", name.replace('/', "_"));
-        let f = std::fs::File::create(&out).unwrap();
-        let mut enc = png::Encoder::new(f, *width, *height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.write_header().unwrap().write_image_data(&img).unwrap();
-    }
-}
-
-#[test]
-#[ignore]
-fn dump_height_images() {
-    use place_cloud::cloud::Layout;
-    for name in [
-        "pcl/milk_cartoon_all_small_clorox.pcd",
-        "pcl/grabber/frame_20121214T142255.814212.pcd",
-        "mosd/test50.pcd",
-        "pcl/table_scene_mug_stereo_textured.pcd",
-    ] {
-        let path = shared_or_skip!(name);
-        let raw = read_pcd(&path).unwrap();
-        let c = downsample(&raw, 0.02);
-        let mut rng = place_cloud::rng::stream(0, "dump", 0);
-        let (mut pl, _) =
-            fit_plane_ransac(&c.points, &RansacSettings::default(), &mut rng).unwrap();
-        if pl.offset < 0.0 {
-            pl = pl.flipped();
-        }
-        let Layout::Organised {
-            width,
-            height,
-            pixels,
-        } = &raw.layout
-        else {
-            continue;
-        };
-        let mut img = vec![0u8; (*width * *height * 3) as usize];
-        let mut hist = [0usize; 40];
-        for (p, &px) in raw.points.iter().zip(pixels) {
-            let h = pl.distance(p);
-            let b = ((h + 0.5) * 20.0).clamp(0.0, 39.0) as usize;
-            hist[b] += 1;
-            let col = if h.abs() < 0.02 {
-                [128, 128, 128]
-            } else if h < 0.0 {
-                [0, 0, (255.0 * (-h / 0.5).min(1.0)) as u8 + 0]
-            } else {
-                [(255.0 * (h / 0.5).min(1.0)) as u8, 60, 0]
-            };
-            img[px as usize * 3..px as usize * 3 + 3].copy_from_slice(&col);
-        }
-        println!(
-            "{name}: plane {:?} {}\n hist (5cm bins from -0.5): {:?}",
-            pl.normal, pl.offset, hist
-        );
-        let out = format!("/tmp/height_{}.png", name.replace('/', "_"));
-        let f = std::fs::File::create(&out).unwrap();
-        let mut enc = png::Encoder::new(f, *width, *height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.write_header().unwrap().write_image_data(&img).unwrap();
-    }
-}
-
 const ALL: [&str; 18] = [
     "pcl/office1.pcd",
     "pcl/milk_cartoon_all_small_clorox.pcd",
@@ -275,7 +185,8 @@ fn table_iou(name: &str) -> Option<f32> {
         .filter(|s| s.kind == SurfaceKind::Table)
         .max_by(|a, b| a.area.total_cmp(&b.area))?;
     raw.transform(&frame.canonical_from_sensor);
-    let on = surface_point_mask(&raw, table, 0.02);
+    // Kinect noise on the mosd tables is +-7 mm (1st-99th percentile): 1 cm inliers.
+    let on = surface_point_mask(&raw, table, 0.01);
     let labels = raw.labels.as_ref().unwrap();
     let (mut inter, mut union) = (0usize, 0usize);
     for (o, l) in on.iter().zip(labels) {
@@ -297,12 +208,217 @@ fn dump_surfaces() {
         let path = shared_or_skip!(name);
         let t0 = std::time::Instant::now();
         let (_, ds, frame, surfaces) = perceive(&path);
-        println!("== {name}: {:?} h {:.3} ({} pts, {:.1} ms incl. read)", frame.source, frame.sensor_height, ds.len(), t0.elapsed().as_secs_f64() * 1e3);
+        println!(
+            "== {name}: {:?} h {:.3} ({} pts, {:.1} ms incl. read)",
+            frame.source,
+            frame.sensor_height,
+            ds.len(),
+            t0.elapsed().as_secs_f64() * 1e3
+        );
         for s in &surfaces {
-            println!("   #{} {:?} z {:.3} area {:.3} support {} cells {}x{} poly {}", s.id, s.kind, s.height, s.area, s.support_points, s.grid.nx, s.grid.ny, s.polygon.len());
+            println!(
+                "   #{} {:?} z {:.3} area {:.3} support {} cells {}x{} poly {}",
+                s.id,
+                s.kind,
+                s.height,
+                s.area,
+                s.support_points,
+                s.grid.nx,
+                s.grid.ny,
+                s.polygon.len()
+            );
         }
         if name.starts_with("mosd") {
             println!("   IoU {:?}", table_iou(name));
         }
+    }
+}
+
+fn tilt_deg(f: &place_cloud::scene::Frame) -> f32 {
+    f.normal_sensor
+        .dot(&-place_cloud::math::Vector3::y())
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+#[test]
+fn office1_floor_is_found_below_the_sensor_and_the_desk_is_a_table() {
+    use place_cloud::scene::{SurfaceKind, UpSource};
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let (_, _, frame, surfaces) = perceive(&path);
+    // The largest plane is the far wall; the floor must win anyway.
+    assert_eq!(frame.source, UpSource::Floor, "{:?}", frame.warnings);
+    assert!(
+        (1.1..=1.5).contains(&frame.sensor_height),
+        "sensor {:.3} m above the floor",
+        frame.sensor_height
+    );
+    assert!(tilt_deg(&frame) < 15.0, "tilt {}", tilt_deg(&frame));
+    let desk = surfaces
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Table && (0.65..=0.85).contains(&s.height))
+        .max_by(|a, b| a.area.total_cmp(&b.area))
+        .expect("a desk");
+    assert!(desk.area >= 0.3, "desk area {:.3} m²", desk.area);
+    assert!(surfaces
+        .iter()
+        .any(|s| s.kind == SurfaceKind::Floor && s.area > 1.0));
+}
+
+#[test]
+fn region_growing_camera_tilt_is_32_degrees_and_the_floor_is_the_big_plane() {
+    use place_cloud::scene::UpSource;
+    let path = shared_or_skip!("pcl-data/region_growing_rgb_tutorial.pcd");
+    let (_, ds, frame, _) = perceive(&path);
+    assert_eq!(frame.source, UpSource::Floor);
+    let tilt = tilt_deg(&frame);
+    assert!((tilt - 32.0).abs() < 3.0, "tilt {tilt:.1} deg");
+    assert!(
+        frame.floor_inliers as f32 > 0.5 * ds.len() as f32,
+        "floor holds {} of {} points",
+        frame.floor_inliers,
+        ds.len()
+    );
+}
+
+#[test]
+fn bottles_on_a_carpet_stand_on_the_floor() {
+    use place_cloud::scene::{SurfaceKind, UpSource};
+    let path = shared_or_skip!("pcl/milk_cartoon_all_small_clorox.pcd");
+    let (_, _, frame, surfaces) = perceive(&path);
+    assert_eq!(frame.source, UpSource::Floor, "{:?}", frame.warnings);
+    // Camera about 0.47 m above the carpet, looking 35 degrees down.
+    assert!(
+        (0.35..=0.6).contains(&frame.sensor_height),
+        "{}",
+        frame.sensor_height
+    );
+    assert!((tilt_deg(&frame) - 35.0).abs() < 5.0);
+    assert_eq!(surfaces[0].kind, SurfaceKind::Floor);
+    assert!(surfaces[0].area > 2.0);
+}
+
+#[test]
+fn grabber_frames_show_a_floor_not_a_table() {
+    // The README calls it a table, but an office chair's star base stands on the same
+    // plane as the laptop and the box (height images): it is the floor, ~0.71 m below.
+    use place_cloud::scene::UpSource;
+    for name in [
+        "pcl/grabber/frame_20121214T142255.814212.pcd",
+        "pcl/grabber/frame_20121214T142256.068683.pcd",
+        "pcl/grabber/frame_20121214T142256.332395.pcd",
+    ] {
+        let path = shared_or_skip!(name);
+        let (_, _, frame, _) = perceive(&path);
+        assert_eq!(frame.source, UpSource::Floor, "{name}");
+        assert!(
+            (frame.sensor_height - 0.71).abs() < 0.05,
+            "{name}: {}",
+            frame.sensor_height
+        );
+    }
+}
+
+#[test]
+fn pairwise_views_agree_on_the_floor() {
+    use place_cloud::scene::UpSource;
+    let mut heights = Vec::new();
+    for k in 1..=5 {
+        let path = shared_or_skip!(&format!("pcl-data/pairwise/capture000{k}.pcd"));
+        let (_, _, frame, _) = perceive(&path);
+        assert_eq!(frame.source, UpSource::Floor, "view {k}");
+        heights.push(frame.sensor_height);
+    }
+    let (lo, hi) = heights
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &h| (a.min(h), b.max(h)));
+    assert!(hi - lo < 0.05, "sensor heights {heights:?}");
+    assert!((0.6..=1.2).contains(&lo), "{heights:?}");
+}
+
+#[test]
+fn lidar_room_scans_have_z_up() {
+    use place_cloud::scene::{SurfaceKind, UpSource};
+    for name in ["pcl-data/room_scan1.pcd", "pcl-data/room_scan2.pcd"] {
+        let path = shared_or_skip!(name);
+        let (raw, _, frame, surfaces) = perceive(&path);
+        assert!(!raw.is_organised());
+        assert_eq!(frame.source, UpSource::Floor, "{name}");
+        assert!(
+            frame.normal_sensor.z > 5f32.to_radians().cos(),
+            "{name}: up {:?}",
+            frame.normal_sensor
+        );
+        assert!(
+            (1.1..=1.45).contains(&frame.sensor_height),
+            "{name}: {}",
+            frame.sensor_height
+        );
+        assert!(surfaces[0].kind == SurfaceKind::Floor && surfaces[0].area > 5.0);
+    }
+}
+
+#[test]
+fn tabletop_views_fall_back_to_the_table_with_a_warning() {
+    use place_cloud::scene::{SurfaceKind, UpSource, FALLBACK_TABLE_HEIGHT};
+    for name in [
+        "mosd/test43.pcd",
+        "mosd/test50.pcd",
+        "mosd/test55.pcd",
+        "mosd/test60.pcd",
+        "pcl/table_scene_mug_stereo_textured.pcd",
+    ] {
+        let path = shared_or_skip!(name);
+        let (_, _, frame, surfaces) = perceive(&path);
+        assert_eq!(frame.source, UpSource::TableFallback, "{name}");
+        assert!(
+            frame.warnings.iter().any(|w| w.contains("no floor")),
+            "{name}"
+        );
+        let t = surfaces
+            .iter()
+            .filter(|s| s.kind == SurfaceKind::Table)
+            .max_by(|a, b| a.area.total_cmp(&b.area))
+            .unwrap_or_else(|| panic!("{name}: no table surface"));
+        assert!(
+            (t.height - FALLBACK_TABLE_HEIGHT).abs() < 0.01,
+            "{name}: {}",
+            t.height
+        );
+        assert!(
+            !surfaces.iter().any(|s| s.kind == SurfaceKind::Floor),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn mosd_support_plane_matches_the_labelled_table() {
+    for name in [
+        "mosd/test43.pcd",
+        "mosd/test50.pcd",
+        "mosd/test55.pcd",
+        "mosd/test60.pcd",
+    ] {
+        let _ = shared_or_skip!(name);
+        let iou = table_iou(name).expect("a table surface");
+        eprintln!("{name}: IoU {iou:.3}");
+        assert!(iou >= 0.9, "{name}: IoU {iou:.3}");
+    }
+}
+
+#[test]
+fn surfaces_are_deterministic() {
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let (_, _, f1, s1) = perceive(&path);
+    let (_, _, f2, s2) = perceive(&path);
+    assert_eq!(f1.canonical_from_sensor, f2.canonical_from_sensor);
+    assert_eq!(s1.len(), s2.len());
+    for (a, b) in s1.iter().zip(&s2) {
+        assert_eq!(
+            (a.kind, a.height, a.area, &a.grid.mask),
+            (b.kind, b.height, b.area, &b.grid.mask)
+        );
     }
 }
