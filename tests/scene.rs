@@ -155,7 +155,34 @@ fn dump_frames() {
     }
 }
 
-/// Reads `path`, down-samples at 2 cm, finds the frame and extracts the surfaces.
+/// Reads `path` and runs the perception stages up to surfaces as `Perception::run`
+/// does (2 cm voxels, outliers, normals toward the sensor; frame; surfaces). With
+/// `normals: false` the normals are skipped (the stages must work without them).
+fn perceive_with(
+    path: &std::path::Path,
+    normals: bool,
+) -> (
+    PointCloud,
+    PointCloud,
+    place_cloud::scene::Frame,
+    Vec<place_cloud::scene::Surface>,
+) {
+    use place_cloud::cloud::{self, NormalSettings, Orientation, OutlierSettings};
+    use place_cloud::scene::{extract_surfaces, find_frame, GravitySettings, SurfaceSettings};
+    let raw = read_pcd(path).unwrap();
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    ds = cloud::remove_statistical_outliers(&ds, &OutlierSettings::default());
+    if normals {
+        let o = raw.sensor_origin.unwrap_or(Point3::origin());
+        cloud::estimate_normals(&mut ds, &NormalSettings::default(), Orientation::Toward(o));
+    }
+    let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+    let frame = find_frame(&ds, &GravitySettings::default(), &mut rng).unwrap();
+    ds.transform(&frame.canonical_from_sensor);
+    let surfaces = extract_surfaces(&ds, &SurfaceSettings::default());
+    (raw, ds, frame, surfaces)
+}
+
 fn perceive(
     path: &std::path::Path,
 ) -> (
@@ -164,14 +191,7 @@ fn perceive(
     place_cloud::scene::Frame,
     Vec<place_cloud::scene::Surface>,
 ) {
-    use place_cloud::scene::{extract_surfaces, find_frame, GravitySettings, SurfaceSettings};
-    let raw = read_pcd(path).unwrap();
-    let mut ds = downsample(&raw, 0.02);
-    let mut rng = place_cloud::rng::stream(0, "gravity", 0);
-    let frame = find_frame(&ds, &GravitySettings::default(), &mut rng).unwrap();
-    ds.transform(&frame.canonical_from_sensor);
-    let surfaces = extract_surfaces(&ds, &SurfaceSettings::default());
-    (raw, ds, frame, surfaces)
+    perceive_with(path, true)
 }
 
 /// IoU over points between the labelled table (labels 1..=9) and the points on the
@@ -420,5 +440,115 @@ fn surfaces_are_deterministic() {
             (a.kind, a.height, a.area, &a.grid.mask),
             (b.kind, b.height, b.area, &b.grid.mask)
         );
+    }
+}
+
+#[test]
+#[ignore]
+fn dump_iou_detail() {
+    use place_cloud::scene::SurfaceKind;
+    for name in ["mosd/test55.pcd", "mosd/test43.pcd"] {
+        let path = shared_or_skip!(name);
+        let (mut raw, _, frame, surfaces) =
+            perceive_with(&path, std::env::var("NO_NORMALS").is_err());
+        raw.transform(&frame.canonical_from_sensor);
+        let t = surfaces
+            .iter()
+            .filter(|s| s.kind == SurfaceKind::Table)
+            .max_by(|a, b| a.area.total_cmp(&b.area))
+            .unwrap();
+        let labels = raw.labels.as_ref().unwrap();
+        let (mut miss_mask, mut miss_z, mut fp, mut hit, mut fp_hist) = (0, 0, 0, 0, [0usize; 5]);
+        for (p, l) in raw.points.iter().zip(labels) {
+            let lab = (1..=9).contains(l);
+            let inm = t.grid.contains(p.x, p.y);
+            let inz = (p.z - t.height).abs() <= 0.01;
+            match (lab, inm, inz) {
+                (true, true, true) => hit += 1,
+                (true, false, _) => miss_mask += 1,
+                (true, true, false) => miss_z += 1,
+                (false, true, true) => {
+                    fp += 1;
+                    fp_hist[((p.z - t.height + 0.01) / 0.004).clamp(0.0, 4.0) as usize] += 1;
+                }
+                _ => {}
+            }
+        }
+        let other = raw
+            .points
+            .iter()
+            .zip(labels)
+            .filter(|(p, l)| {
+                (1..=9).contains(*l)
+                    && !t.grid.contains(p.x, p.y)
+                    && surfaces
+                        .iter()
+                        .any(|s| s.id != t.id && s.contains_point(p, 0.01))
+            })
+            .count();
+        let outside_bbox = raw
+            .points
+            .iter()
+            .zip(labels)
+            .filter(|(p, l)| (1..=9).contains(*l) && t.grid.cell_of(p.x, p.y).is_none())
+            .count();
+        println!("{name}: missed on other surfaces {other}, outside the grid {outside_bbox}; surfaces {:?}", surfaces.iter().map(|s| (s.kind, s.height, s.area)).collect::<Vec<_>>());
+        {
+            let g = &t.grid;
+            let sc = 4usize;
+            let (w, h) = (g.nx * sc, g.ny * sc);
+            let mut img = vec![0u8; w * h * 3];
+            for iy in 0..g.ny {
+                for ix in 0..g.nx {
+                    if g.mask[iy * g.nx + ix] {
+                        for a in 0..sc {
+                            for b in 0..sc {
+                                let o = ((iy * sc + a) * w + ix * sc + b) * 3;
+                                img[o..o + 3].copy_from_slice(&[90, 90, 90]);
+                            }
+                        }
+                    }
+                }
+            }
+            for (p, l) in raw.points.iter().zip(labels) {
+                let Some((ix, iy)) = g.cell_of(p.x, p.y) else {
+                    continue;
+                };
+                let px = ((p.x - g.origin.x) / g.cell * sc as f32) as usize;
+                let py = ((p.y - g.origin.y) / g.cell * sc as f32) as usize;
+                if px >= w || py >= h {
+                    continue;
+                }
+                let o = (py * w + px) * 3;
+                let lab = (1..=9).contains(l);
+                if lab && !g.mask[iy * g.nx + ix] {
+                    img[o..o + 3].copy_from_slice(&[255, 0, 0]);
+                } else if !lab && p.z - t.height > 0.01 {
+                    img[o..o + 3].copy_from_slice(&[0, 120, 255]);
+                }
+            }
+            let f =
+                std::fs::File::create(format!("/tmp/mask_{}.png", name.replace('/', "_"))).unwrap();
+            let mut enc = png::Encoder::new(f, w as u32, h as u32);
+            enc.set_color(png::ColorType::Rgb);
+            enc.write_header().unwrap().write_image_data(&img).unwrap();
+        }
+        let mut red: Vec<f32> = raw
+            .points
+            .iter()
+            .zip(labels)
+            .filter(|(p, l)| (1..=9).contains(*l) && !t.grid.contains(p.x, p.y))
+            .map(|(p, _)| p.z - t.height)
+            .collect();
+        red.sort_by(f32::total_cmp);
+        if !red.is_empty() {
+            println!(
+                "red dz q05 {:.3} q50 {:.3} q95 {:.3}",
+                red[red.len() / 20],
+                red[red.len() / 2],
+                red[red.len() * 19 / 20]
+            );
+        }
+        println!("{name}: hit {hit} miss_mask {miss_mask} miss_z {miss_z} fp {fp} fp by dz (4 mm bins from -1 cm) {fp_hist:?}");
     }
 }

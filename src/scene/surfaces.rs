@@ -147,6 +147,70 @@ pub const MAX_HOLE_AREA: f32 = 0.25;
 const WALL_PROBE: f32 = 0.06;
 /// Depth of the band above a slab probed for objects standing on it, metres.
 const OCCLUDER_PROBE: f32 = 0.3;
+/// Per-point normal tilt allowed, as a multiple of `max_tilt_deg`.
+const POINT_TILT_FACTOR: f32 = 3.0;
+/// Half-width, in cells, of the shadow strips bridged between observed parts.
+const SHADOW_BRIDGE: usize = 3;
+/// Angular bin of the sensor's view map, radians (1 degree).
+const VIEW_BIN: f32 = 0.017_453_3;
+
+/// The nearest return per viewing direction from the sensor: what hides what.
+struct ViewMap {
+    sensor: Point3,
+    az0: i32,
+    el0: i32,
+    naz: usize,
+    nel: usize,
+    range: Vec<f32>,
+}
+
+impl ViewMap {
+    fn key(sensor: &Point3, p: &Point3) -> (i32, i32, f32) {
+        let d = p - sensor;
+        let flat = (d.x * d.x + d.y * d.y).sqrt();
+        let az = (d.y.atan2(d.x) / VIEW_BIN).floor() as i32;
+        let el = (d.z.atan2(flat) / VIEW_BIN).floor() as i32;
+        (az, el, d.norm())
+    }
+
+    fn new(cloud: &PointCloud, sensor: Point3) -> ViewMap {
+        let keys: Vec<(i32, i32, f32)> =
+            cloud.points.iter().map(|p| Self::key(&sensor, p)).collect();
+        let (mut a0, mut a1, mut e0, mut e1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
+        for &(a, e, _) in &keys {
+            a0 = a0.min(a);
+            a1 = a1.max(a);
+            e0 = e0.min(e);
+            e1 = e1.max(e);
+        }
+        let naz = (a1 - a0 + 1).max(1) as usize;
+        let nel = (e1 - e0 + 1).max(1) as usize;
+        let mut range = vec![f32::INFINITY; naz * nel];
+        for &(a, e, r) in &keys {
+            let i = (e - e0) as usize * naz + (a - a0) as usize;
+            range[i] = range[i].min(r);
+        }
+        ViewMap {
+            sensor,
+            az0: a0,
+            el0: e0,
+            naz,
+            nel,
+            range,
+        }
+    }
+
+    /// True when something was seen in front of `p` along its ray from the sensor.
+    fn hidden(&self, p: &Point3) -> bool {
+        let (a, e, r) = Self::key(&self.sensor, p);
+        let (a, e) = (a - self.az0, e - self.el0);
+        if a < 0 || e < 0 || a as usize >= self.naz || e as usize >= self.nel {
+            return false;
+        }
+        self.range[e as usize * self.naz + a as usize] < r - 0.05
+    }
+}
+
 /// Height histogram bin, metres.
 const BIN: f32 = 0.01;
 /// Surfaces are searched between these heights, metres.
@@ -184,7 +248,14 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
     if !(cell > 0.001 && cell.is_finite() && tol > 0.0 && tol.is_finite()) || cloud.is_empty() {
         return Vec::new();
     }
-    let cos_tilt = settings.max_tilt_deg.to_radians().cos();
+    // Per-point normals (kNN PCA on a Kinect view) scatter far more than the plane of a
+    // surface: a point counts as horizontal evidence within POINT_TILT_FACTOR times the
+    // surface tilt; the slab (+-height_tolerance over the whole region) keeps the
+    // surface itself level.
+    let cos_tilt = (settings.max_tilt_deg * POINT_TILT_FACTOR)
+        .min(80.0)
+        .to_radians()
+        .cos();
     let horizontal: Vec<usize> = (0..cloud.len())
         .filter(|&i| {
             let z = cloud.points[i].z;
@@ -198,6 +269,7 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         })
         .collect();
     let levels = surface_levels(cloud, &horizontal, tol);
+    let view = cloud.sensor_origin.map(|o| ViewMap::new(cloud, o));
     let mut out: Vec<Surface> = Vec::new();
     let min_cells = (settings.min_area / (cell * cell)).ceil().max(1.0) as usize;
     let max_hole = (MAX_HOLE_AREA / (cell * cell)) as usize;
@@ -269,6 +341,27 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
                 seen.on[c] = true;
             }
         }
+        // Strips hidden from the sensor by objects on the surface (their shadows) are
+        // bridged when at most 2 * SHADOW_BRIDGE cells wide; visible empty cells and
+        // walls never are.
+        if let Some(view) = &view {
+            let closed = seen.dilate(SHADOW_BRIDGE).erode(SHADOW_BRIDGE);
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let c = iy * nx + ix;
+                    if closed.on[c] && !seen.on[c] && !(above[c] && below[c]) {
+                        let centre = Point3::new(
+                            origin.x + (ix as f32 + 0.5) * cell,
+                            origin.y + (iy as f32 + 0.5) * cell,
+                            level,
+                        );
+                        if view.hidden(&centre) {
+                            seen.on[c] = true;
+                        }
+                    }
+                }
+            }
+        }
         let mut clean = seen.dilate(1).erode(1).erode(1).dilate(1);
         clean.fill_holes(max_hole);
         for comp in clean.components() {
@@ -277,6 +370,8 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
             if comp.len() < min_cells || observed < min_cells || 3 * observed < comp.len() {
                 continue;
             }
+            // Give back the observed edge cells the opening shaved off (one ring).
+            let comp = regrow_edge(&comp, &raster, nx, ny);
             let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
             for &c in &comp {
                 let (x, y) = (c % nx, c / nx);
@@ -338,6 +433,31 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
     for (i, s) in out.iter_mut().enumerate() {
         s.id = i;
     }
+    out
+}
+
+/// `comp` plus the observed (`raster`) cells 8-adjacent to it, sorted.
+fn regrow_edge(comp: &[usize], raster: &Raster, nx: usize, ny: usize) -> Vec<usize> {
+    let mut inside = vec![false; nx * ny];
+    for &c in comp {
+        inside[c] = true;
+    }
+    let mut out = comp.to_vec();
+    for &c in comp {
+        let (x, y) = ((c % nx) as isize, (c / nx) as isize);
+        for dy in -1..=1isize {
+            for dx in -1..=1isize {
+                if raster.get(x + dx, y + dy) {
+                    let n = (y + dy) as usize * nx + (x + dx) as usize;
+                    if !inside[n] {
+                        inside[n] = true;
+                        out.push(n);
+                    }
+                }
+            }
+        }
+    }
+    out.sort_unstable();
     out
 }
 
