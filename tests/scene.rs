@@ -552,3 +552,67 @@ fn dump_iou_detail() {
         println!("{name}: hit {hit} miss_mask {miss_mask} miss_z {miss_z} fp {fp} fp by dz (4 mm bins from -1 cm) {fp_hist:?}");
     }
 }
+
+/// Timings (not asserted; run with --ignored --nocapture): gravity and surfaces on a
+/// 2 cm Kinect view, on the full 250k-point view, and on a 1M-point version of it.
+#[test]
+#[ignore]
+fn timing_gravity_and_surfaces() {
+    use place_cloud::cloud::{self, NormalSettings, Orientation};
+    use place_cloud::scene::{extract_surfaces, find_frame, GravitySettings, SurfaceSettings};
+    use rand::{Rng, SeedableRng};
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let raw = read_pcd(&path).unwrap();
+    let mut big = raw.clone();
+    let mut rng = place_cloud::rng::Rng::seed_from_u64(5);
+    big.points = (0..4)
+        .flat_map(|_| raw.points.iter().copied())
+        .map(|p| {
+            p + place_cloud::math::Vector3::new(
+                rng.random_range(-0.003..0.003),
+                rng.random_range(-0.003..0.003),
+                rng.random_range(-0.003..0.003),
+            )
+        })
+        .collect();
+    big.colors = None;
+    big.layout = place_cloud::cloud::Layout::Unorganised;
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    cloud::estimate_normals(
+        &mut ds,
+        &NormalSettings::default(),
+        Orientation::Toward(Point3::origin()),
+    );
+    for (label, c) in [("2 cm view", &ds), ("raw view", &raw), ("1M points", &big)] {
+        let mut best = (f64::MAX, f64::MAX);
+        for _ in 0..3 {
+            let mut c = c.clone();
+            let t0 = std::time::Instant::now();
+            let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+            let f = find_frame(&c, &GravitySettings::default(), &mut rng).unwrap();
+            let t1 = t0.elapsed().as_secs_f64() * 1e3;
+            c.transform(&f.canonical_from_sensor);
+            let t2 = std::time::Instant::now();
+            let s = extract_surfaces(&c, &SurfaceSettings::default());
+            let t3 = t2.elapsed().as_secs_f64() * 1e3;
+            assert!(!s.is_empty());
+            best = (best.0.min(t1), best.1.min(t3));
+        }
+        println!(
+            "{label} ({} pts): gravity {:.1} ms, surfaces {:.1} ms",
+            c.len(),
+            best.0,
+            best.1
+        );
+    }
+    let t0 = std::time::Instant::now();
+    let mut rng = place_cloud::rng::stream(0, "ransac", 0);
+    let (pl, inl) = fit_plane_ransac(&big.points, &RansacSettings::default(), &mut rng).unwrap();
+    println!(
+        "RANSAC 1000 it on {} pts: {:.1} ms, {} inliers, n {:?}",
+        big.len(),
+        t0.elapsed().as_secs_f64() * 1e3,
+        inl.len(),
+        pl.normal
+    );
+}

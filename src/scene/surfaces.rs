@@ -256,8 +256,8 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         .min(80.0)
         .to_radians()
         .cos();
-    let horizontal: Vec<usize> = (0..cloud.len())
-        .filter(|&i| {
+    let flat: Vec<bool> = (0..cloud.len())
+        .map(|i| {
             let z = cloud.points[i].z;
             z > Z_RANGE.0
                 && z < Z_RANGE.1
@@ -268,16 +268,18 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
                 })
         })
         .collect();
-    let levels = surface_levels(cloud, &horizontal, tol);
+    let zindex = ZIndex::new(&cloud.points);
+    let levels = surface_levels(cloud, &flat, &zindex, tol);
     let view = cloud.sensor_origin.map(|o| ViewMap::new(cloud, o));
     let mut out: Vec<Surface> = Vec::new();
     let min_cells = (settings.min_area / (cell * cell)).ceil().max(1.0) as usize;
     let max_hole = (MAX_HOLE_AREA / (cell * cell)) as usize;
     for level in levels {
-        let slab: Vec<usize> = horizontal
+        let slab: Vec<usize> = zindex
+            .band(level - tol, level + tol)
             .iter()
-            .copied()
-            .filter(|&i| (cloud.points[i].z - level).abs() <= tol)
+            .map(|&i| i as usize)
+            .filter(|&i| flat[i] && (cloud.points[i].z - level).abs() <= tol)
             .collect();
         if slab.len() < 3 {
             continue;
@@ -316,7 +318,8 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         // other vertical structure crossing it, not a surface.
         let mut above = vec![false; nx * ny];
         let mut below = vec![false; nx * ny];
-        for p in &cloud.points {
+        for &i in zindex.band(level - tol - WALL_PROBE, level + OCCLUDER_PROBE) {
+            let p = &cloud.points[i as usize];
             let dz = p.z - level;
             if dz.abs() <= tol || dz > OCCLUDER_PROBE || dz < -(tol + WALL_PROBE) {
                 continue;
@@ -463,11 +466,11 @@ fn regrow_edge(comp: &[usize], raster: &Raster, nx: usize, ny: usize) -> Vec<usi
 
 /// Heights of horizontal surfaces: peaks of the slab mass (+-`tol`) of the height
 /// histogram, at least 5 cm apart, each refined to the median height of its slab.
-fn surface_levels(cloud: &PointCloud, idx: &[usize], tol: f32) -> Vec<f32> {
+fn surface_levels(cloud: &PointCloud, flat: &[bool], zindex: &ZIndex, tol: f32) -> Vec<f32> {
     let bins = ((Z_RANGE.1 - Z_RANGE.0) / BIN).ceil() as usize;
     let mut hist = vec![0u32; bins];
-    for &i in idx {
-        let b = ((cloud.points[i].z - Z_RANGE.0) / BIN) as usize;
+    for (p, _) in cloud.points.iter().zip(flat).filter(|(_, f)| **f) {
+        let b = ((p.z - Z_RANGE.0) / BIN) as usize;
         hist[b.min(bins - 1)] += 1;
     }
     let half = ((tol / BIN).round() as usize).max(1);
@@ -497,9 +500,11 @@ fn surface_levels(cloud: &PointCloud, idx: &[usize], tol: f32) -> Vec<f32> {
             .max_by_key(|&k| (hist[k], std::cmp::Reverse(k)))
             .unwrap_or(b);
         let centre = Z_RANGE.0 + (top as f32 + 0.5) * BIN;
-        let mut zs: Vec<f32> = idx
+        let mut zs: Vec<f32> = zindex
+            .band(centre - tol, centre + tol)
             .iter()
-            .map(|&i| cloud.points[i].z)
+            .filter(|&&i| flat[i as usize])
+            .map(|&i| cloud.points[i as usize].z)
             .filter(|z| (z - centre).abs() <= tol)
             .collect();
         if zs.is_empty() {
@@ -515,20 +520,141 @@ fn surface_levels(cloud: &PointCloud, idx: &[usize], tol: f32) -> Vec<f32> {
 /// Headroom per mask cell: distance from the surface up to the lowest scan point more
 /// than `tol` above it in that cell (infinite when none).
 fn fill_headroom(cloud: &PointCloud, surfaces: &mut [Surface], tol: f32) {
+    let Some(columns) = Columns::new(&cloud.points, surfaces) else {
+        return;
+    };
     for s in surfaces.iter_mut() {
         let g = &mut s.grid;
-        for p in &cloud.points {
-            let dz = p.z - s.height;
-            if dz <= tol {
-                continue;
-            }
-            if let Some((ix, iy)) = g.cell_of(p.x, p.y) {
+        for iy in 0..g.ny {
+            for ix in 0..g.nx {
                 let c = iy * g.nx + ix;
-                if g.mask[c] && dz < g.headroom[c] {
-                    g.headroom[c] = dz;
+                if !g.mask[c] {
+                    continue;
+                }
+                let centre = g.center_of(ix, iy);
+                let zs = columns.column(centre.x, centre.y);
+                // Columns are sorted: the first z above the surface band.
+                let k = zs.partition_point(|&z| z - s.height <= tol);
+                if let Some(&z) = zs.get(k) {
+                    g.headroom[c] = z - s.height;
                 }
             }
         }
+    }
+}
+
+/// Point indices bucketed by height (1 cm), for slices of a height band.
+struct ZIndex {
+    z0: f32,
+    offsets: Vec<usize>,
+    order: Vec<u32>,
+}
+
+impl ZIndex {
+    fn new(points: &[Point3]) -> ZIndex {
+        let z0 = Z_RANGE.0 - 0.5;
+        let bins = ((Z_RANGE.1 + 1.0 - z0) / BIN) as usize;
+        let bin = |z: f32| (((z - z0) / BIN).max(0.0) as usize).min(bins - 1);
+        let mut offsets = vec![0usize; bins + 1];
+        for p in points {
+            offsets[bin(p.z) + 1] += 1;
+        }
+        for b in 0..bins {
+            offsets[b + 1] += offsets[b];
+        }
+        let mut fill = offsets.clone();
+        let mut order = vec![0u32; points.len()];
+        for (i, p) in points.iter().enumerate() {
+            let b = bin(p.z);
+            order[fill[b]] = i as u32;
+            fill[b] += 1;
+        }
+        ZIndex { z0, offsets, order }
+    }
+
+    /// Indices of the points with `lo <= z <= hi` (and a few from the edge bins).
+    fn band(&self, lo: f32, hi: f32) -> &[u32] {
+        let bins = self.offsets.len() - 1;
+        let b0 = (((lo - self.z0) / BIN).max(0.0) as usize).min(bins - 1);
+        let b1 = (((hi - self.z0) / BIN).max(0.0) as usize).min(bins - 1);
+        &self.order[self.offsets[b0]..self.offsets[b1 + 1]]
+    }
+}
+
+/// The heights of the points in each column of a grid over the surfaces' bounds,
+/// sorted (compressed rows), for headroom look-ups.
+struct Columns {
+    origin: Point2,
+    cell: f32,
+    nx: usize,
+    ny: usize,
+    offsets: Vec<usize>,
+    zs: Vec<f32>,
+}
+
+impl Columns {
+    fn new(points: &[Point3], surfaces: &[Surface]) -> Option<Columns> {
+        let first = surfaces.first()?;
+        let cell = first.grid.cell;
+        let (mut lo, mut hi) = (
+            Point2::new(f32::MAX, f32::MAX),
+            Point2::new(f32::MIN, f32::MIN),
+        );
+        for s in surfaces {
+            let g = &s.grid;
+            lo = Point2::new(lo.x.min(g.origin.x), lo.y.min(g.origin.y));
+            hi = Point2::new(
+                hi.x.max(g.origin.x + g.nx as f32 * cell),
+                hi.y.max(g.origin.y + g.ny as f32 * cell),
+            );
+        }
+        let nx = ((hi.x - lo.x) / cell).ceil() as usize + 1;
+        let ny = ((hi.y - lo.y) / cell).ceil() as usize + 1;
+        let index = |p: &Point3| -> Option<usize> {
+            let ix = ((p.x - lo.x) / cell).floor();
+            let iy = ((p.y - lo.y) / cell).floor();
+            (ix >= 0.0 && iy >= 0.0 && (ix as usize) < nx && (iy as usize) < ny)
+                .then(|| iy as usize * nx + ix as usize)
+        };
+        let mut offsets = vec![0usize; nx * ny + 1];
+        for p in points {
+            if let Some(c) = index(p) {
+                offsets[c + 1] += 1;
+            }
+        }
+        for c in 0..nx * ny {
+            offsets[c + 1] += offsets[c];
+        }
+        let mut fill = offsets.clone();
+        let mut zs = vec![0f32; offsets[nx * ny]];
+        for p in points {
+            if let Some(c) = index(p) {
+                zs[fill[c]] = p.z;
+                fill[c] += 1;
+            }
+        }
+        for c in 0..nx * ny {
+            zs[offsets[c]..offsets[c + 1]].sort_unstable_by(f32::total_cmp);
+        }
+        Some(Columns {
+            origin: lo,
+            cell,
+            nx,
+            ny,
+            offsets,
+            zs,
+        })
+    }
+
+    /// Sorted heights of the points in the column containing (x, y).
+    fn column(&self, x: f32, y: f32) -> &[f32] {
+        let ix = ((x - self.origin.x) / self.cell).floor();
+        let iy = ((y - self.origin.y) / self.cell).floor();
+        if ix < 0.0 || iy < 0.0 || ix as usize >= self.nx || iy as usize >= self.ny {
+            return &[];
+        }
+        let c = iy as usize * self.nx + ix as usize;
+        &self.zs[self.offsets[c]..self.offsets[c + 1]]
     }
 }
 
