@@ -4,38 +4,19 @@ use crate::shared_or_skip;
 use place_cloud::cloud::{read_pcd, PointCloud};
 use place_cloud::math::Point3;
 use place_cloud::scene::{fit_plane_ransac, RansacSettings};
-use std::collections::HashMap;
 
-/// Plain voxel down-sampling (centroid per voxel), so these tests do not depend on the
-/// preprocessing stage.
+/// The library's 2 cm voxel down-sampling.
 fn downsample(cloud: &PointCloud, size: f32) -> PointCloud {
-    let mut cells: HashMap<(i32, i32, i32), (usize, [f64; 3], usize)> = HashMap::new();
-    for (i, p) in cloud.points.iter().enumerate() {
-        let k = (
-            (p.x / size).floor() as i32,
-            (p.y / size).floor() as i32,
-            (p.z / size).floor() as i32,
-        );
-        let e = cells.entry(k).or_insert((i, [0.0; 3], 0));
-        e.1[0] += p.x as f64;
-        e.1[1] += p.y as f64;
-        e.1[2] += p.z as f64;
-        e.2 += 1;
-    }
-    let mut v: Vec<_> = cells.into_values().collect();
-    v.sort_by_key(|e| e.0);
-    let keep: Vec<usize> = v.iter().map(|e| e.0).collect();
-    let mut out = cloud.retain_indices(&keep);
-    for (p, e) in out.points.iter_mut().zip(&v) {
-        let n = e.2 as f64;
-        *p = Point3::new(
-            (e.1[0] / n) as f32,
-            (e.1[1] / n) as f32,
-            (e.1[2] / n) as f32,
-        );
-    }
-    out
+    place_cloud::cloud::voxel_downsample(cloud, size)
 }
+
+/// Raw cloud, preprocessed canonical cloud, frame, surfaces.
+type Perceived = (
+    PointCloud,
+    PointCloud,
+    place_cloud::scene::Frame,
+    Vec<place_cloud::scene::Surface>,
+);
 
 #[test]
 #[ignore]
@@ -158,15 +139,7 @@ fn dump_frames() {
 /// Reads `path` and runs the perception stages up to surfaces as `Perception::run`
 /// does (2 cm voxels, outliers, normals toward the sensor; frame; surfaces). With
 /// `normals: false` the normals are skipped (the stages must work without them).
-fn perceive_with(
-    path: &std::path::Path,
-    normals: bool,
-) -> (
-    PointCloud,
-    PointCloud,
-    place_cloud::scene::Frame,
-    Vec<place_cloud::scene::Surface>,
-) {
+fn perceive_with(path: &std::path::Path, normals: bool) -> Perceived {
     use place_cloud::cloud::{self, NormalSettings, Orientation, OutlierSettings};
     use place_cloud::scene::{extract_surfaces, find_frame, GravitySettings, SurfaceSettings};
     let raw = read_pcd(path).unwrap();
@@ -183,14 +156,7 @@ fn perceive_with(
     (raw, ds, frame, surfaces)
 }
 
-fn perceive(
-    path: &std::path::Path,
-) -> (
-    PointCloud,
-    PointCloud,
-    place_cloud::scene::Frame,
-    Vec<place_cloud::scene::Surface>,
-) {
+fn perceive(path: &std::path::Path) -> Perceived {
     perceive_with(path, true)
 }
 

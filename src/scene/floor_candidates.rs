@@ -53,7 +53,7 @@ pub(crate) fn dominant_orientations(points: &[Point3]) -> Vec<Orientation> {
         }
     }
     // Greedy clustering, largest patches first (stable sort keeps the order deterministic).
-    patches.sort_by(|a, b| b.1.cmp(&a.1));
+    patches.sort_by_key(|p| std::cmp::Reverse(p.1));
     let cos = CLUSTER_DEG.to_radians().cos();
     let mut clusters: Vec<(Vector3, f32)> = Vec::new(); // (weighted sum, weight)
     for (n, w) in patches {

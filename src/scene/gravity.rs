@@ -162,7 +162,7 @@ pub fn find_frame_explained<R: rand::Rng>(
 
     if let Some(h) = settings.up_hint {
         let up = Vector3::new(h[0], h[1], h[2]);
-        if !(up.norm() > 1e-6) || !up.iter().all(|v| v.is_finite()) {
+        if up.norm().is_nan() || up.norm() <= 1e-6 || !up.iter().all(|v| v.is_finite()) {
             return Err(crate::Error::invalid(
                 "up",
                 format!("{h:?}: not a direction"),

@@ -52,7 +52,7 @@ impl Plane {
     pub fn through(a: &Point3, b: &Point3, c: &Point3) -> Option<Plane> {
         let n = (b - a).cross(&(c - a));
         let len = n.norm();
-        if !(len > 1e-9) {
+        if len.is_nan() || len <= 1e-9 {
             return None;
         }
         let normal = n / len;
@@ -183,7 +183,8 @@ fn plane_from_moments(
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
     // Degenerate when the two largest spreads are not both clearly positive.
-    if !(eig.eigenvalues[order[1]] > 1e-12) {
+    let spread = eig.eigenvalues[order[1]];
+    if spread.is_nan() || spread <= 1e-12 {
         return None;
     }
     let n = eig.eigenvectors.column(order[0]).into_owned();
