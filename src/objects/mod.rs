@@ -4,5 +4,11 @@
 mod candidates;
 mod catalogue;
 
-pub use candidates::{find_candidates, Candidate, CandidateSettings};
-pub use catalogue::{Catalogue, Category, CategoryInfo, ObjectRequest};
+pub use candidates::{
+    boxes_overlap, check_placement, find_all_candidates, find_candidates, find_sized_candidates, Candidate,
+    CandidateSet, CandidateSettings, ClearanceMap, MIN_TESTED_HEIGHT,
+};
+pub use catalogue::{
+    edit_distance, parse_object_file, parse_object_list, parse_object_text, Catalogue, Category, CategoryInfo,
+    ObjectRequest, ALIASES, MAX_COUNT,
+};

@@ -1,0 +1,179 @@
+//! Free space by ray casting (SPEC 3.5): 3D DDA (Amanatides & Woo 1987) from the
+//! sensor to every point, marking the voxels a ray crosses before its hit as seen-free.
+
+use crate::math::Point3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Grid geometry the traversal needs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GridGeom {
+    pub origin: [f64; 3],
+    pub size: f64,
+    pub dims: [usize; 3],
+}
+
+impl GridGeom {
+    /// The voxel containing `p`, clamped into the grid.
+    fn clamped_voxel(&self, p: [f64; 3]) -> [i64; 3] {
+        let mut v = [0i64; 3];
+        for a in 0..3 {
+            let i = ((p[a] - self.origin[a]) / self.size).floor() as i64;
+            v[a] = i.clamp(0, self.dims[a] as i64 - 1);
+        }
+        v
+    }
+
+    #[inline]
+    fn index(&self, v: [i64; 3]) -> usize {
+        (v[2] as usize * self.dims[1] + v[1] as usize) * self.dims[0] + v[0] as usize
+    }
+}
+
+/// Calls `mark` on every voxel the segment `from -> to` crosses, from the voxel of
+/// `from` up to but excluding the voxel of `to` (the hit). Both ends must lie in the
+/// grid (they are clamped into it). At most `|di| + |dj| + |dk|` voxels are visited,
+/// so rounding can never loop.
+pub(crate) fn traverse(g: &GridGeom, from: [f64; 3], to: [f64; 3], mut mark: impl FnMut(usize)) {
+    let start = g.clamped_voxel(from);
+    let end = g.clamped_voxel(to);
+    let d = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
+    let mut cur = start;
+    let mut step = [0i64; 3];
+    let mut t_max = [f64::INFINITY; 3];
+    let mut t_delta = [f64::INFINITY; 3];
+    for a in 0..3 {
+        if d[a] > 0.0 {
+            step[a] = 1;
+            let boundary = g.origin[a] + (cur[a] + 1) as f64 * g.size;
+            t_max[a] = (boundary - from[a]) / d[a];
+            t_delta[a] = g.size / d[a];
+        } else if d[a] < 0.0 {
+            step[a] = -1;
+            let boundary = g.origin[a] + cur[a] as f64 * g.size;
+            t_max[a] = (boundary - from[a]) / d[a];
+            t_delta[a] = -g.size / d[a];
+        }
+    }
+    let budget = (0..3).map(|a| (end[a] - start[a]).unsigned_abs()).sum::<u64>();
+    for _ in 0..budget {
+        if cur == end {
+            break;
+        }
+        mark(g.index(cur));
+        // Step along the axis whose boundary comes first; an axis already at the
+        // end voxel's coordinate never steps past it.
+        let mut axis = usize::MAX;
+        let mut best = f64::INFINITY;
+        for a in 0..3 {
+            if step[a] != 0 && cur[a] != end[a] && t_max[a] < best {
+                best = t_max[a];
+                axis = a;
+            }
+        }
+        if axis == usize::MAX {
+            break;
+        }
+        cur[axis] += step[axis];
+        t_max[axis] += t_delta[axis];
+    }
+}
+
+/// A bitset that many threads may set at once; the result is the union of all sets,
+/// whatever the order, so ray casting is deterministic for any thread count.
+pub(crate) struct AtomicBits {
+    words: Vec<AtomicU64>,
+}
+
+impl AtomicBits {
+    pub fn new(len: usize) -> Self {
+        AtomicBits {
+            words: (0..len.div_ceil(64)).map(|_| AtomicU64::new(0)).collect(),
+        }
+    }
+
+    #[inline]
+    pub fn set(&self, i: usize) {
+        let w = &self.words[i / 64];
+        let bit = 1u64 << (i % 64);
+        // Skip the atomic read-modify-write when the bit is already there (most
+        // voxels near the sensor are crossed by thousands of rays).
+        if w.load(Ordering::Relaxed) & bit == 0 {
+            w.fetch_or(bit, Ordering::Relaxed);
+        }
+    }
+
+    #[inline]
+    pub fn get(&self, i: usize) -> bool {
+        self.words[i / 64].load(Ordering::Relaxed) & (1u64 << (i % 64)) != 0
+    }
+}
+
+/// The voxels crossed by rays from `sensor` to each of `points` (hit voxels excluded).
+pub(crate) fn free_space(g: &GridGeom, sensor: Point3, points: &[Point3]) -> AtomicBits {
+    let total = g.dims.iter().product::<usize>();
+    let bits = AtomicBits::new(total);
+    let from = [sensor.x as f64, sensor.y as f64, sensor.z as f64];
+    points.par_chunks(2048).for_each(|chunk| {
+        for p in chunk {
+            let to = [p.x as f64, p.y as f64, p.z as f64];
+            traverse(g, from, to, |i| bits.set(i));
+        }
+    });
+    bits
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn geom() -> GridGeom {
+        GridGeom {
+            origin: [-1.0, -1.0, -1.0],
+            size: 0.1,
+            dims: [20, 20, 20],
+        }
+    }
+
+    /// Brute force: voxels containing a dense sampling of the segment.
+    fn sampled(g: &GridGeom, a: [f64; 3], b: [f64; 3]) -> std::collections::BTreeSet<usize> {
+        let mut out = std::collections::BTreeSet::new();
+        let n = 20000;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])];
+            out.insert(g.index(g.clamped_voxel(p)));
+        }
+        out
+    }
+
+    #[test]
+    fn straight_ray_marks_the_voxels_before_the_hit() {
+        let g = geom();
+        let mut seen = Vec::new();
+        traverse(&g, [0.05, 0.05, 0.05], [0.55, 0.05, 0.05], |i| seen.push(i));
+        // Voxels x = 10..=14 at y = z = 10; the hit voxel x = 15 excluded.
+        let want: Vec<usize> = (10..15).map(|x| g.index([x, 10, 10])).collect();
+        assert_eq!(seen, want);
+    }
+
+    proptest! {
+        #[test]
+        fn dda_matches_dense_sampling(
+            a in proptest::array::uniform3(-0.99f64..0.99),
+            b in proptest::array::uniform3(-0.99f64..0.99),
+        ) {
+            let g = geom();
+            let mut seen = std::collections::BTreeSet::new();
+            traverse(&g, a, b, |i| { seen.insert(i); });
+            let mut want = sampled(&g, a, b);
+            want.remove(&g.index(g.clamped_voxel(b)));
+            // Dense sampling can miss a voxel the segment only grazes (a corner cut
+            // shorter than the sampling step); the DDA must contain every sampled one
+            // and add at most a handful of grazed voxels.
+            prop_assert!(want.is_subset(&seen), "missed {:?}", want.difference(&seen).collect::<Vec<_>>());
+            prop_assert!(seen.len() <= want.len() + 3);
+        }
+    }
+}
