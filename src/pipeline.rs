@@ -4,7 +4,9 @@
 
 use crate::cloud::{self, NormalSettings, Orientation, OutlierSettings, PointCloud};
 use crate::math::{Point3, Vector3};
-use crate::scene::{self, Frame, GravitySettings, Surface, SurfaceSettings, VoxelGrid, VoxelSettings};
+use crate::scene::{
+    self, Frame, GravitySettings, Surface, SurfaceSettings, VoxelGrid, VoxelSettings,
+};
 use std::time::Instant;
 
 /// Every setting of the perception stages, with defaults.
@@ -130,4 +132,11 @@ pub fn canonical_up() -> Vector3 {
 }
 
 #[allow(dead_code)]
-fn _settings_are_copy(_: NormalSettings, _: OutlierSettings, _: GravitySettings, _: SurfaceSettings, _: VoxelSettings) {}
+fn _settings_are_copy(
+    _: NormalSettings,
+    _: OutlierSettings,
+    _: GravitySettings,
+    _: SurfaceSettings,
+    _: VoxelSettings,
+) {
+}

@@ -1,4 +1,5 @@
 //! The one integration-test binary. Topic modules; tests that read real clouds from
 //! `../shared/clouds` skip with a message when that folder is absent.
 
+mod objects;
 mod util;

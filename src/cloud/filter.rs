@@ -13,7 +13,10 @@ pub struct OutlierSettings {
 
 impl Default for OutlierSettings {
     fn default() -> Self {
-        OutlierSettings { k: 20, std_ratio: 2.0 }
+        OutlierSettings {
+            k: 20,
+            std_ratio: 2.0,
+        }
     }
 }
 

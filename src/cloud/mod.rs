@@ -1,8 +1,8 @@
 //! Point clouds: the type, the readers and writer (PLY, PCD, RGB-D frames), and the
 //! preprocessing stages (voxel down-sampling, outlier removal, normals).
 
-mod kdtree;
 mod filter;
+mod kdtree;
 mod lzf;
 mod normals;
 mod pcd;
@@ -127,8 +127,14 @@ impl PointCloud {
         let pick = |v: &Vec<_>| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
         PointCloud {
             points: keep.iter().map(|&i| self.points[i]).collect(),
-            colors: self.colors.as_ref().map(|c| keep.iter().map(|&i| c[i]).collect()),
-            normals: self.normals.as_ref().map(|n| keep.iter().map(|&i| n[i]).collect()),
+            colors: self
+                .colors
+                .as_ref()
+                .map(|c| keep.iter().map(|&i| c[i]).collect()),
+            normals: self
+                .normals
+                .as_ref()
+                .map(|n| keep.iter().map(|&i| n[i]).collect()),
             labels: self.labels.as_ref().map(pick),
             layout: match &self.layout {
                 Layout::Unorganised => Layout::Unorganised,
@@ -167,8 +173,10 @@ impl PointCloud {
     /// Axis-aligned bounds (min, max); `None` for an empty cloud.
     pub fn bounds(&self) -> Option<(Point3, Point3)> {
         let first = *self.points.first()?;
-        Some(self.points.iter().fold((first, first), |(lo, hi), p| {
-            (lo.inf(p), hi.sup(p))
-        }))
+        Some(
+            self.points
+                .iter()
+                .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
+        )
     }
 }

@@ -26,7 +26,11 @@ impl Default for NormalSettings {
 }
 
 /// Sets `cloud.normals`.
-pub fn estimate_normals(cloud: &mut PointCloud, settings: &NormalSettings, orientation: Orientation) {
+pub fn estimate_normals(
+    cloud: &mut PointCloud,
+    settings: &NormalSettings,
+    orientation: Orientation,
+) {
     let _ = (cloud, settings, orientation);
     unimplemented!("cloud::normals::estimate_normals")
 }

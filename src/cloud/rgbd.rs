@@ -19,7 +19,11 @@ pub struct Intrinsics {
 }
 
 /// Back-projects a depth PNG into an organised cloud in the camera frame.
-pub fn read_rgbd(depth: &Path, intrinsics: &Path, color: Option<&Path>) -> crate::Result<PointCloud> {
+pub fn read_rgbd(
+    depth: &Path,
+    intrinsics: &Path,
+    color: Option<&Path>,
+) -> crate::Result<PointCloud> {
     let _ = (depth, intrinsics, color);
     unimplemented!("cloud::rgbd::read_rgbd")
 }

@@ -85,16 +85,32 @@ impl CandidateSettings {
     fn validate(&self) -> crate::Result<()> {
         let pos = |v: f32| v.is_finite() && v > 0.0;
         if !pos(self.spacing) {
-            return Err(crate::Error::invalid("candidate spacing", format!("{} must be > 0 metres", self.spacing)));
+            return Err(crate::Error::invalid(
+                "candidate spacing",
+                format!("{} must be > 0 metres", self.spacing),
+            ));
         }
         if self.yaws == 0 || self.yaws > 360 {
-            return Err(crate::Error::invalid("candidate yaws", format!("{} must be 1-360", self.yaws)));
+            return Err(crate::Error::invalid(
+                "candidate yaws",
+                format!("{} must be 1-360", self.yaws),
+            ));
         }
         if !(0.0..=1.0).contains(&self.min_support) {
-            return Err(crate::Error::invalid("min_support", format!("{} must be in [0, 1]", self.min_support)));
+            return Err(crate::Error::invalid(
+                "min_support",
+                format!("{} must be in [0, 1]", self.min_support),
+            ));
         }
-        if !(self.lift.is_finite() && self.lift >= 0.0 && self.clearance.is_finite() && self.clearance >= 0.0) {
-            return Err(crate::Error::invalid("lift/clearance", "must be finite and >= 0"));
+        if !(self.lift.is_finite()
+            && self.lift >= 0.0
+            && self.clearance.is_finite()
+            && self.clearance >= 0.0)
+        {
+            return Err(crate::Error::invalid(
+                "lift/clearance",
+                "must be finite and >= 0",
+            ));
         }
         Ok(())
     }
@@ -102,7 +118,10 @@ impl CandidateSettings {
     /// The z interval tested for a box of height `h` on a surface at `height`.
     pub fn tested_interval(&self, height: f32, h: f32) -> (f32, f32) {
         let base = height + self.lift;
-        (base, (height + h + self.clearance).max(base + MIN_TESTED_HEIGHT))
+        (
+            base,
+            (height + h + self.clearance).max(base + MIN_TESTED_HEIGHT),
+        )
     }
 }
 
@@ -126,7 +145,12 @@ impl CandidateSet {
     pub fn per_surface(&self, surfaces: &[Surface]) -> Vec<(usize, usize)> {
         surfaces
             .iter()
-            .map(|s| (s.id, self.candidates.iter().filter(|c| c.surface == s.id).count()))
+            .map(|s| {
+                (
+                    s.id,
+                    self.candidates.iter().filter(|c| c.surface == s.id).count(),
+                )
+            })
             .collect()
     }
 }
@@ -163,7 +187,8 @@ impl ClearanceMap {
             g.origin.x + g.nx as f32 * g.cell + margin,
             g.origin.y + g.ny as f32 * g.cell + margin,
         ];
-        let col = |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
+        let col =
+            |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
         let ix0 = col(lo[0], 0).min(voxels.dims[0]);
         let iy0 = col(lo[1], 1).min(voxels.dims[1]);
         let ix1 = (col(hi[0], 0) + 1).min(voxels.dims[0]);
@@ -194,7 +219,13 @@ impl ClearanceMap {
     /// True when every column that `footprint` (a box; only its footprint is used)
     /// strictly overlaps is clear up to `top`. Columns outside the map (or the grid)
     /// count as unknown from the base up.
-    pub fn is_clear(&self, voxels: &VoxelGrid, footprint: &OrientedBox, top: f32, unknown_blocks: bool) -> bool {
+    pub fn is_clear(
+        &self,
+        voxels: &VoxelGrid,
+        footprint: &OrientedBox,
+        top: f32,
+        unknown_blocks: bool,
+    ) -> bool {
         let s = voxels.size;
         let (lo, hi) = footprint.aabb();
         let fx = |v: f32, a: usize| ((v - voxels.origin[a]) / s).floor() as i64;
@@ -202,7 +233,10 @@ impl ClearanceMap {
         let (cy0, cy1) = (fx(lo.y, 1), fx(hi.y, 1));
         for cy in cy0..=cy1 {
             for cx in cx0..=cx1 {
-                let m = [voxels.origin.x + cx as f32 * s, voxels.origin.y + cy as f32 * s];
+                let m = [
+                    voxels.origin.x + cx as f32 * s,
+                    voxels.origin.y + cy as f32 * s,
+                ];
                 if !footprint.footprint_overlaps_rect(m, [m[0] + s, m[1] + s]) {
                     continue;
                 }
@@ -273,7 +307,10 @@ pub fn check_placement(
 fn headroom_fits(surface: &Surface, b: &OrientedBox) -> bool {
     let g = &surface.grid;
     match g.cell_of(b.bottom_center.x, b.bottom_center.y) {
-        Some((ix, iy)) => g.headroom.get(iy * g.nx + ix).is_none_or(|&h| h.is_nan() || h >= b.size.z),
+        Some((ix, iy)) => g
+            .headroom
+            .get(iy * g.nx + ix)
+            .is_none_or(|&h| h.is_nan() || h >= b.size.z),
         None => true,
     }
 }
@@ -307,11 +344,17 @@ fn candidates_on(
     settings: &CandidateSettings,
 ) -> Vec<Candidate> {
     let n = settings.yaws;
-    let yaws: Vec<f32> = (0..n).map(|k| (k as f64 * std::f64::consts::TAU / n as f64) as f32).collect();
+    let yaws: Vec<f32> = (0..n)
+        .map(|k| (k as f64 * std::f64::consts::TAU / n as f64) as f32)
+        .collect();
     // A box turned by half a turn is the same box: test the first half only.
     let distinct = if n.is_multiple_of(2) { n / 2 } else { n };
     let (_, top) = settings.tested_interval(surface.height, size.z);
-    let grown = Vector3::new(size.x + 2.0 * settings.clearance, size.y + 2.0 * settings.clearance, size.z);
+    let grown = Vector3::new(
+        size.x + 2.0 * settings.clearance,
+        size.y + 2.0 * settings.clearance,
+        size.z,
+    );
     let mut out = Vec::new();
     let mut ok = vec![None; distinct];
     for (x, y) in lattice(surface, settings.spacing) {
@@ -320,7 +363,12 @@ fn candidates_on(
             let b = OrientedBox::new(p, yaws[k], size);
             *slot = support_at_least(&b, surface, settings.min_support).filter(|_| {
                 (!settings.use_headroom || headroom_fits(surface, &b))
-                    && map.is_clear(voxels, &OrientedBox::new(p, yaws[k], grown), top, settings.unknown_blocks)
+                    && map.is_clear(
+                        voxels,
+                        &OrientedBox::new(p, yaws[k], grown),
+                        top,
+                        settings.unknown_blocks,
+                    )
             });
         }
         for (k, &yaw) in yaws.iter().enumerate() {
@@ -378,7 +426,8 @@ pub fn find_all_candidates(
     categories: &[Category],
     settings: &CandidateSettings,
 ) -> crate::Result<Vec<CandidateSet>> {
-    let sized: Vec<(Category, Vector3)> = categories.iter().map(|&c| (c, catalogue.size(c))).collect();
+    let sized: Vec<(Category, Vector3)> =
+        categories.iter().map(|&c| (c, catalogue.size(c))).collect();
     find_sized_candidates(surfaces, voxels, &sized, settings)
 }
 
@@ -425,6 +474,9 @@ fn check_size(s: Vector3) -> crate::Result<()> {
     if ok(s.x) && ok(s.y) && ok(s.z) {
         Ok(())
     } else {
-        Err(crate::Error::invalid("object size", format!("{s:?} must be three positive sizes in metres")))
+        Err(crate::Error::invalid(
+            "object size",
+            format!("{s:?} must be three positive sizes in metres"),
+        ))
     }
 }

@@ -7,7 +7,9 @@ use std::path::Path;
 use std::str::FromStr;
 
 /// One of the paper's 19 object categories.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 #[allow(missing_docs)]
 pub enum Category {
@@ -328,7 +330,9 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     for i in 1..=n {
         for j in 1..=m {
             let cost = usize::from(a[i - 1] != b[j - 1]);
-            let mut v = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
+            let mut v = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
             if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
                 v = v.min(d[i - 2][j - 2] + 1);
             }
@@ -376,7 +380,8 @@ impl Catalogue {
         let mut cat = Catalogue::default();
         let mut set_by: Vec<Option<&str>> = vec![None; 19];
         for (key, val) in map {
-            let c = Category::parse(key).map_err(|e| Error::content(path, format!("key '{key}': {e}")))?;
+            let c = Category::parse(key)
+                .map_err(|e| Error::content(path, format!("key '{key}': {e}")))?;
             if let Some(prev) = set_by[c.index()] {
                 return Err(Error::content(
                     path,
@@ -410,7 +415,10 @@ impl Catalogue {
     /// Sets the size of `category`; it must be three positive finite numbers below 10 m.
     pub fn set_size(&mut self, category: Category, size: Vector3) -> Result<()> {
         let s = checked_size(size.x, size.y, size.z).ok_or_else(|| {
-            Error::invalid("object size", format!("{category}: {size:?} is not three positive sizes in metres"))
+            Error::invalid(
+                "object size",
+                format!("{category}: {size:?} is not three positive sizes in metres"),
+            )
         })?;
         self.sizes[category.index()] = s;
         Ok(())
@@ -486,7 +494,9 @@ pub fn parse_object_list(list: &str) -> Result<Vec<ObjectRequest>> {
 }
 
 fn parse_count(s: &str) -> Option<usize> {
-    s.parse::<usize>().ok().filter(|&c| (1..=MAX_COUNT).contains(&c))
+    s.parse::<usize>()
+        .ok()
+        .filter(|&c| (1..=MAX_COUNT).contains(&c))
 }
 
 /// Reads an object file: one object per line, `category [count] [w d h]` (metres),
@@ -521,7 +531,10 @@ pub fn parse_object_text(text: &str, path: &Path) -> Result<Vec<ObjectRequest>> 
         let nums = &words[split..];
         let (count, size) = match nums.len() {
             0 => (1, None),
-            1 => (parse_count(nums[0]).ok_or_else(|| bad_count(&err, nums[0]))?, None),
+            1 => (
+                parse_count(nums[0]).ok_or_else(|| bad_count(&err, nums[0]))?,
+                None,
+            ),
             3 => (1, Some(parse_size(nums, &err)?)),
             4 => (
                 parse_count(nums[0]).ok_or_else(|| bad_count(&err, nums[0]))?,
@@ -546,7 +559,9 @@ pub fn parse_object_text(text: &str, path: &Path) -> Result<Vec<ObjectRequest>> 
 }
 
 fn bad_count(err: &impl Fn(String) -> Error, s: &str) -> Error {
-    err(format!("count '{s}' must be a whole number from 1 to {MAX_COUNT}"))
+    err(format!(
+        "count '{s}' must be a whole number from 1 to {MAX_COUNT}"
+    ))
 }
 
 fn parse_size(nums: &[&str], err: &impl Fn(String) -> Error) -> Result<Vector3> {
@@ -573,7 +588,10 @@ mod tests {
             assert_eq!(TABLE[i].0, *c);
             assert_eq!(Category::parse(c.name()).unwrap(), *c);
             // serde agrees with name()
-            assert_eq!(serde_json::to_string(c).unwrap(), format!("\"{}\"", c.name()));
+            assert_eq!(
+                serde_json::to_string(c).unwrap(),
+                format!("\"{}\"", c.name())
+            );
         }
     }
 
@@ -582,7 +600,10 @@ mod tests {
         let mut seen = std::collections::BTreeSet::new();
         for (a, _) in ALIASES {
             assert!(seen.insert(*a), "duplicate alias {a}");
-            assert!(TABLE.iter().all(|r| r.1 != *a), "alias {a} is a category name");
+            assert!(
+                TABLE.iter().all(|r| r.1 != *a),
+                "alias {a} is a category name"
+            );
             assert_eq!(normalise(a), *a, "alias {a} not normalised");
         }
     }

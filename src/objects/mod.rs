@@ -5,10 +5,10 @@ mod candidates;
 mod catalogue;
 
 pub use candidates::{
-    boxes_overlap, check_placement, find_all_candidates, find_candidates, find_sized_candidates, Candidate,
-    CandidateSet, CandidateSettings, ClearanceMap, MIN_TESTED_HEIGHT,
+    boxes_overlap, check_placement, find_all_candidates, find_candidates, find_sized_candidates,
+    Candidate, CandidateSet, CandidateSettings, ClearanceMap, MIN_TESTED_HEIGHT,
 };
 pub use catalogue::{
-    edit_distance, parse_object_file, parse_object_list, parse_object_text, Catalogue, Category, CategoryInfo,
-    ObjectRequest, ALIASES, MAX_COUNT,
+    edit_distance, parse_object_file, parse_object_list, parse_object_text, Catalogue, Category,
+    CategoryInfo, ObjectRequest, ALIASES, MAX_COUNT,
 };

@@ -5,7 +5,9 @@ use crate::cloud::PointCloud;
 use crate::math::Point2;
 
 /// A coarse kind from height above the floor and size.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum SurfaceKind {
     /// The floor, z ~ 0.

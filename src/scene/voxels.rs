@@ -4,8 +4,14 @@
 //! voxel is [`VoxelState::Occupied`] (holds scan points), [`VoxelState::Free`] or
 //! [`VoxelState::Unknown`]:
 //! - a single view (`sensor` given): free space is ray-cast from the sensor to every
-//!   point ([`raycast`], Amanatides-Woo DDA, the hit voxel excluded); everything no ray
-//!   crossed (behind a desk, outside the field of view) stays unknown;
+//!   point (`raycast`, Amanatides-Woo DDA, the hit voxel excluded); what no ray
+//!   crossed inside the field of view (behind a desk, under it) stays unknown. Space
+//!   outside the field of view (above a tilted Kinect's view, beside it, behind the
+//!   sensor) could never be observed from there; with
+//!   [`VoxelSettings::out_of_view_free`] (default) it counts as free, because rooms are
+//!   mostly empty there and a 1.6 m floor lamp or a standing person's head would
+//!   otherwise never fit under a view tilted down. [`VoxelGrid::in_view`] tells them
+//!   apart;
 //! - a fused scan (no sensor): every voxel without points is free, except voxels wholly
 //!   below the floor (`z < -size`), which are unknown;
 //! - anything outside the grid is unknown.
@@ -31,7 +37,9 @@ use rayon::prelude::*;
 pub enum VoxelState {
     /// Never observed (behind something, or outside every view).
     Unknown = 0,
-    /// Observed empty (a sensor ray passed through it).
+    /// Observed empty (a sensor ray passed through it), or assumed empty: a fused scan's
+    /// empty space, or a single view's space outside its field of view (see the module
+    /// doc and [`VoxelGrid::in_view`]).
     Free = 1,
     /// Holds scan points.
     Occupied = 2,
@@ -44,6 +52,13 @@ pub struct VoxelSettings {
     pub size: f32,
     /// Points a voxel needs to count as occupied (default 1).
     pub min_points: u32,
+    /// For single views: treat space outside the sensor's field of view as free
+    /// rather than unknown (default true; see the module doc).
+    pub out_of_view_free: bool,
+    /// The grid reaches at least this height, canonical z in metres (default 2.2): a
+    /// floor lamp or a standing person's raised hand must fit under the grid top even
+    /// when the scan saw nothing that high.
+    pub min_top: f32,
 }
 
 impl Default for VoxelSettings {
@@ -51,6 +66,8 @@ impl Default for VoxelSettings {
         VoxelSettings {
             size: 0.03,
             min_points: 1,
+            out_of_view_free: true,
+            min_top: 2.2,
         }
     }
 }
@@ -77,6 +94,8 @@ pub struct VoxelGrid {
     z_extent: Vec<[u8; 2]>,
     /// The sensor origin free space was ray-cast from, if any.
     sensor: Option<Point3>,
+    /// Bit per voxel: outside the single view's field of view (empty for fused scans).
+    out_of_view: Vec<u64>,
 }
 
 /// How many voxels are in each state.
@@ -95,7 +114,8 @@ impl VoxelGrid {
     /// view), free space is ray-cast from it and the rest stays unknown; without, every
     /// voxel that holds no point is free (except below the floor, see the module doc).
     ///
-    /// The grid spans the points (and the sensor) plus one voxel on every side. A grid
+    /// The grid spans the points (and the sensor) plus one voxel on every side, and
+    /// reaches up to at least `min_top`. A grid
     /// above [`MAX_VOXELS`] voxels would waste memory on outliers far away, so the
     /// voxel side is then enlarged until it fits (read it back from `size`).
     /// Cost: one sort of the points, plus one ray of at most ~range/size voxels per
@@ -105,7 +125,11 @@ impl VoxelGrid {
     }
 
     /// [`VoxelGrid::build`] on bare points.
-    pub fn from_points(points: &[Point3], sensor: Option<Point3>, settings: &VoxelSettings) -> Self {
+    pub fn from_points(
+        points: &[Point3],
+        sensor: Option<Point3>,
+        settings: &VoxelSettings,
+    ) -> Self {
         let finite = |p: &Point3| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
         let sensor = sensor.filter(finite);
         let mut lo = Point3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY);
@@ -119,6 +143,9 @@ impl VoxelGrid {
         } else {
             VoxelSettings::default().size
         };
+        if lo.x.is_finite() && settings.min_top.is_finite() && settings.min_top < lo.z + 100.0 {
+            hi.z = hi.z.max(settings.min_top);
+        }
         if lo.x.is_infinite() || lo.x > hi.x {
             return VoxelGrid {
                 origin: Point3::origin(),
@@ -127,6 +154,7 @@ impl VoxelGrid {
                 states: Vec::new(),
                 z_extent: Vec::new(),
                 sensor,
+                out_of_view: Vec::new(),
             };
         }
         let dims_for = |s: f32| -> ([usize; 3], Point3) {
@@ -156,6 +184,7 @@ impl VoxelGrid {
             states: vec![VoxelState::Unknown; total],
             z_extent: vec![[u8::MAX, 0]; total],
             sensor,
+            out_of_view: Vec::new(),
         };
 
         // Occupancy: sort (voxel, quantised height) keys, then run-length them.
@@ -194,14 +223,14 @@ impl VoxelGrid {
                     dims,
                 };
                 let free = raycast::free_space(&geom, s, points);
-                grid.states
-                    .par_iter_mut()
-                    .enumerate()
-                    .for_each(|(i, st)| {
-                        if free.get(i) {
-                            *st = VoxelState::Free;
-                        }
-                    });
+                grid.states.par_iter_mut().enumerate().for_each(|(i, st)| {
+                    if free.get(i) {
+                        *st = VoxelState::Free;
+                    }
+                });
+                if let Some(hull) = raycast::ViewHull::new(s, points) {
+                    grid.mark_out_of_view(&hull, settings.out_of_view_free);
+                }
             }
             None => {
                 // Fused scans: all empty space is free, except wholly below the floor.
@@ -231,6 +260,48 @@ impl VoxelGrid {
     /// The sensor origin free space was ray-cast from (`None` for fused scans).
     pub fn sensor(&self) -> Option<Point3> {
         self.sensor
+    }
+
+    /// Flags the voxels (not yet free) whose centre lies outside the view, making them
+    /// free when `as_free`. 64 voxels per task so the bit words are not shared.
+    fn mark_out_of_view(&mut self, hull: &raycast::ViewHull, as_free: bool) {
+        let (o, s, d) = (self.origin, self.size as f64, self.dims);
+        let centre = |i: usize| {
+            let (ix, iy, iz) = (i % d[0], (i / d[0]) % d[1], i / (d[0] * d[1]));
+            [
+                o.x as f64 + (ix as f64 + 0.5) * s,
+                o.y as f64 + (iy as f64 + 0.5) * s,
+                o.z as f64 + (iz as f64 + 0.5) * s,
+            ]
+        };
+        let mut bits = vec![0u64; self.states.len().div_ceil(64)];
+        bits.par_iter_mut()
+            .zip(self.states.par_chunks_mut(64))
+            .enumerate()
+            .for_each(|(w, (word, states))| {
+                for (k, st) in states.iter_mut().enumerate() {
+                    if *st == VoxelState::Free {
+                        continue;
+                    }
+                    if hull.outside(centre(w * 64 + k)) {
+                        *word |= 1 << k;
+                        if as_free {
+                            *st = VoxelState::Free;
+                        }
+                    }
+                }
+            });
+        self.out_of_view = bits;
+    }
+
+    /// False when voxel (ix, iy, iz) lies outside the single view's field of view
+    /// (never observable from the sensor); true inside it, and for fused scans.
+    pub fn in_view(&self, ix: usize, iy: usize, iz: usize) -> bool {
+        if self.out_of_view.is_empty() {
+            return true;
+        }
+        let i = self.index(ix, iy, iz);
+        self.out_of_view[i / 64] & (1 << (i % 64)) == 0
     }
 
     /// Row-major index of voxel (ix, iy, iz).
@@ -293,7 +364,10 @@ impl VoxelGrid {
     fn z_range_of(&self, idx: usize, iz: usize) -> (f32, f32) {
         let z0 = self.origin.z + iz as f32 * self.size;
         let [a, b] = self.z_extent[idx];
-        (z0 + a as f32 / ZQ * self.size, z0 + b as f32 / ZQ * self.size)
+        (
+            z0 + a as f32 / ZQ * self.size,
+            z0 + b as f32 / ZQ * self.size,
+        )
     }
 
     /// How many voxels are unknown, free and occupied.
@@ -381,7 +455,12 @@ impl VoxelGrid {
 
     /// Visits the non-free voxels the grown box strictly intersects until `stop`
     /// returns true; returns whether it stopped.
-    fn scan_box(&self, b: &OrientedBox, clearance: f32, mut stop: impl FnMut(VoxelState) -> bool) -> bool {
+    fn scan_box(
+        &self,
+        b: &OrientedBox,
+        clearance: f32,
+        mut stop: impl FnMut(VoxelState) -> bool,
+    ) -> bool {
         let g = b.inflated(clearance);
         let (lo, hi) = g.aabb();
         let (z0, z1) = g.z_range();
@@ -471,7 +550,13 @@ impl VoxelGrid {
     /// range): the segment-to-box distance is convex along the segment and is
     /// minimised by golden-section search to ~0.1 mm; clear cases are decided from
     /// the voxel centre first.
-    pub fn capsule_is_free(&self, a: &Point3, b: &Point3, radius: f32, unknown_blocks: bool) -> bool {
+    pub fn capsule_is_free(
+        &self,
+        a: &Point3,
+        b: &Point3,
+        radius: f32,
+        unknown_blocks: bool,
+    ) -> bool {
         let r = radius.max(0.0);
         let lo = a.inf(b) - Vector3::repeat(r);
         let hi = a.sup(b) + Vector3::repeat(r);

@@ -158,10 +158,11 @@ impl OrientedBox {
         let (bx, by) = other.axes();
         for axis in [ax, ay, bx, by] {
             let proj = |pts: &[Point2; 4]| {
-                pts.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
-                    let d = p.x * axis[0] + p.y * axis[1];
-                    (lo.min(d), hi.max(d))
-                })
+                pts.iter()
+                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+                        let d = p.x * axis[0] + p.y * axis[1];
+                        (lo.min(d), hi.max(d))
+                    })
             };
             let (alo, ahi) = proj(&ca);
             let (blo, bhi) = proj(&cb);
@@ -204,7 +205,10 @@ mod tests {
     fn overlap_cases() {
         let a = bx(0.0, 0.0, 0.0, 1.0, 1.0);
         assert!(a.overlaps(&bx(0.9, 0.0, 0.0, 1.0, 1.0)));
-        assert!(!a.overlaps(&bx(1.0, 0.0, 0.0, 1.0, 1.0)), "edge to edge touches");
+        assert!(
+            !a.overlaps(&bx(1.0, 0.0, 0.0, 1.0, 1.0)),
+            "edge to edge touches"
+        );
         // A diamond whose corner would reach into the square along x only if close.
         let d = std::f32::consts::FRAC_PI_4;
         assert!(!a.overlaps(&bx(1.25, 1.25, d, 0.5, 0.5)));
@@ -220,7 +224,9 @@ mod tests {
     /// Brute force: do the footprints share a sample point?
     fn sampled_overlap(a: &OrientedBox, b: &OrientedBox) -> bool {
         let lift = |p: Point2| Point3::new(p.x, p.y, 0.05);
-        a.footprint_samples(0.005).into_iter().any(|p| b.contains(&lift(p)))
+        a.footprint_samples(0.005)
+            .into_iter()
+            .any(|p| b.contains(&lift(p)))
     }
 
     proptest! {
