@@ -2,4 +2,6 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod objects;
+mod scene;
 mod util;
+mod readers;
