@@ -15,11 +15,13 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod bench_data;
 pub mod cloud;
 pub mod error;
 pub mod math;
 pub mod objects;
 pub mod pipeline;
+pub mod report;
 pub mod rng;
 pub mod scene;
 
