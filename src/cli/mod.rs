@@ -1,9 +1,112 @@
 //! Command-line parsing, validation and the commands. The library knows nothing of it.
+//!
+//! `main` = `run(parse())`: raw flags are parsed by clap, validated into high-level
+//! arguments ([`args`]), and run; errors print as `place-cloud: error: <chain>` with
+//! exit status 2 for usage and input errors and 1 for internal failures.
+
+mod args;
+mod inspect;
+mod inspect_text;
+mod progress;
 
 use std::process::ExitCode;
 
+/// A usage error found while validating the command line (exit status 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Usage(pub String);
+
+/// A failure that is not the user's input: writing results, a broken invariant
+/// (exit status 1).
+#[derive(Debug, thiserror::Error)]
+#[error("{what}")]
+pub struct Internal {
+    /// What was being done.
+    pub what: String,
+    /// Why it failed.
+    #[source]
+    pub source: place_cloud::Error,
+}
+
+/// Exit status for usage and input errors.
+const EXIT_USAGE: u8 = 2;
+/// Exit status for internal failures.
+const EXIT_INTERNAL: u8 = 1;
+
 /// Parses the command line, runs it, and maps errors to a message and exit code.
 pub fn main() -> ExitCode {
-    eprintln!("place-cloud: not built yet");
-    ExitCode::FAILURE
+    match parse().and_then(run) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("place-cloud: error: {err:#}");
+            ExitCode::from(exit_status(&err))
+        }
+    }
+}
+
+/// The first marker in the error chain decides: [`Internal`] -> 1; [`Usage`] or a
+/// library error (bad file, bad setting, unknown category, unusable scan) -> 2.
+fn exit_status(err: &anyhow::Error) -> u8 {
+    for cause in err.chain() {
+        if cause.is::<Internal>() {
+            return EXIT_INTERNAL;
+        }
+        if cause.is::<Usage>() || cause.is::<place_cloud::Error>() {
+            return EXIT_USAGE;
+        }
+    }
+    EXIT_INTERNAL
+}
+
+/// A parsed and validated command, or `Ok(None)`-like exit for --help/--version.
+enum Parsed {
+    /// Run this.
+    Run(args::Command),
+    /// Already handled (help or version printed).
+    Done(ExitCode),
+}
+
+fn parse() -> anyhow::Result<Parsed> {
+    use clap::Parser;
+    match args::RawCli::try_parse() {
+        Ok(raw) => Ok(Parsed::Run(args::validate(raw)?)),
+        Err(e) => {
+            use clap::error::ErrorKind;
+            match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    print!("{e}");
+                    Ok(Parsed::Done(ExitCode::SUCCESS))
+                }
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    eprint!("{e}");
+                    Ok(Parsed::Done(ExitCode::from(EXIT_USAGE)))
+                }
+                _ => {
+                    // clap's message starts with "error: "; keep its usage lines.
+                    let text = e.render().to_string();
+                    eprint!("place-cloud: {text}");
+                    Ok(Parsed::Done(ExitCode::from(EXIT_USAGE)))
+                }
+            }
+        }
+    }
+}
+
+fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
+    match parsed {
+        Parsed::Done(code) => Ok(code),
+        Parsed::Run(args::Command::Inspect(a)) => inspect::run(&a),
+        Parsed::Run(args::Command::MakeClouds { dir, seed }) => {
+            let settings = place_cloud::bench_data::CloudSettings {
+                seed,
+                ..Default::default()
+            };
+            let written = place_cloud::bench_data::make_clouds(&dir, &settings)?;
+            for p in written {
+                let size = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+                println!("{} ({:.1} kB)", p.display(), size as f64 / 1e3);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
 }

@@ -1,0 +1,324 @@
+//! Raw flags (clap derive) and their validation into high-level arguments: nothing past
+//! this file sees a string that still has to be parsed.
+
+use super::Usage;
+use anyhow::{bail, Context};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use place_cloud::cloud::ScanSource;
+use place_cloud::objects::{Category, ObjectRequest};
+use place_cloud::PerceptionConfig;
+use std::path::PathBuf;
+
+const ABOUT: &str = "Where objects go in a real RGB-D scan, and why (human-context object \
+arrangement, Jiang, Lim & Saxena, ICML 2012).";
+
+const EXAMPLES: &str = "\
+Examples:
+  place-cloud inspect clouds/office_small.ply
+  place-cloud inspect clouds/office_small.ply --objects laptop,mouse,book:3,shoe
+  place-cloud inspect scan.pcd --json > inspect.json
+  place-cloud inspect scan.ply --out viz/          (writes viz/surfaces.ply, viz/inspect.json)
+  place-cloud inspect depth.png --intrinsics cam.json --color rgb.png
+  place-cloud inspect scan.ply --up 0,-1,0         (override gravity: up in the scan's frame)
+
+Exit status: 0 on success, 2 for a usage or input error, 1 for an internal failure.";
+
+/// The raw command line.
+#[derive(Debug, Parser)]
+#[command(
+    name = "place-cloud",
+    version,
+    about = ABOUT,
+    after_help = EXAMPLES,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
+    disable_help_subcommand = true,
+    arg_required_else_help = true,
+    override_usage = "place-cloud <COMMAND> [OPTIONS]",
+    max_term_width = 100
+)]
+pub struct RawCli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Option<RawCommand>,
+    /// The main job's scan (`place-cloud SCAN --objects LIST`; arrives with issue 4).
+    #[arg(hide = true, value_name = "SCAN")]
+    pub scan: Option<PathBuf>,
+    /// The main job's object list.
+    #[arg(long, hide = true, value_name = "LIST")]
+    pub objects: Option<String>,
+}
+
+/// The raw subcommands.
+#[derive(Debug, Subcommand)]
+pub enum RawCommand {
+    /// Read a scan and show its frame, floor, support surfaces and placement candidates.
+    #[command(after_help = EXAMPLES)]
+    Inspect(RawInspect),
+    /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
+    #[command(hide = true)]
+    MakeClouds(RawMakeClouds),
+}
+
+/// Units of the scan's coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Units {
+    /// Metres (the default; a cloud that looks like millimetres is refused).
+    M,
+    /// Millimetres: coordinates are scaled by 0.001.
+    Mm,
+}
+
+/// Raw flags of `inspect`.
+#[derive(Debug, Args)]
+pub struct RawInspect {
+    /// The scan: a .ply or .pcd file, or a 16-bit depth PNG when --intrinsics is given.
+    #[arg(value_name = "SCAN")]
+    pub scan: PathBuf,
+    /// Objects to place, comma-separated, `name[:count]`
+    /// (e.g. laptop,mouse,book:3,shoe); prints feasible candidates per surface.
+    #[arg(long, value_name = "LIST")]
+    pub objects: Option<String>,
+    /// Print one JSON object (the fields of arrangement.json's scene part) instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write DIR/surfaces.ply (the scan, canonical frame, surfaces coloured) and
+    /// DIR/inspect.json; nothing is written if any step fails.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Up in the scan's own frame, overriding gravity detection (e.g. 0,-1,0).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub up: Option<String>,
+    /// Intrinsics of a depth PNG: JSON {fx, fy, cx, cy, depth_scale} or PCL grabber XML.
+    #[arg(long, value_name = "FILE")]
+    pub intrinsics: Option<PathBuf>,
+    /// Colour PNG of a depth frame (needs --intrinsics).
+    #[arg(long, value_name = "FILE", requires = "intrinsics")]
+    pub color: Option<PathBuf>,
+    /// Units of the scan's coordinates [default: m].
+    #[arg(long, value_enum, value_name = "UNITS")]
+    pub units: Option<Units>,
+    /// Seed of every random choice (RANSAC).
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Voxel size of the down-sampling, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.02)]
+    pub voxel: f32,
+}
+
+/// Raw flags of `make-clouds`.
+#[derive(Debug, Args)]
+pub struct RawMakeClouds {
+    /// Output folder.
+    #[arg(value_name = "DIR", default_value = "clouds")]
+    pub dir: PathBuf,
+    /// Seed of the room and the scans.
+    #[arg(long, default_value_t = place_cloud::bench_data::CloudSettings::default().seed)]
+    pub seed: u64,
+}
+
+/// A validated command.
+#[derive(Debug)]
+pub enum Command {
+    /// `inspect`.
+    Inspect(InspectArgs),
+    /// `make-clouds`.
+    MakeClouds {
+        /// Output folder.
+        dir: PathBuf,
+        /// Seed.
+        seed: u64,
+    },
+}
+
+/// Validated arguments of `inspect`.
+#[derive(Debug)]
+pub struct InspectArgs {
+    /// What to read.
+    pub source: ScanSource,
+    /// Objects requested (may be empty).
+    pub objects: Vec<ObjectRequest>,
+    /// JSON on stdout instead of text.
+    pub json: bool,
+    /// Output folder.
+    pub out: Option<PathBuf>,
+    /// Scale from file units to metres (1 or 0.001); `None` for metres with the
+    /// reader's millimetre check.
+    pub units_scale: Option<f64>,
+    /// Perception settings (seed, voxel, up hint).
+    pub config: PerceptionConfig,
+}
+
+/// Validates raw flags into a command.
+pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
+    match raw.command {
+        Some(RawCommand::Inspect(r)) => Ok(Command::Inspect(validate_inspect(r)?)),
+        Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
+            dir: r.dir,
+            seed: r.seed,
+        }),
+        None => match raw.scan {
+            Some(scan) => Err(Usage(format!(
+                "the main job (`place-cloud SCAN --objects LIST`) arrives with the human-context \
+                 model (issue 4); try `place-cloud inspect {}{}`",
+                scan.display(),
+                raw.objects.map(|o| format!(" --objects {o}")).unwrap_or_default()
+            ))
+            .into()),
+            None => Err(Usage("no command given; try `place-cloud inspect SCAN` or `place-cloud --help`".into()).into()),
+        },
+    }
+}
+
+fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
+    let source = match r.intrinsics {
+        Some(intrinsics) => ScanSource::Rgbd {
+            depth: r.scan,
+            intrinsics,
+            color: r.color,
+        },
+        None => {
+            let ext = r
+                .scan
+                .extension()
+                .map(|e| e.to_string_lossy().to_ascii_lowercase())
+                .unwrap_or_default();
+            if ext == "png" {
+                return Err(Usage(format!(
+                    "{}: a depth PNG needs --intrinsics FILE (JSON {{fx, fy, cx, cy, depth_scale}} or grabber XML)",
+                    r.scan.display()
+                ))
+                .into());
+            }
+            ScanSource::File(r.scan)
+        }
+    };
+    let objects = match &r.objects {
+        Some(list) => parse_objects(list)?,
+        None => Vec::new(),
+    };
+    if let Some(out) = &r.out {
+        if out.exists() && !out.is_dir() {
+            return Err(Usage(format!("--out {}: exists and is not a folder", out.display())).into());
+        }
+    }
+    if !(r.voxel.is_finite() && (0.001..=0.5).contains(&r.voxel)) {
+        return Err(Usage(format!("--voxel {}: must be between 0.001 and 0.5 metres", r.voxel)).into());
+    }
+    let mut config = PerceptionConfig {
+        downsample: r.voxel,
+        seed: r.seed,
+        ..PerceptionConfig::default()
+    };
+    if let Some(up) = &r.up {
+        config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
+    }
+    Ok(InspectArgs {
+        source,
+        objects,
+        json: r.json,
+        out: r.out,
+        units_scale: match r.units {
+            None | Some(Units::M) => None,
+            Some(Units::Mm) => Some(0.001),
+        },
+        config,
+    })
+}
+
+/// Parses `x,y,z` into a unit vector.
+pub fn parse_up(s: &str) -> anyhow::Result<[f32; 3]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(Usage(format!("expected three numbers x,y,z, got {} value(s)", parts.len())).into());
+    }
+    let mut v = [0.0f32; 3];
+    for (k, p) in parts.iter().enumerate() {
+        v[k] = p
+            .parse::<f32>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| Usage(format!("'{p}' is not a finite number")))?;
+    }
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if n < 1e-6 {
+        return Err(Usage("the up vector must not be zero".into()).into());
+    }
+    Ok(v.map(|x| x / n))
+}
+
+/// Parses an object list `name[:count],...` (names and aliases per the catalogue).
+pub fn parse_objects(list: &str) -> anyhow::Result<Vec<ObjectRequest>> {
+    let mut out: Vec<ObjectRequest> = Vec::new();
+    for item in list.split(',').map(str::trim) {
+        if item.is_empty() {
+            bail!(Usage(format!("--objects {list}: empty entry (expected name[:count],...)")));
+        }
+        let (name, count) = match item.split_once(':') {
+            Some((n, c)) => {
+                let count = c
+                    .trim()
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|&c| c >= 1)
+                    .ok_or_else(|| Usage(format!("--objects: '{item}': the count must be a whole number >= 1")))?;
+                (n.trim(), count)
+            }
+            None => (item, 1),
+        };
+        let category = parse_category(name)?;
+        match out.iter_mut().find(|o| o.category == category) {
+            Some(o) => o.count += count,
+            None => out.push(ObjectRequest {
+                category,
+                count,
+                size: None,
+            }),
+        }
+    }
+    Ok(out)
+}
+
+/// A category by name or alias; unknown names get the catalogue's suggestion.
+fn parse_category(name: &str) -> anyhow::Result<Category> {
+    let lower = name.to_ascii_lowercase();
+    serde_json::from_value::<Category>(serde_json::Value::String(lower)).map_err(|_| {
+        place_cloud::Error::UnknownCategory {
+            name: name.to_string(),
+            suggestion: None,
+        }
+        .into()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn up_is_normalised_and_checked() {
+        let v = parse_up("0, -2, 0").unwrap();
+        assert_eq!(v, [0.0, -1.0, 0.0]);
+        assert!(parse_up("0,0").is_err());
+        assert!(parse_up("0,0,0").is_err());
+        assert!(parse_up("a,0,1").is_err());
+        assert!(parse_up("nan,0,1").is_err());
+    }
+
+    #[test]
+    fn object_lists_merge_counts() {
+        let v = parse_objects("laptop, book:3,mouse,book").unwrap();
+        assert_eq!(v.len(), 3);
+        assert_eq!(v[1].category, Category::Book);
+        assert_eq!(v[1].count, 4);
+        assert!(parse_objects("laptop,,mouse").is_err());
+        assert!(parse_objects("book:0").is_err());
+        assert!(parse_objects("book:x").is_err());
+    }
+
+    #[test]
+    fn the_parser_is_well_formed() {
+        use clap::CommandFactory;
+        RawCli::command().debug_assert();
+    }
+}

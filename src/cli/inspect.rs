@@ -1,0 +1,179 @@
+//! `place-cloud inspect`: read a scan, perceive it (gravity, surfaces, voxels), count
+//! feasible candidates for the requested objects, then print text or JSON and, with
+//! `--out`, write the coloured-surfaces PLY and `inspect.json`. Everything is computed
+//! before anything is written, so a failure leaves no output file.
+
+use super::args::InspectArgs;
+use super::progress::Progress;
+use super::{inspect_text, Internal, Usage};
+use anyhow::Context;
+use place_cloud::cloud::{self, PointCloud, ScanSource};
+use place_cloud::objects::ObjectRequest;
+use place_cloud::report::{
+    color_surfaces, write_surfaces_ply, CandidateCount, FrameJson, InspectReport, ScanJson,
+    SceneFields, SurfaceCount, Timings, INSPECT_FORMAT,
+};
+use place_cloud::{Perception, Scene};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Runs `inspect`.
+pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
+    let progress = Progress::start();
+    let mut timings = Timings::default();
+
+    progress.stage("reading the scan");
+    let clock = Instant::now();
+    let raw = read(&a.source, a.units_scale)?;
+    timings.push("read", ms(clock));
+
+    progress.stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
+    let scene = Perception::new(&a.config)
+        .run(&raw)
+        .with_context(|| scan_path(&a.source).display().to_string())?;
+    for (stage, t) in &scene.timings_ms {
+        timings.push(stage, *t);
+    }
+
+    progress.stage("placement candidates");
+    let clock = Instant::now();
+    let candidates = count_candidates(&scene, &a.objects)?;
+    if !a.objects.is_empty() {
+        timings.push("candidates", ms(clock));
+    }
+
+    // Everything the outputs need, before any file is touched.
+    let colored = a.out.as_ref().map(|_| {
+        progress.stage("colouring surfaces");
+        let mut canonical = raw.clone();
+        canonical.transform(&scene.frame.canonical_from_sensor);
+        color_surfaces(&canonical, &scene.surfaces)
+    });
+    let report = InspectReport {
+        format: INSPECT_FORMAT.into(),
+        scan: ScanJson::of(&raw, &scene, a.units_scale.unwrap_or(1.0)),
+        seed: a.config.seed,
+        frame: FrameJson::of(&scene),
+        scene: SceneFields::of(&scene),
+        candidates,
+        warnings: scene.frame.warnings.clone(),
+        timings_ms: timings,
+    };
+    let json = serde_json::to_string_pretty(&report).context("serialising the report")?;
+
+    if let (Some(dir), Some(colored)) = (&a.out, &colored) {
+        progress.stage("writing");
+        write_outputs(dir, colored, &json)?;
+    }
+    drop(progress);
+
+    if a.json {
+        println!("{json}");
+    } else {
+        print!("{}", inspect_text::render(&report, a.out.as_deref()));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
+
+fn scan_path(source: &ScanSource) -> &Path {
+    match source {
+        ScanSource::File(p) => p,
+        ScanSource::Rgbd { depth, .. } => depth,
+    }
+}
+
+/// Reads the scan; with `units_scale` (e.g. 0.001 for `--units mm`) the coordinates are
+/// scaled to metres and the reader's millimetre check is bypassed.
+fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCloud> {
+    let Some(scale) = units_scale else {
+        return Ok(cloud::read_scan(source)?);
+    };
+    let path = match source {
+        ScanSource::File(p) => p,
+        ScanSource::Rgbd { .. } => {
+            return Err(Usage("--units does not apply to depth PNGs: their intrinsics give the depth scale".into()).into())
+        }
+    };
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let mut c = match ext.as_str() {
+        "ply" => cloud::read_ply(path)?,
+        "pcd" => cloud::read_pcd(path)?,
+        _ => {
+            return Err(place_cloud::Error::format(path, "unknown scan type: expected a .ply or .pcd file").into())
+        }
+    };
+    let s = scale as f32;
+    for p in &mut c.points {
+        p.coords *= s;
+    }
+    if let Some(o) = &mut c.sensor_origin {
+        o.coords *= s;
+    }
+    if c.is_empty() {
+        return Err(place_cloud::Error::content(path, "no valid points").into());
+    }
+    Ok(c)
+}
+
+/// Feasible candidates per requested category and surface.
+fn count_candidates(scene: &Scene, objects: &[ObjectRequest]) -> anyhow::Result<Vec<CandidateCount>> {
+    let mut out = Vec::new();
+    for req in objects {
+        // The candidate generator lands with the objects stage (SPEC 3.6).
+        let found = place_cloud::objects::find_candidates();
+        let mut per: Vec<SurfaceCount> = scene
+            .surfaces
+            .iter()
+            .map(|s| SurfaceCount {
+                surface: s.id,
+                count: 0,
+            })
+            .collect();
+        for c in &found {
+            if let Some(sc) = per.iter_mut().find(|s| s.surface == c.surface) {
+                sc.count += 1;
+            }
+        }
+        let size = req.size.unwrap_or_default();
+        out.push(CandidateCount {
+            category: serde_json::to_value(req.category)?
+                .as_str()
+                .unwrap_or_default()
+                .to_string(),
+            count: req.count,
+            size: [size.x as f64, size.y as f64, size.z as f64],
+            total: found.len(),
+            per_surface: per,
+        });
+    }
+    Ok(out)
+}
+
+/// Writes DIR/surfaces.ply and DIR/inspect.json, each atomically; if the second fails
+/// the first is removed, so a failed run leaves no output file.
+fn write_outputs(dir: &Path, colored: &PointCloud, json: &str) -> anyhow::Result<()> {
+    let internal = |what: String| move |source| Internal { what, source };
+    std::fs::create_dir_all(dir)
+        .map_err(|e| place_cloud::Error::io(dir, e))
+        .map_err(internal(format!("creating the output folder {}", dir.display())))?;
+    let ply: PathBuf = dir.join("surfaces.ply");
+    write_surfaces_ply(&ply, colored).map_err(internal(format!("writing {}", ply.display())))?;
+    let path = dir.join("inspect.json");
+    let r = place_cloud::atomic::write_atomic(&path, |w| {
+        w.write_all(json.as_bytes())?;
+        w.write_all(b"\n")
+    });
+    if let Err(e) = r {
+        let _ = std::fs::remove_file(&ply);
+        return Err(internal(format!("writing {}", path.display()))(e).into());
+    }
+    Ok(())
+}
