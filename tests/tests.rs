@@ -2,3 +2,4 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod util;
+mod cli;
