@@ -13,7 +13,10 @@ fn bin() -> Command {
 }
 
 fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("the place-cloud binary runs")
+    bin()
+        .args(args)
+        .output()
+        .expect("the place-cloud binary runs")
 }
 
 fn text(b: &[u8]) -> String {
@@ -24,7 +27,11 @@ fn text(b: &[u8]) -> String {
 fn ok(args: &[&str]) -> String {
     let out = run(args);
     let (so, se) = (text(&out.stdout), text(&out.stderr));
-    assert!(out.status.success(), "place-cloud {args:?} failed ({}):\n{se}\n{so}", out.status);
+    assert!(
+        out.status.success(),
+        "place-cloud {args:?} failed ({}):\n{se}\n{so}",
+        out.status
+    );
     assert!(!se.contains("panicked"), "{se}");
     so
 }
@@ -79,7 +86,9 @@ fn candidates_on(v: &Value, category: &str, id: u64) -> u64 {
 
 /// Checks the SPEC 6 field shapes shared with arrangement.json.
 fn assert_scene_fields(v: &Value) {
-    let m = v["canonical_from_sensor"].as_array().expect("canonical_from_sensor");
+    let m = v["canonical_from_sensor"]
+        .as_array()
+        .expect("canonical_from_sensor");
     assert_eq!(m.len(), 16);
     let m: Vec<f64> = m.iter().map(|x| x.as_f64().unwrap()).collect();
     assert_eq!(&m[12..], &[0.0, 0.0, 0.0, 1.0]);
@@ -87,7 +96,10 @@ fn assert_scene_fields(v: &Value) {
     for i in 0..3 {
         for j in 0..3 {
             let d: f64 = (0..3).map(|k| m[i * 4 + k] * m[j * 4 + k]).sum();
-            assert!((d - if i == j { 1.0 } else { 0.0 }).abs() < 1e-6, "R R^T [{i}][{j}] = {d}");
+            assert!(
+                (d - if i == j { 1.0 } else { 0.0 }).abs() < 1e-6,
+                "R R^T [{i}][{j}] = {d}"
+            );
         }
     }
     let n: Vec<f64> = v["floor"]["normal_sensor"]
@@ -98,7 +110,9 @@ fn assert_scene_fields(v: &Value) {
         .collect();
     assert_eq!(n.len(), 3);
     // canonical_from_sensor maps the sensor-frame floor normal to +z.
-    let up: Vec<f64> = (0..3).map(|r| (0..3).map(|k| m[r * 4 + k] * n[k]).sum()).collect();
+    let up: Vec<f64> = (0..3)
+        .map(|r| (0..3).map(|k| m[r * 4 + k] * n[k]).sum())
+        .collect();
     assert!(up[2] > 0.999, "R * normal_sensor = {up:?}");
     assert!(v["floor"]["sensor_height"].is_number());
     for s in surfaces(v) {
@@ -114,7 +128,17 @@ fn help_lists_inspect_with_examples() {
     assert!(so.contains("inspect"), "{so}");
     assert!(so.contains("Examples:"), "{so}");
     let so = ok(&["inspect", "--help"]);
-    for flag in ["--objects", "--json", "--out", "--up", "--intrinsics", "--color", "--units", "--seed", "--voxel"] {
+    for flag in [
+        "--objects",
+        "--json",
+        "--out",
+        "--up",
+        "--intrinsics",
+        "--color",
+        "--units",
+        "--seed",
+        "--voxel",
+    ] {
         assert!(so.contains(flag), "inspect --help lacks {flag}");
     }
 }
@@ -131,7 +155,10 @@ fn bare_scan_form_points_to_inspect() {
     let out = run(&["clouds/office_small.ply", "--objects", "laptop"]);
     assert_eq!(out.status.code(), Some(2));
     let se = text(&out.stderr);
-    assert!(se.contains("place-cloud: error:") && se.contains("inspect"), "{se}");
+    assert!(
+        se.contains("place-cloud: error:") && se.contains("inspect"),
+        "{se}"
+    );
 }
 
 #[test]
@@ -179,7 +206,12 @@ fn bad_flag_values_are_usage_errors() {
 fn inspect_office_small_finds_floor_desk_and_laptop_places() {
     let f = facts("office_small.scene.json");
     let scan = repo_cloud("office_small.ply");
-    let v = json(&["inspect", path_str(&scan), "--objects", "laptop,mouse,book:3,shoe"]);
+    let v = json(&[
+        "inspect",
+        path_str(&scan),
+        "--objects",
+        "laptop,mouse,book:3,shoe",
+    ]);
     assert_eq!(v["format"], "place-cloud/inspect@1");
     assert_scene_fields(&v);
     assert_eq!(v["scan"]["organised"], false);
@@ -188,26 +220,55 @@ fn inspect_office_small_finds_floor_desk_and_laptop_places() {
     // The cloud is in the first camera's frame, 1.4-1.6 m above the floor.
     let h = v["floor"]["sensor_height"].as_f64().unwrap();
     let h0 = f["sensor_height"].as_f64().unwrap();
-    assert!((h - h0).abs() < 0.03, "sensor height {h:.3}, generator {h0:.3}");
+    assert!(
+        (h - h0).abs() < 0.03,
+        "sensor height {h:.3}, generator {h0:.3}"
+    );
     let up = &f["up_in_cloud"];
     let n = &v["floor"]["normal_sensor"];
-    let dot: f64 = (0..3).map(|k| up[k].as_f64().unwrap() * n[k].as_f64().unwrap()).sum();
-    assert!(dot > 2f64.to_radians().cos(), "floor normal {n} vs truth {up}");
+    let dot: f64 = (0..3)
+        .map(|k| up[k].as_f64().unwrap() * n[k].as_f64().unwrap())
+        .sum();
+    assert!(
+        dot > 2f64.to_radians().cos(),
+        "floor normal {n} vs truth {up}"
+    );
 
-    let floor = surfaces(&v).iter().find(|s| s["kind"] == "floor").expect("a floor surface");
+    let floor = surfaces(&v)
+        .iter()
+        .find(|s| s["kind"] == "floor")
+        .expect("a floor surface");
     assert!(floor["height"].as_f64().unwrap().abs() < 0.02);
     let desk_h = f["room"]["desk_height"].as_f64().unwrap();
     let (desk, dh) = table_near(&v, desk_h).expect("a table-kind surface");
-    assert!((dh - desk_h).abs() <= 0.03, "desk at {dh:.3}, generator {desk_h:.3}");
+    assert!(
+        (dh - desk_h).abs() <= 0.03,
+        "desk at {dh:.3}, generator {desk_h:.3}"
+    );
     let [dw, dd] = [0, 1].map(|k| f["room"]["desk_size"][k].as_f64().unwrap());
     let area = desk["area"].as_f64().unwrap();
-    assert!(area > 0.6 * dw * dd && area < 1.2 * dw * dd, "desk area {area:.3} of {:.3}", dw * dd);
+    assert!(
+        area > 0.6 * dw * dd && area < 1.2 * dw * dd,
+        "desk area {area:.3} of {:.3}",
+        dw * dd
+    );
 
     let id = desk["id"].as_u64().unwrap();
-    assert!(candidates_on(&v, "laptop", id) > 0, "no laptop candidates on the desk");
+    assert!(
+        candidates_on(&v, "laptop", id) > 0,
+        "no laptop candidates on the desk"
+    );
     let floor_id = floor["id"].as_u64().unwrap();
-    assert!(candidates_on(&v, "shoe", floor_id) > 0, "no shoe candidates on the floor");
-    let book = v["candidates"].as_array().unwrap().iter().find(|c| c["category"] == "book").unwrap();
+    assert!(
+        candidates_on(&v, "shoe", floor_id) > 0,
+        "no shoe candidates on the floor"
+    );
+    let book = v["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["category"] == "book")
+        .unwrap();
     assert_eq!(book["count"], 3);
 }
 
@@ -215,7 +276,17 @@ fn inspect_office_small_finds_floor_desk_and_laptop_places() {
 fn inspect_office_small_prints_a_readable_summary() {
     let scan = repo_cloud("office_small.ply");
     let so = ok(&["inspect", path_str(&scan), "--objects", "laptop,shoe"]);
-    for word in ["scan", "frame", "canonical_from_sensor", "floor", "surfaces", "table", "candidates", "laptop", "shoe"] {
+    for word in [
+        "scan",
+        "frame",
+        "canonical_from_sensor",
+        "floor",
+        "surfaces",
+        "table",
+        "candidates",
+        "laptop",
+        "shoe",
+    ] {
         assert!(so.contains(word), "summary lacks '{word}':\n{so}");
     }
 }
@@ -227,8 +298,22 @@ fn inspect_is_deterministic_for_a_seed() {
         v.as_object_mut().unwrap().remove("timings_ms");
         v
     };
-    let a = strip(json(&["inspect", path_str(&scan), "--seed", "7", "--objects", "laptop"]));
-    let b = strip(json(&["inspect", path_str(&scan), "--seed", "7", "--objects", "laptop"]));
+    let a = strip(json(&[
+        "inspect",
+        path_str(&scan),
+        "--seed",
+        "7",
+        "--objects",
+        "laptop",
+    ]));
+    let b = strip(json(&[
+        "inspect",
+        path_str(&scan),
+        "--seed",
+        "7",
+        "--objects",
+        "laptop",
+    ]));
     assert_eq!(a, b);
 }
 
@@ -254,10 +339,16 @@ fn inspect_organised_depth_png_view() {
     assert_eq!(v["scan"]["points"], f["points"]);
     let h = v["floor"]["sensor_height"].as_f64().unwrap();
     let h0 = f["sensor_height"].as_f64().unwrap();
-    assert!((h - h0).abs() < 0.03, "sensor height {h:.3}, generator {h0:.3}");
+    assert!(
+        (h - h0).abs() < 0.03,
+        "sensor height {h:.3}, generator {h0:.3}"
+    );
     let desk_h = f["room"]["desk_height"].as_f64().unwrap();
     let (desk, dh) = table_near(&v, desk_h).expect("a table-kind surface");
-    assert!((dh - desk_h).abs() <= 0.03, "desk at {dh:.3}, generator {desk_h:.3}");
+    assert!(
+        (dh - desk_h).abs() <= 0.03,
+        "desk at {dh:.3}, generator {desk_h:.3}"
+    );
     assert!(candidates_on(&v, "laptop", desk["id"].as_u64().unwrap()) > 0);
 }
 
@@ -273,7 +364,8 @@ fn inspect_out_writes_a_coloured_canonical_ply_and_the_report() {
         .collect();
     names.sort();
     assert_eq!(names, ["inspect.json", "surfaces.ply"]);
-    let saved: Value = serde_json::from_str(&std::fs::read_to_string(out.join("inspect.json")).unwrap()).unwrap();
+    let saved: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("inspect.json")).unwrap()).unwrap();
     assert_eq!(saved["surfaces"], v["surfaces"]);
 
     let ply = place_cloud::cloud::read_ply(&out.join("surfaces.ply")).unwrap();
@@ -287,7 +379,10 @@ fn inspect_out_writes_a_coloured_canonical_ply_and_the_report() {
         .filter(|(p, c)| p.z.abs() < 0.02 && **c == [120, 140, 170])
         .count();
     let near_floor = ply.points.iter().filter(|p| p.z.abs() < 0.02).count();
-    assert!(floor_coloured * 10 > near_floor * 7, "{floor_coloured} of {near_floor} floor points coloured");
+    assert!(
+        floor_coloured * 10 > near_floor * 7,
+        "{floor_coloured} of {near_floor} floor points coloured"
+    );
     let (lo, hi) = ply.bounds().unwrap();
     assert!(lo.z > -0.1 && hi.z < 2.8, "z range {} .. {}", lo.z, hi.z);
 }
@@ -304,11 +399,19 @@ fn inspect_real_office1_kinect_view() {
         .iter()
         .filter(|s| s["kind"] == "table")
         .filter(|s| (0.65..=0.85).contains(&s["height"].as_f64().unwrap()))
-        .max_by(|a, b| a["area"].as_f64().unwrap().total_cmp(&b["area"].as_f64().unwrap()))
+        .max_by(|a, b| {
+            a["area"]
+                .as_f64()
+                .unwrap()
+                .total_cmp(&b["area"].as_f64().unwrap())
+        })
         .expect("a table-kind surface 0.65-0.85 m up");
     assert!(desk["area"].as_f64().unwrap() >= 0.3, "desk {desk}");
     assert!(candidates_on(&v, "laptop", desk["id"].as_u64().unwrap()) > 0);
-    let floor = surfaces(&v).iter().find(|s| s["kind"] == "floor").expect("floor");
+    let floor = surfaces(&v)
+        .iter()
+        .find(|s| s["kind"] == "floor")
+        .expect("floor");
     assert!(candidates_on(&v, "shoe", floor["id"].as_u64().unwrap()) > 0);
 }
 
@@ -320,14 +423,27 @@ fn millimetre_cloud_is_detected_and_units_mm_reads_it() {
         p.coords *= 1000.0;
     }
     let mm = dir.path().join("office_mm.ply");
-    place_cloud::cloud::write_ply(&mm, &cloud, place_cloud::cloud::PlyEncoding::BinaryLittleEndian).unwrap();
+    place_cloud::cloud::write_ply(
+        &mm,
+        &cloud,
+        place_cloud::cloud::PlyEncoding::BinaryLittleEndian,
+    )
+    .unwrap();
     let out = dir.path().join("out");
-    assert_bad_input(&["inspect", path_str(&mm), "--out", path_str(&out)], &mm, &["millimet"], &out);
+    assert_bad_input(
+        &["inspect", path_str(&mm), "--out", path_str(&out)],
+        &mm,
+        &["millimet"],
+        &out,
+    );
 
     let f = facts("office_small.scene.json");
     let v = json(&["inspect", path_str(&mm), "--units", "mm"]);
     let h = v["floor"]["sensor_height"].as_f64().unwrap();
-    assert!((h - f["sensor_height"].as_f64().unwrap()).abs() < 0.03, "sensor height {h}");
+    assert!(
+        (h - f["sensor_height"].as_f64().unwrap()).abs() < 0.03,
+        "sensor height {h}"
+    );
     assert_eq!(v["scan"]["units_scale"], 0.001);
 }
 
@@ -336,18 +452,33 @@ fn millimetre_cloud_is_detected_and_units_mm_reads_it() {
 fn assert_bad_input(args: &[&str], file: &Path, problem: &[&str], out: &Path) {
     let o = run(args);
     let se = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: status {} stderr {se}", o.status);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{args:?}: status {} stderr {se}",
+        o.status
+    );
     assert!(se.starts_with("place-cloud: error:"), "{se}");
     assert!(!se.contains("panicked"), "{se}");
     let name = file.file_name().unwrap().to_string_lossy();
     assert!(se.contains(&*name), "error does not name {name}: {se}");
     let lower = se.to_lowercase();
-    assert!(problem.iter().any(|p| lower.contains(p)), "error does not say {problem:?}: {se}");
+    assert!(
+        problem.iter().any(|p| lower.contains(p)),
+        "error does not say {problem:?}: {se}"
+    );
     if out.exists() {
-        let left: Vec<PathBuf> = std::fs::read_dir(out).unwrap().map(|e| e.unwrap().path()).collect();
+        let left: Vec<PathBuf> = std::fs::read_dir(out)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
         assert!(left.is_empty(), "output left behind: {left:?}");
     }
-    assert!(o.stdout.is_empty(), "stdout on failure: {}", text(&o.stdout));
+    assert!(
+        o.stdout.is_empty(),
+        "stdout on failure: {}",
+        text(&o.stdout)
+    );
 }
 
 /// Writes `bytes` to DIR/name and checks `inspect` refuses it.
@@ -356,7 +487,12 @@ fn refuse(name: &str, bytes: &[u8], problem: &[&str]) {
     let p = dir.path().join(name);
     std::fs::write(&p, bytes).unwrap();
     let out = dir.path().join("out");
-    assert_bad_input(&["inspect", path_str(&p), "--out", path_str(&out), "--json"], &p, problem, &out);
+    assert_bad_input(
+        &["inspect", path_str(&p), "--out", path_str(&out), "--json"],
+        &p,
+        problem,
+        &out,
+    );
 }
 
 const PLY_HEAD: &str = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
@@ -370,25 +506,45 @@ fn bad_input_empty_files() {
 #[test]
 fn bad_input_header_promises_more_points() {
     let ply = "ply\nformat ascii 1.0\nelement vertex 10\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
-    refuse("short.ply", ply.as_bytes(), &["10", "expected", "truncat", "end of file", "fewer"]);
+    refuse(
+        "short.ply",
+        ply.as_bytes(),
+        &["10", "expected", "truncat", "end of file", "fewer"],
+    );
     let pcd = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 10\nDATA ascii\n0 0 0\n1 0 0\n";
-    refuse("short.pcd", pcd.as_bytes(), &["10", "expected", "truncat", "end of file", "fewer"]);
+    refuse(
+        "short.pcd",
+        pcd.as_bytes(),
+        &["10", "expected", "truncat", "end of file", "fewer"],
+    );
 }
 
 #[test]
 fn bad_input_truncated_binary_body() {
     let mut ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
     ply.extend(std::iter::repeat_n(0u8, 12 * 40 + 5));
-    refuse("truncated.ply", &ply, &["truncat", "expected", "end of file", "short", "bytes"]);
+    refuse(
+        "truncated.ply",
+        &ply,
+        &["truncat", "expected", "end of file", "short", "bytes"],
+    );
     let mut pcd = b"# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 100\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 100\nDATA binary\n".to_vec();
     pcd.extend(std::iter::repeat_n(0u8, 12 * 40 + 5));
-    refuse("truncated.pcd", &pcd, &["truncat", "expected", "end of file", "short", "bytes"]);
+    refuse(
+        "truncated.pcd",
+        &pcd,
+        &["truncat", "expected", "end of file", "short", "bytes"],
+    );
 }
 
 #[test]
 fn bad_input_nan_and_inf_coordinates() {
     let ply = format!("{PLY_HEAD}nan 0 0\n0 inf 0\n-inf nan 1\n");
-    refuse("nan.ply", ply.as_bytes(), &["nan", "inf", "finite", "valid"]);
+    refuse(
+        "nan.ply",
+        ply.as_bytes(),
+        &["nan", "inf", "finite", "valid"],
+    );
 }
 
 #[test]
@@ -399,7 +555,11 @@ fn bad_input_unknown_types() {
     refuse("weird_format.ply", ply.as_bytes(), &["format", "ebcdic"]);
     let pcd = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE Q Q Q\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n0 0 0\n";
     refuse("weird_type.pcd", pcd.as_bytes(), &["type", "'q'", " q"]);
-    refuse("notes.txt", b"hello", &["unknown", "extension", "format", "ply", "pcd"]);
+    refuse(
+        "notes.txt",
+        b"hello",
+        &["unknown", "extension", "format", "ply", "pcd"],
+    );
 }
 
 #[test]
@@ -408,7 +568,12 @@ fn bad_input_a_directory() {
     let scan = dir.path().join("scan.ply");
     std::fs::create_dir(&scan).unwrap();
     let out = dir.path().join("out");
-    assert_bad_input(&["inspect", path_str(&scan), "--out", path_str(&out)], &scan, &["director", "folder", "not a file"], &out);
+    assert_bad_input(
+        &["inspect", path_str(&scan), "--out", path_str(&out)],
+        &scan,
+        &["director", "folder", "not a file"],
+        &out,
+    );
 }
 
 #[test]
@@ -416,7 +581,12 @@ fn bad_input_missing_file() {
     let dir = tempfile::tempdir().unwrap();
     let scan = dir.path().join("absent.pcd");
     let out = dir.path().join("out");
-    assert_bad_input(&["inspect", path_str(&scan), "--out", path_str(&out)], &scan, &["no such file", "not found", "does not exist"], &out);
+    assert_bad_input(
+        &["inspect", path_str(&scan), "--out", path_str(&out)],
+        &scan,
+        &["no such file", "not found", "does not exist"],
+        &out,
+    );
 }
 
 #[test]
@@ -425,10 +595,21 @@ fn bad_input_zero_byte_depth_png() {
     let depth = dir.path().join("depth.png");
     std::fs::write(&depth, b"").unwrap();
     let intr = dir.path().join("cam.json");
-    std::fs::write(&intr, r#"{"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5, "depth_scale": 0.001}"#).unwrap();
+    std::fs::write(
+        &intr,
+        r#"{"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5, "depth_scale": 0.001}"#,
+    )
+    .unwrap();
     let out = dir.path().join("out");
     assert_bad_input(
-        &["inspect", path_str(&depth), "--intrinsics", path_str(&intr), "--out", path_str(&out)],
+        &[
+            "inspect",
+            path_str(&depth),
+            "--intrinsics",
+            path_str(&intr),
+            "--out",
+            path_str(&out),
+        ],
         &depth,
         &["empty", "png", "0 bytes"],
         &out,
@@ -443,7 +624,14 @@ fn bad_input_bad_intrinsics_file() {
     std::fs::write(&intr, r#"{"fx": 525, "fy": 525}"#).unwrap();
     let out = dir.path().join("out");
     assert_bad_input(
-        &["inspect", path_str(&depth), "--intrinsics", path_str(&intr), "--out", path_str(&out)],
+        &[
+            "inspect",
+            path_str(&depth),
+            "--intrinsics",
+            path_str(&intr),
+            "--out",
+            path_str(&out),
+        ],
         &intr,
         &["cx", "missing", "intrinsics"],
         &out,

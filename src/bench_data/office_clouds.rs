@@ -102,7 +102,10 @@ impl From<&Part> for PartRecord {
 
 /// The office every committed cloud shows.
 pub fn office_room(seed: u64) -> Room {
-    Room::office(&OfficeSettings::default(), &mut crate::rng::stream(seed, "bench-room", 0))
+    Room::office(
+        &OfficeSettings::default(),
+        &mut crate::rng::stream(seed, "bench-room", 0),
+    )
 }
 
 /// Five viewpoints at eye height (1.40-1.60 m) around the office, looking a little down,
@@ -157,16 +160,30 @@ fn inverse_point(t: &crate::math::Rigid, p: &Point3) -> Point3 {
 
 /// Scans `room` from every viewpoint and fuses the views in the first camera's frame
 /// (as KinectFusion-style tools write them), unorganised, then voxel down-samples.
-pub fn fused_scan(room: &Room, sensor: &DepthSensor, views: &[Viewpoint], seed: u64, voxel: Real) -> PointCloud {
+pub fn fused_scan(
+    room: &Room,
+    sensor: &DepthSensor,
+    views: &[Viewpoint],
+    seed: u64,
+    voxel: Real,
+) -> PointCloud {
     let cam0 = views[0].world_from_camera();
     let mut points = Vec::new();
     let mut colors = Vec::new();
     for (k, view) in views.iter().enumerate() {
-        let frame = scan(room, sensor, view, &mut crate::rng::stream(seed, "bench-scan", k as u64));
+        let frame = scan(
+            room,
+            sensor,
+            view,
+            &mut crate::rng::stream(seed, "bench-scan", k as u64),
+        );
         let pose = view.world_from_camera();
         for (_, p, c) in frame.points(sensor) {
             let w = pose * nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64);
-            points.push(inverse_point(&cam0, &Point3::new(w.x as Real, w.y as Real, w.z as Real)));
+            points.push(inverse_point(
+                &cam0,
+                &Point3::new(w.x as Real, w.y as Real, w.z as Real),
+            ));
             colors.push(c);
         }
     }
@@ -220,13 +237,27 @@ pub fn write_depth_png(path: &Path, frame: &DepthFrame, depth_scale: f64) -> Res
         let d = (z as f64 / depth_scale).round().clamp(0.0, u16::MAX as f64) as u16;
         bytes.extend_from_slice(&d.to_be_bytes());
     }
-    write_png(path, frame.width, frame.height, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes)
+    write_png(
+        path,
+        frame.width,
+        frame.height,
+        png::ColorType::Grayscale,
+        png::BitDepth::Sixteen,
+        &bytes,
+    )
 }
 
 /// Writes a frame's colours as an 8-bit RGB PNG.
 pub fn write_color_png(path: &Path, frame: &DepthFrame) -> Result<()> {
     let bytes: Vec<u8> = frame.color.iter().flatten().copied().collect();
-    write_png(path, frame.width, frame.height, png::ColorType::Rgb, png::BitDepth::Eight, &bytes)
+    write_png(
+        path,
+        frame.width,
+        frame.height,
+        png::ColorType::Rgb,
+        png::BitDepth::Eight,
+        &bytes,
+    )
 }
 
 fn write_png(
@@ -243,7 +274,9 @@ fn write_png(
         enc.set_depth(depth);
         enc.set_compression(png::Compression::High);
         let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(bytes).map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(bytes)
+            .map_err(std::io::Error::other)?;
         writer.finish().map_err(std::io::Error::other)
     })
 }
@@ -264,7 +297,15 @@ pub fn make_clouds(dir: &Path, settings: &CloudSettings) -> Result<Vec<PathBuf>>
     let path = dir.join(FUSED_NAME);
     cloud::write_ply(&path, &cloud, PlyEncoding::BinaryLittleEndian)?;
     written.push(path);
-    let f = facts(FUSED_NAME, seed, &room, &sensor, views, settings.fused_voxel, cloud.len());
+    let f = facts(
+        FUSED_NAME,
+        seed,
+        &room,
+        &sensor,
+        views,
+        settings.fused_voxel,
+        cloud.len(),
+    );
     let path = dir.join("office_small.scene.json");
     write_json(&path, &f)?;
     written.push(path);
@@ -273,7 +314,12 @@ pub fn make_clouds(dir: &Path, settings: &CloudSettings) -> Result<Vec<PathBuf>>
     let [w, h] = settings.view_resolution;
     let sensor = DepthSensor::kinect(w, h);
     let view = view_viewpoint(&room);
-    let frame = scan(&room, &sensor, &view, &mut crate::rng::stream(seed, "bench-view", 0));
+    let frame = scan(
+        &room,
+        &sensor,
+        &view,
+        &mut crate::rng::stream(seed, "bench-view", 0),
+    );
     let depth_scale = 0.001;
     let path = dir.join(VIEW_DEPTH_NAME);
     write_depth_png(&path, &frame, depth_scale)?;
@@ -292,7 +338,15 @@ pub fn make_clouds(dir: &Path, settings: &CloudSettings) -> Result<Vec<PathBuf>>
     write_json(&path, &intrinsics)?;
     written.push(path);
     let valid = frame.depth.iter().filter(|&&z| z > 0.0).count();
-    let f = facts(VIEW_DEPTH_NAME, seed, &room, &sensor, vec![view], 0.0, valid);
+    let f = facts(
+        VIEW_DEPTH_NAME,
+        seed,
+        &room,
+        &sensor,
+        vec![view],
+        0.0,
+        valid,
+    );
     let path = dir.join("office_view.scene.json");
     write_json(&path, &f)?;
     written.push(path);
@@ -321,7 +375,13 @@ mod tests {
             .map(|p| (w * nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64)).z)
             .collect();
         let on_floor = zs.iter().filter(|z| z.abs() < 0.03).count();
-        assert!(on_floor > cloud.len() / 10, "{on_floor} floor points of {}", cloud.len());
-        assert!(zs.iter().all(|&z| z > -0.06 && z < room.wall_height as f64 + 0.06));
+        assert!(
+            on_floor > cloud.len() / 10,
+            "{on_floor} floor points of {}",
+            cloud.len()
+        );
+        assert!(zs
+            .iter()
+            .all(|&z| z > -0.06 && z < room.wall_height as f64 + 0.06));
     }
 }

@@ -101,7 +101,12 @@ impl Default for OfficeSettings {
     }
 }
 
-fn part(kind: PartKind, (x, y, z): (Real, Real, Real), yaw: Real, (w, d, h): (Real, Real, Real)) -> Part {
+fn part(
+    kind: PartKind,
+    (x, y, z): (Real, Real, Real),
+    yaw: Real,
+    (w, d, h): (Real, Real, Real),
+) -> Part {
     Part {
         kind,
         shape: OrientedBox {
@@ -136,15 +141,45 @@ impl Room {
         let wh = settings.wall_height;
         let t = 0.1; // slab thickness
         let mut parts = vec![
-            part(PartKind::Floor, (sx / 2.0, sy / 2.0, -t), 0.0, (sx + 2.0 * t, sy + 2.0 * t, t)),
-            part(PartKind::Ceiling, (sx / 2.0, sy / 2.0, wh), 0.0, (sx + 2.0 * t, sy + 2.0 * t, t)),
-            part(PartKind::Wall, (-t / 2.0, sy / 2.0, 0.0), 0.0, (t, sy + 2.0 * t, wh)),
-            part(PartKind::Wall, (sx + t / 2.0, sy / 2.0, 0.0), 0.0, (t, sy + 2.0 * t, wh)),
+            part(
+                PartKind::Floor,
+                (sx / 2.0, sy / 2.0, -t),
+                0.0,
+                (sx + 2.0 * t, sy + 2.0 * t, t),
+            ),
+            part(
+                PartKind::Ceiling,
+                (sx / 2.0, sy / 2.0, wh),
+                0.0,
+                (sx + 2.0 * t, sy + 2.0 * t, t),
+            ),
+            part(
+                PartKind::Wall,
+                (-t / 2.0, sy / 2.0, 0.0),
+                0.0,
+                (t, sy + 2.0 * t, wh),
+            ),
+            part(
+                PartKind::Wall,
+                (sx + t / 2.0, sy / 2.0, 0.0),
+                0.0,
+                (t, sy + 2.0 * t, wh),
+            ),
             part(PartKind::Wall, (sx / 2.0, -t / 2.0, 0.0), 0.0, (sx, t, wh)),
-            part(PartKind::Wall, (sx / 2.0, sy + t / 2.0, 0.0), 0.0, (sx, t, wh)),
+            part(
+                PartKind::Wall,
+                (sx / 2.0, sy + t / 2.0, 0.0),
+                0.0,
+                (sx, t, wh),
+            ),
         ];
         // Door on the front wall (y = 0), near the left corner: 0.9 x 2.05, 4 cm proud.
-        parts.push(part(PartKind::Door, (0.9, 0.02, 0.0), 0.0, (0.9, 0.04, 2.05)));
+        parts.push(part(
+            PartKind::Door,
+            (0.9, 0.02, 0.0),
+            0.0,
+            (0.9, 0.04, 2.05),
+        ));
 
         // Desk: 1.2-1.8 x 0.6-0.8, top 0.72-0.76 (Appendix A), against the back wall.
         let dw = rng.random_range(1.3..1.6);
@@ -154,10 +189,22 @@ impl Room {
         let dy = sy - dd / 2.0 - 0.02;
         let top = 0.03;
         let desk = (dx, dy);
-        parts.push(local_part(PartKind::Desk, desk, 0.0, (0.0, 0.0, dh - top), (dw, dd, top)));
+        parts.push(local_part(
+            PartKind::Desk,
+            desk,
+            0.0,
+            (0.0, 0.0, dh - top),
+            (dw, dd, top),
+        ));
         for side in [-1.0, 1.0] {
             let x = side * (dw / 2.0 - 0.015);
-            parts.push(local_part(PartKind::Desk, desk, 0.0, (x, 0.0, 0.0), (0.03, dd, dh - top)));
+            parts.push(local_part(
+                PartKind::Desk,
+                desk,
+                0.0,
+                (x, 0.0, 0.0),
+                (0.03, dd, dh - top),
+            ));
         }
         parts.push(local_part(
             PartKind::Desk,
@@ -174,7 +221,13 @@ impl Room {
         let chair = (dx + rng.random_range(-0.15..0.15), dy - dd / 2.0 - 0.35);
         let cyaw = rng.random_range(-0.35..0.35);
         let seat_t = 0.07;
-        parts.push(local_part(PartKind::Chair, chair, cyaw, (0.0, 0.0, seat_h - seat_t), (0.5, 0.5, seat_t)));
+        parts.push(local_part(
+            PartKind::Chair,
+            chair,
+            cyaw,
+            (0.0, 0.0, seat_h - seat_t),
+            (0.5, 0.5, seat_t),
+        ));
         parts.push(local_part(
             PartKind::Chair,
             chair,
@@ -182,9 +235,27 @@ impl Room {
             (0.0, -0.24, seat_h + 0.08),
             (0.44, 0.06, back_top - seat_h - 0.08),
         ));
-        parts.push(local_part(PartKind::Chair, chair, cyaw, (0.0, 0.0, 0.08), (0.06, 0.06, seat_h - seat_t - 0.08)));
-        parts.push(local_part(PartKind::Chair, chair, cyaw, (0.0, 0.0, 0.02), (0.62, 0.06, 0.06)));
-        parts.push(local_part(PartKind::Chair, chair, cyaw, (0.0, 0.0, 0.02), (0.06, 0.62, 0.06)));
+        parts.push(local_part(
+            PartKind::Chair,
+            chair,
+            cyaw,
+            (0.0, 0.0, 0.08),
+            (0.06, 0.06, seat_h - seat_t - 0.08),
+        ));
+        parts.push(local_part(
+            PartKind::Chair,
+            chair,
+            cyaw,
+            (0.0, 0.0, 0.02),
+            (0.62, 0.06, 0.06),
+        ));
+        parts.push(local_part(
+            PartKind::Chair,
+            chair,
+            cyaw,
+            (0.0, 0.0, 0.02),
+            (0.06, 0.62, 0.06),
+        ));
 
         // Bookcase: 0.8-1.2 x 0.3-0.4, boards every 0.35-0.40 up to 1.8-2.0, against the
         // right wall (x = sx), its front facing -x (yaw +90°: local +y -> world -x).
@@ -204,7 +275,13 @@ impl Room {
                 (side, bd, bh),
             ));
         }
-        parts.push(local_part(PartKind::Bookcase, bc, byaw, (0.0, -bd / 2.0 + 0.01, 0.0), (bw, 0.02, bh)));
+        parts.push(local_part(
+            PartKind::Bookcase,
+            bc,
+            byaw,
+            (0.0, -bd / 2.0 + 0.01, 0.0),
+            (bw, 0.02, bh),
+        ));
         let board = 0.02;
         let mut shelf_heights = Vec::new();
         let mut z = 0.06;
@@ -219,7 +296,13 @@ impl Room {
             shelf_heights.push(z + board);
             z += pitch;
         }
-        parts.push(local_part(PartKind::Bookcase, bc, byaw, (0.0, 0.0, bh - board), (bw, bd, board)));
+        parts.push(local_part(
+            PartKind::Bookcase,
+            bc,
+            byaw,
+            (0.0, 0.0, bh - board),
+            (bw, bd, board),
+        ));
         shelf_heights.push(bh);
 
         Room {
@@ -244,8 +327,14 @@ mod tests {
 
     #[test]
     fn office_is_deterministic_and_within_appendix_a() {
-        let a = Room::office(&OfficeSettings::default(), &mut crate::rng::stream(3, "room", 0));
-        let b = Room::office(&OfficeSettings::default(), &mut crate::rng::stream(3, "room", 0));
+        let a = Room::office(
+            &OfficeSettings::default(),
+            &mut crate::rng::stream(3, "room", 0),
+        );
+        let b = Room::office(
+            &OfficeSettings::default(),
+            &mut crate::rng::stream(3, "room", 0),
+        );
         assert_eq!(a.facts, b.facts);
         assert_eq!(a.parts, b.parts);
         assert!((0.72..=0.76).contains(&a.facts.desk_height));
@@ -255,10 +344,15 @@ mod tests {
 
     #[test]
     fn furniture_stays_inside_the_room() {
-        let room = Room::office(&OfficeSettings::default(), &mut crate::rng::stream(9, "room", 0));
-        for p in room.parts.iter().filter(|p| {
-            !matches!(p.kind, PartKind::Floor | PartKind::Wall | PartKind::Ceiling)
-        }) {
+        let room = Room::office(
+            &OfficeSettings::default(),
+            &mut crate::rng::stream(9, "room", 0),
+        );
+        for p in room
+            .parts
+            .iter()
+            .filter(|p| !matches!(p.kind, PartKind::Floor | PartKind::Wall | PartKind::Ceiling))
+        {
             let (s, c) = p.shape.yaw.sin_cos();
             let (hw, hd) = (p.shape.size.x / 2.0, p.shape.size.y / 2.0);
             for (lx, ly) in [(-hw, -hd), (hw, -hd), (-hw, hd), (hw, hd)] {

@@ -79,7 +79,8 @@ impl Viewpoint {
     /// The rigid map from camera coordinates (x right, y down, z forward) to the world;
     /// the camera has no roll (its x axis is horizontal).
     pub fn world_from_camera(&self) -> crate::math::Rigid {
-        let eye = nalgebra::Vector3::new(self.eye[0] as f64, self.eye[1] as f64, self.eye[2] as f64);
+        let eye =
+            nalgebra::Vector3::new(self.eye[0] as f64, self.eye[1] as f64, self.eye[2] as f64);
         let target = nalgebra::Vector3::new(
             self.target[0] as f64,
             self.target[1] as f64,
@@ -115,7 +116,10 @@ impl DepthFrame {
             if z <= 0.0 {
                 continue;
             }
-            let (u, v) = ((i as u32 % self.width) as f64, (i as u32 / self.width) as f64);
+            let (u, v) = (
+                (i as u32 % self.width) as f64,
+                (i as u32 / self.width) as f64,
+            );
             let x = ((u - sensor.cx) / sensor.fx) as Real * z;
             let y = ((v - sensor.cy) / sensor.fy) as Real * z;
             out.push((i as u32, Point3::new(x, y, z), c));
@@ -125,7 +129,11 @@ impl DepthFrame {
 }
 
 /// The first box a ray meets: (distance along the ray, unit outward normal, part).
-fn cast<'a>(parts: &'a [Part], origin: &Vector3, dir: &Vector3) -> Option<(Real, Vector3, &'a Part)> {
+fn cast<'a>(
+    parts: &'a [Part],
+    origin: &Vector3,
+    dir: &Vector3,
+) -> Option<(Real, Vector3, &'a Part)> {
     let mut best: Option<(Real, Vector3, &Part)> = None;
     for p in parts {
         let b = &p.shape;
@@ -187,7 +195,12 @@ fn normal<R: Rng>(rng: &mut R) -> Real {
 /// Scans `room` from `view`: one ray per pixel, first hit, depth noise N(0, sigma(z))
 /// along the ray, quantised to `sensor.quantum`; shading by incidence and a little
 /// colour noise. Cost: width x height x parts ray-box tests.
-pub fn scan<R: Rng>(room: &Room, sensor: &DepthSensor, view: &Viewpoint, rng: &mut R) -> DepthFrame {
+pub fn scan<R: Rng>(
+    room: &Room,
+    sensor: &DepthSensor,
+    view: &Viewpoint,
+    rng: &mut R,
+) -> DepthFrame {
     let pose = view.world_from_camera();
     let rot = pose.rotation.to_rotation_matrix().matrix().cast::<Real>();
     let eye = pose.translation.vector.cast::<Real>();
@@ -257,7 +270,10 @@ mod tests {
     #[test]
     fn floor_depth_matches_geometry_within_noise() {
         // Straight down onto the floor from 1.5 m: every pixel's world z is ~0.
-        let room = Room::office(&OfficeSettings::default(), &mut crate::rng::stream(1, "room", 0));
+        let room = Room::office(
+            &OfficeSettings::default(),
+            &mut crate::rng::stream(1, "room", 0),
+        );
         let sensor = DepthSensor::kinect(64, 48);
         let view = Viewpoint {
             eye: [2.0, 1.2, 1.5],
@@ -276,10 +292,18 @@ mod tests {
 
     #[test]
     fn ray_hits_the_nearest_box() {
-        let room = Room::office(&OfficeSettings::default(), &mut crate::rng::stream(1, "room", 0));
+        let room = Room::office(
+            &OfficeSettings::default(),
+            &mut crate::rng::stream(1, "room", 0),
+        );
         let h = room.facts.desk_height;
         let [x, y] = room.facts.desk_center;
-        let (t, n, part) = cast(&room.parts, &Vector3::new(x, y, 2.0), &Vector3::new(0.0, 0.0, -1.0)).unwrap();
+        let (t, n, part) = cast(
+            &room.parts,
+            &Vector3::new(x, y, 2.0),
+            &Vector3::new(0.0, 0.0, -1.0),
+        )
+        .unwrap();
         assert_eq!(part.kind, crate::bench_data::room::PartKind::Desk);
         assert!((t - (2.0 - h)).abs() < 1e-5);
         assert!((n - Vector3::z()).norm() < 1e-6);

@@ -158,14 +158,19 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
             seed: r.seed,
         }),
         None => match raw.scan {
-            Some(scan) => Err(Usage(format!(
+            Some(scan) => {
+                Err(Usage(format!(
                 "the main job (`place-cloud SCAN --objects LIST`) arrives with the human-context \
                  model (issue 4); try `place-cloud inspect {}{}`",
                 scan.display(),
                 raw.objects.map(|o| format!(" --objects {o}")).unwrap_or_default()
             ))
+                .into())
+            }
+            None => Err(Usage(
+                "no command given; try `place-cloud inspect SCAN` or `place-cloud --help`".into(),
+            )
             .into()),
-            None => Err(Usage("no command given; try `place-cloud inspect SCAN` or `place-cloud --help`".into()).into()),
         },
     }
 }
@@ -199,11 +204,19 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
     };
     if let Some(out) = &r.out {
         if out.exists() && !out.is_dir() {
-            return Err(Usage(format!("--out {}: exists and is not a folder", out.display())).into());
+            return Err(Usage(format!(
+                "--out {}: exists and is not a folder",
+                out.display()
+            ))
+            .into());
         }
     }
     if !(r.voxel.is_finite() && (0.001..=0.5).contains(&r.voxel)) {
-        return Err(Usage(format!("--voxel {}: must be between 0.001 and 0.5 metres", r.voxel)).into());
+        return Err(Usage(format!(
+            "--voxel {}: must be between 0.001 and 0.5 metres",
+            r.voxel
+        ))
+        .into());
     }
     let mut config = PerceptionConfig {
         downsample: r.voxel,
@@ -230,7 +243,11 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
 pub fn parse_up(s: &str) -> anyhow::Result<[f32; 3]> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
-        return Err(Usage(format!("expected three numbers x,y,z, got {} value(s)", parts.len())).into());
+        return Err(Usage(format!(
+            "expected three numbers x,y,z, got {} value(s)",
+            parts.len()
+        ))
+        .into());
     }
     let mut v = [0.0f32; 3];
     for (k, p) in parts.iter().enumerate() {
@@ -252,7 +269,9 @@ pub fn parse_objects(list: &str) -> anyhow::Result<Vec<ObjectRequest>> {
     let mut out: Vec<ObjectRequest> = Vec::new();
     for item in list.split(',').map(str::trim) {
         if item.is_empty() {
-            bail!(Usage(format!("--objects {list}: empty entry (expected name[:count],...)")));
+            bail!(Usage(format!(
+                "--objects {list}: empty entry (expected name[:count],...)"
+            )));
         }
         let (name, count) = match item.split_once(':') {
             Some((n, c)) => {
@@ -261,7 +280,11 @@ pub fn parse_objects(list: &str) -> anyhow::Result<Vec<ObjectRequest>> {
                     .parse::<usize>()
                     .ok()
                     .filter(|&c| c >= 1)
-                    .ok_or_else(|| Usage(format!("--objects: '{item}': the count must be a whole number >= 1")))?;
+                    .ok_or_else(|| {
+                        Usage(format!(
+                            "--objects: '{item}': the count must be a whole number >= 1"
+                        ))
+                    })?;
                 (n.trim(), count)
             }
             None => (item, 1),

@@ -96,7 +96,11 @@ fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCl
     let path = match source {
         ScanSource::File(p) => p,
         ScanSource::Rgbd { .. } => {
-            return Err(Usage("--units does not apply to depth PNGs: their intrinsics give the depth scale".into()).into())
+            return Err(Usage(
+                "--units does not apply to depth PNGs: their intrinsics give the depth scale"
+                    .into(),
+            )
+            .into())
         }
     };
     let ext = path
@@ -107,7 +111,11 @@ fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCl
         "ply" => cloud::read_ply(path)?,
         "pcd" => cloud::read_pcd(path)?,
         _ => {
-            return Err(place_cloud::Error::format(path, "unknown scan type: expected a .ply or .pcd file").into())
+            return Err(place_cloud::Error::format(
+                path,
+                "unknown scan type: expected a .ply or .pcd file",
+            )
+            .into())
         }
     };
     let s = scale as f32;
@@ -124,7 +132,10 @@ fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCl
 }
 
 /// Feasible candidates per requested category and surface.
-fn count_candidates(scene: &Scene, objects: &[ObjectRequest]) -> anyhow::Result<Vec<CandidateCount>> {
+fn count_candidates(
+    scene: &Scene,
+    objects: &[ObjectRequest],
+) -> anyhow::Result<Vec<CandidateCount>> {
     let mut out = Vec::new();
     for req in objects {
         // The candidate generator lands with the objects stage (SPEC 3.6).
@@ -163,7 +174,10 @@ fn write_outputs(dir: &Path, colored: &PointCloud, json: &str) -> anyhow::Result
     let internal = |what: String| move |source| Internal { what, source };
     std::fs::create_dir_all(dir)
         .map_err(|e| place_cloud::Error::io(dir, e))
-        .map_err(internal(format!("creating the output folder {}", dir.display())))?;
+        .map_err(internal(format!(
+            "creating the output folder {}",
+            dir.display()
+        )))?;
     let ply: PathBuf = dir.join("surfaces.ply");
     write_surfaces_ply(&ply, colored).map_err(internal(format!("writing {}", ply.display())))?;
     let path = dir.join("inspect.json");

@@ -45,10 +45,18 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
         "hint" => "--up",
         other => other,
     };
-    let _ = writeln!(s, "frame     up from {source}, confidence {:.2}; seed {}", f.confidence, r.seed);
+    let _ = writeln!(
+        s,
+        "frame     up from {source}, confidence {:.2}; seed {}",
+        f.confidence, r.seed
+    );
     let m = &r.scene.canonical_from_sensor;
     for row in 0..4 {
-        let label = if row == 0 { "canonical_from_sensor" } else { "" };
+        let label = if row == 0 {
+            "canonical_from_sensor"
+        } else {
+            ""
+        };
         let _ = writeln!(
             s,
             "          {label:<22}{:>9.4} {:>9.4} {:>9.4} {:>9.4}",
@@ -73,7 +81,11 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
             "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6} {:>7}",
             "id", "kind", "height", "area", "room min", "median", "open", "points"
         );
-        let _ = writeln!(s, "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6}", "", "", "m", "m²", "m", "m", "%");
+        let _ = writeln!(
+            s,
+            "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6}",
+            "", "", "m", "m²", "m", "m", "%"
+        );
     }
     for sf in &r.scene.surfaces {
         let _ = writeln!(
@@ -91,7 +103,10 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
     }
 
     if !r.candidates.is_empty() {
-        let _ = writeln!(s, "candidates  feasible placements (positions x yaws) per surface");
+        let _ = writeln!(
+            s,
+            "candidates  feasible placements (positions x yaws) per surface"
+        );
         let mut head = format!("  {:<12} {:>3} {:>8}", "category", "n", "total");
         for sf in &r.scene.surfaces {
             let _ = write!(head, " {:>7}", format!("s{}", sf.id));
@@ -127,7 +142,12 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
         .iter()
         .map(|(k, v)| format!("{k} {v:.0}"))
         .collect();
-    let _ = writeln!(s, "timings   {} ms; total {:.0} ms", parts.join(", "), r.timings_ms.total());
+    let _ = writeln!(
+        s,
+        "timings   {} ms; total {:.0} ms",
+        parts.join(", "),
+        r.timings_ms.total()
+    );
     if let Some(dir) = out {
         let _ = writeln!(
             s,

@@ -106,7 +106,11 @@ impl SurfaceJson {
             kind: s.kind,
             height: r4(s.height as f64),
             area: r4(s.area as f64),
-            polygon: s.polygon.iter().map(|p| [r4(p[0] as f64), r4(p[1] as f64)]).collect(),
+            polygon: s
+                .polygon
+                .iter()
+                .map(|p| [r4(p[0] as f64), r4(p[1] as f64)])
+                .collect(),
             headroom: HeadroomJson::of(s),
             support_points: s.support_points,
         }

@@ -114,11 +114,11 @@ mod tests {
             square(2, SurfaceKind::Table, 0.745, 5.0),
         ];
         let cloud = PointCloud::from_points(vec![
-            Point3::new(0.2, 0.2, 0.01),  // floor
-            Point3::new(0.2, 0.2, 0.75),  // table 1
-            Point3::new(5.2, 0.2, 0.72),  // table 2 (other grid)
-            Point3::new(0.2, 0.2, 0.40),  // between: none
-            Point3::new(3.0, 0.2, 0.74),  // outside every grid
+            Point3::new(0.2, 0.2, 0.01), // floor
+            Point3::new(0.2, 0.2, 0.75), // table 1
+            Point3::new(5.2, 0.2, 0.72), // table 2 (other grid)
+            Point3::new(0.2, 0.2, 0.40), // between: none
+            Point3::new(3.0, 0.2, 0.74), // outside every grid
         ]);
         assert_eq!(
             assign_surfaces(&cloud, &surfaces),
