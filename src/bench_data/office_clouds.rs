@@ -29,6 +29,9 @@ pub struct CloudSettings {
     pub fused_resolution: [u32; 2],
     /// Fused scan: voxel size of the down-sampling, metres (default 0.02).
     pub fused_voxel: Real,
+    /// Fused scan: frames integrated per viewpoint, as a fusion system averages them;
+    /// depth noise shrinks by its square root (default 16).
+    pub fused_frames: u32,
     /// Organised view: pixels (default 320 x 240).
     pub view_resolution: [u32; 2],
 }
@@ -39,6 +42,7 @@ impl Default for CloudSettings {
             seed: 2012,
             fused_resolution: [320, 240],
             fused_voxel: 0.02,
+            fused_frames: 16,
             view_resolution: [320, 240],
         }
     }
@@ -108,8 +112,8 @@ pub fn office_room(seed: u64) -> Room {
     )
 }
 
-/// Five viewpoints at eye height (1.40-1.60 m) around the office, looking a little down,
-/// jittered by the seed; the first looks at the desk.
+/// Four viewpoints at eye height (1.45-1.55 m) around the office, looking a little
+/// down, jittered by the seed; the first looks at the desk.
 pub fn fused_viewpoints(room: &Room, seed: u64) -> Vec<Viewpoint> {
     use rand::Rng;
     let mut rng = crate::rng::stream(seed, "bench-viewpoints", 0);
@@ -124,10 +128,6 @@ pub fn fused_viewpoints(room: &Room, seed: u64) -> Vec<Viewpoint> {
         Viewpoint {
             eye: [sx - 0.5 + j(0.1), 0.4 + j(0.1), 1.55 + j(0.05)],
             target: [dx - 0.3, dy, 0.5],
-        },
-        Viewpoint {
-            eye: [sx / 2.0 + j(0.2), 0.35, 1.60],
-            target: [sx / 2.0, sy, 0.8],
         },
         Viewpoint {
             eye: [0.6 + j(0.1), sy / 2.0 + j(0.2), 1.45 + j(0.05)],
@@ -291,7 +291,10 @@ pub fn make_clouds(dir: &Path, settings: &CloudSettings) -> Result<Vec<PathBuf>>
 
     // The fused scan.
     let [w, h] = settings.fused_resolution;
-    let sensor = DepthSensor::kinect(w, h);
+    let mut sensor = DepthSensor::kinect(w, h);
+    let averaging = (settings.fused_frames.max(1) as Real).sqrt();
+    sensor.noise_a /= averaging;
+    sensor.noise_b /= averaging;
     let views = fused_viewpoints(&room, seed);
     let cloud = fused_scan(&room, &sensor, &views, seed, settings.fused_voxel);
     let path = dir.join(FUSED_NAME);

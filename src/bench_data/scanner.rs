@@ -25,7 +25,7 @@ pub struct DepthSensor {
     pub cy: f64,
     /// Nearest valid depth, metres (Kinect: 0.4).
     pub min_depth: Real,
-    /// Farthest valid depth, metres (default 5.0).
+    /// Farthest valid depth, metres (Kinect: 4.0).
     pub max_depth: Real,
     /// Depth noise sigma(z) = `noise_a` + `noise_b` * (z - 0.4)^2, metres
     /// (Kinect: 0.0012 and 0.0019).
@@ -52,7 +52,7 @@ impl DepthSensor {
             cx: width as f64 / 2.0 - 0.5,
             cy: height as f64 / 2.0 - 0.5,
             min_depth: 0.4,
-            max_depth: 5.0,
+            max_depth: 4.0,
             noise_a: 0.0012,
             noise_b: 0.0019,
             quantum: 0.001,
