@@ -138,8 +138,13 @@ fn count_candidates(
 ) -> anyhow::Result<Vec<CandidateCount>> {
     let mut out = Vec::new();
     for req in objects {
-        // The candidate generator lands with the objects stage (SPEC 3.6).
-        let found = place_cloud::objects::find_candidates();
+        let size = place_cloud::objects::Catalogue::default().size_of(req);
+        let found = place_cloud::objects::find_candidates(
+            &scene.surfaces,
+            &scene.voxels,
+            size,
+            &place_cloud::objects::CandidateSettings::default(),
+        )?;
         let mut per: Vec<SurfaceCount> = scene
             .surfaces
             .iter()
@@ -153,7 +158,6 @@ fn count_candidates(
                 sc.count += 1;
             }
         }
-        let size = req.size.unwrap_or_default();
         out.push(CandidateCount {
             category: serde_json::to_value(req.category)?
                 .as_str()
