@@ -5,14 +5,19 @@
 //! (deterministic) traversal order.
 
 use crate::math::Point3;
+use all_knn::AllKnn;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use rayon::prelude::*;
 use std::num::NonZeroUsize;
+use std::sync::OnceLock;
+
+mod all_knn;
 
 /// An immutable KD-tree over points; items are point indices.
 pub struct KdTree {
     tree: Option<ImmutableKdTree<f32, 3>>,
     points: Vec<[f32; 3]>,
+    /// The batch (all-points) kNN tree, built on first use.
+    batch: OnceLock<AllKnn>,
 }
 
 /// The k nearest neighbours of every point of a cloud, flat: row `i` holds the
@@ -63,7 +68,7 @@ impl KdTree {
         } else {
             ImmutableKdTree::new_from_slice(&points).ok()
         };
-        KdTree { tree, points }
+        KdTree { tree, points, batch: OnceLock::new() }
     }
 
     /// Number of points in the tree.
@@ -119,49 +124,21 @@ impl KdTree {
 
     /// The `k` nearest neighbours of every point the tree was built from, in parallel.
     ///
-    /// Each row is one independent exact query, so the result does not depend on the
-    /// thread count. Queries run in spatial (Morton) order for cache locality.
+    /// Each row is an independent exact query, so the result does not depend on the
+    /// thread count. Uses a batch tree built on first use (see `all_knn`).
     pub fn knn_all(&self, k: usize) -> Neighbours {
         let n = self.points.len();
         let k = k.min(n);
-        let (Some(tree), Some(kk)) = (&self.tree, NonZeroUsize::new(k)) else {
-            return Neighbours {
-                k,
-                indices: Vec::new(),
-                dist2: Vec::new(),
-            };
-        };
-        let order = morton_order(&self.points);
-        let mut indices = vec![0u32; n * k];
-        let mut dist2 = vec![0f32; n * k];
-        let idx_ptr = SendPtr(indices.as_mut_ptr());
-        let d2_ptr = SendPtr(dist2.as_mut_ptr());
-        order.par_chunks(1024).for_each(|chunk| {
-            let (ip, dp) = (&idx_ptr, &d2_ptr);
-            for &pi in chunk {
-                let res = tree
-                    .query(&self.points[pi as usize])
-                    .nearest_n::<SquaredEuclidean<f32>>(kk)
-                    .execute();
-                let row = pi as usize * k;
-                for (j, item) in res.iter().take(k).enumerate() {
-                    // SAFETY: `order` is a permutation, so each row `pi` is written by
-                    // exactly one task, and `row + j < n * k`.
-                    unsafe {
-                        *ip.0.add(row + j) = item.item;
-                        *dp.0.add(row + j) = item.distance;
-                    }
-                }
-            }
-        });
+        if k == 0 {
+            return Neighbours { k, indices: Vec::new(), dist2: Vec::new() };
+        }
+        let (indices, dist2) = self.batch().rows(k);
         Neighbours { k, indices, dist2 }
     }
-}
 
-impl KdTree {
     /// Runs `f(i, neighbour indices, squared distances)` on the `k` nearest neighbours
-    /// of every point `i` the tree was built from (itself included, nearest first), in
-    /// parallel, and returns the results in point order.
+    /// of every point `i` the tree was built from (itself or a duplicate included; in no
+    /// particular order), in parallel, and returns the results in point order.
     ///
     /// Avoids storing all `n * k` neighbours when only a per-point summary is needed
     /// (a normal, a mean distance). Deterministic for any thread count.
@@ -170,91 +147,37 @@ impl KdTree {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[f32]) -> T + Sync,
     {
-        let n = self.points.len();
-        let k = k.min(n);
-        let (Some(tree), Some(kk)) = (&self.tree, NonZeroUsize::new(k)) else {
-            return (0..n).map(|i| f(i, &[], &[])).collect();
-        };
-        let order = morton_order(&self.points);
-        let in_order: Vec<T> = order
-            .par_iter()
-            .with_min_len(256)
-            .map_init(
-                || (Vec::with_capacity(k), Vec::with_capacity(k)),
-                |(idx, d2): &mut (Vec<u32>, Vec<f32>), &pi| {
-                    let res = tree
-                        .query(&self.points[pi as usize])
-                        .nearest_n::<SquaredEuclidean<f32>>(kk)
-                        .execute();
-                    idx.clear();
-                    d2.clear();
-                    for item in &res {
-                        idx.push(item.item);
-                        d2.push(item.distance);
-                    }
-                    f(pi as usize, idx, d2)
-                },
-            )
-            .collect();
-        let mut rank = vec![0u32; n];
-        for (r, &pi) in order.iter().enumerate() {
-            rank[pi as usize] = r as u32;
-        }
-        rank.par_iter().map(|&r| in_order[r as usize]).collect()
+        map_knn(&self.points, k, f, Some(self.batch()))
+    }
+
+    fn batch(&self) -> &AllKnn {
+        self.batch.get_or_init(|| AllKnn::build(&self.points))
     }
 }
 
-/// A raw pointer that may cross threads (writes are to disjoint rows).
-struct SendPtr<T>(*mut T);
-unsafe impl<T> Sync for SendPtr<T> {}
-unsafe impl<T> Send for SendPtr<T> {}
-
-/// Point indices sorted by a 30-bit Morton code over the bounding box (ties by index).
-pub(crate) fn morton_order(points: &[[f32; 3]]) -> Vec<u32> {
-    let (lo, hi) = points
-        .par_iter()
-        .fold(
-            || ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
-            |(mut lo, mut hi), p| {
-                for a in 0..3 {
-                    lo[a] = lo[a].min(p[a]);
-                    hi[a] = hi[a].max(p[a]);
-                }
-                (lo, hi)
-            },
-        )
-        .reduce(
-            || ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
-            |(l1, h1), (l2, h2)| {
-                (
-                    [l1[0].min(l2[0]), l1[1].min(l2[1]), l1[2].min(l2[2])],
-                    [h1[0].max(h2[0]), h1[1].max(h2[1]), h1[2].max(h2[2])],
-                )
-            },
-        );
-    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0f32, f32::max);
-    let scale = if extent > 0.0 { 1023.0 / extent } else { 0.0 };
-    let mut keyed: Vec<u64> = points
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let q = |a: usize| ((p[a] - lo[a]) * scale).clamp(0.0, 1023.0) as u32;
-            let code = spread10(q(0)) | (spread10(q(1)) << 1) | (spread10(q(2)) << 2);
-            ((code as u64) << 32) | i as u64
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    keyed.into_iter().map(|k| k as u32).collect()
+/// [`KdTree::map_knn`] without building the kiddo tree (for normals and outliers).
+pub(crate) fn map_knn_points<T, F>(points: &[Point3], k: usize, f: F) -> Vec<T>
+where
+    T: Copy + Send + Sync,
+    F: Fn(usize, &[u32], &[f32]) -> T + Sync,
+{
+    let pts: Vec<[f32; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
+    map_knn(&pts, k, f, None)
 }
 
-/// Spreads the low 10 bits of `x` so there are two zero bits between each.
-fn spread10(x: u32) -> u32 {
-    let mut x = x & 0x3ff;
-    x = (x | (x << 16)) & 0x0300_00ff;
-    x = (x | (x << 8)) & 0x0300_f00f;
-    x = (x | (x << 4)) & 0x030c_30c3;
-    x = (x | (x << 2)) & 0x0924_9249;
-    x
+fn map_knn<T, F>(points: &[[f32; 3]], k: usize, f: F, batch: Option<&AllKnn>) -> Vec<T>
+where
+    T: Copy + Send + Sync,
+    F: Fn(usize, &[u32], &[f32]) -> T + Sync,
+{
+    let k = k.min(points.len());
+    if k == 0 {
+        return (0..points.len()).map(|i| f(i, &[], &[])).collect();
+    }
+    match batch {
+        Some(b) => b.map(k, f),
+        None => AllKnn::build(points).map(k, f),
+    }
 }
 
 #[cfg(test)]
@@ -285,11 +208,5 @@ mod tests {
         // More neighbours than points: clamps to n.
         let few = KdTree::build(&pts[..2]).knn_all(5);
         assert_eq!(few.k, 2);
-    }
-
-    #[test]
-    fn spread_interleaves() {
-        assert_eq!(spread10(0b11), 0b1001);
-        assert_eq!(spread10(0x3ff).count_ones(), 10);
     }
 }

@@ -1,7 +1,7 @@
 //! Point clouds: the type, the readers and writer (PLY, PCD, RGB-D frames), and the
 //! preprocessing stages (voxel down-sampling, outlier removal, normals).
 
-mod kdtree;
+pub(crate) mod kdtree;
 mod filter;
 mod lzf;
 mod normals;

@@ -6,7 +6,8 @@
 //! symmetric eigensolver ("A Robust Eigensolver for 3x3 Symmetric Matrices", the one
 //! Open3D uses) in f64.
 
-use super::{KdTree, PointCloud};
+use super::kdtree::map_knn_points;
+use super::PointCloud;
 use crate::math::{Point3, Vector3};
 
 /// How to orient normals.
@@ -59,8 +60,7 @@ pub fn normals_with_curvature(
     settings: &NormalSettings,
     orientation: Orientation,
 ) -> (Vec<Vector3>, Vec<f32>) {
-    let tree = KdTree::build(points);
-    let per_point: Vec<[f32; 4]> = tree.map_knn(settings.k, |i, nb, _| {
+    let per_point: Vec<[f32; 4]> = map_knn_points(points, settings.k, |i, nb, _| {
         let p = &points[i];
         let (n, curvature) = pca_normal(points, p, nb).unwrap_or_else(|| (fallback(&orientation, p), 0.0));
         let n = if n.dot(&orientation.reference(p)) < 0.0 { -n } else { n };

@@ -1,6 +1,7 @@
 //! Statistical outlier removal, as Open3D's `remove_statistical_outlier` (SPEC 3.2).
 
-use crate::cloud::{KdTree, PointCloud};
+use crate::cloud::kdtree::map_knn_points;
+use crate::cloud::PointCloud;
 
 /// Statistical outlier removal settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -39,8 +40,7 @@ pub(crate) fn statistical_inliers(points: &[crate::math::Point3], s: &OutlierSet
     if s.k < 2 || !s.std_ratio.is_finite() || n < 3 {
         return (0..n).collect();
     }
-    let tree = KdTree::build(points);
-    let mean_d: Vec<f64> = tree.map_knn(s.k, |_, _, d2| {
+    let mean_d: Vec<f64> = map_knn_points(points, s.k, |_, _, d2| {
         d2.iter().map(|&d| (d as f64).sqrt()).sum::<f64>() / d2.len().max(1) as f64
     });
     let mu = mean_d.iter().sum::<f64>() / n as f64;

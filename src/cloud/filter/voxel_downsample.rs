@@ -66,10 +66,11 @@ pub fn voxel_keys(points: &[Point3], size: f32) -> Vec<VoxelKey> {
     }
 }
 
-/// The voxel grid: origin and size in f64, as Open3D computes them.
+/// The voxel grid: origin and size in f64, as Open3D computes them, and the largest key.
 struct Grid {
     origin: [f64; 3],
     size: f64,
+    max_key: VoxelKey,
 }
 
 impl Grid {
@@ -77,18 +78,31 @@ impl Grid {
         if points.is_empty() || !(size.is_finite() && size > 0.0) {
             return None;
         }
-        let lo = points
+        let init = || ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        let (lo, hi) = points
             .par_iter()
-            .fold(|| [f32::INFINITY; 3], |m, p| [m[0].min(p.x), m[1].min(p.y), m[2].min(p.z)])
-            .reduce(|| [f32::INFINITY; 3], |a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])]);
+            .with_min_len(4096)
+            .fold(init, |(l, h), p| {
+                ([l[0].min(p.x), l[1].min(p.y), l[2].min(p.z)], [h[0].max(p.x), h[1].max(p.y), h[2].max(p.z)])
+            })
+            .reduce(init, |(l1, h1), (l2, h2)| {
+                (
+                    [l1[0].min(l2[0]), l1[1].min(l2[1]), l1[2].min(l2[2])],
+                    [h1[0].max(h2[0]), h1[1].max(h2[1]), h1[2].max(h2[2])],
+                )
+            });
         // The decimal the caller wrote (0.02), not the f32 nearest to it, so voxel
         // boundaries match a f64 implementation given the same number.
         let size = size.to_string().parse::<f64>().unwrap_or(size as f64);
         let half = 0.5 * size;
-        Some(Grid {
+        let mut g = Grid {
             origin: [lo[0] as f64 - half, lo[1] as f64 - half, lo[2] as f64 - half],
             size,
-        })
+            max_key: [0; 3],
+        };
+        // floor is monotonic, so the key of the maximum corner bounds every key.
+        g.max_key = g.key(&Point3::new(hi[0], hi[1], hi[2]));
+        Some(g)
     }
 
     #[inline]
@@ -98,21 +112,18 @@ impl Grid {
     }
 }
 
-/// Point indices sorted by voxel key, with the packed keys in the same order.
+/// Point indices sorted by voxel key, and a per-position key (equal within a voxel,
+/// increasing along the order).
 struct Sorted {
-    keys: Vec<u128>,
+    keys: Vec<u64>,
     indices: Vec<u32>,
 }
 
 /// Sorts the points by voxel key: a packed u64 LSD radix sort when the key bits fit,
 /// a general sort otherwise. Stable: points within a voxel stay in index order.
 fn sorted_by_voxel(points: &[Point3], grid: &Grid) -> Sorted {
-    let keys: Vec<VoxelKey> = points.par_iter().map(|p| grid.key(p)).collect();
-    let max = keys
-        .par_iter()
-        .fold(|| [0i64; 3], |m, k| [m[0].max(k[0]), m[1].max(k[1]), m[2].max(k[2])])
-        .reduce(|| [0i64; 3], |a, b| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]);
     let bits = |m: i64| 64 - (m.max(0) as u64).leading_zeros();
+    let max = grid.max_key;
     let (bx, by, bz) = (bits(max[0]), bits(max[1]), bits(max[2]));
     let key_bits = bx + by + bz;
     let idx_bits = 64 - ((points.len() as u64).saturating_sub(1)).leading_zeros();
@@ -120,17 +131,19 @@ fn sorted_by_voxel(points: &[Point3], grid: &Grid) -> Sorted {
         ((k[0].max(0) as u128) << (by + bz)) | ((k[1].max(0) as u128) << bz) | (k[2].max(0) as u128)
     };
     if key_bits + idx_bits <= 64 {
-        let mut items: Vec<u64> = keys
+        let mut items: Vec<u64> = points
             .par_iter()
+            .with_min_len(4096)
             .enumerate()
-            .map(|(i, k)| ((pack(k) as u64) << idx_bits) | i as u64)
+            .map(|(i, p)| ((pack(&grid.key(p)) as u64) << idx_bits) | i as u64)
             .collect();
         radix_sort_bits(&mut items, idx_bits, idx_bits + key_bits);
         let mask = if idx_bits == 0 { 0 } else { u64::MAX >> (64 - idx_bits) };
-        let indices = items.par_iter().map(|&x| (x & mask) as u32).collect();
-        let keys = items.par_iter().map(|&x| (x >> idx_bits) as u128).collect();
+        let indices = items.par_iter().with_min_len(4096).map(|&x| (x & mask) as u32).collect();
+        let keys = items.par_iter().with_min_len(4096).map(|&x| x >> idx_bits).collect();
         Sorted { keys, indices }
     } else {
+        let keys: Vec<VoxelKey> = points.par_iter().map(|p| grid.key(p)).collect();
         let mut items: Vec<(u128, u32)> = if key_bits <= 128 {
             keys.par_iter().enumerate().map(|(i, k)| (pack(k), i as u32)).collect()
         } else {
@@ -144,20 +157,33 @@ fn sorted_by_voxel(points: &[Point3], grid: &Grid) -> Sorted {
                 .collect()
         };
         items.par_sort_unstable();
-        Sorted {
-            keys: items.iter().map(|x| x.0).collect(),
-            indices: items.iter().map(|x| x.1).collect(),
-        }
+        // Dense ranks of the keys, so they fit u64.
+        let mut rank = 0u64;
+        let keys = items
+            .iter()
+            .enumerate()
+            .map(|(j, x)| {
+                if j > 0 && x.0 != items[j - 1].0 {
+                    rank += 1;
+                }
+                rank
+            })
+            .collect();
+        Sorted { keys, indices: items.iter().map(|x| x.1).collect() }
     }
 }
 
-/// LSD radix sort of `items` on bits `[lo, hi)`, stable, 11-bit digits.
+/// LSD radix sort of `items` on bits `[lo, hi)`, stable, digits of at most 12 bits.
 fn radix_sort_bits(items: &mut Vec<u64>, lo: u32, hi: u32) {
-    const DIGIT: u32 = 11;
+    if hi <= lo {
+        return;
+    }
+    let passes = (hi - lo).div_ceil(12);
+    let digit = (hi - lo).div_ceil(passes);
     let mut buf = vec![0u64; items.len()];
     let mut shift = lo;
     while shift < hi {
-        let width = DIGIT.min(hi - shift);
+        let width = digit.min(hi - shift);
         let mask = (1u64 << width) - 1;
         let mut count = vec![0usize; 1 << width];
         for &x in items.iter() {
@@ -180,7 +206,7 @@ fn radix_sort_bits(items: &mut Vec<u64>, lo: u32, hi: u32) {
 }
 
 /// Start of every run of equal keys, plus `keys.len()` at the end.
-fn run_starts(keys: &[u128]) -> Vec<usize> {
+fn run_starts(keys: &[u64]) -> Vec<usize> {
     let mut starts = Vec::with_capacity(keys.len() / 4 + 2);
     starts.push(0);
     for i in 1..keys.len() {
