@@ -7,8 +7,8 @@
 //!     [--out DIR] [--json]
 //! ```
 //! Prints the median wall time of `--repeat` runs per operation, and its result (voxel
-//! count, plane, ...). `--out DIR` writes `voxels.npy` (centroids, key order) and
-//! `normals.npy` (per input point) for the reference checks.
+//! count, plane, ...). `--out DIR` writes `points.npy` (the cloud as read), `voxels.npy`
+//! (centroids, key order) and `normals.npy` (per point) for the reference checks.
 
 #[path = "synth_room.rs"]
 mod synth_room;
@@ -138,6 +138,9 @@ fn run(a: &Args) -> Result<Value, String> {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     let out = |name: &str| a.out.as_ref().map(|d| d.join(name));
+    if let Some(p) = out("points.npy") {
+        write_npy(&p, &rows_p(&cloud.points)).map_err(|e| e.to_string())?;
+    }
 
     for op in &a.ops {
         match op.as_str() {
