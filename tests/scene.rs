@@ -113,6 +113,15 @@ fn dump_frames() {
         let c = downsample(&read_pcd(&path).unwrap(), 0.02);
         let mut rng = place_cloud::rng::stream(0, "gravity", 0);
         let t0 = std::time::Instant::now();
+        let mut c = c;
+        if std::env::var("NO_NORMALS").is_err() {
+            let o = c.sensor_origin.unwrap_or(Point3::origin());
+            place_cloud::cloud::estimate_normals(
+                &mut c,
+                &Default::default(),
+                place_cloud::cloud::Orientation::Toward(o),
+            );
+        }
         let (f, hyps) = find_frame_explained(&c, &GravitySettings::default(), &mut rng).unwrap();
         let ms = t0.elapsed().as_secs_f64() * 1e3;
         let tilt = f
@@ -580,5 +589,29 @@ fn timing_gravity_and_surfaces() {
         t0.elapsed().as_secs_f64() * 1e3,
         inl.len(),
         pl.normal
+    );
+}
+
+#[test]
+fn gravity_and_surfaces_work_without_normals() {
+    use place_cloud::scene::{SurfaceKind, UpSource};
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let (_, ds, frame, surfaces) = perceive_with(&path, false);
+    assert!(ds.normals.is_none());
+    assert_eq!(frame.source, UpSource::Floor);
+    assert!(
+        (1.1..=1.5).contains(&frame.sensor_height),
+        "{}",
+        frame.sensor_height
+    );
+    assert!(surfaces.iter().any(|s| s.kind == SurfaceKind::Table
+        && (0.65..=0.85).contains(&s.height)
+        && s.area >= 0.3));
+    let path = shared_or_skip!("pcl-data/region_growing_rgb_tutorial.pcd");
+    let (_, _, frame, _) = perceive_with(&path, false);
+    assert!(
+        (tilt_deg(&frame) - 32.0).abs() < 3.0,
+        "tilt {}",
+        tilt_deg(&frame)
     );
 }

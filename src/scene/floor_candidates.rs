@@ -16,6 +16,8 @@ const PATCH: f32 = 0.15;
 const CLUSTER_DEG: f32 = 10.0;
 /// Height histogram bin, metres.
 const BIN: f32 = 0.01;
+/// A point's normal agrees with a plane within 30 degrees.
+const NORMAL_COS: f32 = 0.866;
 
 /// A dominant plane orientation of the scan (unsigned: `dir` and `-dir` are the same).
 #[derive(Debug, Clone, Copy)]
@@ -127,6 +129,7 @@ pub(crate) struct FloorFit {
 /// squares). With `keep_direction` the normal stays `up` and only the level is fitted.
 pub(crate) fn lowest_plane<R: rand::Rng>(
     points: &[Point3],
+    normals: Option<&[Vector3]>,
     up: &Vector3,
     threshold: f32,
     min_fraction: f32,
@@ -135,6 +138,7 @@ pub(crate) fn lowest_plane<R: rand::Rng>(
 ) -> Option<FloorFit> {
     plane_along(
         points,
+        normals,
         up,
         threshold,
         min_fraction,
@@ -148,16 +152,28 @@ pub(crate) fn lowest_plane<R: rand::Rng>(
 /// [`lowest_plane`].
 pub(crate) fn largest_plane<R: rand::Rng>(
     points: &[Point3],
+    normals: Option<&[Vector3]>,
     up: &Vector3,
     threshold: f32,
     min_fraction: f32,
     rng: &mut R,
 ) -> Option<FloorFit> {
-    plane_along(points, up, threshold, min_fraction, false, true, rng)
+    plane_along(
+        points,
+        normals,
+        up,
+        threshold,
+        min_fraction,
+        false,
+        true,
+        rng,
+    )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn plane_along<R: rand::Rng>(
     points: &[Point3],
+    normals: Option<&[Vector3]>,
     up: &Vector3,
     threshold: f32,
     min_fraction: f32,
@@ -170,6 +186,11 @@ fn plane_along<R: rand::Rng>(
         return None;
     }
     let heights: Vec<f32> = points.iter().map(|p| up.dot(&p.coords)).collect();
+    // With normals, only points whose normal agrees with `up` are plane evidence.
+    let agrees: Vec<bool> = match normals {
+        Some(ns) => ns.iter().map(|m| m.dot(up).abs() >= NORMAL_COS).collect(),
+        None => vec![true; n],
+    };
     let (lo, hi) = heights
         .iter()
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &h| {
@@ -177,13 +198,15 @@ fn plane_along<R: rand::Rng>(
         });
     let bins = (((hi - lo) / BIN).ceil() as usize + 1).min(200_000);
     let mut hist = vec![0u32; bins];
-    for &h in &heights {
+    for (&h, _) in heights.iter().zip(&agrees).filter(|(_, a)| **a) {
         let b = (((h - lo) / BIN) as usize).min(bins - 1);
         hist[b] += 1;
     }
     // Slab of +-threshold around each bin; first (lowest) one above the mass bar.
     let half = ((threshold / BIN).round() as usize).max(1);
-    let need = ((min_fraction * n as f32) as u32).max(30);
+    // Noisy per-point normals reject part of a real floor: half the bar with them.
+    let bar = if normals.is_some() { 0.5 } else { 1.0 };
+    let need = ((bar * min_fraction * n as f32) as u32).max(30);
     let slab = |b: usize| -> u32 {
         hist[b.saturating_sub(half)..(b + half + 1).min(bins)]
             .iter()
@@ -212,7 +235,7 @@ fn plane_along<R: rand::Rng>(
     // Refit on a wider slab (a slightly wrong `up` smears a far floor).
     let wide = 4.0 * threshold;
     let slab_idx: Vec<usize> = (0..n)
-        .filter(|&i| (heights[i] - level).abs() < wide)
+        .filter(|&i| agrees[i] && (heights[i] - level).abs() < wide)
         .collect();
     let slab_pts: Vec<Point3> = slab_idx.iter().map(|&i| points[i]).collect();
     let mut plane = Plane {
@@ -299,12 +322,12 @@ mod tests {
         assert!(o.iter().any(|o| o.dir.z.abs() > 0.99));
         assert!(o.iter().any(|o| o.dir.x.abs() > 0.99));
         let mut rng = crate::rng::stream(0, "test", 0);
-        let fit = lowest_plane(&pts, &Vector3::z(), 0.02, 0.03, false, &mut rng).unwrap();
+        let fit = lowest_plane(&pts, None, &Vector3::z(), 0.02, 0.03, false, &mut rng).unwrap();
         assert!(fit.plane.normal.z > 0.999);
         assert!(fit.plane.offset.abs() < 0.005);
         assert!(fit.below < 0.001);
         // Along -z the lowest plane is the table top (nothing is above it but the wall).
-        let fit = lowest_plane(&pts, &-Vector3::z(), 0.02, 0.03, false, &mut rng).unwrap();
+        let fit = lowest_plane(&pts, None, &-Vector3::z(), 0.02, 0.03, false, &mut rng).unwrap();
         assert!((fit.plane.offset - 0.7).abs() < 0.01, "{:?}", fit.plane);
     }
 }

@@ -156,6 +156,11 @@ pub fn find_frame_explained<R: rand::Rng>(
     }
     let stride = cloud.len().div_ceil(WORK_POINTS);
     let pts: Vec<Point3> = cloud.points.iter().step_by(stride).copied().collect();
+    let nrm: Option<Vec<Vector3>> = cloud
+        .normals
+        .as_ref()
+        .map(|ns| ns.iter().step_by(stride).copied().collect());
+    let nrm = nrm.as_deref();
     let origin = cloud.sensor_origin.unwrap_or(Point3::origin());
     let camera = cloud.is_organised() || looks_like_camera_view(&pts, &origin);
     let mut warnings = Vec::new();
@@ -169,7 +174,7 @@ pub fn find_frame_explained<R: rand::Rng>(
             ));
         }
         let up = up.normalize();
-        let fit = lowest_plane(&pts, &up, t, settings.min_floor_fraction, true, rng);
+        let fit = lowest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, true, rng);
         let plane = match fit {
             Some(f) => f.plane,
             None => {
@@ -214,7 +219,8 @@ pub fn find_frame_explained<R: rand::Rng>(
             if prior_deg > 75.0 {
                 continue;
             }
-            let Some(fit) = lowest_plane(&pts, &up, t, settings.min_floor_fraction, false, rng)
+            let Some(fit) =
+                lowest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, false, rng)
             else {
                 continue;
             };
@@ -227,7 +233,9 @@ pub fn find_frame_explained<R: rand::Rng>(
             // The largest slab along this up may be the table of a tabletop view
             // (the fallback when no floor is accepted).
             {
-                if let Some(big) = largest_plane(&pts, &up, t, settings.min_floor_fraction, rng) {
+                if let Some(big) =
+                    largest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, rng)
+                {
                     let mut h = hypothesis(&big, &pts, &origin, &orientations, camera, prior_deg);
                     h.score = f32::NEG_INFINITY;
                     fallbacks.push(h);
