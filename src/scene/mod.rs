@@ -16,7 +16,7 @@ pub use gravity::{
 pub use plane::{
     count_inliers, fit_plane_lsq, fit_plane_ransac, inlier_indices, Plane, RansacSettings,
 };
-pub use polygon::{convex_hull, signed_area};
+pub use polygon::{convex_hull, mask_outline, signed_area};
 pub use surfaces::{
     extract_surfaces, kind_for, surface_point_mask, Surface, SurfaceGrid, SurfaceKind,
     SurfaceSettings, MAX_HOLE_AREA,

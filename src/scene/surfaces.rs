@@ -9,7 +9,7 @@
 //! and dropped, enclosed holes up to [`MAX_HOLE_AREA`] are filled: a keyboard on
 //! a desk does not split it) and split into 8-connected components.
 
-use super::polygon::convex_hull;
+use super::polygon::mask_outline;
 use super::surface_grid::Raster;
 use crate::cloud::PointCloud;
 use crate::math::{Point2, Point3};
@@ -386,27 +386,17 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
             let (gw, gh) = (x1 - x0 + 1, y1 - y0 + 1);
             let mut mask = vec![false; gw * gh];
             let mut support = 0usize;
-            let mut corners = Vec::new();
             for &c in &comp {
                 let (x, y) = (c % nx - x0, c / nx - y0);
                 mask[y * gw + x] = true;
                 support += counts[c] as usize;
-                let (cx, cy) = (
-                    origin.x + (c % nx) as f32 * cell,
-                    origin.y + (c / nx) as f32 * cell,
-                );
-                corners.extend([
-                    [cx, cy],
-                    [cx + cell, cy],
-                    [cx, cy + cell],
-                    [cx + cell, cy + cell],
-                ]);
             }
             if support == 0 {
                 continue;
             }
             let grid_origin = Point2::new(origin.x + x0 as f32 * cell, origin.y + y0 as f32 * cell);
             let area = comp.len() as f32 * cell * cell;
+            let polygon = mask_outline(&mask, gw, gh, [grid_origin.x, grid_origin.y], cell);
             let grid = SurfaceGrid {
                 origin: grid_origin,
                 cell,
@@ -421,7 +411,7 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
                 height: level,
                 area,
                 grid,
-                polygon: convex_hull(&corners),
+                polygon,
                 support_points: support,
             });
         }
