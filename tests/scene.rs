@@ -137,9 +137,9 @@ fn dump_frames() {
         );
         for h in hyps.iter().take(8) {
             println!(
-                "   n ({:+.3},{:+.3},{:+.3}) h {:.3} sup {:.3} below {:.3} prior {:.0} walls {:.3} cov {:.2} score {:.2}",
+                "   n ({:+.3},{:+.3},{:+.3}) h {:.3} sup {:.3} below {:.3} prior {:.0} walls {:.3} cov {:.2} struct {:.2} score {:.2}",
                 h.plane.normal.x, h.plane.normal.y, h.plane.normal.z, h.sensor_height, h.support, h.below,
-                h.prior_deg, h.walls, h.coverage, h.score
+                h.prior_deg, h.walls, h.coverage, h.structure, h.score
             );
         }
     }

@@ -110,6 +110,8 @@ pub struct FloorHypothesis {
     /// Share of the view frustum's footprint on the plane that holds points
     /// (camera views only; 1 otherwise).
     pub coverage: f32,
+    /// Room evidence: furniture-height slabs and a ceiling over it, 0-1.
+    pub structure: f32,
     /// Overall score (higher is better); `-inf` when it cannot be a floor.
     pub score: f32,
 }
@@ -337,8 +339,10 @@ fn hypothesis(
     };
     let valid = fit.below <= MAX_BELOW && sensor_height > 0.1 && (!camera || sensor_height < 3.5);
     let prior = 1.0 - (prior_deg / 75.0).powi(2);
+    let structure = room_structure(pts, &fit.plane);
     let score = if valid {
-        2.0 * prior + (fit.support / 0.2).min(1.0) + 0.5 * (walls / 0.2).min(1.0) - 10.0 * fit.below
+        2.0 * prior + (fit.support / 0.2).min(1.0) + 0.5 * (walls / 0.2).min(1.0) + structure
+            - 10.0 * fit.below
     } else {
         f32::NEG_INFINITY
     };
@@ -350,8 +354,58 @@ fn hypothesis(
         prior_deg,
         walls,
         coverage,
+        structure,
         score,
     }
+}
+
+/// Evidence that `floor` is a room's floor from what stands on it and what is over it
+/// (0-1): horizontal slabs at furniture heights (0.3-1.2 m: seats, tables) that stand
+/// out of the height histogram, and a ceiling-like slab 2.1-3.4 m above.
+fn room_structure(pts: &[Point3], floor: &Plane) -> f32 {
+    const BIN: f32 = 0.02;
+    const TOP: f32 = 3.4;
+    let bins = (TOP / BIN) as usize;
+    let mut hist = vec![0u32; bins];
+    for p in pts {
+        let h = floor.distance(p);
+        if h > 0.0 && h < TOP {
+            hist[((h / BIN) as usize).min(bins - 1)] += 1;
+        }
+    }
+    let n = pts.len().max(1) as f32;
+    let slab = |b: usize| {
+        hist[b.saturating_sub(1)..(b + 2).min(bins)]
+            .iter()
+            .sum::<u32>() as f32
+    };
+    // A slab stands out when it holds 3x the mean of the bins 10-20 cm around it.
+    let stands_out = |b: usize| {
+        let around: Vec<f32> = (5..10)
+            .flat_map(|k| [b.checked_sub(k), Some(b + k).filter(|&i| i < bins)])
+            .flatten()
+            .map(|i| hist[i] as f32)
+            .collect();
+        let mean = around.iter().sum::<f32>() / around.len().max(1) as f32;
+        slab(b) >= 3.0 * 3.0 * mean.max(0.5)
+    };
+    let (f0, f1) = ((0.3 / BIN) as usize, (1.2 / BIN) as usize);
+    let mut furniture = 0;
+    let mut b = f0;
+    while b < f1 {
+        if slab(b) >= 0.003 * n
+            && stands_out(b)
+            && (b == 0 || slab(b) >= slab(b - 1))
+            && slab(b) >= slab(b + 1)
+        {
+            furniture += 1;
+            b += 5; // 10 cm apart
+        } else {
+            b += 1;
+        }
+    }
+    let ceiling = ((2.1 / BIN) as usize..bins - 1).any(|b| slab(b) >= 0.02 * n && stands_out(b));
+    0.25 * furniture.min(2) as f32 + if ceiling { 0.5 } else { 0.0 }
 }
 
 /// Margin of `best` over the best hypothesis whose up differs by more than 15 degrees,
@@ -553,6 +607,90 @@ mod tests {
             let o = f.canonical_from_sensor * nalgebra::Point3::<f64>::origin();
             assert!(o.x.abs() < 1e-6 && o.y.abs() < 1e-6 && (o.z - 1.2).abs() < 0.02);
         }
+    }
+
+    /// A fused z-up room scan, 5 x 4 x 2.6 m, with a desk and a sofa seat, unorganised.
+    fn fused_room() -> Vec<Point3> {
+        let mut rng = crate::rng::Rng::seed_from_u64(2);
+        let mut pts = Vec::new();
+        let mut rect = |n: usize, f: &dyn Fn(f32, f32) -> Point3, pts: &mut Vec<Point3>| {
+            for _ in 0..n {
+                pts.push(f(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)));
+            }
+        };
+        rect(
+            20_000,
+            &|a, b| Point3::new(-2.5 + 5.0 * a, -2.0 + 4.0 * b, 0.0),
+            &mut pts,
+        );
+        rect(
+            15_000,
+            &|a, b| Point3::new(-2.5 + 5.0 * a, -2.0 + 4.0 * b, 2.6),
+            &mut pts,
+        );
+        rect(
+            10_000,
+            &|a, b| Point3::new(-2.5, -2.0 + 4.0 * a, 2.6 * b),
+            &mut pts,
+        );
+        rect(
+            10_000,
+            &|a, b| Point3::new(2.5, -2.0 + 4.0 * a, 2.6 * b),
+            &mut pts,
+        );
+        rect(
+            10_000,
+            &|a, b| Point3::new(-2.5 + 5.0 * a, -2.0, 2.6 * b),
+            &mut pts,
+        );
+        rect(
+            10_000,
+            &|a, b| Point3::new(-2.5 + 5.0 * a, 2.0, 2.6 * b),
+            &mut pts,
+        );
+        rect(
+            3_000,
+            &|a, b| Point3::new(1.0 + 1.4 * a, 1.2 + 0.7 * b, 0.74),
+            &mut pts,
+        );
+        rect(
+            3_000,
+            &|a, b| Point3::new(-2.3 + 2.0 * a, -1.0 + 0.8 * b, 0.44),
+            &mut pts,
+        );
+        pts
+    }
+
+    #[test]
+    fn fused_scans_z_up_or_in_a_camera_frame() {
+        // z up, origin at 1.2 m: the prior and the data agree.
+        let pts: Vec<Point3> = fused_room()
+            .iter()
+            .map(|p| p - Vector3::new(0.0, 0.0, 1.2))
+            .collect();
+        let c = PointCloud::from_points(pts.clone());
+        let mut rng = crate::rng::stream(0, "gravity", 0);
+        let f = find_frame(&c, &GravitySettings::default(), &mut rng).unwrap();
+        assert_eq!(f.source, UpSource::Floor);
+        assert!(f.normal_sensor.z > 0.999, "{:?}", f.normal_sensor);
+        assert!((f.sensor_height - 1.2).abs() < 0.02);
+        assert!(f.confidence > 0.5, "{}", f.confidence);
+        // The same scan in its first camera's frame (x right, y down, z forward).
+        let cam: Vec<Point3> = pts.iter().map(|p| Point3::new(p.x, -p.z, p.y)).collect();
+        let c = PointCloud::from_points(cam);
+        let f = find_frame(&c, &GravitySettings::default(), &mut rng).unwrap();
+        let right = f.normal_sensor.dot(&-Vector3::y()) > 0.999;
+        // Either the floor is found along -y, or the choice is reported as unsure.
+        assert!(
+            right || f.confidence < 0.5,
+            "up {:?} conf {}",
+            f.normal_sensor,
+            f.confidence
+        );
+        eprintln!(
+            "camera-frame fused scan: up {:?}, confidence {:.2}",
+            f.normal_sensor, f.confidence
+        );
     }
 
     #[test]
