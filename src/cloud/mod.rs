@@ -7,6 +7,8 @@ mod lzf;
 mod normals;
 mod pcd;
 mod ply;
+mod ply_body;
+mod ply_header;
 mod read;
 mod rgbd;
 
@@ -14,9 +16,9 @@ pub use filter::{remove_statistical_outliers, voxel_downsample, voxel_keys, Outl
 pub use kdtree::{KdTree, Neighbours};
 pub use normals::{estimate_normals, normals_with_curvature, NormalSettings, Orientation};
 pub use pcd::{read_pcd, read_pcd_bytes};
-pub use ply::{read_ply, write_ply, PlyEncoding};
-pub use read::{read_scan, ScanSource};
-pub use rgbd::{read_rgbd, Intrinsics};
+pub use ply::{read_ply, read_ply_bytes, write_ply, PlyEncoding};
+pub use read::{read_scan, read_scan_with, ReadOptions, ScanSource, Units};
+pub use rgbd::{read_rgbd, read_rgbd_with, Intrinsics};
 
 use crate::math::{Point3, Vector3};
 use std::path::PathBuf;
