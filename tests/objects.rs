@@ -462,13 +462,8 @@ fn fast_candidate_search_matches_brute_force_placement_checks() {
                     for k in 0..8 {
                         let yaw = (k as f64 * std::f64::consts::TAU / 8.0) as f32;
                         let b = OrientedBox::new(Point3::new(x, y, s.height), yaw, size);
-                        if let Some(support) = check_placement(s, &g, &b, &settings) {
-                            slow.push(Candidate {
-                                surface: s.id,
-                                position: b.bottom_center,
-                                yaw,
-                                support,
-                            });
+                        if let Some(c) = check_placement(s, &g, &b, &settings) {
+                            slow.push(c);
                         }
                     }
                 }
@@ -483,6 +478,7 @@ fn fast_candidate_search_matches_brute_force_placement_checks() {
                 (c.position.y * 1000.0).round() as i64,
                 c.surface,
                 (c.yaw * 1000.0).round() as i64,
+                (c.position.z * 10000.0).round() as i64,
             )
         };
         let fs: std::collections::BTreeSet<_> = fast.iter().map(key).collect();
@@ -746,4 +742,129 @@ fn object_lists_and_files() {
         .to_string()
         .contains("laptop'?"));
     assert!(parse_object_text("# nothing\n", path).is_err());
+}
+
+// ---------------------------------------------------------------------------------
+// Real scan: office1, one Kinect view (pipeline: down-sample, outliers, normals,
+// gravity, surfaces, voxels), then candidates of all 19 categories.
+
+/// Raw points of a sensor-frame cloud taken to the canonical frame.
+fn canonical_raw(raw: &place_cloud::cloud::PointCloud, scene: &place_cloud::Scene) -> Vec<Point3> {
+    let mut c = raw.clone();
+    c.transform(&scene.frame.canonical_from_sensor);
+    c.points
+}
+
+/// Raw points binned on a 5 cm xy grid, each bin sorted by z, for fast box queries.
+struct PointBins {
+    cell: f32,
+    bins: std::collections::HashMap<(i32, i32), Vec<Point3>>,
+}
+
+impl PointBins {
+    fn new(points: &[Point3], cell: f32) -> Self {
+        let mut bins: std::collections::HashMap<(i32, i32), Vec<Point3>> = Default::default();
+        for p in points {
+            bins.entry(((p.x / cell).floor() as i32, (p.y / cell).floor() as i32)).or_default().push(*p);
+        }
+        for v in bins.values_mut() {
+            v.sort_by(|a, b| a.z.total_cmp(&b.z));
+        }
+        PointBins { cell, bins }
+    }
+
+    /// Points strictly inside `b` shrunk by `margin(p)` (sides, bottom and top).
+    fn inside(&self, b: &OrientedBox, margin: impl Fn(&Point3) -> f32) -> Vec<Point3> {
+        let (lo, hi) = b.aabb();
+        let (z0, z1) = b.z_range();
+        let mut out = Vec::new();
+        for ix in (lo.x / self.cell).floor() as i32..=(hi.x / self.cell).floor() as i32 {
+            for iy in (lo.y / self.cell).floor() as i32..=(hi.y / self.cell).floor() as i32 {
+                let Some(v) = self.bins.get(&(ix, iy)) else { continue };
+                let start = v.partition_point(|p| p.z <= z0);
+                for p in v[start..].iter().take_while(|p| p.z < z1) {
+                    let m = margin(p);
+                    let mut s = *b;
+                    s.size -= Vector3::new(2.0 * m, 2.0 * m, 2.0 * m);
+                    s.bottom_center.z += m;
+                    if s.size.x > 0.0 && s.size.y > 0.0 && s.size.z > 0.0 && s.contains(p) {
+                        out.push(*p);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+#[test]
+fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
+    let path = crate::shared_or_skip!("pcl/office1.pcd");
+    let raw = place_cloud::cloud::read_pcd(&path).unwrap();
+    let scene = place_cloud::Perception::new(&Default::default()).run(&raw).unwrap();
+    let g = &scene.voxels;
+    let c = g.counts();
+    eprintln!(
+        "office1: {} raw, {} preprocessed points; voxels {:?} x {} m: {c:?}; sensor {:?}",
+        raw.len(),
+        scene.cloud.len(),
+        g.dims,
+        g.size,
+        scene.sensor
+    );
+    eprintln!("timings {:?}", scene.timings_ms);
+    for s in &scene.surfaces {
+        eprintln!("surface {} {:?} h {:.3} area {:.2}", s.id, s.kind, s.height, s.area);
+    }
+    {
+        let mut nn = scene.cloud.clone();
+        nn.normals = None;
+        for s in place_cloud::scene::extract_surfaces(&nn, &Default::default()) {
+            eprintln!("no-normals surface {} {:?} h {:.3} area {:.2}", s.id, s.kind, s.height, s.area);
+        }
+    }
+    let settings = CandidateSettings::default();
+    let t = std::time::Instant::now();
+    let sets = find_all_candidates(&scene.surfaces, g, &Catalogue::default(), &Category::ALL, &settings).unwrap();
+    eprintln!("candidates for 19 categories: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    for set in &sets {
+        eprintln!("{:12} {:?}", set.category.name(), set.per_surface(&scene.surfaces));
+    }
+
+    let desk = scene
+        .surfaces
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Table && (0.65..=0.85).contains(&s.height))
+        .max_by(|a, b| a.area.total_cmp(&b.area))
+        .expect("no desk");
+    let floor = scene.surfaces.iter().find(|s| s.kind == SurfaceKind::Floor).expect("no floor");
+    let count = |cat: Category, surface: usize| {
+        sets[cat.index()].candidates.iter().filter(|c| c.surface == surface).count()
+    };
+    assert!(count(Category::Laptop, desk.id) >= 50, "laptop on desk: {}", count(Category::Laptop, desk.id));
+    assert!(count(Category::Shoe, floor.id) >= 50, "shoe on floor: {}", count(Category::Shoe, floor.id));
+
+    // No candidate of any category holds a raw scan point. Kinect depth noise grows
+    // with range (sigma ~ 1.4e-3 r^2, Khoshelham & Elberink 2012): a point counts when
+    // it is inside the box shrunk by 1 cm + 2 sigma at its range from the sensor.
+    let sensor = scene.sensor.expect("office1 is a single view");
+    let margin = |p: &Point3| 0.01 + 0.0028 * (p - sensor).norm_squared();
+    let pts = canonical_raw(&raw, &scene);
+    let bins = PointBins::new(&pts, 0.05);
+    let mut total = 0;
+    for set in &sets {
+        let mut bad = 0;
+        for c in &set.candidates {
+            let inside = bins.inside(&c.oriented_box(set.size), margin);
+            if !inside.is_empty() {
+                if bad < 3 {
+                    eprintln!("{} {:?} holds {} points, e.g. {:?}", set.category, c, inside.len(), inside[0]);
+                }
+                bad += 1;
+            }
+        }
+        total += set.candidates.len();
+        assert_eq!(bad, 0, "{}: {bad} of {} candidates hold raw points", set.category, set.candidates.len());
+    }
+    eprintln!("{total} candidates checked against {} raw points", pts.len());
 }

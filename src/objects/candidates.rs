@@ -5,18 +5,18 @@
 //! surface's mask, times `yaws` evenly spaced yaws. A placement is kept when
 //! - **stability:** at least `min_support` of its footprint lies on mask cells
 //!   ([`crate::scene::VoxelGrid::support_fraction`]);
-//! - **collision:** the box, from `lift` above the surface to its top (at least 1 cm
-//!   above the lift, so flat objects are still checked), meets no occupied voxel and,
-//!   with `unknown_blocks`, no unknown space;
-//! - **headroom:** the surface's headroom at the centre cell is at least the height.
+//! - **collision:** resting at the local surface height under it (see
+//!   [`ClearanceMap`]: real desks are not flat to the centimetre), the box from
+//!   `lift` above that height to its top (at least 1 cm above the lift, so flat
+//!   objects are still checked) meets no occupied voxel and, with `unknown_blocks`,
+//!   no unknown space ([`crate::scene::VoxelGrid::box_is_free`] semantics);
+//! - **headroom** (optional): the surface stage's headroom at the centre cell fits.
 //!
-//! The collision test runs on a per-surface column map ([`ClearanceMap`]): for every
-//! voxel column, the height above the lifted support where points (or unknown space)
-//! begin. A box is free iff every column its footprint overlaps clears its top,
-//! which is exactly [`crate::scene::VoxelGrid::box_is_free`] on the lifted box but
-//! costs one lookup per column instead of a walk up every column.
+//! The candidate's z is the resting height. The collision test runs on per-surface
+//! column maps, so a box costs one short interval list per column it covers.
 
 use super::catalogue::{Catalogue, Category};
+use super::clearance::{ClearanceMap, HEIGHT_WINDOW};
 use crate::math::{Point3, Vector3};
 use crate::scene::{OrientedBox, Surface, VoxelGrid};
 use rayon::prelude::*;
@@ -52,18 +52,19 @@ pub struct CandidateSettings {
     pub yaws: usize,
     /// Smallest supported share of the footprint (default 0.8).
     pub min_support: f32,
-    /// Height above the support surface where the collision test starts, metres
-    /// (default 0.02). The surface's own points, with depth noise of ~1 cm on a
-    /// Kinect desk at 2-3 m after down-sampling, lie below it; anything rising more
-    /// than this above the surface blocks.
+    /// Height above the local support height where the collision test starts,
+    /// metres (default 0.02). The surface's own points, with a Kinect's depth noise,
+    /// lie below it; anything rising more than this above the local surface blocks.
     pub lift: f32,
     /// Extra room required around the box's sides and top, metres (default 0).
     pub clearance: f32,
     /// Whether unknown (never observed) space blocks a box (default true: an object
     /// must not be put where the sensor could not see).
     pub unknown_blocks: bool,
-    /// Whether to require the surface's headroom at the centre cell to fit the box
-    /// (default true).
+    /// Whether to also require the surface stage's headroom at the centre cell to
+    /// fit the box (default false: the voxel test is finer, and that headroom is
+    /// measured from the nominal height, so a tilted desk's own high side counts as
+    /// an obstacle there).
     pub use_headroom: bool,
 }
 
@@ -76,7 +77,7 @@ impl Default for CandidateSettings {
             lift: 0.02,
             clearance: 0.0,
             unknown_blocks: true,
-            use_headroom: true,
+            use_headroom: false,
         }
     }
 }
@@ -155,111 +156,6 @@ impl CandidateSet {
     }
 }
 
-/// Per surface and voxel column, where blocking things begin above the lifted
-/// support (see the module doc).
-#[derive(Debug, Clone)]
-pub struct ClearanceMap {
-    /// Surface id.
-    pub surface: usize,
-    /// Base height (surface height + lift), metres.
-    pub base: f32,
-    /// First voxel column covered.
-    pub ix0: usize,
-    /// First voxel row covered.
-    pub iy0: usize,
-    /// Columns covered along x.
-    pub nx: usize,
-    /// Columns covered along y.
-    pub ny: usize,
-    /// Per column: height where points begin (`INFINITY` when none).
-    pub occupied: Vec<f32>,
-    /// Per column: height where unknown space begins.
-    pub unknown: Vec<f32>,
-}
-
-impl ClearanceMap {
-    /// The map of `surface`, covering its grid grown by `margin` metres.
-    pub fn build(surface: &Surface, voxels: &VoxelGrid, lift: f32, margin: f32) -> Self {
-        let g = &surface.grid;
-        let base = surface.height + lift;
-        let lo = [g.origin.x - margin, g.origin.y - margin];
-        let hi = [
-            g.origin.x + g.nx as f32 * g.cell + margin,
-            g.origin.y + g.ny as f32 * g.cell + margin,
-        ];
-        let col =
-            |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
-        let ix0 = col(lo[0], 0).min(voxels.dims[0]);
-        let iy0 = col(lo[1], 1).min(voxels.dims[1]);
-        let ix1 = (col(hi[0], 0) + 1).min(voxels.dims[0]);
-        let iy1 = (col(hi[1], 1) + 1).min(voxels.dims[1]);
-        let nx = ix1.saturating_sub(ix0);
-        let ny = iy1.saturating_sub(iy0);
-        let mut occupied = Vec::with_capacity(nx * ny);
-        let mut unknown = Vec::with_capacity(nx * ny);
-        for iy in iy0..iy0 + ny {
-            for ix in ix0..ix0 + nx {
-                let (o, u) = voxels.column_blockers(ix, iy, base);
-                occupied.push(o);
-                unknown.push(u);
-            }
-        }
-        ClearanceMap {
-            surface: surface.id,
-            base,
-            ix0,
-            iy0,
-            nx,
-            ny,
-            occupied,
-            unknown,
-        }
-    }
-
-    /// True when every column that `footprint` (a box; only its footprint is used)
-    /// strictly overlaps is clear up to `top`. Columns outside the map (or the grid)
-    /// count as unknown from the base up.
-    pub fn is_clear(
-        &self,
-        voxels: &VoxelGrid,
-        footprint: &OrientedBox,
-        top: f32,
-        unknown_blocks: bool,
-    ) -> bool {
-        let s = voxels.size;
-        let (lo, hi) = footprint.aabb();
-        let fx = |v: f32, a: usize| ((v - voxels.origin[a]) / s).floor() as i64;
-        let (cx0, cx1) = (fx(lo.x, 0), fx(hi.x, 0));
-        let (cy0, cy1) = (fx(lo.y, 1), fx(hi.y, 1));
-        for cy in cy0..=cy1 {
-            for cx in cx0..=cx1 {
-                let m = [
-                    voxels.origin.x + cx as f32 * s,
-                    voxels.origin.y + cy as f32 * s,
-                ];
-                if !footprint.footprint_overlaps_rect(m, [m[0] + s, m[1] + s]) {
-                    continue;
-                }
-                let inside = cx >= self.ix0 as i64
-                    && cy >= self.iy0 as i64
-                    && cx < (self.ix0 + self.nx) as i64
-                    && cy < (self.iy0 + self.ny) as i64;
-                if !inside {
-                    if unknown_blocks {
-                        return false;
-                    }
-                    continue;
-                }
-                let k = (cy as usize - self.iy0) * self.nx + (cx as usize - self.ix0);
-                if top > self.occupied[k] || (unknown_blocks && top > self.unknown[k]) {
-                    return false;
-                }
-            }
-        }
-        true
-    }
-}
-
 /// Support share of `b` on `surface`, stopping early once it cannot reach `need`.
 fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32> {
     let samples = b.footprint_samples(0.5 * surface.grid.cell);
@@ -277,31 +173,37 @@ fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32
     Some((n - miss) as f32 / n as f32)
 }
 
-/// Whether one placement is feasible (the same rules as [`find_candidates`], through
-/// the general voxel queries): returns its support share when it is.
+/// Whether one placement is feasible, by the same rules as [`find_candidates`] but
+/// through the general voxel query [`VoxelGrid::box_is_free`] (the reference the
+/// fast column test is checked against). `b.bottom_center.z` is ignored: the box rests
+/// at the local surface height under it. Returns the candidate when feasible.
 pub fn check_placement(
     surface: &Surface,
     voxels: &VoxelGrid,
     b: &OrientedBox,
     settings: &CandidateSettings,
-) -> Option<f32> {
+) -> Option<Candidate> {
     let support = support_at_least(b, surface, settings.min_support)?;
     if settings.use_headroom && !headroom_fits(surface, b) {
         return None;
     }
-    let (z0, z1) = settings.tested_interval(surface.height, b.size.z);
+    let grown = b.inflated(settings.clearance);
+    let (lo, hi) = grown.aabb();
+    let m = (HEIGHT_WINDOW + 1) as f32 * voxels.size;
+    let map = ClearanceMap::build(surface, voxels, [lo.x - m, lo.y - m], [hi.x + m, hi.y + m]);
+    let rest = map.resting_height(voxels, &grown);
+    let (z0, z1) = settings.tested_interval(rest, b.size.z);
     let tested = OrientedBox::new(
         Point3::new(b.bottom_center.x, b.bottom_center.y, z0),
         b.yaw,
-        Vector3::new(
-            b.size.x + 2.0 * settings.clearance,
-            b.size.y + 2.0 * settings.clearance,
-            z1 - z0,
-        ),
+        Vector3::new(grown.size.x, grown.size.y, z1 - z0),
     );
-    voxels
-        .box_is_free(&tested, 0.0, settings.unknown_blocks)
-        .then_some(support)
+    voxels.box_is_free(&tested, 0.0, settings.unknown_blocks).then_some(Candidate {
+        surface: surface.id,
+        position: Point3::new(b.bottom_center.x, b.bottom_center.y, rest),
+        yaw: b.yaw,
+        support,
+    })
 }
 
 fn headroom_fits(surface: &Surface, b: &OrientedBox) -> bool {
@@ -349,33 +251,28 @@ fn candidates_on(
         .collect();
     // A box turned by half a turn is the same box: test the first half only.
     let distinct = if n.is_multiple_of(2) { n / 2 } else { n };
-    let (_, top) = settings.tested_interval(surface.height, size.z);
-    let grown = Vector3::new(
-        size.x + 2.0 * settings.clearance,
-        size.y + 2.0 * settings.clearance,
-        size.z,
-    );
+    let grown = Vector3::new(size.x + 2.0 * settings.clearance, size.y + 2.0 * settings.clearance, size.z);
     let mut out = Vec::new();
-    let mut ok = vec![None; distinct];
+    let mut ok: Vec<Option<(f32, f32)>> = vec![None; distinct];
     for (x, y) in lattice(surface, settings.spacing) {
         let p = Point3::new(x, y, surface.height);
         for (k, slot) in ok.iter_mut().enumerate() {
             let b = OrientedBox::new(p, yaws[k], size);
-            *slot = support_at_least(&b, surface, settings.min_support).filter(|_| {
-                (!settings.use_headroom || headroom_fits(surface, &b))
-                    && map.is_clear(
-                        voxels,
-                        &OrientedBox::new(p, yaws[k], grown),
-                        top,
-                        settings.unknown_blocks,
-                    )
+            *slot = support_at_least(&b, surface, settings.min_support).and_then(|support| {
+                if settings.use_headroom && !headroom_fits(surface, &b) {
+                    return None;
+                }
+                let fp = OrientedBox::new(p, yaws[k], grown);
+                let rest = map.resting_height(voxels, &fp);
+                let (z0, z1) = settings.tested_interval(rest, size.z);
+                map.is_clear(voxels, &fp, z0, z1, settings.unknown_blocks).then_some((support, rest))
             });
         }
         for (k, &yaw) in yaws.iter().enumerate() {
-            if let Some(support) = ok[k % distinct] {
+            if let Some((support, rest)) = ok[k % distinct] {
                 out.push(Candidate {
                     surface: surface.id,
-                    position: p,
+                    position: Point3::new(x, y, rest),
                     yaw,
                     support,
                 });
@@ -391,7 +288,7 @@ fn margin_for(sizes: &[Vector3], settings: &CandidateSettings, voxel: f32) -> f3
         .iter()
         .map(|s| 0.5 * (s.x * s.x + s.y * s.y).sqrt())
         .fold(0.0f32, f32::max);
-    r + settings.clearance + voxel
+    r + settings.clearance + (HEIGHT_WINDOW + 2) as f32 * voxel
 }
 
 /// Feasible candidates for a box of `size` (w, d, h) on every surface, in surface
@@ -408,7 +305,7 @@ pub fn find_candidates(
     let per: Vec<Vec<Candidate>> = surfaces
         .par_iter()
         .map(|s| {
-            let map = ClearanceMap::build(s, voxels, settings.lift, margin);
+            let map = ClearanceMap::for_surface(s, voxels, margin);
             candidates_on(s, &map, voxels, size, settings)
         })
         .collect();
@@ -446,7 +343,7 @@ pub fn find_sized_candidates(
     let margin = margin_for(&sizes, settings, voxels.size);
     let maps: Vec<ClearanceMap> = surfaces
         .par_iter()
-        .map(|s| ClearanceMap::build(s, voxels, settings.lift, margin))
+        .map(|s| ClearanceMap::for_surface(s, voxels, margin))
         .collect();
     let jobs: Vec<(usize, usize)> = (0..objects.len())
         .flat_map(|o| (0..surfaces.len()).map(move |s| (o, s)))

@@ -118,8 +118,8 @@ impl VoxelGrid {
     /// reaches up to at least `min_top`. A grid
     /// above [`MAX_VOXELS`] voxels would waste memory on outliers far away, so the
     /// voxel side is then enlarged until it fits (read it back from `size`).
-    /// Cost: one sort of the points, plus one ray of at most ~range/size voxels per
-    /// point, in parallel (about 30 ms for 100k points on 2 cores).
+    /// Cost: one sort of the points, plus one ray (of at most ~range/size voxels) per
+    /// occupied voxel, to the mean of its points, in parallel.
     pub fn build(cloud: &PointCloud, sensor: Option<Point3>, settings: &VoxelSettings) -> Self {
         Self::from_points(&cloud.points, sensor, settings)
     }
@@ -187,29 +187,38 @@ impl VoxelGrid {
             out_of_view: Vec::new(),
         };
 
-        // Occupancy: sort (voxel, quantised height) keys, then run-length them.
-        let mut keys: Vec<(u32, u8)> = points
+        // Occupancy: sort (voxel, quantised height, point) keys, then run-length them.
+        let mut keys: Vec<(u32, u8, u32)> = points
             .par_iter()
-            .filter(|p| finite(p))
-            .filter_map(|p| {
+            .enumerate()
+            .filter(|(_, p)| finite(p))
+            .filter_map(|(i, p)| {
                 let v = grid.voxel_of(p)?;
                 let idx = grid.index(v[0], v[1], v[2]);
                 let z0 = grid.origin.z + v[2] as f32 * grid.size;
                 let q = ((p.z - z0) / grid.size * ZQ).clamp(0.0, ZQ);
-                Some((idx as u32, q as u8))
+                Some((idx as u32, q as u8, i as u32))
             })
             .collect();
         keys.par_sort_unstable();
-        let mut counts_ok = Vec::new();
+        // (voxel, lowest, highest quantised height, mean of its points)
+        let mut occupied = Vec::new();
         let mut i = 0;
         while i < keys.len() {
             let idx = keys[i].0;
             let mut j = i;
+            let mut sum = [0.0f64; 3];
             while j < keys.len() && keys[j].0 == idx {
+                let p = points[keys[j].2 as usize];
+                sum[0] += p.x as f64;
+                sum[1] += p.y as f64;
+                sum[2] += p.z as f64;
                 j += 1;
             }
             if (j - i) as u32 >= settings.min_points.max(1) {
-                counts_ok.push((idx as usize, keys[i].1, keys[j - 1].1));
+                let n = (j - i) as f64;
+                let mean = Point3::new((sum[0] / n) as f32, (sum[1] / n) as f32, (sum[2] / n) as f32);
+                occupied.push((idx as usize, keys[i].1, keys[j - 1].1, mean));
             }
             i = j;
         }
@@ -222,13 +231,15 @@ impl VoxelGrid {
                     size: size as f64,
                     dims,
                 };
-                let free = raycast::free_space(&geom, s, points);
+                // One ray per occupied voxel, to the mean of its points.
+                let targets: Vec<Point3> = occupied.iter().map(|o| o.3).collect();
+                let free = raycast::free_space(&geom, s, &targets);
                 grid.states.par_iter_mut().enumerate().for_each(|(i, st)| {
                     if free.get(i) {
                         *st = VoxelState::Free;
                     }
                 });
-                if let Some(hull) = raycast::ViewHull::new(s, points) {
+                if let Some(hull) = raycast::ViewHull::new(s, &targets) {
                     grid.mark_out_of_view(&hull, settings.out_of_view_free);
                 }
             }
@@ -249,7 +260,7 @@ impl VoxelGrid {
                     });
             }
         }
-        for (idx, qlo, qhi) in counts_ok {
+        for (idx, qlo, qhi, _) in occupied {
             grid.states[idx] = VoxelState::Occupied;
             // Widen by one quantum each way so quantisation stays conservative.
             grid.z_extent[idx] = [qlo.saturating_sub(1), qhi.saturating_add(1)];

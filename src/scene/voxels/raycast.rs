@@ -31,53 +31,50 @@ impl GridGeom {
 }
 
 /// Calls `mark` on every voxel the segment `from -> to` crosses, from the voxel of
-/// `from` up to but excluding the voxel of `to` (the hit). Both ends must lie in the
-/// grid (they are clamped into it). At most `|di| + |dj| + |dk|` voxels are visited,
-/// so rounding can never loop.
+/// `from` up to but excluding the voxel of `to` (the hit). Both ends are clamped into
+/// the grid. Each axis steps exactly `|end - start|` times, so rounding can neither
+/// loop nor leave the box between the two voxels.
 pub(crate) fn traverse(g: &GridGeom, from: [f64; 3], to: [f64; 3], mut mark: impl FnMut(usize)) {
     let start = g.clamped_voxel(from);
     let end = g.clamped_voxel(to);
     let d = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
-    let mut cur = start;
-    let mut step = [0i64; 3];
+    let strides = [1i64, g.dims[0] as i64, (g.dims[0] * g.dims[1]) as i64];
+    let mut idx = g.index(start) as i64;
+    let mut stride = [0i64; 3];
+    let mut remaining = [0u64; 3];
     let mut t_max = [f64::INFINITY; 3];
-    let mut t_delta = [f64::INFINITY; 3];
+    let mut t_delta = [0.0f64; 3];
     for a in 0..3 {
-        if d[a] > 0.0 {
-            step[a] = 1;
-            let boundary = g.origin[a] + (cur[a] + 1) as f64 * g.size;
-            t_max[a] = (boundary - from[a]) / d[a];
-            t_delta[a] = g.size / d[a];
-        } else if d[a] < 0.0 {
-            step[a] = -1;
-            let boundary = g.origin[a] + cur[a] as f64 * g.size;
-            t_max[a] = (boundary - from[a]) / d[a];
-            t_delta[a] = -g.size / d[a];
+        remaining[a] = (end[a] - start[a]).unsigned_abs();
+        if remaining[a] == 0 {
+            continue;
+        }
+        if end[a] > start[a] {
+            stride[a] = strides[a];
+            let boundary = g.origin[a] + (start[a] + 1) as f64 * g.size;
+            t_max[a] = if d[a] > 0.0 { (boundary - from[a]) / d[a] } else { 0.0 };
+            t_delta[a] = if d[a] > 0.0 { g.size / d[a] } else { 0.0 };
+        } else {
+            stride[a] = -strides[a];
+            let boundary = g.origin[a] + start[a] as f64 * g.size;
+            t_max[a] = if d[a] < 0.0 { (boundary - from[a]) / d[a] } else { 0.0 };
+            t_delta[a] = if d[a] < 0.0 { -g.size / d[a] } else { 0.0 };
         }
     }
-    let budget = (0..3)
-        .map(|a| (end[a] - start[a]).unsigned_abs())
-        .sum::<u64>();
-    for _ in 0..budget {
-        if cur == end {
-            break;
-        }
-        mark(g.index(cur));
-        // Step along the axis whose boundary comes first; an axis already at the
-        // end voxel's coordinate never steps past it.
-        let mut axis = usize::MAX;
-        let mut best = f64::INFINITY;
-        for a in 0..3 {
-            if step[a] != 0 && cur[a] != end[a] && t_max[a] < best {
-                best = t_max[a];
-                axis = a;
-            }
-        }
-        if axis == usize::MAX {
-            break;
-        }
-        cur[axis] += step[axis];
-        t_max[axis] += t_delta[axis];
+    let steps = remaining[0] + remaining[1] + remaining[2];
+    for _ in 0..steps {
+        mark(idx as usize);
+        // The axis whose boundary comes first, among those with steps left.
+        let a = if t_max[0] <= t_max[1] && t_max[0] <= t_max[2] {
+            0
+        } else if t_max[1] <= t_max[2] {
+            1
+        } else {
+            2
+        };
+        idx += stride[a];
+        remaining[a] -= 1;
+        t_max[a] = if remaining[a] == 0 { f64::INFINITY } else { t_max[a] + t_delta[a] };
     }
 }
 
