@@ -426,20 +426,23 @@ fn fast_candidate_search_matches_brute_force_placement_checks() {
     let pts = office_scan(true);
     let g = grid(&pts, Some(SENSOR));
     let surfaces = office_surfaces(&pts);
-    for (cat, unknown_blocks, clearance) in [
-        (Category::Laptop, true, 0.0),
-        (Category::Book, true, 0.02),
-        (Category::Monitor, false, 0.0),
-        (Category::Phone, true, 0.0),
+    for (cat, unknown_blocks, unknown_reach, clearance) in [
+        (Category::Laptop, true, 0.1, 0.0),
+        (Category::Laptop, true, f32::INFINITY, 0.0),
+        (Category::Book, true, 0.05, 0.02),
+        (Category::Monitor, false, 0.1, 0.0),
+        (Category::Phone, true, 0.1, 0.0),
     ] {
         let settings = CandidateSettings {
             unknown_blocks,
+            unknown_reach,
             clearance,
-            spacing: 0.07,
+            spacing: 0.1,
             ..Default::default()
         };
         let size = cat.info().size;
         let fast = find_candidates(&surfaces, &g, size, &settings).unwrap();
+        let blocking = place_cloud::objects::blocking_unknown(&g, &settings);
         // Brute force over the same lattice with the general voxel queries.
         let mut slow = Vec::new();
         for s in &surfaces {
@@ -459,10 +462,9 @@ fn fast_candidate_search_matches_brute_force_placement_checks() {
                     if !gr.contains(x, y) {
                         continue;
                     }
-                    for k in 0..8 {
-                        let yaw = (k as f64 * std::f64::consts::TAU / 8.0) as f32;
+                    for yaw in place_cloud::objects::surface_yaws(s, &settings) {
                         let b = OrientedBox::new(Point3::new(x, y, s.height), yaw, size);
-                        if let Some(c) = check_placement(s, &g, &b, &settings) {
+                        if let Some(c) = check_placement(s, &g, blocking.as_deref(), &b, &settings) {
                             slow.push(c);
                         }
                     }

@@ -61,11 +61,24 @@ pub struct CandidateSettings {
     /// Whether unknown (never observed) space blocks a box (default true: an object
     /// must not be put where the sensor could not see).
     pub unknown_blocks: bool,
+    /// With `unknown_blocks`, only unknown space within this distance of an occupied
+    /// voxel blocks, metres (default 0.10; `INFINITY`: all of it). Hidden space just
+    /// behind a seen surface is where the unseen parts of things are (inside a desk,
+    /// behind a monitor, the far side of a cup); an occluder's shadow far from any
+    /// surface (office1: a chair back's shadow across the air above the desk) is
+    /// almost always empty air.
+    pub unknown_reach: f32,
     /// Whether to also require the surface stage's headroom at the centre cell to
     /// fit the box (default false: the voxel test is finer, and that headroom is
     /// measured from the nominal height, so a tilted desk's own high side counts as
     /// an obstacle there).
     pub use_headroom: bool,
+    /// Whether the yaws start at each surface's own orientation (the side of its
+    /// minimum-area bounding rectangle) instead of the canonical x axis (default
+    /// true). The canonical x axis is arbitrary (gravity fixes only z), while people
+    /// line objects up with the desk edge: a laptop fits a 0.3 m deep desk shelf
+    /// square to it, not at 20 degrees.
+    pub align_yaws: bool,
 }
 
 impl Default for CandidateSettings {
@@ -77,7 +90,9 @@ impl Default for CandidateSettings {
             lift: 0.02,
             clearance: 0.0,
             unknown_blocks: true,
+            unknown_reach: 0.10,
             use_headroom: false,
+            align_yaws: true,
         }
     }
 }
@@ -102,6 +117,9 @@ impl CandidateSettings {
                 "min_support",
                 format!("{} must be in [0, 1]", self.min_support),
             ));
+        }
+        if self.unknown_reach.is_nan() || self.unknown_reach < 0.0 {
+            return Err(crate::Error::invalid("unknown_reach", format!("{} must be >= 0 metres", self.unknown_reach)));
         }
         if !(self.lift.is_finite()
             && self.lift >= 0.0
@@ -180,6 +198,7 @@ fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32
 pub fn check_placement(
     surface: &Surface,
     voxels: &VoxelGrid,
+    blocking: Option<&[u64]>,
     b: &OrientedBox,
     settings: &CandidateSettings,
 ) -> Option<Candidate> {
@@ -190,7 +209,7 @@ pub fn check_placement(
     let grown = b.inflated(settings.clearance);
     let (lo, hi) = grown.aabb();
     let m = (HEIGHT_WINDOW + 1) as f32 * voxels.size;
-    let map = ClearanceMap::build(surface, voxels, [lo.x - m, lo.y - m], [hi.x + m, hi.y + m]);
+    let map = ClearanceMap::build(surface, voxels, [lo.x - m, lo.y - m], [hi.x + m, hi.y + m], blocking);
     let rest = map.resting_height(voxels, &grown);
     let (z0, z1) = settings.tested_interval(rest, b.size.z);
     let tested = OrientedBox::new(
@@ -198,7 +217,12 @@ pub fn check_placement(
         b.yaw,
         Vector3::new(grown.size.x, grown.size.y, z1 - z0),
     );
-    voxels.box_is_free(&tested, 0.0, settings.unknown_blocks).then_some(Candidate {
+    let free = match (settings.unknown_blocks, blocking) {
+        (false, _) => voxels.box_is_free(&tested, 0.0, false),
+        (true, None) => voxels.box_is_free(&tested, 0.0, true),
+        (true, Some(bits)) => voxels.box_is_free_where(&tested, 0.0, |i| bits[i / 64] & (1 << (i % 64)) != 0),
+    };
+    free.then_some(Candidate {
         surface: surface.id,
         position: Point3::new(b.bottom_center.x, b.bottom_center.y, rest),
         yaw: b.yaw,
@@ -214,6 +238,81 @@ fn headroom_fits(surface: &Surface, b: &OrientedBox) -> bool {
             .get(iy * g.nx + ix)
             .is_none_or(|&h| h.is_nan() || h >= b.size.z),
         None => true,
+    }
+}
+
+/// The unknown voxels that block under `settings` (a bitset by voxel index, see
+/// [`VoxelGrid::near_occupied`]), or `None` when all of them do (or none: see
+/// `unknown_blocks`).
+pub fn blocking_unknown(voxels: &VoxelGrid, settings: &CandidateSettings) -> Option<Vec<u64>> {
+    if !settings.unknown_blocks || !settings.unknown_reach.is_finite() {
+        return None;
+    }
+    let k = (settings.unknown_reach / voxels.size).ceil() as usize;
+    Some(voxels.near_occupied(k))
+}
+
+/// The yaws tried on `surface`: `settings.yaws` evenly spaced, starting at the
+/// surface's orientation when `align_yaws`, each in [0, 2 pi).
+pub fn surface_yaws(surface: &Surface, settings: &CandidateSettings) -> Vec<f32> {
+    let n = settings.yaws.max(1);
+    let start = if settings.align_yaws { surface_orientation(surface) as f64 } else { 0.0 };
+    (0..n)
+        .map(|k| (start + k as f64 * std::f64::consts::TAU / n as f64).rem_euclid(std::f64::consts::TAU) as f32)
+        .collect()
+}
+
+/// Orientation of a surface in [0, pi/2), radians: the direction of a side of the
+/// minimum-area rectangle around its mask cells (rotating calipers on their convex
+/// hull). 0 for surfaces of fewer than 3 cells.
+pub fn surface_orientation(surface: &Surface) -> f32 {
+    let g = &surface.grid;
+    let h = 0.5 * g.cell;
+    let mut pts = Vec::new();
+    for iy in 0..g.ny {
+        for ix in 0..g.nx {
+            if g.mask[iy * g.nx + ix] {
+                let c = g.center_of(ix, iy);
+                // Cell corners, so thin strips have a proper hull.
+                for (dx, dy) in [(-h, -h), (h, -h), (h, h), (-h, h)] {
+                    pts.push([c.x + dx, c.y + dy]);
+                }
+            }
+        }
+    }
+    let hull = crate::scene::convex_hull(&pts);
+    if hull.len() < 3 {
+        return 0.0;
+    }
+    let mut best = (f64::INFINITY, 0.0f64);
+    for k in 0..hull.len() {
+        let (a, b) = (hull[k], hull[(k + 1) % hull.len()]);
+        let (dx, dy) = ((b[0] - a[0]) as f64, (b[1] - a[1]) as f64);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len < 1e-9 {
+            continue;
+        }
+        let (ux, uy) = (dx / len, dy / len);
+        let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for p in &hull {
+            let (px, py) = (p[0] as f64, p[1] as f64);
+            let (u, v) = (px * ux + py * uy, -px * uy + py * ux);
+            u0 = u0.min(u);
+            u1 = u1.max(u);
+            v0 = v0.min(v);
+            v1 = v1.max(v);
+        }
+        let area = (u1 - u0) * (v1 - v0);
+        // Ties (a square mask) keep the first edge, so the choice is deterministic.
+        if area < best.0 - 1e-12 {
+            best = (area, uy.atan2(ux).rem_euclid(std::f64::consts::FRAC_PI_2));
+        }
+    }
+    let a = best.1 as f32;
+    if a >= std::f32::consts::FRAC_PI_2 - 1e-4 {
+        0.0
+    } else {
+        a
     }
 }
 
@@ -245,10 +344,8 @@ fn candidates_on(
     size: Vector3,
     settings: &CandidateSettings,
 ) -> Vec<Candidate> {
-    let n = settings.yaws;
-    let yaws: Vec<f32> = (0..n)
-        .map(|k| (k as f64 * std::f64::consts::TAU / n as f64) as f32)
-        .collect();
+    let yaws = surface_yaws(surface, settings);
+    let n = yaws.len();
     // A box turned by half a turn is the same box: test the first half only.
     let distinct = if n.is_multiple_of(2) { n / 2 } else { n };
     let grown = Vector3::new(size.x + 2.0 * settings.clearance, size.y + 2.0 * settings.clearance, size.z);
@@ -302,10 +399,11 @@ pub fn find_candidates(
     settings.validate()?;
     check_size(size)?;
     let margin = margin_for(&[size], settings, voxels.size);
+    let blocking = blocking_unknown(voxels, settings);
     let per: Vec<Vec<Candidate>> = surfaces
         .par_iter()
         .map(|s| {
-            let map = ClearanceMap::for_surface(s, voxels, margin);
+            let map = ClearanceMap::for_surface(s, voxels, margin, blocking.as_deref());
             candidates_on(s, &map, voxels, size, settings)
         })
         .collect();
@@ -341,9 +439,10 @@ pub fn find_sized_candidates(
     }
     let sizes: Vec<Vector3> = objects.iter().map(|o| o.1).collect();
     let margin = margin_for(&sizes, settings, voxels.size);
+    let blocking = blocking_unknown(voxels, settings);
     let maps: Vec<ClearanceMap> = surfaces
         .par_iter()
-        .map(|s| ClearanceMap::for_surface(s, voxels, margin))
+        .map(|s| ClearanceMap::for_surface(s, voxels, margin, blocking.as_deref()))
         .collect();
     let jobs: Vec<(usize, usize)> = (0..objects.len())
         .flat_map(|o| (0..surfaces.len()).map(move |s| (o, s)))

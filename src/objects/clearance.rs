@@ -45,19 +45,21 @@ pub struct ClearanceMap {
 }
 
 impl ClearanceMap {
-    /// The map of `surface` over its grid grown by `margin` metres.
-    pub fn for_surface(surface: &Surface, voxels: &VoxelGrid, margin: f32) -> Self {
+    /// The map of `surface` over its grid grown by `margin` metres. `blocking`
+    /// (a voxel bitset, see [`crate::objects::blocking_unknown`]) limits which unknown
+    /// voxels count as unknown; `None` counts them all.
+    pub fn for_surface(surface: &Surface, voxels: &VoxelGrid, margin: f32, blocking: Option<&[u64]>) -> Self {
         let g = &surface.grid;
         let lo = [g.origin.x - margin, g.origin.y - margin];
         let hi = [
             g.origin.x + g.nx as f32 * g.cell + margin,
             g.origin.y + g.ny as f32 * g.cell + margin,
         ];
-        Self::build(surface, voxels, lo, hi)
+        Self::build(surface, voxels, lo, hi, blocking)
     }
 
     /// The map of `surface` over the xy rectangle `[lo, hi]` (clamped to the grid).
-    pub fn build(surface: &Surface, voxels: &VoxelGrid, lo: [f32; 2], hi: [f32; 2]) -> Self {
+    pub fn build(surface: &Surface, voxels: &VoxelGrid, lo: [f32; 2], hi: [f32; 2], blocking: Option<&[u64]>) -> Self {
         let h = surface.height;
         let col = |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
         let ix0 = col(lo[0], 0).min(voxels.dims[0]);
@@ -114,10 +116,17 @@ impl ClearanceMap {
                             }
                             map.occ.push((a, b));
                         }
-                        VoxelState::Unknown => match &mut run {
-                            Some(r) => r.1 = z0 + s,
-                            None => run = Some((z0, z0 + s)),
-                        },
+                        VoxelState::Unknown => {
+                            let i = voxels.index(ix, iy, iz);
+                            if blocking.is_none_or(|b| b[i / 64] & (1 << (i % 64)) != 0) {
+                                match &mut run {
+                                    Some(r) => r.1 = z0 + s,
+                                    None => run = Some((z0, z0 + s)),
+                                }
+                            } else if let Some(r) = run.take() {
+                                map.unk.push(r);
+                            }
+                        }
                     }
                 }
                 // Above the grid is unknown too.

@@ -6,8 +6,8 @@ mod catalogue;
 mod clearance;
 
 pub use candidates::{
-    boxes_overlap, check_placement, find_all_candidates, find_candidates, find_sized_candidates,
-    Candidate, CandidateSet, CandidateSettings, MIN_TESTED_HEIGHT,
+    blocking_unknown, boxes_overlap, check_placement, find_all_candidates, find_candidates, find_sized_candidates,
+    surface_orientation, surface_yaws, Candidate, CandidateSet, CandidateSettings, MIN_TESTED_HEIGHT,
 };
 pub use clearance::{ClearanceMap, HEIGHT_WINDOW, SURFACE_BAND};
 pub use catalogue::{

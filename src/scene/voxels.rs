@@ -424,7 +424,7 @@ impl VoxelGrid {
     /// Occupied voxels are tested with their points' z range, unknown ones whole.
     pub fn box_census(&self, b: &OrientedBox, clearance: f32) -> BoxCensus {
         let mut census = BoxCensus::default();
-        self.scan_box(b, clearance, |st| {
+        self.scan_box(b, clearance, |st, _| {
             match st {
                 VoxelState::Occupied => census.occupied += 1,
                 VoxelState::Unknown => census.unknown += 1,
@@ -448,9 +448,56 @@ impl VoxelGrid {
         if unknown_blocks && self.box_leaves_grid(&g) {
             return false;
         }
-        !self.scan_box(b, clearance, |st| {
+        !self.scan_box(b, clearance, |st, _| {
             st == VoxelState::Occupied || (unknown_blocks && st == VoxelState::Unknown)
         })
+    }
+
+    /// [`VoxelGrid::box_is_free`] where only the unknown voxels for which
+    /// `unknown_blocks(index)` holds block (space outside the grid always blocks).
+    pub fn box_is_free_where(&self, b: &OrientedBox, clearance: f32, unknown_blocks: impl Fn(usize) -> bool) -> bool {
+        if self.box_leaves_grid(&b.inflated(clearance)) {
+            return false;
+        }
+        !self.scan_box(b, clearance, |st, idx| {
+            st == VoxelState::Occupied || (st == VoxelState::Unknown && unknown_blocks(idx))
+        })
+    }
+
+    /// Bit per voxel (index `i` is bit `i % 64` of word `i / 64`): within `k` voxels
+    /// of an occupied voxel along every axis (a cube of side `2k + 1`). Three
+    /// separable passes, O(voxels).
+    pub fn near_occupied(&self, k: usize) -> Vec<u64> {
+        let [nx, ny, nz] = self.dims;
+        let mut a: Vec<u8> = self.states.iter().map(|s| u8::from(*s == VoxelState::Occupied)).collect();
+        let mut line = Vec::new();
+        let mut dilate = |a: &mut Vec<u8>, len: usize, stride: usize, starts: &mut dyn Iterator<Item = usize>| {
+            for start in starts {
+                line.clear();
+                line.extend((0..len).map(|i| a[start + i * stride]));
+                // Running count of set cells in the window [i - k, i + k].
+                let mut count: usize = line.iter().take(k.min(len)).map(|&v| v as usize).sum();
+                for i in 0..len {
+                    if i + k < len {
+                        count += line[i + k] as usize;
+                    }
+                    if i > k {
+                        count -= line[i - k - 1] as usize;
+                    }
+                    a[start + i * stride] = u8::from(count > 0);
+                }
+            }
+        };
+        dilate(&mut a, nx, 1, &mut (0..ny * nz).map(|r| r * nx));
+        dilate(&mut a, ny, nx, &mut (0..nz).flat_map(|z| (0..nx).map(move |x| z * nx * ny + x)));
+        dilate(&mut a, nz, nx * ny, &mut (0..nx * ny));
+        let mut bits = vec![0u64; a.len().div_ceil(64)];
+        for (i, &v) in a.iter().enumerate() {
+            if v != 0 {
+                bits[i / 64] |= 1 << (i % 64);
+            }
+        }
+        bits
     }
 
     fn box_leaves_grid(&self, b: &OrientedBox) -> bool {
@@ -470,7 +517,7 @@ impl VoxelGrid {
         &self,
         b: &OrientedBox,
         clearance: f32,
-        mut stop: impl FnMut(VoxelState) -> bool,
+        mut stop: impl FnMut(VoxelState, usize) -> bool,
     ) -> bool {
         let g = b.inflated(clearance);
         let (lo, hi) = g.aabb();
@@ -496,7 +543,7 @@ impl VoxelGrid {
                             (v0, v0 + s)
                         }
                     };
-                    if c > z0 && a < z1 && stop(st) {
+                    if c > z0 && a < z1 && stop(st, idx) {
                         return true;
                     }
                 }
@@ -609,6 +656,53 @@ impl VoxelGrid {
             }
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn near_occupied_matches_brute_force(
+            pts in proptest::collection::vec(proptest::array::uniform3(0.0f32..0.6), 1..12),
+            k in 0usize..4,
+        ) {
+            let points: Vec<Point3> = pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
+            let g = VoxelGrid::from_points(&points, None, &VoxelSettings { size: 0.05, min_top: 0.0, ..Default::default() });
+            let bits = g.near_occupied(k);
+            let occ: Vec<[usize; 3]> = points.iter().filter_map(|p| g.voxel_of(p)).collect();
+            for iz in 0..g.dims[2] {
+                for iy in 0..g.dims[1] {
+                    for ix in 0..g.dims[0] {
+                        let i = g.index(ix, iy, iz);
+                        let want = occ.iter().any(|o| o[0].abs_diff(ix) <= k && o[1].abs_diff(iy) <= k && o[2].abs_diff(iz) <= k);
+                        prop_assert_eq!(bits[i / 64] & (1 << (i % 64)) != 0, want);
+                    }
+                }
+            }
+        }
+
+        #[test]
+        fn segment_box_distance_matches_sampling(
+            a in proptest::array::uniform3(-1.0f32..1.0),
+            b in proptest::array::uniform3(-1.0f32..1.0),
+        ) {
+            let (a, b) = (Point3::from(a), Point3::from(b));
+            let (lo, hi) = (Point3::new(-0.2, -0.1, 0.0), Point3::new(0.3, 0.2, 0.1));
+            let d = segment_box_distance(&a, &b, &lo, &hi);
+            let mut best = f32::INFINITY;
+            for k in 0..=4000 {
+                let p = a + (b - a) * (k as f32 / 4000.0);
+                let q = p.sup(&lo).inf(&hi);
+                best = best.min((p - q).norm());
+            }
+            // Sampling overestimates by at most half a step along the segment.
+            prop_assert!(d <= best + 1e-5);
+            prop_assert!(d >= best - (b - a).norm() / 8000.0 - 1e-5);
+        }
     }
 }
 

@@ -212,7 +212,8 @@ mod tests {
         // A diamond whose corner would reach into the square along x only if close.
         let d = std::f32::consts::FRAC_PI_4;
         assert!(!a.overlaps(&bx(1.25, 1.25, d, 0.5, 0.5)));
-        assert!(a.overlaps(&bx(0.7, 0.7, d, 0.5, 0.5)));
+        assert!(a.overlaps(&bx(0.6, 0.6, d, 0.5, 0.5)));
+        assert!(!a.overlaps(&bx(0.7, 0.7, d, 0.5, 0.5)));
         // Same footprint, stacked: touching in z does not overlap.
         let mut up = a;
         up.bottom_center.z = 0.1;
