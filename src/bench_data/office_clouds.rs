@@ -112,8 +112,8 @@ pub fn office_room(seed: u64) -> Room {
     )
 }
 
-/// Four viewpoints at eye height (1.45-1.55 m) around the office, looking a little
-/// down, jittered by the seed; the first looks at the desk.
+/// Five viewpoints at eye height (1.45-1.55 m), looking a little down, jittered by the
+/// seed: two close to the desk (the first defines the cloud frame), three over the room.
 pub fn fused_viewpoints(room: &Room, seed: u64) -> Vec<Viewpoint> {
     use rand::Rng;
     let mut rng = crate::rng::stream(seed, "bench-viewpoints", 0);
@@ -121,13 +121,19 @@ pub fn fused_viewpoints(room: &Room, seed: u64) -> Vec<Viewpoint> {
     let [dx, dy] = room.facts.desk_center;
     let mut j = |r: Real| rng.random_range(-r..r);
     let mut views = vec![
+        // Walking up to the desk: close views from both sides, looking down at the top.
         Viewpoint {
-            eye: [0.5 + j(0.1), 0.5 + j(0.1), 1.50 + j(0.05)],
-            target: [dx, dy, 0.6],
+            eye: [dx - 0.5 + j(0.1), dy - 1.6 + j(0.1), 1.55 + j(0.05)],
+            target: [dx + 0.1, dy, 0.6],
         },
         Viewpoint {
-            eye: [sx - 0.5 + j(0.1), 0.4 + j(0.1), 1.55 + j(0.05)],
-            target: [dx - 0.3, dy, 0.5],
+            eye: [dx + 0.9 + j(0.1), dy - 1.5 + j(0.1), 1.50 + j(0.05)],
+            target: [dx - 0.2, dy, 0.6],
+        },
+        // The room: from the door corner, toward the bookcase, and back toward the door.
+        Viewpoint {
+            eye: [0.5 + j(0.1), 0.5 + j(0.1), 1.50 + j(0.05)],
+            target: [sx * 0.6, sy * 0.7, 0.6],
         },
         Viewpoint {
             eye: [0.6 + j(0.1), sy / 2.0 + j(0.2), 1.45 + j(0.05)],
@@ -144,12 +150,13 @@ pub fn fused_viewpoints(room: &Room, seed: u64) -> Vec<Viewpoint> {
     views
 }
 
-/// The organised view: from the middle of the room at 1.35 m, looking at the desk and chair.
+/// The organised view: from 1.40 m, diagonally across the room, looking down at the desk
+/// and chair so the chair hides little of the desk top.
 pub fn view_viewpoint(room: &Room) -> Viewpoint {
     let [dx, dy] = room.facts.desk_center;
     Viewpoint {
-        eye: [dx + 0.4, dy - 2.3, 1.35],
-        target: [dx, dy, 0.55],
+        eye: [dx + 1.3, dy - 2.2, 1.40],
+        target: [dx - 0.1, dy, 0.5],
     }
 }
 

@@ -7,7 +7,7 @@ use super::args::InspectArgs;
 use super::progress::Progress;
 use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
-use place_cloud::cloud::{self, PointCloud, ScanSource};
+use place_cloud::cloud::{self, PointCloud, ReadOptions, ScanSource, Units};
 use place_cloud::objects::ObjectRequest;
 use place_cloud::report::{
     color_surfaces, write_surfaces_ply, CandidateCount, FrameJson, InspectReport, ScanJson,
@@ -87,48 +87,22 @@ fn scan_path(source: &ScanSource) -> &Path {
     }
 }
 
-/// Reads the scan; with `units_scale` (e.g. 0.001 for `--units mm`) the coordinates are
-/// scaled to metres and the reader's millimetre check is bypassed.
+/// Reads the scan; `units_scale` 0.001 (`--units mm`) scales millimetres to metres.
 fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCloud> {
-    let Some(scale) = units_scale else {
-        return Ok(cloud::read_scan(source)?);
-    };
-    let path = match source {
-        ScanSource::File(p) => p,
-        ScanSource::Rgbd { .. } => {
-            return Err(Usage(
-                "--units does not apply to depth PNGs: their intrinsics give the depth scale"
-                    .into(),
-            )
-            .into())
+    let units = match units_scale {
+        Some(_) => {
+            if matches!(source, ScanSource::Rgbd { .. }) {
+                return Err(Usage(
+                    "--units does not apply to depth PNGs: their intrinsics give the depth scale"
+                        .into(),
+                )
+                .into());
+            }
+            Units::Millimetres
         }
+        None => Units::Metres,
     };
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    let mut c = match ext.as_str() {
-        "ply" => cloud::read_ply(path)?,
-        "pcd" => cloud::read_pcd(path)?,
-        _ => {
-            return Err(place_cloud::Error::format(
-                path,
-                "unknown scan type: expected a .ply or .pcd file",
-            )
-            .into())
-        }
-    };
-    let s = scale as f32;
-    for p in &mut c.points {
-        p.coords *= s;
-    }
-    if let Some(o) = &mut c.sensor_origin {
-        o.coords *= s;
-    }
-    if c.is_empty() {
-        return Err(place_cloud::Error::content(path, "no valid points").into());
-    }
-    Ok(c)
+    Ok(cloud::read_scan_with(source, &ReadOptions { units })?)
 }
 
 /// Feasible candidates per requested category and surface.
