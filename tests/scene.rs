@@ -4,38 +4,19 @@ use crate::shared_or_skip;
 use place_cloud::cloud::{read_pcd, PointCloud};
 use place_cloud::math::Point3;
 use place_cloud::scene::{fit_plane_ransac, RansacSettings};
-use std::collections::HashMap;
 
-/// Plain voxel down-sampling (centroid per voxel), so these tests do not depend on the
-/// preprocessing stage.
+/// The library's 2 cm voxel down-sampling.
 fn downsample(cloud: &PointCloud, size: f32) -> PointCloud {
-    let mut cells: HashMap<(i32, i32, i32), (usize, [f64; 3], usize)> = HashMap::new();
-    for (i, p) in cloud.points.iter().enumerate() {
-        let k = (
-            (p.x / size).floor() as i32,
-            (p.y / size).floor() as i32,
-            (p.z / size).floor() as i32,
-        );
-        let e = cells.entry(k).or_insert((i, [0.0; 3], 0));
-        e.1[0] += p.x as f64;
-        e.1[1] += p.y as f64;
-        e.1[2] += p.z as f64;
-        e.2 += 1;
-    }
-    let mut v: Vec<_> = cells.into_values().collect();
-    v.sort_by_key(|e| e.0);
-    let keep: Vec<usize> = v.iter().map(|e| e.0).collect();
-    let mut out = cloud.retain_indices(&keep);
-    for (p, e) in out.points.iter_mut().zip(&v) {
-        let n = e.2 as f64;
-        *p = Point3::new(
-            (e.1[0] / n) as f32,
-            (e.1[1] / n) as f32,
-            (e.1[2] / n) as f32,
-        );
-    }
-    out
+    place_cloud::cloud::voxel_downsample(cloud, size)
 }
+
+/// Raw cloud, preprocessed canonical cloud, frame, surfaces.
+type Perceived = (
+    PointCloud,
+    PointCloud,
+    place_cloud::scene::Frame,
+    Vec<place_cloud::scene::Surface>,
+);
 
 #[test]
 #[ignore]
@@ -155,23 +136,28 @@ fn dump_frames() {
     }
 }
 
-/// Reads `path`, down-samples at 2 cm, finds the frame and extracts the surfaces.
-fn perceive(
-    path: &std::path::Path,
-) -> (
-    PointCloud,
-    PointCloud,
-    place_cloud::scene::Frame,
-    Vec<place_cloud::scene::Surface>,
-) {
+/// Reads `path` and runs the perception stages up to surfaces as `Perception::run`
+/// does (2 cm voxels, outliers, normals toward the sensor; frame; surfaces). With
+/// `normals: false` the normals are skipped (the stages must work without them).
+fn perceive_with(path: &std::path::Path, normals: bool) -> Perceived {
+    use place_cloud::cloud::{self, NormalSettings, Orientation, OutlierSettings};
     use place_cloud::scene::{extract_surfaces, find_frame, GravitySettings, SurfaceSettings};
     let raw = read_pcd(path).unwrap();
-    let mut ds = downsample(&raw, 0.02);
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    ds = cloud::remove_statistical_outliers(&ds, &OutlierSettings::default());
+    if normals {
+        let o = raw.sensor_origin.unwrap_or(Point3::origin());
+        cloud::estimate_normals(&mut ds, &NormalSettings::default(), Orientation::Toward(o));
+    }
     let mut rng = place_cloud::rng::stream(0, "gravity", 0);
     let frame = find_frame(&ds, &GravitySettings::default(), &mut rng).unwrap();
     ds.transform(&frame.canonical_from_sensor);
     let surfaces = extract_surfaces(&ds, &SurfaceSettings::default());
     (raw, ds, frame, surfaces)
+}
+
+fn perceive(path: &std::path::Path) -> Perceived {
+    perceive_with(path, true)
 }
 
 /// IoU over points between the labelled table (labels 1..=9) and the points on the
@@ -421,4 +407,178 @@ fn surfaces_are_deterministic() {
             (b.kind, b.height, b.area, &b.grid.mask)
         );
     }
+}
+
+#[test]
+#[ignore]
+fn dump_iou_detail() {
+    use place_cloud::scene::SurfaceKind;
+    for name in ["mosd/test55.pcd", "mosd/test43.pcd"] {
+        let path = shared_or_skip!(name);
+        let (mut raw, _, frame, surfaces) =
+            perceive_with(&path, std::env::var("NO_NORMALS").is_err());
+        raw.transform(&frame.canonical_from_sensor);
+        let t = surfaces
+            .iter()
+            .filter(|s| s.kind == SurfaceKind::Table)
+            .max_by(|a, b| a.area.total_cmp(&b.area))
+            .unwrap();
+        let labels = raw.labels.as_ref().unwrap();
+        let (mut miss_mask, mut miss_z, mut fp, mut hit, mut fp_hist) = (0, 0, 0, 0, [0usize; 5]);
+        for (p, l) in raw.points.iter().zip(labels) {
+            let lab = (1..=9).contains(l);
+            let inm = t.grid.contains(p.x, p.y);
+            let inz = (p.z - t.height).abs() <= 0.01;
+            match (lab, inm, inz) {
+                (true, true, true) => hit += 1,
+                (true, false, _) => miss_mask += 1,
+                (true, true, false) => miss_z += 1,
+                (false, true, true) => {
+                    fp += 1;
+                    fp_hist[((p.z - t.height + 0.01) / 0.004).clamp(0.0, 4.0) as usize] += 1;
+                }
+                _ => {}
+            }
+        }
+        let other = raw
+            .points
+            .iter()
+            .zip(labels)
+            .filter(|(p, l)| {
+                (1..=9).contains(*l)
+                    && !t.grid.contains(p.x, p.y)
+                    && surfaces
+                        .iter()
+                        .any(|s| s.id != t.id && s.contains_point(p, 0.01))
+            })
+            .count();
+        let outside_bbox = raw
+            .points
+            .iter()
+            .zip(labels)
+            .filter(|(p, l)| (1..=9).contains(*l) && t.grid.cell_of(p.x, p.y).is_none())
+            .count();
+        println!("{name}: missed on other surfaces {other}, outside the grid {outside_bbox}; surfaces {:?}", surfaces.iter().map(|s| (s.kind, s.height, s.area)).collect::<Vec<_>>());
+        {
+            let g = &t.grid;
+            let sc = 4usize;
+            let (w, h) = (g.nx * sc, g.ny * sc);
+            let mut img = vec![0u8; w * h * 3];
+            for iy in 0..g.ny {
+                for ix in 0..g.nx {
+                    if g.mask[iy * g.nx + ix] {
+                        for a in 0..sc {
+                            for b in 0..sc {
+                                let o = ((iy * sc + a) * w + ix * sc + b) * 3;
+                                img[o..o + 3].copy_from_slice(&[90, 90, 90]);
+                            }
+                        }
+                    }
+                }
+            }
+            for (p, l) in raw.points.iter().zip(labels) {
+                let Some((ix, iy)) = g.cell_of(p.x, p.y) else {
+                    continue;
+                };
+                let px = ((p.x - g.origin.x) / g.cell * sc as f32) as usize;
+                let py = ((p.y - g.origin.y) / g.cell * sc as f32) as usize;
+                if px >= w || py >= h {
+                    continue;
+                }
+                let o = (py * w + px) * 3;
+                let lab = (1..=9).contains(l);
+                if lab && !g.mask[iy * g.nx + ix] {
+                    img[o..o + 3].copy_from_slice(&[255, 0, 0]);
+                } else if !lab && p.z - t.height > 0.01 {
+                    img[o..o + 3].copy_from_slice(&[0, 120, 255]);
+                }
+            }
+            let f =
+                std::fs::File::create(format!("/tmp/mask_{}.png", name.replace('/', "_"))).unwrap();
+            let mut enc = png::Encoder::new(f, w as u32, h as u32);
+            enc.set_color(png::ColorType::Rgb);
+            enc.write_header().unwrap().write_image_data(&img).unwrap();
+        }
+        let mut red: Vec<f32> = raw
+            .points
+            .iter()
+            .zip(labels)
+            .filter(|(p, l)| (1..=9).contains(*l) && !t.grid.contains(p.x, p.y))
+            .map(|(p, _)| p.z - t.height)
+            .collect();
+        red.sort_by(f32::total_cmp);
+        if !red.is_empty() {
+            println!(
+                "red dz q05 {:.3} q50 {:.3} q95 {:.3}",
+                red[red.len() / 20],
+                red[red.len() / 2],
+                red[red.len() * 19 / 20]
+            );
+        }
+        println!("{name}: hit {hit} miss_mask {miss_mask} miss_z {miss_z} fp {fp} fp by dz (4 mm bins from -1 cm) {fp_hist:?}");
+    }
+}
+
+/// Timings (not asserted; run with --ignored --nocapture): gravity and surfaces on a
+/// 2 cm Kinect view, on the full 250k-point view, and on a 1M-point version of it.
+#[test]
+#[ignore]
+fn timing_gravity_and_surfaces() {
+    use place_cloud::cloud::{self, NormalSettings, Orientation};
+    use place_cloud::scene::{extract_surfaces, find_frame, GravitySettings, SurfaceSettings};
+    use rand::{Rng, SeedableRng};
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let raw = read_pcd(&path).unwrap();
+    let mut big = raw.clone();
+    let mut rng = place_cloud::rng::Rng::seed_from_u64(5);
+    big.points = (0..4)
+        .flat_map(|_| raw.points.iter().copied())
+        .map(|p| {
+            p + place_cloud::math::Vector3::new(
+                rng.random_range(-0.003..0.003),
+                rng.random_range(-0.003..0.003),
+                rng.random_range(-0.003..0.003),
+            )
+        })
+        .collect();
+    big.colors = None;
+    big.layout = place_cloud::cloud::Layout::Unorganised;
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    cloud::estimate_normals(
+        &mut ds,
+        &NormalSettings::default(),
+        Orientation::Toward(Point3::origin()),
+    );
+    for (label, c) in [("2 cm view", &ds), ("raw view", &raw), ("1M points", &big)] {
+        let mut best = (f64::MAX, f64::MAX);
+        for _ in 0..3 {
+            let mut c = c.clone();
+            let t0 = std::time::Instant::now();
+            let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+            let f = find_frame(&c, &GravitySettings::default(), &mut rng).unwrap();
+            let t1 = t0.elapsed().as_secs_f64() * 1e3;
+            c.transform(&f.canonical_from_sensor);
+            let t2 = std::time::Instant::now();
+            let s = extract_surfaces(&c, &SurfaceSettings::default());
+            let t3 = t2.elapsed().as_secs_f64() * 1e3;
+            assert!(!s.is_empty());
+            best = (best.0.min(t1), best.1.min(t3));
+        }
+        println!(
+            "{label} ({} pts): gravity {:.1} ms, surfaces {:.1} ms",
+            c.len(),
+            best.0,
+            best.1
+        );
+    }
+    let t0 = std::time::Instant::now();
+    let mut rng = place_cloud::rng::stream(0, "ransac", 0);
+    let (pl, inl) = fit_plane_ransac(&big.points, &RansacSettings::default(), &mut rng).unwrap();
+    println!(
+        "RANSAC 1000 it on {} pts: {:.1} ms, {} inliers, n {:?}",
+        big.len(),
+        t0.elapsed().as_secs_f64() * 1e3,
+        inl.len(),
+        pl.normal
+    );
 }

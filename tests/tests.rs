@@ -2,6 +2,8 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod cli;
+mod objects;
+mod preprocess;
 mod readers;
 mod scene;
 mod util;

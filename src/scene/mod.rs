@@ -21,4 +21,7 @@ pub use surfaces::{
     extract_surfaces, kind_for, surface_point_mask, Surface, SurfaceGrid, SurfaceKind,
     SurfaceSettings, MAX_HOLE_AREA,
 };
-pub use voxels::{OrientedBox, VoxelGrid, VoxelSettings, VoxelState};
+pub use voxels::{
+    boxes_overlap, segment_box_distance, segment_point_distance, support_fraction, BoxCensus,
+    OrientedBox, VoxelCounts, VoxelGrid, VoxelSettings, VoxelState, MAX_VOXELS,
+};
