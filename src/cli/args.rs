@@ -2,12 +2,12 @@
 //! this file sees a string that still has to be parsed.
 
 use super::Usage;
-use anyhow::{bail, Context};
+use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use place_cloud::cloud::ScanSource;
-use place_cloud::objects::{Category, ObjectRequest};
+use place_cloud::objects::{self, Catalogue, ObjectRequest};
 use place_cloud::PerceptionConfig;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 const ABOUT: &str = "Where objects go in a real RGB-D scan, and why (human-context object \
 arrangement, Jiang, Lim & Saxena, ICML 2012).";
@@ -75,10 +75,15 @@ pub struct RawInspect {
     /// The scan: a .ply or .pcd file, or a 16-bit depth PNG when --intrinsics is given.
     #[arg(value_name = "SCAN")]
     pub scan: PathBuf,
-    /// Objects to place, comma-separated, `name[:count]`
-    /// (e.g. laptop,mouse,book:3,shoe); prints feasible candidates per surface.
+    /// Objects to place: `name[:count]` comma-separated (e.g. laptop,mouse,book:3,shoe;
+    /// aliases such as mug or lamp work), or @FILE with one `name [count] [w d h]` per
+    /// line; prints feasible candidates per category and surface.
     #[arg(long, value_name = "LIST")]
     pub objects: Option<String>,
+    /// Object sizes overriding the defaults: JSON {"laptop": [0.36, 0.25, 0.02], ...},
+    /// metres (w, d, h).
+    #[arg(long, value_name = "FILE")]
+    pub sizes: Option<PathBuf>,
     /// Print one JSON object (the fields of arrangement.json's scene part) instead of text.
     #[arg(long)]
     pub json: bool,
@@ -138,6 +143,8 @@ pub struct InspectArgs {
     pub source: ScanSource,
     /// Objects requested (may be empty).
     pub objects: Vec<ObjectRequest>,
+    /// Object sizes (defaults, or `--sizes`).
+    pub catalogue: Catalogue,
     /// JSON on stdout instead of text.
     pub json: bool,
     /// Output folder.
@@ -226,9 +233,14 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
     if let Some(up) = &r.up {
         config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
     }
+    let catalogue = match &r.sizes {
+        Some(p) => Catalogue::from_file(p)?,
+        None => Catalogue::default(),
+    };
     Ok(InspectArgs {
         source,
         objects,
+        catalogue,
         json: r.json,
         out: r.out,
         units_scale: match r.units {
@@ -264,54 +276,24 @@ pub fn parse_up(s: &str) -> anyhow::Result<[f32; 3]> {
     Ok(v.map(|x| x / n))
 }
 
-/// Parses an object list `name[:count],...` (names and aliases per the catalogue).
-pub fn parse_objects(list: &str) -> anyhow::Result<Vec<ObjectRequest>> {
+/// Parses `--objects`: a list `name[:count],...` (categories or aliases), or `@FILE`
+/// with one `category [count] [w d h]` per line. Repeated categories are merged.
+pub fn parse_objects(value: &str) -> anyhow::Result<Vec<ObjectRequest>> {
+    let parsed = match value.strip_prefix('@') {
+        Some(file) => objects::parse_object_file(Path::new(file))?,
+        None => objects::parse_object_list(value)?,
+    };
     let mut out: Vec<ObjectRequest> = Vec::new();
-    for item in list.split(',').map(str::trim) {
-        if item.is_empty() {
-            bail!(Usage(format!(
-                "--objects {list}: empty entry (expected name[:count],...)"
-            )));
-        }
-        let (name, count) = match item.split_once(':') {
-            Some((n, c)) => {
-                let count = c
-                    .trim()
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|&c| c >= 1)
-                    .ok_or_else(|| {
-                        Usage(format!(
-                            "--objects: '{item}': the count must be a whole number >= 1"
-                        ))
-                    })?;
-                (n.trim(), count)
-            }
-            None => (item, 1),
-        };
-        let category = parse_category(name)?;
-        match out.iter_mut().find(|o| o.category == category) {
-            Some(o) => o.count += count,
-            None => out.push(ObjectRequest {
-                category,
-                count,
-                size: None,
-            }),
+    for req in parsed {
+        match out
+            .iter_mut()
+            .find(|o| o.category == req.category && o.size == req.size)
+        {
+            Some(o) => o.count += req.count,
+            None => out.push(req),
         }
     }
     Ok(out)
-}
-
-/// A category by name or alias; unknown names get the catalogue's suggestion.
-fn parse_category(name: &str) -> anyhow::Result<Category> {
-    let lower = name.to_ascii_lowercase();
-    serde_json::from_value::<Category>(serde_json::Value::String(lower)).map_err(|_| {
-        place_cloud::Error::UnknownCategory {
-            name: name.to_string(),
-            suggestion: None,
-        }
-        .into()
-    })
 }
 
 #[cfg(test)]
@@ -330,9 +312,9 @@ mod tests {
 
     #[test]
     fn object_lists_merge_counts() {
-        let v = parse_objects("laptop, book:3,mouse,book").unwrap();
+        let v = parse_objects("laptop, book:3,mouse,books").unwrap();
         assert_eq!(v.len(), 3);
-        assert_eq!(v[1].category, Category::Book);
+        assert_eq!(v[1].category, objects::Category::Book);
         assert_eq!(v[1].count, 4);
         assert!(parse_objects("laptop,,mouse").is_err());
         assert!(parse_objects("book:0").is_err());

@@ -8,7 +8,10 @@ use super::progress::Progress;
 use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
 use place_cloud::cloud::{self, PointCloud, ReadOptions, ScanSource, Units};
-use place_cloud::objects::ObjectRequest;
+use place_cloud::math::Vector3;
+use place_cloud::objects::{
+    find_sized_candidates, CandidateSettings, Catalogue, Category, ObjectRequest,
+};
 use place_cloud::report::{
     color_surfaces, write_surfaces_ply, CandidateCount, FrameJson, InspectReport, ScanJson,
     SceneFields, SurfaceCount, Timings, INSPECT_FORMAT,
@@ -38,7 +41,7 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
 
     progress.stage("placement candidates");
     let clock = Instant::now();
-    let candidates = count_candidates(&scene, &a.objects)?;
+    let candidates = count_candidates(&scene, &a.objects, &a.catalogue)?;
     if !a.objects.is_empty() {
         timings.push("candidates", ms(clock));
     }
@@ -105,45 +108,41 @@ fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCl
     Ok(cloud::read_scan_with(source, &ReadOptions { units })?)
 }
 
-/// Feasible candidates per requested category and surface.
+/// Feasible candidates per requested category and surface (SPEC 3.6): one search for
+/// all categories, sizes from the request or the catalogue.
 fn count_candidates(
     scene: &Scene,
     objects: &[ObjectRequest],
+    catalogue: &Catalogue,
 ) -> anyhow::Result<Vec<CandidateCount>> {
-    let mut out = Vec::new();
-    for req in objects {
-        let size = place_cloud::objects::Catalogue::default().size_of(req);
-        let found = place_cloud::objects::find_candidates(
-            &scene.surfaces,
-            &scene.voxels,
-            size,
-            &place_cloud::objects::CandidateSettings::default(),
-        )?;
-        let mut per: Vec<SurfaceCount> = scene
-            .surfaces
-            .iter()
-            .map(|s| SurfaceCount {
-                surface: s.id,
-                count: 0,
-            })
-            .collect();
-        for c in &found {
-            if let Some(sc) = per.iter_mut().find(|s| s.surface == c.surface) {
-                sc.count += 1;
-            }
-        }
-        out.push(CandidateCount {
-            category: serde_json::to_value(req.category)?
-                .as_str()
-                .unwrap_or_default()
-                .to_string(),
-            count: req.count,
-            size: [size.x as f64, size.y as f64, size.z as f64],
-            total: found.len(),
-            per_surface: per,
-        });
+    if objects.is_empty() {
+        return Ok(Vec::new());
     }
-    Ok(out)
+    let sized: Vec<(Category, Vector3)> = objects
+        .iter()
+        .map(|r| (r.category, catalogue.size_of(r)))
+        .collect();
+    let sets = find_sized_candidates(
+        &scene.surfaces,
+        &scene.voxels,
+        &sized,
+        &CandidateSettings::default(),
+    )?;
+    Ok(objects
+        .iter()
+        .zip(&sets)
+        .map(|(req, set)| CandidateCount {
+            category: req.category.name().to_string(),
+            count: req.count,
+            size: [set.size.x, set.size.y, set.size.z].map(|v| v as f64),
+            total: set.candidates.len(),
+            per_surface: set
+                .per_surface(&scene.surfaces)
+                .into_iter()
+                .map(|(surface, count)| SurfaceCount { surface, count })
+                .collect(),
+        })
+        .collect())
 }
 
 /// Writes DIR/surfaces.ply and DIR/inspect.json, each atomically; if the second fails

@@ -5,7 +5,14 @@ use std::fmt::Write;
 use std::path::Path;
 
 fn headroom(v: Option<f64>) -> String {
-    v.map(|h| format!("{h:.2}")).unwrap_or_else(|| "-".into())
+    v.map(|h| format!("{h:.2}"))
+        .unwrap_or_else(|| "open".into())
+}
+
+/// Rounds away a negative zero so `-0.000` prints as `0.000`.
+fn tidy(x: f64, decimals: i32) -> f64 {
+    let q = 10f64.powi(decimals);
+    (x * q).round() / q + 0.0
 }
 
 fn kind_name<T: serde::Serialize>(kind: &T) -> String {
@@ -79,12 +86,12 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
         let _ = writeln!(
             s,
             "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6} {:>7}",
-            "id", "kind", "height", "area", "room min", "median", "open", "points"
+            "id", "kind", "height", "area", "headroom", "(m)", "open", "points"
         );
         let _ = writeln!(
             s,
             "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6}",
-            "", "", "m", "m²", "m", "m", "%"
+            "", "", "m", "m²", "min", "median", "%"
         );
     }
     for sf in &r.scene.surfaces {
@@ -93,8 +100,8 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
             "  {:>3}  {:<10} {:>8.3} {:>9.3} {:>8} {:>8} {:>6.0} {:>7}",
             sf.id,
             kind_name(&sf.kind),
-            sf.height,
-            sf.area,
+            tidy(sf.height, 3),
+            tidy(sf.area, 3),
             headroom(sf.headroom.min),
             headroom(sf.headroom.median),
             sf.headroom.open_share * 100.0,

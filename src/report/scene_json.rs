@@ -50,7 +50,7 @@ pub struct SurfaceJson {
 pub struct HeadroomJson {
     /// Smallest finite headroom (`null` when nothing was seen above any cell).
     pub min: Option<f64>,
-    /// Median finite headroom.
+    /// Median over all cells (`null` when more than half the cells are open).
     pub median: Option<f64>,
     /// Share of cells with nothing seen above them (unbounded headroom), 0-1.
     pub open_share: f64,
@@ -72,12 +72,13 @@ impl HeadroomJson {
             .filter(|(m, _)| **m)
             .map(|(_, h)| *h)
             .collect();
-        let mut finite: Vec<f32> = cells.iter().copied().filter(|h| h.is_finite()).collect();
-        finite.sort_by(f32::total_cmp);
-        let open = cells.len() - finite.len();
+        let mut sorted = cells.clone();
+        sorted.sort_by(f32::total_cmp);
+        let open = cells.iter().filter(|h| !h.is_finite()).count();
+        let finite = |h: &f32| h.is_finite().then(|| r4(*h as f64));
         HeadroomJson {
-            min: finite.first().map(|&h| r4(h as f64)),
-            median: finite.get(finite.len() / 2).map(|&h| r4(h as f64)),
+            min: sorted.first().and_then(finite),
+            median: sorted.get(sorted.len() / 2).and_then(finite),
             open_share: if cells.is_empty() {
                 0.0
             } else {
@@ -163,8 +164,13 @@ mod tests {
         );
         let h = HeadroomJson::of(&s);
         assert_eq!(h.min, Some(0.2));
-        assert_eq!(h.median, Some(0.5));
+        assert_eq!(
+            h.median, None,
+            "two of four cells open: the median cell is open"
+        );
         assert!((h.open_share - 0.5).abs() < 1e-9);
+        let s = surface(vec![0.5, 0.1, 0.3, f32::INFINITY], vec![true; 4]);
+        assert_eq!(HeadroomJson::of(&s).median, Some(0.3));
     }
 
     #[test]
