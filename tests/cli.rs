@@ -637,3 +637,43 @@ fn bad_input_bad_intrinsics_file() {
         &out,
     );
 }
+
+#[test]
+fn unwritable_out_exits_1_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("a_file");
+    std::fs::write(&blocker, b"x").unwrap();
+    let out = blocker.join("viz");
+    let depth = repo_cloud("office_view_depth.png");
+    let intr = repo_cloud("office_view_intrinsics.json");
+    let o = run(&[
+        "inspect",
+        path_str(&depth),
+        "--intrinsics",
+        path_str(&intr),
+        "--out",
+        path_str(&out),
+    ]);
+    let se = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{se}");
+    assert!(
+        se.starts_with("place-cloud: error:") && se.contains("viz"),
+        "{se}"
+    );
+    assert!(!se.contains("panicked"), "{se}");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the blocker remains"
+    );
+    // --out naming an existing file is a usage error, caught before any work.
+    let o = run(&[
+        "inspect",
+        path_str(&depth),
+        "--intrinsics",
+        path_str(&intr),
+        "--out",
+        path_str(&blocker),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}

@@ -38,10 +38,27 @@ pub fn main() -> ExitCode {
     match parse().and_then(run) {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("place-cloud: error: {err:#}");
+            eprintln!("place-cloud: error: {}", message(&err));
             ExitCode::from(exit_status(&err))
         }
     }
+}
+
+/// The error chain joined by `: `, skipping a cause whose text the message already
+/// holds (library errors print their source inline).
+fn message(err: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in err.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }
 
 /// The first marker in the error chain decides: [`Internal`] -> 1; [`Usage`] or a
