@@ -134,8 +134,8 @@ fn local_part(
 
 impl Room {
     /// An office: floor, four walls, ceiling, a door, a desk against the back wall
-    /// (y = size[1]) with an office chair in front of it, and a bookcase against the
-    /// right wall (x = size[0]). Sizes are drawn from SPEC Appendix A with `rng`.
+    /// (y = `size[1]`) with an office chair in front of it, and a bookcase against the
+    /// right wall (x = `size[0]`). Sizes are drawn from SPEC Appendix A with `rng`.
     pub fn office<R: Rng>(settings: &OfficeSettings, rng: &mut R) -> Room {
         let [sx, sy] = settings.size;
         let wh = settings.wall_height;

@@ -126,7 +126,7 @@ pub struct RawMakeClouds {
 #[derive(Debug)]
 pub enum Command {
     /// `inspect`.
-    Inspect(InspectArgs),
+    Inspect(Box<InspectArgs>),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -159,7 +159,7 @@ pub struct InspectArgs {
 /// Validates raw flags into a command.
 pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
     match raw.command {
-        Some(RawCommand::Inspect(r)) => Ok(Command::Inspect(validate_inspect(r)?)),
+        Some(RawCommand::Inspect(r)) => Ok(Command::Inspect(Box::new(validate_inspect(r)?))),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
             seed: r.seed,

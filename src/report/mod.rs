@@ -9,4 +9,6 @@ pub use inspect_json::{
     CandidateCount, FrameJson, InspectReport, ScanJson, SurfaceCount, Timings, INSPECT_FORMAT,
 };
 pub use scene_json::{FloorJson, HeadroomJson, SceneFields, SurfaceJson};
-pub use surfaces_ply::{assign_surfaces, color_surfaces, surface_color, write_surfaces_ply};
+pub use surfaces_ply::{
+    assign_surfaces, color_surfaces, surface_color, write_surfaces_ply, SURFACE_TOLERANCE,
+};
