@@ -7,8 +7,11 @@ use super::args::InspectArgs;
 use super::progress::Progress;
 use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
-use place_cloud::cloud::{self, PointCloud, ScanSource};
-use place_cloud::objects::ObjectRequest;
+use place_cloud::cloud::{self, PointCloud, ReadOptions, ScanSource, Units};
+use place_cloud::math::Vector3;
+use place_cloud::objects::{
+    find_sized_candidates, CandidateSettings, Catalogue, Category, ObjectRequest,
+};
 use place_cloud::report::{
     color_surfaces, write_surfaces_ply, CandidateCount, FrameJson, InspectReport, ScanJson,
     SceneFields, SurfaceCount, Timings, INSPECT_FORMAT,
@@ -38,7 +41,7 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
 
     progress.stage("placement candidates");
     let clock = Instant::now();
-    let candidates = count_candidates(&scene, &a.objects)?;
+    let candidates = count_candidates(&scene, &a.objects, &a.catalogue)?;
     if !a.objects.is_empty() {
         timings.push("candidates", ms(clock));
     }
@@ -87,89 +90,59 @@ fn scan_path(source: &ScanSource) -> &Path {
     }
 }
 
-/// Reads the scan; with `units_scale` (e.g. 0.001 for `--units mm`) the coordinates are
-/// scaled to metres and the reader's millimetre check is bypassed.
+/// Reads the scan; `units_scale` 0.001 (`--units mm`) scales millimetres to metres.
 fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCloud> {
-    let Some(scale) = units_scale else {
-        return Ok(cloud::read_scan(source)?);
-    };
-    let path = match source {
-        ScanSource::File(p) => p,
-        ScanSource::Rgbd { .. } => {
-            return Err(Usage(
-                "--units does not apply to depth PNGs: their intrinsics give the depth scale"
-                    .into(),
-            )
-            .into())
+    let units = match units_scale {
+        Some(_) => {
+            if matches!(source, ScanSource::Rgbd { .. }) {
+                return Err(Usage(
+                    "--units does not apply to depth PNGs: their intrinsics give the depth scale"
+                        .into(),
+                )
+                .into());
+            }
+            Units::Millimetres
         }
+        None => Units::Metres,
     };
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    let mut c = match ext.as_str() {
-        "ply" => cloud::read_ply(path)?,
-        "pcd" => cloud::read_pcd(path)?,
-        _ => {
-            return Err(place_cloud::Error::format(
-                path,
-                "unknown scan type: expected a .ply or .pcd file",
-            )
-            .into())
-        }
-    };
-    let s = scale as f32;
-    for p in &mut c.points {
-        p.coords *= s;
-    }
-    if let Some(o) = &mut c.sensor_origin {
-        o.coords *= s;
-    }
-    if c.is_empty() {
-        return Err(place_cloud::Error::content(path, "no valid points").into());
-    }
-    Ok(c)
+    Ok(cloud::read_scan_with(source, &ReadOptions { units })?)
 }
 
-/// Feasible candidates per requested category and surface.
+/// Feasible candidates per requested category and surface (SPEC 3.6): one search for
+/// all categories, sizes from the request or the catalogue.
 fn count_candidates(
     scene: &Scene,
     objects: &[ObjectRequest],
+    catalogue: &Catalogue,
 ) -> anyhow::Result<Vec<CandidateCount>> {
-    let mut out = Vec::new();
-    for req in objects {
-        let size = place_cloud::objects::Catalogue::default().size_of(req);
-        let found = place_cloud::objects::find_candidates(
-            &scene.surfaces,
-            &scene.voxels,
-            size,
-            &place_cloud::objects::CandidateSettings::default(),
-        )?;
-        let mut per: Vec<SurfaceCount> = scene
-            .surfaces
-            .iter()
-            .map(|s| SurfaceCount {
-                surface: s.id,
-                count: 0,
-            })
-            .collect();
-        for c in &found {
-            if let Some(sc) = per.iter_mut().find(|s| s.surface == c.surface) {
-                sc.count += 1;
-            }
-        }
-        out.push(CandidateCount {
-            category: serde_json::to_value(req.category)?
-                .as_str()
-                .unwrap_or_default()
-                .to_string(),
-            count: req.count,
-            size: [size.x as f64, size.y as f64, size.z as f64],
-            total: found.len(),
-            per_surface: per,
-        });
+    if objects.is_empty() {
+        return Ok(Vec::new());
     }
-    Ok(out)
+    let sized: Vec<(Category, Vector3)> = objects
+        .iter()
+        .map(|r| (r.category, catalogue.size_of(r)))
+        .collect();
+    let sets = find_sized_candidates(
+        &scene.surfaces,
+        &scene.voxels,
+        &sized,
+        &CandidateSettings::default(),
+    )?;
+    Ok(objects
+        .iter()
+        .zip(&sets)
+        .map(|(req, set)| CandidateCount {
+            category: req.category.name().to_string(),
+            count: req.count,
+            size: [set.size.x, set.size.y, set.size.z].map(|v| v as f64),
+            total: set.candidates.len(),
+            per_surface: set
+                .per_surface(&scene.surfaces)
+                .into_iter()
+                .map(|(surface, count)| SurfaceCount { surface, count })
+                .collect(),
+        })
+        .collect())
 }
 
 /// Writes DIR/surfaces.ply and DIR/inspect.json, each atomically; if the second fails
