@@ -5,7 +5,7 @@
 //! (0.11 s for 1M points), i.e. about 30 ms or less.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use place_cloud::cloud::{read_ply, read_ply_bytes, write_ply, PlyEncoding, PointCloud};
+use place_cloud::cloud::{read_pcd, read_ply, read_ply_bytes, write_ply, PlyEncoding, PointCloud};
 use place_cloud::math::Point3;
 use rand::Rng;
 use std::io::Write;
@@ -49,6 +49,25 @@ fn write_open3d_style(path: &Path, c: &PointCloud) {
     }
 }
 
+/// A PCL-style binary PCD: x y z + packed float rgb, unorganised.
+fn write_pcd_binary(path: &Path, c: &PointCloud) {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    write!(
+        f,
+        "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\n\
+         TYPE F F F F\nCOUNT 1 1 1 1\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA binary\n",
+        n = c.len()
+    )
+    .unwrap();
+    for (p, col) in c.points.iter().zip(c.colors.as_ref().unwrap()) {
+        for v in [p.x, p.y, p.z] {
+            f.write_all(&v.to_le_bytes()).unwrap();
+        }
+        let rgb = (col[0] as u32) << 16 | (col[1] as u32) << 8 | col[2] as u32;
+        f.write_all(&rgb.to_le_bytes()).unwrap();
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let cloud = random_cloud();
@@ -69,6 +88,11 @@ fn bench(c: &mut Criterion) {
     let bytes = std::fs::read(&o3d).unwrap();
     g.bench_function("bytes_open3d_double_xyz_normals_rgb", |b| {
         b.iter(|| read_ply_bytes(&bytes, &o3d).unwrap())
+    });
+    let pcd = dir.path().join("pcl.pcd");
+    write_pcd_binary(&pcd, &cloud);
+    g.bench_function("file_pcd_binary_xyz_rgb", |b| {
+        b.iter(|| read_pcd(&pcd).unwrap())
     });
     g.finish();
 }
