@@ -2,7 +2,8 @@
 //! as place-cloud writes it (float xyz, uchar rgb) and as Open3D writes it (double xyz,
 //! float normals, uchar rgb). Parsing only: the file is in the page cache after the
 //! first read. SPEC 7 target: at least 2x faster than Open3D's read_point_cloud
-//! (0.11 s for 1M points), i.e. about 30 ms or less.
+//! (0.11 s for 1M points), i.e. about 30 ms or less. The `_1thread` variants run the
+//! same read inside a one-thread rayon pool, for the parallel speed-up in one run.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use place_cloud::cloud::{read_pcd, read_ply, read_ply_bytes, write_ply, PlyEncoding, PointCloud};
@@ -85,6 +86,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("file_open3d_double_xyz_normals_rgb", |b| {
         b.iter(|| read_ply(&o3d).unwrap())
     });
+    // The same on one thread, in the same run: the speed-up of the parallel decode.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    g.bench_function("file_open3d_double_xyz_normals_rgb_1thread", |b| {
+        b.iter(|| one.install(|| read_ply(&o3d).unwrap()))
+    });
     let bytes = std::fs::read(&o3d).unwrap();
     g.bench_function("bytes_open3d_double_xyz_normals_rgb", |b| {
         b.iter(|| read_ply_bytes(&bytes, &o3d).unwrap())
@@ -93,6 +102,9 @@ fn bench(c: &mut Criterion) {
     write_pcd_binary(&pcd, &cloud);
     g.bench_function("file_pcd_binary_xyz_rgb", |b| {
         b.iter(|| read_pcd(&pcd).unwrap())
+    });
+    g.bench_function("file_pcd_binary_xyz_rgb_1thread", |b| {
+        b.iter(|| one.install(|| read_pcd(&pcd).unwrap()))
     });
     g.finish();
 }

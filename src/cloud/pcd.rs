@@ -4,6 +4,7 @@
 use super::{lzf, Layout, PointCloud, Provenance, SourceFormat};
 use crate::math::{Point3, Vector3};
 use crate::{Error, Result};
+use rayon::prelude::*;
 use std::borrow::Cow;
 use std::path::Path;
 
@@ -474,55 +475,82 @@ impl<'a> Columns<'a> {
         };
         let organised = h.height > 1;
         let n = h.points;
-        let mut points = Vec::with_capacity(n);
-        let mut colors = colour.map(|_| Vec::with_capacity(n));
-        let mut labels = label.map(|_| Vec::with_capacity(n));
-        let mut normals = normal.map(|_| Vec::with_capacity(n));
-        let mut pixels = if organised {
-            Vec::with_capacity(n)
+        // One parallel pass per attribute, each written in place: element-wise, so
+        // the result is the same for any thread count. Non-finite points are removed
+        // afterwards (rare), with their attributes.
+        let rows = || (0..n).into_par_iter().with_min_len(4096);
+        // Check after the cast: a finite double beyond f32's range becomes inf.
+        let mut points: Vec<Point3> = rows()
+            .map(|i| {
+                Point3::new(
+                    self.value(h, fx, i, 0) as f32,
+                    self.value(h, fy, i, 0) as f32,
+                    self.value(h, fz, i, 0) as f32,
+                )
+            })
+            .collect();
+        let mut colors: Option<Vec<[u8; 3]>> = colour.map(|f| {
+            rows()
+                .map(|i| {
+                    let b = self.colour_bits(h, f, i).unwrap_or(0);
+                    [(b >> 16) as u8, (b >> 8) as u8, b as u8]
+                })
+                .collect()
+        });
+        let mut labels: Option<Vec<u32>> = label.map(|f| {
+            rows()
+                .map(|i| {
+                    let v = self.value(h, f, i, 0);
+                    if v.is_finite() && v >= 0.0 {
+                        v as u32
+                    } else {
+                        0
+                    }
+                })
+                .collect()
+        });
+        let mut normals: Option<Vec<Vector3>> = normal.map(|(a, b, c)| {
+            rows()
+                .map(|i| {
+                    let v = Vector3::new(
+                        self.value(h, a, i, 0) as f32,
+                        self.value(h, b, i, 0) as f32,
+                        self.value(h, c, i, 0) as f32,
+                    );
+                    // Unit length, as PointCloud promises; zero when unusable.
+                    let len = v.norm();
+                    if len.is_finite() && len > 0.0 {
+                        v / len
+                    } else {
+                        Vector3::zeros()
+                    }
+                })
+                .collect()
+        });
+        let mut pixels: Vec<u32> = if organised {
+            (0..n as u32).collect()
         } else {
             Vec::new()
         };
-        for i in 0..n {
-            let (x, y, z) = (
-                self.value(h, fx, i, 0),
-                self.value(h, fy, i, 0),
-                self.value(h, fz, i, 0),
-            );
-            // Check after the cast: a finite double beyond f32's range becomes inf.
-            let p = Point3::new(x as f32, y as f32, z as f32);
-            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-                continue;
+        let finite = |p: &Point3| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
+        if !points.par_iter().all(finite) {
+            let keep: Vec<bool> = points.iter().map(finite).collect();
+            fn retain_by<T>(v: &mut Vec<T>, keep: &[bool]) {
+                let mut k = keep.iter();
+                v.retain(|_| *k.next().unwrap_or(&true));
             }
-            points.push(p);
-            if let (Some(c), Some(f)) = (colors.as_mut(), colour) {
-                let b = self.colour_bits(h, f, i).unwrap_or(0);
-                c.push([(b >> 16) as u8, (b >> 8) as u8, b as u8]);
+            retain_by(&mut points, &keep);
+            if let Some(v) = colors.as_mut() {
+                retain_by(v, &keep);
             }
-            if let (Some(l), Some(f)) = (labels.as_mut(), label) {
-                let v = self.value(h, f, i, 0);
-                l.push(if v.is_finite() && v >= 0.0 {
-                    v as u32
-                } else {
-                    0
-                });
+            if let Some(v) = labels.as_mut() {
+                retain_by(v, &keep);
             }
-            if let (Some(ns), Some((a, b, c))) = (normals.as_mut(), normal) {
-                let v = Vector3::new(
-                    self.value(h, a, i, 0) as f32,
-                    self.value(h, b, i, 0) as f32,
-                    self.value(h, c, i, 0) as f32,
-                );
-                // Unit length, as PointCloud promises; zero when unusable.
-                let len = v.norm();
-                ns.push(if len.is_finite() && len > 0.0 {
-                    v / len
-                } else {
-                    Vector3::zeros()
-                });
+            if let Some(v) = normals.as_mut() {
+                retain_by(v, &keep);
             }
             if organised {
-                pixels.push(i as u32);
+                retain_by(&mut pixels, &keep);
             }
         }
         let vp = h.viewpoint;

@@ -9,6 +9,7 @@ use super::ply_header::{BodyEncoding, ElementSpec, PlyHeader, PropKind, Scalar};
 use super::{Layout, PointCloud, Provenance, SourceFormat};
 use crate::math::{Point3, Vector3};
 use crate::{Error, Result};
+use rayon::prelude::*;
 use std::io::Read;
 use std::path::Path;
 
@@ -148,6 +149,71 @@ struct Accum<'a> {
     normals: Vec<Vector3>,
     labels: Vec<u32>,
     dropped: usize,
+    /// True when `points` may hold non-finite points (bulk decode): `finish`
+    /// removes them, with their attributes.
+    unfiltered: bool,
+}
+
+#[inline(always)]
+fn point_of<S: Source>(plan: &VertexPlan, src: &S) -> Point3 {
+    let [fx, fy, fz] = plan.xyz;
+    Point3::new(src.get(fx) as f32, src.get(fy) as f32, src.get(fz) as f32)
+}
+
+#[inline(always)]
+fn colour_of<S: Source>(c: [Field; 3], src: &S) -> [u8; 3] {
+    // Written out: `[_; 3]::map` does not always inline here.
+    [
+        int_colour(src.get(c[0]), c[0].ty),
+        int_colour(src.get(c[1]), c[1].ty),
+        int_colour(src.get(c[2]), c[2].ty),
+    ]
+}
+
+#[inline(always)]
+fn raw_colour_of<S: Source>(c: [Field; 3], src: &S) -> [f32; 3] {
+    let raw = |f: Field| {
+        let v = src.get(f);
+        if f.ty.is_float() {
+            v as f32
+        } else {
+            int_colour(v, f.ty) as f32
+        }
+    };
+    [raw(c[0]), raw(c[1]), raw(c[2])]
+}
+
+#[inline(always)]
+fn normal_of<S: Source>(n: [Field; 3], src: &S) -> Vector3 {
+    unit_or_zero(Vector3::new(
+        src.get(n[0]) as f32,
+        src.get(n[1]) as f32,
+        src.get(n[2]) as f32,
+    ))
+}
+
+#[inline(always)]
+fn label_of<S: Source>(l: Field, src: &S) -> u32 {
+    let v = src.get(l);
+    // Negative labels (e.g. -1, "none") become 0, as in the PCD reader.
+    if v.is_finite() && v >= 0.0 {
+        v as u32
+    } else {
+        0
+    }
+}
+
+fn is_finite_point(p: &Point3) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
+}
+
+/// Keeps the entries of `v` whose `keep` flag is set.
+fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+    if v.is_empty() {
+        return;
+    }
+    let mut k = keep.iter();
+    v.retain(|_| *k.next().unwrap_or(&true));
 }
 
 impl<'a> Accum<'a> {
@@ -165,58 +231,79 @@ impl<'a> Accum<'a> {
             normals: Vec::with_capacity(cap(plan.normal.is_some())),
             labels: Vec::with_capacity(cap(plan.label.is_some())),
             dropped: 0,
+            unfiltered: false,
         }
     }
 
     #[inline(always)]
     fn push<S: Source>(&mut self, src: &S) {
-        let [fx, fy, fz] = self.plan.xyz;
-        let p = Point3::new(src.get(fx) as f32, src.get(fy) as f32, src.get(fz) as f32);
-        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+        let p = point_of(self.plan, src);
+        if !is_finite_point(&p) {
             self.dropped += 1;
             return;
         }
         self.points.push(p);
         if let Some(c) = self.plan.color {
             if self.direct_colour {
-                // Written out: `[_; 3]::map` does not always inline here.
-                self.colors.push([
-                    int_colour(src.get(c[0]), c[0].ty),
-                    int_colour(src.get(c[1]), c[1].ty),
-                    int_colour(src.get(c[2]), c[2].ty),
-                ]);
+                self.colors.push(colour_of(c, src));
             } else {
-                let raw = |f: Field| {
-                    let v = src.get(f);
-                    if f.ty.is_float() {
-                        v as f32
-                    } else {
-                        int_colour(v, f.ty) as f32
-                    }
-                };
-                self.raw_colors.push([raw(c[0]), raw(c[1]), raw(c[2])]);
+                self.raw_colors.push(raw_colour_of(c, src));
             }
         }
         if let Some(n) = self.plan.normal {
-            let v = Vector3::new(
-                src.get(n[0]) as f32,
-                src.get(n[1]) as f32,
-                src.get(n[2]) as f32,
-            );
-            self.normals.push(unit_or_zero(v));
+            self.normals.push(normal_of(n, src));
         }
         if let Some(l) = self.plan.label {
-            let v = src.get(l);
-            // Negative labels (e.g. -1, "none") become 0, as in the PCD reader.
-            self.labels.push(if v.is_finite() && v >= 0.0 {
-                v as u32
-            } else {
-                0
-            });
+            self.labels.push(label_of(l, src));
         }
     }
 
+    /// Decodes fixed-stride records `recs` (a whole number of `stride`-byte records)
+    /// in parallel, one attribute at a time, each written in place at the end of its
+    /// vector. Element-wise, so the result is the same for any thread count.
+    /// Non-finite points are kept for `finish` to remove.
+    fn extend_fixed<const BE: bool>(&mut self, recs: &[u8], stride: usize) {
+        let plan = self.plan;
+        let rows = || recs.par_chunks_exact(stride).with_min_len(4096);
+        self.points
+            .par_extend(rows().map(|r| point_of(plan, &Fixed::<BE>(r))));
+        if let Some(c) = plan.color {
+            if self.direct_colour {
+                self.colors
+                    .par_extend(rows().map(|r| colour_of(c, &Fixed::<BE>(r))));
+            } else {
+                self.raw_colors
+                    .par_extend(rows().map(|r| raw_colour_of(c, &Fixed::<BE>(r))));
+            }
+        }
+        if let Some(n) = plan.normal {
+            self.normals
+                .par_extend(rows().map(|r| normal_of(n, &Fixed::<BE>(r))));
+        }
+        if let Some(l) = plan.label {
+            self.labels
+                .par_extend(rows().map(|r| label_of(l, &Fixed::<BE>(r))));
+        }
+        self.unfiltered = true;
+    }
+
+    /// Removes non-finite points left by `extend_fixed`, with their attributes.
+    fn drop_invalid(&mut self) {
+        if !self.unfiltered || self.points.par_iter().all(is_finite_point) {
+            return;
+        }
+        let keep: Vec<bool> = self.points.iter().map(is_finite_point).collect();
+        let before = self.points.len();
+        retain_by(&mut self.points, &keep);
+        retain_by(&mut self.colors, &keep);
+        retain_by(&mut self.raw_colors, &keep);
+        retain_by(&mut self.normals, &keep);
+        retain_by(&mut self.labels, &keep);
+        self.dropped += before - self.points.len();
+    }
+
     fn finish(mut self, path: &Path, declared: usize) -> PointCloud {
+        self.drop_invalid();
         if let (Some(chan), false) = (self.plan.color, self.direct_colour) {
             // Float colours are 0-1 by convention; a few writers use 0-255. Decide
             // from the data: any float channel above 1 means the 0-255 scale.
@@ -414,9 +501,7 @@ fn decode_binary<const BE: bool>(
             // Unreachable in practice: x, y and z take bytes.
             return Ok(acc.finish(path, n));
         }
-        for rec in rest.chunks_exact(stride).take(n) {
-            acc.push(&Fixed::<BE>(rec));
-        }
+        acc.extend_fixed::<BE>(&rest[..n * stride], stride);
         Ok(acc.finish(path, n))
     } else {
         // Records with lists: walk each one. Cap the reservation by what the bytes
@@ -575,17 +660,19 @@ fn decode_ascii(
     unreachable!("the vertex element index is within the element list")
 }
 
-/// Bytes read per step when streaming a binary body (a whole number of records).
-const STREAM_CHUNK: usize = 1 << 20;
+/// Bytes read per step when streaming a binary body (rounded down to whole records).
+const STREAM_CHUNK: usize = 4 << 20;
 
 /// Streams the vertex element of a binary body whose records up to the vertices are
 /// all fixed-size, reading `src` (positioned at the body, `body_len` bytes long) in
-/// ~1 MiB steps instead of holding the whole file: no large buffer to page in.
-/// Returns `None`, having read nothing, when the file is not of that kind or is short
-/// of bytes (the caller then reads it whole, which reports the exact problem).
+/// ~4 MiB steps into two reused buffers instead of holding the whole file: while one
+/// chunk is decoded in parallel the next is read, and no file-sized buffer has to be
+/// paged in. Returns `None`, having read nothing, when the file is not of that kind
+/// or is short of bytes (the caller then reads it whole, which reports the exact
+/// problem).
 pub(super) fn decode_stream(
     header: &PlyHeader,
-    src: &mut dyn Read,
+    src: &mut (dyn Read + Send),
     body_len: u64,
     path: &Path,
 ) -> Result<Option<PointCloud>> {
@@ -626,7 +713,7 @@ pub(super) fn decode_stream(
 }
 
 fn stream_fixed<const BE: bool>(
-    src: &mut dyn Read,
+    src: &mut (dyn Read + Send),
     skip: usize,
     n: usize,
     stride: usize,
@@ -636,13 +723,11 @@ fn stream_fixed<const BE: bool>(
     let io = |e: std::io::Error| Error::io(path, e);
     std::io::copy(&mut src.take(skip as u64), &mut std::io::sink()).map_err(io)?;
     let per_chunk = (STREAM_CHUNK / stride).max(1);
-    let mut buf = vec![0u8; per_chunk * stride];
-    let mut acc = Accum::new(plan, n);
-    let mut done = 0usize;
-    while done < n {
+    let chunk_bytes = per_chunk.min(n) * stride;
+    let mut read_chunk = |buf: &mut Vec<u8>, done: usize| -> Result<usize> {
         let k = per_chunk.min(n - done);
-        let chunk = &mut buf[..k * stride];
-        src.read_exact(chunk).map_err(|e| {
+        buf.resize(k * stride, 0);
+        src.read_exact(buf).map_err(|e| {
             if e.kind() == std::io::ErrorKind::UnexpectedEof {
                 // The file shrank while we read it.
                 truncated(path, "vertices", n, done)
@@ -650,10 +735,29 @@ fn stream_fixed<const BE: bool>(
                 io(e)
             }
         })?;
-        for rec in chunk.chunks_exact(stride) {
-            acc.push(&Fixed::<BE>(rec));
-        }
-        done += k;
+        Ok(k)
+    };
+    let mut acc = Accum::new(plan, n);
+    let mut cur = Vec::with_capacity(chunk_bytes);
+    let mut next = Vec::with_capacity(chunk_bytes);
+    let mut done = 0usize;
+    let mut k = if n > 0 { read_chunk(&mut cur, 0)? } else { 0 };
+    while k > 0 {
+        let after = done + k;
+        // Decode this chunk (in parallel) while the next one is read.
+        let (_, got) = rayon::join(
+            || acc.extend_fixed::<BE>(&cur, stride),
+            || {
+                if after < n {
+                    read_chunk(&mut next, after)
+                } else {
+                    Ok(0)
+                }
+            },
+        );
+        done = after;
+        k = got?;
+        std::mem::swap(&mut cur, &mut next);
     }
     Ok(acc.finish(path, n))
 }
