@@ -615,3 +615,43 @@ fn gravity_and_surfaces_work_without_normals() {
         tilt_deg(&frame)
     );
 }
+
+#[test]
+#[ignore]
+fn dump_desk_mask() {
+    use place_cloud::scene::SurfaceKind;
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let (_, _, _, surfaces) = perceive(&path);
+    let d = surfaces
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Table)
+        .max_by(|a, b| a.area.total_cmp(&b.area))
+        .unwrap();
+    let g = &d.grid;
+    println!(
+        "desk z {:.3} area {:.3} origin {:?} {}x{}",
+        d.height, d.area, g.origin, g.nx, g.ny
+    );
+    for iy in (0..g.ny).rev() {
+        let row: String = (0..g.nx)
+            .map(|ix| {
+                let c = iy * g.nx + ix;
+                if !g.mask[c] {
+                    ' '
+                } else {
+                    let h = g.headroom[c];
+                    if h.is_infinite() {
+                        '.'
+                    } else if h > 0.3 {
+                        'o'
+                    } else if h > 0.1 {
+                        '+'
+                    } else {
+                        '#'
+                    }
+                }
+            })
+            .collect();
+        println!("|{row}|");
+    }
+}

@@ -302,6 +302,7 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         let ny = (((hi.y - origin.y) / cell).floor() as usize + 2).min(20_000);
         let mut raster = Raster::new(nx, ny);
         let mut counts = vec![0u32; nx * ny];
+        let mut zsum = vec![0f32; nx * ny];
         let cell_of = |p: &Point3| -> Option<usize> {
             let ix = ((p.x - origin.x) / cell).floor();
             let iy = ((p.y - origin.y) / cell).floor();
@@ -312,6 +313,7 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
             if let Some(c) = cell_of(&cloud.points[i]) {
                 raster.on[c] = true;
                 counts[c] += 1;
+                zsum[c] += cloud.points[i].z;
             }
         }
         // A cell with scan points both just above and just below the slab is a wall or
@@ -385,11 +387,17 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
             }
             let (gw, gh) = (x1 - x0 + 1, y1 - y0 + 1);
             let mut mask = vec![false; gw * gh];
+            // The surface's own height per cell (NaN where unseen), kept in the
+            // headroom slots until `fill_headroom` replaces it.
+            let mut local = vec![f32::NAN; gw * gh];
             let mut support = 0usize;
             for &c in &comp {
                 let (x, y) = (c % nx - x0, c / nx - y0);
                 mask[y * gw + x] = true;
                 support += counts[c] as usize;
+                if counts[c] > 0 {
+                    local[y * gw + x] = zsum[c] / counts[c] as f32;
+                }
             }
             if support == 0 {
                 continue;
@@ -403,7 +411,7 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
                 nx: gw,
                 ny: gh,
                 mask,
-                headroom: vec![f32::INFINITY; gw * gh],
+                headroom: local,
             };
             out.push(Surface {
                 id: 0,
@@ -507,8 +515,10 @@ fn surface_levels(cloud: &PointCloud, flat: &[bool], zindex: &ZIndex, tol: f32) 
     levels
 }
 
-/// Headroom per mask cell: distance from the surface up to the lowest scan point more
-/// than `tol` above it in that cell (infinite when none).
+/// Headroom per mask cell: distance from the surface height up to the lowest scan
+/// point more than `tol` above the surface's own height in that cell (its mean there,
+/// so a slightly tilted or warped top is not its own obstacle), infinite when none.
+/// Expects each grid's `headroom` to hold those local heights (NaN where unseen).
 fn fill_headroom(cloud: &PointCloud, surfaces: &mut [Surface], tol: f32) {
     let Some(columns) = Columns::new(&cloud.points, surfaces) else {
         return;
@@ -518,13 +528,16 @@ fn fill_headroom(cloud: &PointCloud, surfaces: &mut [Surface], tol: f32) {
         for iy in 0..g.ny {
             for ix in 0..g.nx {
                 let c = iy * g.nx + ix;
+                let local = g.headroom[c];
+                g.headroom[c] = f32::INFINITY;
                 if !g.mask[c] {
                     continue;
                 }
+                let base = if local.is_finite() { local } else { s.height };
                 let centre = g.center_of(ix, iy);
                 let zs = columns.column(centre.x, centre.y);
                 // Columns are sorted: the first z above the surface band.
-                let k = zs.partition_point(|&z| z - s.height <= tol);
+                let k = zs.partition_point(|&z| z - base <= tol);
                 if let Some(&z) = zs.get(k) {
                     g.headroom[c] = z - s.height;
                 }
