@@ -234,14 +234,10 @@ pub fn find_frame_explained<R: rand::Rng>(
             }
             // The largest slab along this up may be the table of a tabletop view
             // (the fallback when no floor is accepted).
-            {
-                if let Some(big) =
-                    largest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, rng)
-                {
-                    let mut h = hypothesis(&big, &pts, &origin, &orientations, camera, prior_deg);
-                    h.score = f32::NEG_INFINITY;
-                    fallbacks.push(h);
-                }
+            if let Some(big) = largest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, rng) {
+                let mut h = hypothesis(&big, &pts, &origin, &orientations, camera, prior_deg);
+                h.score = f32::NEG_INFINITY;
+                fallbacks.push(h);
             }
         }
     }

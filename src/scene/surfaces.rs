@@ -103,7 +103,8 @@ pub struct Surface {
 pub struct SurfaceSettings {
     /// Grid cell, metres (default 0.03).
     pub cell: f32,
-    /// Largest tilt of a surface normal from up, degrees (default 10).
+    /// Largest tilt of a surface normal from up, degrees (default 10). Per-point normals,
+    /// noisier than a surface's plane, are accepted up to 3x this as evidence.
     pub max_tilt_deg: f32,
     /// Smallest surface area kept, m² (default 0.04).
     pub min_area: f32,
