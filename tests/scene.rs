@@ -655,3 +655,31 @@ fn dump_desk_mask() {
         println!("|{row}|");
     }
 }
+
+#[test]
+#[ignore]
+fn dump_office_small() {
+    use place_cloud::cloud::{self, NormalSettings, Orientation, OutlierSettings};
+    use place_cloud::scene::{find_frame_explained, GravitySettings};
+    let raw = place_cloud::cloud::read_ply(&crate::util::repo_cloud("office_small.ply")).unwrap();
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    ds = cloud::remove_statistical_outliers(&ds, &OutlierSettings::default());
+    cloud::estimate_normals(&mut ds, &NormalSettings::default(), Orientation::Toward(Point3::origin()));
+    let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+    let (f, hyps) = find_frame_explained(&ds, &GravitySettings::default(), &mut rng).unwrap();
+    println!("{:?} h {:.3} up {:?} conf {:.2}", f.source, f.sensor_height, f.normal_sensor, f.confidence);
+    let fl = hyps[1].plane;
+    let mut hist = vec![0usize; 70];
+    for p in &ds.points {
+        let h = fl.distance(p);
+        if h > 0.0 && h < 3.5 { hist[(h / 0.05) as usize] += 1; }
+    }
+    println!("n {} hist 5cm: {:?}", ds.len(), hist);
+    for h in &hyps {
+        println!(
+            "   n ({:+.3},{:+.3},{:+.3}) h {:.3} sup {:.3} below {:.3} prior {:.0} walls {:.3} cov {:.2} struct {:.2} score {:.2}",
+            h.plane.normal.x, h.plane.normal.y, h.plane.normal.z, h.sensor_height, h.support, h.below,
+            h.prior_deg, h.walls, h.coverage, h.structure, h.score
+        );
+    }
+}

@@ -216,7 +216,8 @@ pub fn find_frame_explained<R: rand::Rng>(
             let prior_deg = if camera {
                 angle_deg(&up, &cam_prior)
             } else {
-                angle_deg(&up, &z_prior).min(angle_deg(&up, &cam_prior) + 15.0)
+                // A fused scan is z-up or in its first camera's frame: both priors.
+                angle_deg(&up, &z_prior).min(angle_deg(&up, &cam_prior))
             };
             if prior_deg > 75.0 {
                 continue;
@@ -226,7 +227,7 @@ pub fn find_frame_explained<R: rand::Rng>(
             else {
                 continue;
             };
-            let h = hypothesis(&fit, &pts, &origin, &orientations, camera, prior_deg);
+            let h = hypothesis(&fit, &pts, nrm, &origin, &orientations, camera, prior_deg);
             if h.score > f32::NEG_INFINITY {
                 hyps.push(h);
             } else {
@@ -235,7 +236,7 @@ pub fn find_frame_explained<R: rand::Rng>(
             // The largest slab along this up may be the table of a tabletop view
             // (the fallback when no floor is accepted).
             if let Some(big) = largest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, rng) {
-                let mut h = hypothesis(&big, &pts, &origin, &orientations, camera, prior_deg);
+                let mut h = hypothesis(&big, &pts, nrm, &origin, &orientations, camera, prior_deg);
                 h.score = f32::NEG_INFINITY;
                 fallbacks.push(h);
             }
@@ -313,9 +314,11 @@ fn stage(problem: String) -> crate::Error {
 }
 
 /// Scores one floor fit.
+#[allow(clippy::too_many_arguments)]
 fn hypothesis(
     fit: &FloorFit,
     pts: &[Point3],
+    normals: Option<&[Vector3]>,
     origin: &Point3,
     orientations: &[super::floor_candidates::Orientation],
     camera: bool,
@@ -335,7 +338,7 @@ fn hypothesis(
     };
     let valid = fit.below <= MAX_BELOW && sensor_height > 0.1 && (!camera || sensor_height < 3.5);
     let prior = 1.0 - (prior_deg / 75.0).powi(2);
-    let structure = room_structure(pts, &fit.plane);
+    let structure = room_structure(pts, normals, &fit.plane);
     let score = if valid {
         2.0 * prior + (fit.support / 0.2).min(1.0) + 0.5 * (walls / 0.2).min(1.0) + structure
             - 10.0 * fit.below
@@ -358,12 +361,16 @@ fn hypothesis(
 /// Evidence that `floor` is a room's floor from what stands on it and what is over it
 /// (0-1): horizontal slabs at furniture heights (0.3-1.2 m: seats, tables) that stand
 /// out of the height histogram, and a ceiling-like slab 2.1-3.4 m above.
-fn room_structure(pts: &[Point3], floor: &Plane) -> f32 {
+fn room_structure(pts: &[Point3], normals: Option<&[Vector3]>, floor: &Plane) -> f32 {
     const BIN: f32 = 0.02;
     const TOP: f32 = 3.4;
     let bins = (TOP / BIN) as usize;
     let mut hist = vec![0u32; bins];
-    for p in pts {
+    for (i, p) in pts.iter().enumerate() {
+        // With normals only points facing along up count (walls drop out).
+        if normals.is_some_and(|ns| ns[i].dot(&floor.normal).abs() < 0.8) {
+            continue;
+        }
         let h = floor.distance(p);
         if h > 0.0 && h < TOP {
             hist[((h / BIN) as usize).min(bins - 1)] += 1;
@@ -375,7 +382,8 @@ fn room_structure(pts: &[Point3], floor: &Plane) -> f32 {
             .iter()
             .sum::<u32>() as f32
     };
-    // A slab stands out when it holds 3x the mean of the bins 10-20 cm around it.
+    // A slab stands out when it holds twice the points of the same width 10-20 cm
+    // around it, and 0.3% of the points more.
     let stands_out = |b: usize| {
         let around: Vec<f32> = (5..10)
             .flat_map(|k| [b.checked_sub(k), Some(b + k).filter(|&i| i < bins)])
@@ -383,7 +391,8 @@ fn room_structure(pts: &[Point3], floor: &Plane) -> f32 {
             .map(|i| hist[i] as f32)
             .collect();
         let mean = around.iter().sum::<f32>() / around.len().max(1) as f32;
-        slab(b) >= 3.0 * 3.0 * mean.max(0.5)
+        let background = 3.0 * mean;
+        slab(b) >= 2.0 * background.max(1.0) && slab(b) - background >= 0.003 * n
     };
     let (f0, f1) = ((0.3 / BIN) as usize, (1.2 / BIN) as usize);
     let mut furniture = 0;
