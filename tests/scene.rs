@@ -664,15 +664,24 @@ fn dump_office_small() {
     let raw = place_cloud::cloud::read_ply(&crate::util::repo_cloud("office_small.ply")).unwrap();
     let mut ds = cloud::voxel_downsample(&raw, 0.02);
     ds = cloud::remove_statistical_outliers(&ds, &OutlierSettings::default());
-    cloud::estimate_normals(&mut ds, &NormalSettings::default(), Orientation::Toward(Point3::origin()));
+    cloud::estimate_normals(
+        &mut ds,
+        &NormalSettings::default(),
+        Orientation::Toward(Point3::origin()),
+    );
     let mut rng = place_cloud::rng::stream(0, "gravity", 0);
     let (f, hyps) = find_frame_explained(&ds, &GravitySettings::default(), &mut rng).unwrap();
-    println!("{:?} h {:.3} up {:?} conf {:.2}", f.source, f.sensor_height, f.normal_sensor, f.confidence);
+    println!(
+        "{:?} h {:.3} up {:?} conf {:.2}",
+        f.source, f.sensor_height, f.normal_sensor, f.confidence
+    );
     let fl = hyps[1].plane;
     let mut hist = vec![0usize; 70];
     for p in &ds.points {
         let h = fl.distance(p);
-        if h > 0.0 && h < 3.5 { hist[(h / 0.05) as usize] += 1; }
+        if h > 0.0 && h < 3.5 {
+            hist[(h / 0.05) as usize] += 1;
+        }
     }
     println!("n {} hist 5cm: {:?}", ds.len(), hist);
     for h in &hyps {
@@ -682,4 +691,44 @@ fn dump_office_small() {
             h.prior_deg, h.walls, h.coverage, h.structure, h.score
         );
     }
+}
+
+#[test]
+fn generated_fused_scan_in_its_first_camera_frame() {
+    // clouds/office_small.ply: five views fused in the first camera's frame (y down,
+    // tilted 28 degrees); the generator records the true up and sensor height.
+    use place_cloud::cloud::{self, NormalSettings, Orientation, OutlierSettings};
+    use place_cloud::scene::{find_frame, GravitySettings, UpSource};
+    let path = crate::util::repo_cloud("office_small.ply");
+    let facts: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(crate::util::repo_cloud("office_small.scene.json")).unwrap(),
+    )
+    .unwrap();
+    let raw = cloud::read_ply(&path).unwrap();
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    ds = cloud::remove_statistical_outliers(&ds, &OutlierSettings::default());
+    cloud::estimate_normals(
+        &mut ds,
+        &NormalSettings::default(),
+        Orientation::Toward(Point3::origin()),
+    );
+    let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+    let f = find_frame(&ds, &GravitySettings::default(), &mut rng).unwrap();
+    assert_eq!(f.source, UpSource::Floor);
+    let up: Vec<f32> = (0..3)
+        .map(|k| facts["up_in_cloud"][k].as_f64().unwrap() as f32)
+        .collect();
+    let dot = up[0] * f.normal_sensor.x + up[1] * f.normal_sensor.y + up[2] * f.normal_sensor.z;
+    assert!(
+        dot > 1f32.to_radians().cos(),
+        "up {:?} vs {up:?}",
+        f.normal_sensor
+    );
+    let h0 = facts["sensor_height"].as_f64().unwrap() as f32;
+    assert!(
+        (f.sensor_height - h0).abs() < 0.02,
+        "{} vs {h0}",
+        f.sensor_height
+    );
+    assert!(f.confidence >= 0.5, "confidence {}", f.confidence);
 }
