@@ -47,7 +47,9 @@ fn parse() -> Result<Args, String> {
         let mut val = || it.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
             "--cloud" => a.cloud = Some(PathBuf::from(val()?)),
-            "--synthetic" => a.synthetic = val()?.parse().map_err(|e| format!("--synthetic: {e}"))?,
+            "--synthetic" => {
+                a.synthetic = val()?.parse().map_err(|e| format!("--synthetic: {e}"))?
+            }
             "--op" => a.ops = val()?.split(',').map(str::to_string).collect(),
             "--repeat" => a.repeat = val()?.parse().map_err(|e| format!("--repeat: {e}"))?,
             "--voxel" => a.voxel = val()?.parse().map_err(|e| format!("--voxel: {e}"))?,
@@ -59,7 +61,9 @@ fn parse() -> Result<Args, String> {
         }
     }
     if a.ops.iter().any(|o| o == "all") {
-        a.ops = ["read", "voxel", "normals", "sor", "ransac"].map(String::from).to_vec();
+        a.ops = ["read", "voxel", "normals", "sor", "ransac"]
+            .map(String::from)
+            .to_vec();
     }
     a.repeat = a.repeat.max(1);
     Ok(a)
@@ -88,7 +92,10 @@ fn time<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
 
 /// Writes an `n x 3` little-endian f32 array in NumPy's .npy format.
 fn write_npy(path: &Path, rows: &[[f32; 3]]) -> std::io::Result<()> {
-    let dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, 3), }}", rows.len());
+    let dict = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, 3), }}",
+        rows.len()
+    );
     let mut header = dict.into_bytes();
     let total = 10 + header.len() + 1;
     header.extend(std::iter::repeat_n(b' ', (64 - total % 64) % 64));
@@ -128,7 +135,10 @@ fn run(a: &Args) -> Result<Value, String> {
             c
         }
         None => {
-            report.insert("cloud".into(), json!(format!("synthetic room, {} points, seed 0", a.synthetic)));
+            report.insert(
+                "cloud".into(),
+                json!(format!("synthetic room, {} points, seed 0", a.synthetic)),
+            );
             synth_room::room(a.synthetic, 0)
         }
     };
@@ -147,7 +157,10 @@ fn run(a: &Args) -> Result<Value, String> {
             "read" => {}
             "voxel" => {
                 let (secs, v) = time(a.repeat, || cloud::voxel_downsample(&cloud, a.voxel));
-                report.insert("voxel".into(), json!({"seconds": secs, "size": a.voxel, "voxels": v.len()}));
+                report.insert(
+                    "voxel".into(),
+                    json!({"seconds": secs, "size": a.voxel, "voxels": v.len()}),
+                );
                 if let Some(p) = out("voxels.npy") {
                     write_npy(&p, &rows_p(&v.points)).map_err(|e| e.to_string())?;
                 }
@@ -188,7 +201,9 @@ fn run(a: &Args) -> Result<Value, String> {
                         "normal": [plane.normal.x, plane.normal.y, plane.normal.z],
                         "offset": plane.offset, "inliers": inliers.len()}),
                     Ok((secs, None)) => json!({"seconds": secs, "error": "no plane"}),
-                    Err(_) => json!({"error": "fit_plane_ransac is not implemented on this branch"}),
+                    Err(_) => {
+                        json!({"error": "fit_plane_ransac is not implemented on this branch"})
+                    }
                 };
                 report.insert("ransac".into(), v);
             }

@@ -15,9 +15,9 @@ where
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::invalid("output path", format!("{} names no file", path.display())))?;
+    let name = path.file_name().ok_or_else(|| {
+        Error::invalid("output path", format!("{} names no file", path.display()))
+    })?;
     let tmp = dir.join(format!(
         ".{}.tmp-{}",
         name.to_string_lossy(),

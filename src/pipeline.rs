@@ -3,8 +3,10 @@
 //! surfaces, voxels. Later stages (poses, sampling, arrangement) build on [`Scene`].
 
 use crate::cloud::{self, NormalSettings, Orientation, OutlierSettings, PointCloud};
-use crate::math::{Point3, Vector3};
-use crate::scene::{self, Frame, GravitySettings, Surface, SurfaceSettings, VoxelGrid, VoxelSettings};
+use crate::math::Point3;
+use crate::scene::{
+    self, Frame, GravitySettings, Surface, SurfaceSettings, VoxelGrid, VoxelSettings,
+};
 use std::time::Instant;
 
 /// Every setting of the perception stages, with defaults.
@@ -98,6 +100,14 @@ impl Perception {
         let mut rng = crate::rng::stream(c.seed, "gravity", 0);
         let frame = scene::find_frame(&cloud, &c.gravity, &mut rng)?;
         cloud.transform(&frame.canonical_from_sensor);
+        if !raw.is_organised() {
+            // Fused scans have no single viewpoint: orient normals up (SPEC 3.2).
+            if let Some(normals) = &mut cloud.normals {
+                for n in normals.iter_mut().filter(|n| n.z < 0.0) {
+                    *n = -*n;
+                }
+            }
+        }
         lap("gravity", &mut timings);
 
         let surfaces = scene::extract_surfaces(&cloud, &c.surfaces);
@@ -123,11 +133,3 @@ impl Perception {
         })
     }
 }
-
-/// Up in the canonical frame (for orienting fused-scan normals).
-pub fn canonical_up() -> Vector3 {
-    Vector3::z()
-}
-
-#[allow(dead_code)]
-fn _settings_are_copy(_: NormalSettings, _: OutlierSettings, _: GravitySettings, _: SurfaceSettings, _: VoxelSettings) {}

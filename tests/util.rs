@@ -42,5 +42,7 @@ macro_rules! shared_or_skip {
 
 /// A committed cloud in `clouds/`.
 pub fn repo_cloud(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("clouds").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("clouds")
+        .join(name)
 }

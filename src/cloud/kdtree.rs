@@ -68,7 +68,11 @@ impl KdTree {
         } else {
             ImmutableKdTree::new_from_slice(&points).ok()
         };
-        KdTree { tree, points, batch: OnceLock::new() }
+        KdTree {
+            tree,
+            points,
+            batch: OnceLock::new(),
+        }
     }
 
     /// Number of points in the tree.
@@ -130,7 +134,11 @@ impl KdTree {
         let n = self.points.len();
         let k = k.min(n);
         if k == 0 {
-            return Neighbours { k, indices: Vec::new(), dist2: Vec::new() };
+            return Neighbours {
+                k,
+                indices: Vec::new(),
+                dist2: Vec::new(),
+            };
         }
         let (indices, dist2) = self.batch().rows(k);
         Neighbours { k, indices, dist2 }

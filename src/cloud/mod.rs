@@ -1,8 +1,8 @@
 //! Point clouds: the type, the readers and writer (PLY, PCD, RGB-D frames), and the
 //! preprocessing stages (voxel down-sampling, outlier removal, normals).
 
-pub(crate) mod kdtree;
 mod filter;
+pub(crate) mod kdtree;
 mod lzf;
 mod normals;
 mod pcd;
@@ -12,7 +12,9 @@ mod ply_header;
 mod read;
 mod rgbd;
 
-pub use filter::{remove_statistical_outliers, voxel_downsample, voxel_keys, OutlierSettings, VoxelKey};
+pub use filter::{
+    remove_statistical_outliers, voxel_downsample, voxel_keys, OutlierSettings, VoxelKey,
+};
 pub use kdtree::{KdTree, Neighbours};
 pub use normals::{estimate_normals, normals_with_curvature, NormalSettings, Orientation};
 pub use pcd::{read_pcd, read_pcd_bytes};
@@ -129,8 +131,14 @@ impl PointCloud {
         let pick = |v: &Vec<_>| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
         PointCloud {
             points: keep.iter().map(|&i| self.points[i]).collect(),
-            colors: self.colors.as_ref().map(|c| keep.iter().map(|&i| c[i]).collect()),
-            normals: self.normals.as_ref().map(|n| keep.iter().map(|&i| n[i]).collect()),
+            colors: self
+                .colors
+                .as_ref()
+                .map(|c| keep.iter().map(|&i| c[i]).collect()),
+            normals: self
+                .normals
+                .as_ref()
+                .map(|n| keep.iter().map(|&i| n[i]).collect()),
             labels: self.labels.as_ref().map(pick),
             layout: match &self.layout {
                 Layout::Unorganised => Layout::Unorganised,
@@ -169,8 +177,10 @@ impl PointCloud {
     /// Axis-aligned bounds (min, max); `None` for an empty cloud.
     pub fn bounds(&self) -> Option<(Point3, Point3)> {
         let first = *self.points.first()?;
-        Some(self.points.iter().fold((first, first), |(lo, hi), p| {
-            (lo.inf(p), hi.sup(p))
-        }))
+        Some(
+            self.points
+                .iter()
+                .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
+        )
     }
 }

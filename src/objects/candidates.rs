@@ -119,7 +119,10 @@ impl CandidateSettings {
             ));
         }
         if self.unknown_reach.is_nan() || self.unknown_reach < 0.0 {
-            return Err(crate::Error::invalid("unknown_reach", format!("{} must be >= 0 metres", self.unknown_reach)));
+            return Err(crate::Error::invalid(
+                "unknown_reach",
+                format!("{} must be >= 0 metres", self.unknown_reach),
+            ));
         }
         if !(self.lift.is_finite()
             && self.lift >= 0.0
@@ -209,7 +212,13 @@ pub fn check_placement(
     let grown = b.inflated(settings.clearance);
     let (lo, hi) = grown.aabb();
     let m = (HEIGHT_WINDOW + 1) as f32 * voxels.size;
-    let map = ClearanceMap::build(surface, voxels, [lo.x - m, lo.y - m], [hi.x + m, hi.y + m], blocking);
+    let map = ClearanceMap::build(
+        surface,
+        voxels,
+        [lo.x - m, lo.y - m],
+        [hi.x + m, hi.y + m],
+        blocking,
+    );
     let rest = map.resting_height(voxels, &grown);
     let (z0, z1) = settings.tested_interval(rest, b.size.z);
     let tested = OrientedBox::new(
@@ -220,7 +229,9 @@ pub fn check_placement(
     let free = match (settings.unknown_blocks, blocking) {
         (false, _) => voxels.box_is_free(&tested, 0.0, false),
         (true, None) => voxels.box_is_free(&tested, 0.0, true),
-        (true, Some(bits)) => voxels.box_is_free_where(&tested, 0.0, |i| bits[i / 64] & (1 << (i % 64)) != 0),
+        (true, Some(bits)) => {
+            voxels.box_is_free_where(&tested, 0.0, |i| bits[i / 64] & (1 << (i % 64)) != 0)
+        }
     };
     free.then_some(Candidate {
         surface: surface.id,
@@ -256,9 +267,16 @@ pub fn blocking_unknown(voxels: &VoxelGrid, settings: &CandidateSettings) -> Opt
 /// surface's orientation when `align_yaws`, each in [0, 2 pi).
 pub fn surface_yaws(surface: &Surface, settings: &CandidateSettings) -> Vec<f32> {
     let n = settings.yaws.max(1);
-    let start = if settings.align_yaws { surface_orientation(surface) as f64 } else { 0.0 };
+    let start = if settings.align_yaws {
+        surface_orientation(surface) as f64
+    } else {
+        0.0
+    };
     (0..n)
-        .map(|k| (start + k as f64 * std::f64::consts::TAU / n as f64).rem_euclid(std::f64::consts::TAU) as f32)
+        .map(|k| {
+            (start + k as f64 * std::f64::consts::TAU / n as f64).rem_euclid(std::f64::consts::TAU)
+                as f32
+        })
         .collect()
 }
 
@@ -293,7 +311,12 @@ pub fn surface_orientation(surface: &Surface) -> f32 {
             continue;
         }
         let (ux, uy) = (dx / len, dy / len);
-        let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut u0, mut u1, mut v0, mut v1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for p in &hull {
             let (px, py) = (p[0] as f64, p[1] as f64);
             let (u, v) = (px * ux + py * uy, -px * uy + py * ux);
@@ -348,7 +371,11 @@ fn candidates_on(
     let n = yaws.len();
     // A box turned by half a turn is the same box: test the first half only.
     let distinct = if n.is_multiple_of(2) { n / 2 } else { n };
-    let grown = Vector3::new(size.x + 2.0 * settings.clearance, size.y + 2.0 * settings.clearance, size.z);
+    let grown = Vector3::new(
+        size.x + 2.0 * settings.clearance,
+        size.y + 2.0 * settings.clearance,
+        size.z,
+    );
     let mut out = Vec::new();
     let mut ok: Vec<Option<(f32, f32)>> = vec![None; distinct];
     for (x, y) in lattice(surface, settings.spacing) {
@@ -362,7 +389,8 @@ fn candidates_on(
                 let fp = OrientedBox::new(p, yaws[k], grown);
                 let rest = map.resting_height(voxels, &fp);
                 let (z0, z1) = settings.tested_interval(rest, size.z);
-                map.is_clear(voxels, &fp, z0, z1, settings.unknown_blocks).then_some((support, rest))
+                map.is_clear(voxels, &fp, z0, z1, settings.unknown_blocks)
+                    .then_some((support, rest))
             });
         }
         for (k, &yaw) in yaws.iter().enumerate() {

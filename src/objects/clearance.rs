@@ -48,7 +48,12 @@ impl ClearanceMap {
     /// The map of `surface` over its grid grown by `margin` metres. `blocking`
     /// (a voxel bitset, see [`crate::objects::blocking_unknown`]) limits which unknown
     /// voxels count as unknown; `None` counts them all.
-    pub fn for_surface(surface: &Surface, voxels: &VoxelGrid, margin: f32, blocking: Option<&[u64]>) -> Self {
+    pub fn for_surface(
+        surface: &Surface,
+        voxels: &VoxelGrid,
+        margin: f32,
+        blocking: Option<&[u64]>,
+    ) -> Self {
         let g = &surface.grid;
         let lo = [g.origin.x - margin, g.origin.y - margin];
         let hi = [
@@ -59,9 +64,16 @@ impl ClearanceMap {
     }
 
     /// The map of `surface` over the xy rectangle `[lo, hi]` (clamped to the grid).
-    pub fn build(surface: &Surface, voxels: &VoxelGrid, lo: [f32; 2], hi: [f32; 2], blocking: Option<&[u64]>) -> Self {
+    pub fn build(
+        surface: &Surface,
+        voxels: &VoxelGrid,
+        lo: [f32; 2],
+        hi: [f32; 2],
+        blocking: Option<&[u64]>,
+    ) -> Self {
         let h = surface.height;
-        let col = |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
+        let col =
+            |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
         let ix0 = col(lo[0], 0).min(voxels.dims[0]);
         let iy0 = col(lo[1], 1).min(voxels.dims[1]);
         let ix1 = (col(hi[0], 0) + 1).min(voxels.dims[0]);
@@ -109,7 +121,8 @@ impl ClearanceMap {
                             if let Some(r) = run.take() {
                                 map.unk.push(r);
                             }
-                            let (a, b) = voxels.occupied_z_range(ix, iy, iz).unwrap_or((z0, z0 + s));
+                            let (a, b) =
+                                voxels.occupied_z_range(ix, iy, iz).unwrap_or((z0, z0 + s));
                             if a <= h + SURFACE_BAND && b >= h - SURFACE_BAND {
                                 let t = b.min(h + SURFACE_BAND);
                                 top = if top.is_nan() { t } else { top.max(t) };
@@ -170,7 +183,11 @@ impl ClearanceMap {
 
     /// The columns `footprint` strictly overlaps, as map indices; `None` for a column
     /// outside the map.
-    fn columns<'a>(&'a self, voxels: &'a VoxelGrid, footprint: &'a OrientedBox) -> impl Iterator<Item = Option<usize>> + 'a {
+    fn columns<'a>(
+        &'a self,
+        voxels: &'a VoxelGrid,
+        footprint: &'a OrientedBox,
+    ) -> impl Iterator<Item = Option<usize>> + 'a {
         let s = voxels.size;
         let (lo, hi) = footprint.aabb();
         let fx = move |v: f32, a: usize| ((v - voxels.origin[a]) / s).floor() as i64;
@@ -178,7 +195,10 @@ impl ClearanceMap {
         let (cy0, cy1) = (fx(lo.y, 1), fx(hi.y, 1));
         (cy0..=cy1).flat_map(move |cy| {
             (cx0..=cx1).filter_map(move |cx| {
-                let m = [voxels.origin.x + cx as f32 * s, voxels.origin.y + cy as f32 * s];
+                let m = [
+                    voxels.origin.x + cx as f32 * s,
+                    voxels.origin.y + cy as f32 * s,
+                ];
                 if !footprint.footprint_overlaps_rect(m, [m[0] + s, m[1] + s]) {
                     return None;
                 }
@@ -204,7 +224,14 @@ impl ClearanceMap {
     /// (and, with `unknown_blocks`, nothing unknown) between `z0` and `z1`, with the
     /// same strict interval tests as [`VoxelGrid::box_is_free`]. Columns outside the
     /// map count as unknown.
-    pub fn is_clear(&self, voxels: &VoxelGrid, footprint: &OrientedBox, z0: f32, z1: f32, unknown_blocks: bool) -> bool {
+    pub fn is_clear(
+        &self,
+        voxels: &VoxelGrid,
+        footprint: &OrientedBox,
+        z0: f32,
+        z1: f32,
+        unknown_blocks: bool,
+    ) -> bool {
         for k in self.columns(voxels, footprint) {
             let Some(k) = k else {
                 if unknown_blocks {

@@ -217,7 +217,11 @@ impl VoxelGrid {
             }
             if (j - i) as u32 >= settings.min_points.max(1) {
                 let n = (j - i) as f64;
-                let mean = Point3::new((sum[0] / n) as f32, (sum[1] / n) as f32, (sum[2] / n) as f32);
+                let mean = Point3::new(
+                    (sum[0] / n) as f32,
+                    (sum[1] / n) as f32,
+                    (sum[2] / n) as f32,
+                );
                 occupied.push((idx as usize, keys[i].1, keys[j - 1].1, mean));
             }
             i = j;
@@ -455,7 +459,12 @@ impl VoxelGrid {
 
     /// [`VoxelGrid::box_is_free`] where only the unknown voxels for which
     /// `unknown_blocks(index)` holds block (space outside the grid always blocks).
-    pub fn box_is_free_where(&self, b: &OrientedBox, clearance: f32, unknown_blocks: impl Fn(usize) -> bool) -> bool {
+    pub fn box_is_free_where(
+        &self,
+        b: &OrientedBox,
+        clearance: f32,
+        unknown_blocks: impl Fn(usize) -> bool,
+    ) -> bool {
         if self.box_leaves_grid(&b.inflated(clearance)) {
             return false;
         }
@@ -469,9 +478,16 @@ impl VoxelGrid {
     /// separable passes, O(voxels).
     pub fn near_occupied(&self, k: usize) -> Vec<u64> {
         let [nx, ny, nz] = self.dims;
-        let mut a: Vec<u8> = self.states.iter().map(|s| u8::from(*s == VoxelState::Occupied)).collect();
+        let mut a: Vec<u8> = self
+            .states
+            .iter()
+            .map(|s| u8::from(*s == VoxelState::Occupied))
+            .collect();
         let mut line = Vec::new();
-        let mut dilate = |a: &mut Vec<u8>, len: usize, stride: usize, starts: &mut dyn Iterator<Item = usize>| {
+        let mut dilate = |a: &mut Vec<u8>,
+                          len: usize,
+                          stride: usize,
+                          starts: &mut dyn Iterator<Item = usize>| {
             for start in starts {
                 line.clear();
                 line.extend((0..len).map(|i| a[start + i * stride]));
@@ -489,7 +505,12 @@ impl VoxelGrid {
             }
         };
         dilate(&mut a, nx, 1, &mut (0..ny * nz).map(|r| r * nx));
-        dilate(&mut a, ny, nx, &mut (0..nz).flat_map(|z| (0..nx).map(move |x| z * nx * ny + x)));
+        dilate(
+            &mut a,
+            ny,
+            nx,
+            &mut (0..nz).flat_map(|z| (0..nx).map(move |x| z * nx * ny + x)),
+        );
         dilate(&mut a, nz, nx * ny, &mut (0..nx * ny));
         let mut bits = vec![0u64; a.len().div_ceil(64)];
         for (i, &v) in a.iter().enumerate() {

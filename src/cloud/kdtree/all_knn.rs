@@ -35,16 +35,29 @@ impl AllKnn {
             depth += 1;
         }
         let internal = (1usize << depth) - 1;
-        let mut items: Vec<([f32; 3], u32)> = points.iter().enumerate().map(|(i, p)| (*p, i as u32)).collect();
+        let mut items: Vec<([f32; 3], u32)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (*p, i as u32))
+            .collect();
         let mut axis = vec![0u8; internal];
         let mut split = vec![0f32; internal];
         {
-            let nodes = NodeSink { axis: SendPtr(axis.as_mut_ptr()), split: SendPtr(split.as_mut_ptr()) };
+            let nodes = NodeSink {
+                axis: SendPtr(axis.as_mut_ptr()),
+                split: SendPtr(split.as_mut_ptr()),
+            };
             build_node(&mut items, 0, 0, depth, &nodes);
         }
         let pts = items.iter().map(|x| x.0).collect();
         let perm = items.iter().map(|x| x.1).collect();
-        AllKnn { pts, perm, axis, split, depth }
+        AllKnn {
+            pts,
+            perm,
+            axis,
+            split,
+            depth,
+        }
     }
 
     /// `f(original index, neighbour original indices, squared distances)` for every point,
@@ -65,7 +78,11 @@ impl AllKnn {
                     for v in best.idx[..best.len].iter_mut() {
                         *v = self.perm[*v as usize];
                     }
-                    f(self.perm[j] as usize, &best.idx[..best.len], &best.d2[..best.len])
+                    f(
+                        self.perm[j] as usize,
+                        &best.idx[..best.len],
+                        &best.d2[..best.len],
+                    )
                 },
             )
             .collect();
@@ -73,7 +90,9 @@ impl AllKnn {
         for (j, &i) in self.perm.iter().enumerate() {
             rank[i as usize] = j as u32;
         }
-        rank.par_iter().map(|&j| in_tree_order[j as usize]).collect()
+        rank.par_iter()
+            .map(|&j| in_tree_order[j as usize])
+            .collect()
     }
 
     /// All rows at once: `k` original indices and squared distances per point, in
@@ -104,13 +123,14 @@ impl AllKnn {
         }
         let mut idx = vec![0u32; n * k];
         let mut d2 = vec![0f32; n * k];
-        idx.par_chunks_mut(k).zip(d2.par_chunks_mut(k)).zip(rank.par_iter()).for_each(
-            |((ri, rd), &j)| {
+        idx.par_chunks_mut(k)
+            .zip(d2.par_chunks_mut(k))
+            .zip(rank.par_iter())
+            .for_each(|((ri, rd), &j)| {
                 let j = j as usize;
                 ri.copy_from_slice(&t_idx[j * k..(j + 1) * k]);
                 rd.copy_from_slice(&t_d2[j * k..(j + 1) * k]);
-            },
-        );
+            });
         (idx, d2)
     }
 
@@ -161,7 +181,11 @@ impl AllKnn {
         let diff = q[a] - self.split[node];
         let mid = lo + (hi - lo) / 2;
         let (l, r) = (2 * node + 1, 2 * node + 2);
-        let (near, nlo, nhi, far, flo, fhi) = if diff < 0.0 { (l, lo, mid, r, mid, hi) } else { (r, mid, hi, l, lo, mid) };
+        let (near, nlo, nhi, far, flo, fhi) = if diff < 0.0 {
+            (l, lo, mid, r, mid, hi)
+        } else {
+            (r, mid, hi, l, lo, mid)
+        };
         self.search(near, nlo, nhi, level + 1, q, rd, off, seeded, best);
         let old = off[a];
         let far_rd = rd - old * old + diff * diff;
@@ -241,7 +265,13 @@ struct Best {
 
 impl Best {
     fn new(k: usize) -> Best {
-        Best { k, len: 0, d2: vec![0.0; k], idx: vec![0; k], worst: f32::INFINITY }
+        Best {
+            k,
+            len: 0,
+            d2: vec![0.0; k],
+            idx: vec![0; k],
+            worst: f32::INFINITY,
+        }
     }
 
     fn clear(&mut self) {
@@ -329,7 +359,12 @@ mod tests {
         pts.extend_from_slice(&pts[..40].to_vec()); // duplicates
         let t = AllKnn::build(&pts);
         for k in [1, 5, 20, 64] {
-            let got: Vec<[f32; 2]> = t.map(k, |_, _, d| [d.iter().fold(f32::INFINITY, |a, &b| a.min(b)), d.len() as f32]);
+            let got: Vec<[f32; 2]> = t.map(k, |_, _, d| {
+                [
+                    d.iter().fold(f32::INFINITY, |a, &b| a.min(b)),
+                    d.len() as f32,
+                ]
+            });
             let d2s: Vec<Vec<f32>> = t.map_rows(k);
             for (i, p) in pts.iter().enumerate() {
                 let mut all: Vec<f32> = pts
