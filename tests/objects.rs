@@ -464,7 +464,8 @@ fn fast_candidate_search_matches_brute_force_placement_checks() {
                     }
                     for yaw in place_cloud::objects::surface_yaws(s, &settings) {
                         let b = OrientedBox::new(Point3::new(x, y, s.height), yaw, size);
-                        if let Some(c) = check_placement(s, &g, blocking.as_deref(), &b, &settings) {
+                        if let Some(c) = check_placement(s, &g, blocking.as_deref(), &b, &settings)
+                        {
                             slow.push(c);
                         }
                     }
@@ -767,7 +768,9 @@ impl PointBins {
     fn new(points: &[Point3], cell: f32) -> Self {
         let mut bins: std::collections::HashMap<(i32, i32), Vec<Point3>> = Default::default();
         for p in points {
-            bins.entry(((p.x / cell).floor() as i32, (p.y / cell).floor() as i32)).or_default().push(*p);
+            bins.entry(((p.x / cell).floor() as i32, (p.y / cell).floor() as i32))
+                .or_default()
+                .push(*p);
         }
         for v in bins.values_mut() {
             v.sort_by(|a, b| a.z.total_cmp(&b.z));
@@ -782,7 +785,9 @@ impl PointBins {
         let mut out = Vec::new();
         for ix in (lo.x / self.cell).floor() as i32..=(hi.x / self.cell).floor() as i32 {
             for iy in (lo.y / self.cell).floor() as i32..=(hi.y / self.cell).floor() as i32 {
-                let Some(v) = self.bins.get(&(ix, iy)) else { continue };
+                let Some(v) = self.bins.get(&(ix, iy)) else {
+                    continue;
+                };
                 let start = v.partition_point(|p| p.z <= z0);
                 for p in v[start..].iter().take_while(|p| p.z < z1) {
                     let m = margin(p);
@@ -803,7 +808,9 @@ impl PointBins {
 fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
     let path = crate::shared_or_skip!("pcl/office1.pcd");
     let raw = place_cloud::cloud::read_pcd(&path).unwrap();
-    let scene = place_cloud::Perception::new(&Default::default()).run(&raw).unwrap();
+    let scene = place_cloud::Perception::new(&Default::default())
+        .run(&raw)
+        .unwrap();
     let g = &scene.voxels;
     let c = g.counts();
     eprintln!(
@@ -816,21 +823,41 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
     );
     eprintln!("timings {:?}", scene.timings_ms);
     for s in &scene.surfaces {
-        eprintln!("surface {} {:?} h {:.3} area {:.2}", s.id, s.kind, s.height, s.area);
+        eprintln!(
+            "surface {} {:?} h {:.3} area {:.2}",
+            s.id, s.kind, s.height, s.area
+        );
     }
     {
         let mut nn = scene.cloud.clone();
         nn.normals = None;
         for s in place_cloud::scene::extract_surfaces(&nn, &Default::default()) {
-            eprintln!("no-normals surface {} {:?} h {:.3} area {:.2}", s.id, s.kind, s.height, s.area);
+            eprintln!(
+                "no-normals surface {} {:?} h {:.3} area {:.2}",
+                s.id, s.kind, s.height, s.area
+            );
         }
     }
     let settings = CandidateSettings::default();
     let t = std::time::Instant::now();
-    let sets = find_all_candidates(&scene.surfaces, g, &Catalogue::default(), &Category::ALL, &settings).unwrap();
-    eprintln!("candidates for 19 categories: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let sets = find_all_candidates(
+        &scene.surfaces,
+        g,
+        &Catalogue::default(),
+        &Category::ALL,
+        &settings,
+    )
+    .unwrap();
+    eprintln!(
+        "candidates for 19 categories: {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     for set in &sets {
-        eprintln!("{:12} {:?}", set.category.name(), set.per_surface(&scene.surfaces));
+        eprintln!(
+            "{:12} {:?}",
+            set.category.name(),
+            set.per_surface(&scene.surfaces)
+        );
     }
 
     let desk = scene
@@ -839,12 +866,28 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
         .filter(|s| s.kind == SurfaceKind::Table && (0.65..=0.85).contains(&s.height))
         .max_by(|a, b| a.area.total_cmp(&b.area))
         .expect("no desk");
-    let floor = scene.surfaces.iter().find(|s| s.kind == SurfaceKind::Floor).expect("no floor");
+    let floor = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Floor)
+        .expect("no floor");
     let count = |cat: Category, surface: usize| {
-        sets[cat.index()].candidates.iter().filter(|c| c.surface == surface).count()
+        sets[cat.index()]
+            .candidates
+            .iter()
+            .filter(|c| c.surface == surface)
+            .count()
     };
-    assert!(count(Category::Laptop, desk.id) >= 50, "laptop on desk: {}", count(Category::Laptop, desk.id));
-    assert!(count(Category::Shoe, floor.id) >= 50, "shoe on floor: {}", count(Category::Shoe, floor.id));
+    assert!(
+        count(Category::Laptop, desk.id) >= 50,
+        "laptop on desk: {}",
+        count(Category::Laptop, desk.id)
+    );
+    assert!(
+        count(Category::Shoe, floor.id) >= 50,
+        "shoe on floor: {}",
+        count(Category::Shoe, floor.id)
+    );
 
     // No candidate of any category holds a raw scan point. Kinect depth noise grows
     // with range (sigma ~ 1.4e-3 r^2, Khoshelham & Elberink 2012): a point counts when
@@ -860,13 +903,28 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
             let inside = bins.inside(&c.oriented_box(set.size), margin);
             if !inside.is_empty() {
                 if bad < 3 {
-                    eprintln!("{} {:?} holds {} points, e.g. {:?}", set.category, c, inside.len(), inside[0]);
+                    eprintln!(
+                        "{} {:?} holds {} points, e.g. {:?}",
+                        set.category,
+                        c,
+                        inside.len(),
+                        inside[0]
+                    );
                 }
                 bad += 1;
             }
         }
         total += set.candidates.len();
-        assert_eq!(bad, 0, "{}: {bad} of {} candidates hold raw points", set.category, set.candidates.len());
+        assert_eq!(
+            bad,
+            0,
+            "{}: {bad} of {} candidates hold raw points",
+            set.category,
+            set.candidates.len()
+        );
     }
-    eprintln!("{total} candidates checked against {} raw points", pts.len());
+    eprintln!(
+        "{total} candidates checked against {} raw points",
+        pts.len()
+    );
 }

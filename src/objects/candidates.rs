@@ -119,7 +119,10 @@ impl CandidateSettings {
             ));
         }
         if self.unknown_reach.is_nan() || self.unknown_reach < 0.0 {
-            return Err(crate::Error::invalid("unknown_reach", format!("{} must be >= 0 metres", self.unknown_reach)));
+            return Err(crate::Error::invalid(
+                "unknown_reach",
+                format!("{} must be >= 0 metres", self.unknown_reach),
+            ));
         }
         if !(self.lift.is_finite()
             && self.lift >= 0.0
@@ -143,6 +146,10 @@ impl CandidateSettings {
         )
     }
 }
+
+/// Footprint support samples per surface cell side (0.5: one sample every half cell,
+/// 1.5 cm at 3 cm cells), the same as [`crate::scene::VoxelGrid::support_fraction`].
+const SUPPORT_SAMPLES_PER_CELL: f32 = 0.5;
 
 /// Smallest height of the tested box above the lift, metres: flat objects (a phone)
 /// are still kept off things that stand up from the surface.
@@ -176,19 +183,32 @@ impl CandidateSet {
 
 /// Support share of `b` on `surface`, stopping early once it cannot reach `need`.
 fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32> {
-    let samples = b.footprint_samples(0.5 * surface.grid.cell);
-    let n = samples.len();
+    let spacing = SUPPORT_SAMPLES_PER_CELL * surface.grid.cell;
+    let g = &surface.grid;
+    let inv = 1.0 / g.cell;
+    let on_mask = |x: f32, y: f32| {
+        let (fx, fy) = ((x - g.origin.x) * inv, (y - g.origin.y) * inv);
+        fx >= 0.0 && fy >= 0.0 && {
+            let (ix, iy) = (fx as usize, fy as usize);
+            ix < g.nx && iy < g.ny && g.mask[iy * g.nx + ix]
+        }
+    };
+    // The sample count first, so the early exit knows how many misses are allowed.
+    let n = b.for_each_footprint_sample(spacing, |_| false);
     let allowed_miss = ((1.0 - need) * n as f32).floor() as usize;
     let mut miss = 0;
-    for p in &samples {
-        if !surface.grid.contains(p.x, p.y) {
+    let mut failed = false;
+    b.for_each_footprint_sample(spacing, |p| {
+        if !on_mask(p.x, p.y) {
             miss += 1;
             if miss > allowed_miss {
-                return None;
+                failed = true;
+                return false;
             }
         }
-    }
-    Some((n - miss) as f32 / n as f32)
+        true
+    });
+    (!failed).then(|| (n - miss) as f32 / n as f32)
 }
 
 /// Whether one placement is feasible, by the same rules as [`find_candidates`] but
@@ -209,7 +229,13 @@ pub fn check_placement(
     let grown = b.inflated(settings.clearance);
     let (lo, hi) = grown.aabb();
     let m = (HEIGHT_WINDOW + 1) as f32 * voxels.size;
-    let map = ClearanceMap::build(surface, voxels, [lo.x - m, lo.y - m], [hi.x + m, hi.y + m], blocking);
+    let map = ClearanceMap::build(
+        surface,
+        voxels,
+        [lo.x - m, lo.y - m],
+        [hi.x + m, hi.y + m],
+        blocking,
+    );
     let rest = map.resting_height(voxels, &grown);
     let (z0, z1) = settings.tested_interval(rest, b.size.z);
     let tested = OrientedBox::new(
@@ -220,7 +246,9 @@ pub fn check_placement(
     let free = match (settings.unknown_blocks, blocking) {
         (false, _) => voxels.box_is_free(&tested, 0.0, false),
         (true, None) => voxels.box_is_free(&tested, 0.0, true),
-        (true, Some(bits)) => voxels.box_is_free_where(&tested, 0.0, |i| bits[i / 64] & (1 << (i % 64)) != 0),
+        (true, Some(bits)) => {
+            voxels.box_is_free_where(&tested, 0.0, |i| bits[i / 64] & (1 << (i % 64)) != 0)
+        }
     };
     free.then_some(Candidate {
         surface: surface.id,
@@ -256,9 +284,16 @@ pub fn blocking_unknown(voxels: &VoxelGrid, settings: &CandidateSettings) -> Opt
 /// surface's orientation when `align_yaws`, each in [0, 2 pi).
 pub fn surface_yaws(surface: &Surface, settings: &CandidateSettings) -> Vec<f32> {
     let n = settings.yaws.max(1);
-    let start = if settings.align_yaws { surface_orientation(surface) as f64 } else { 0.0 };
+    let start = if settings.align_yaws {
+        surface_orientation(surface) as f64
+    } else {
+        0.0
+    };
     (0..n)
-        .map(|k| (start + k as f64 * std::f64::consts::TAU / n as f64).rem_euclid(std::f64::consts::TAU) as f32)
+        .map(|k| {
+            (start + k as f64 * std::f64::consts::TAU / n as f64).rem_euclid(std::f64::consts::TAU)
+                as f32
+        })
         .collect()
 }
 
@@ -293,7 +328,12 @@ pub fn surface_orientation(surface: &Surface) -> f32 {
             continue;
         }
         let (ux, uy) = (dx / len, dy / len);
-        let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut u0, mut u1, mut v0, mut v1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for p in &hull {
             let (px, py) = (p[0] as f64, p[1] as f64);
             let (u, v) = (px * ux + py * uy, -px * uy + py * ux);
@@ -348,9 +388,14 @@ fn candidates_on(
     let n = yaws.len();
     // A box turned by half a turn is the same box: test the first half only.
     let distinct = if n.is_multiple_of(2) { n / 2 } else { n };
-    let grown = Vector3::new(size.x + 2.0 * settings.clearance, size.y + 2.0 * settings.clearance, size.z);
+    let grown = Vector3::new(
+        size.x + 2.0 * settings.clearance,
+        size.y + 2.0 * settings.clearance,
+        size.z,
+    );
     let mut out = Vec::new();
     let mut ok: Vec<Option<(f32, f32)>> = vec![None; distinct];
+    let mut buf = Vec::new();
     for (x, y) in lattice(surface, settings.spacing) {
         let p = Point3::new(x, y, surface.height);
         for (k, slot) in ok.iter_mut().enumerate() {
@@ -360,9 +405,9 @@ fn candidates_on(
                     return None;
                 }
                 let fp = OrientedBox::new(p, yaws[k], grown);
-                let rest = map.resting_height(voxels, &fp);
-                let (z0, z1) = settings.tested_interval(rest, size.z);
-                map.is_clear(voxels, &fp, z0, z1, settings.unknown_blocks).then_some((support, rest))
+                let interval = |rest| settings.tested_interval(rest, size.z);
+                map.rest_if_clear(voxels, &fp, interval, settings.unknown_blocks, &mut buf)
+                    .map(|rest| (support, rest))
             });
         }
         for (k, &yaw) in yaws.iter().enumerate() {

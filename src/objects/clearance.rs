@@ -48,7 +48,12 @@ impl ClearanceMap {
     /// The map of `surface` over its grid grown by `margin` metres. `blocking`
     /// (a voxel bitset, see [`crate::objects::blocking_unknown`]) limits which unknown
     /// voxels count as unknown; `None` counts them all.
-    pub fn for_surface(surface: &Surface, voxels: &VoxelGrid, margin: f32, blocking: Option<&[u64]>) -> Self {
+    pub fn for_surface(
+        surface: &Surface,
+        voxels: &VoxelGrid,
+        margin: f32,
+        blocking: Option<&[u64]>,
+    ) -> Self {
         let g = &surface.grid;
         let lo = [g.origin.x - margin, g.origin.y - margin];
         let hi = [
@@ -59,9 +64,16 @@ impl ClearanceMap {
     }
 
     /// The map of `surface` over the xy rectangle `[lo, hi]` (clamped to the grid).
-    pub fn build(surface: &Surface, voxels: &VoxelGrid, lo: [f32; 2], hi: [f32; 2], blocking: Option<&[u64]>) -> Self {
+    pub fn build(
+        surface: &Surface,
+        voxels: &VoxelGrid,
+        lo: [f32; 2],
+        hi: [f32; 2],
+        blocking: Option<&[u64]>,
+    ) -> Self {
         let h = surface.height;
-        let col = |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
+        let col =
+            |v: f32, a: usize| ((v - voxels.origin[a]) / voxels.size).floor().max(0.0) as usize;
         let ix0 = col(lo[0], 0).min(voxels.dims[0]);
         let iy0 = col(lo[1], 1).min(voxels.dims[1]);
         let ix1 = (col(hi[0], 0) + 1).min(voxels.dims[0]);
@@ -109,7 +121,8 @@ impl ClearanceMap {
                             if let Some(r) = run.take() {
                                 map.unk.push(r);
                             }
-                            let (a, b) = voxels.occupied_z_range(ix, iy, iz).unwrap_or((z0, z0 + s));
+                            let (a, b) =
+                                voxels.occupied_z_range(ix, iy, iz).unwrap_or((z0, z0 + s));
                             if a <= h + SURFACE_BAND && b >= h - SURFACE_BAND {
                                 let t = b.min(h + SURFACE_BAND);
                                 top = if top.is_nan() { t } else { top.max(t) };
@@ -170,16 +183,24 @@ impl ClearanceMap {
 
     /// The columns `footprint` strictly overlaps, as map indices; `None` for a column
     /// outside the map.
-    fn columns<'a>(&'a self, voxels: &'a VoxelGrid, footprint: &'a OrientedBox) -> impl Iterator<Item = Option<usize>> + 'a {
+    fn columns<'a>(
+        &'a self,
+        voxels: &'a VoxelGrid,
+        footprint: &'a OrientedBox,
+    ) -> impl Iterator<Item = Option<usize>> + 'a {
         let s = voxels.size;
         let (lo, hi) = footprint.aabb();
         let fx = move |v: f32, a: usize| ((v - voxels.origin[a]) / s).floor() as i64;
         let (cx0, cx1) = (fx(lo.x, 0), fx(hi.x, 0));
         let (cy0, cy1) = (fx(lo.y, 1), fx(hi.y, 1));
+        let fp = footprint.footprint();
         (cy0..=cy1).flat_map(move |cy| {
             (cx0..=cx1).filter_map(move |cx| {
-                let m = [voxels.origin.x + cx as f32 * s, voxels.origin.y + cy as f32 * s];
-                if !footprint.footprint_overlaps_rect(m, [m[0] + s, m[1] + s]) {
+                let m = [
+                    voxels.origin.x + cx as f32 * s,
+                    voxels.origin.y + cy as f32 * s,
+                ];
+                if !fp.overlaps_rect(m, [m[0] + s, m[1] + s]) {
                     return None;
                 }
                 let inside = cx >= self.ix0 as i64
@@ -189,6 +210,51 @@ impl ClearanceMap {
                 Some(inside.then(|| (cy as usize - self.iy0) * self.nx + (cx as usize - self.ix0)))
             })
         })
+    }
+
+    /// Resting height and clearance in one pass over the footprint's columns: the
+    /// height the box rests at ([`ClearanceMap::resting_height`]) when the interval
+    /// `interval(rest)` is clear ([`ClearanceMap::is_clear`]), else `None`. `buf` is
+    /// scratch space reused between calls.
+    pub fn rest_if_clear(
+        &self,
+        voxels: &VoxelGrid,
+        footprint: &OrientedBox,
+        interval: impl Fn(f32) -> (f32, f32),
+        unknown_blocks: bool,
+        buf: &mut Vec<Option<usize>>,
+    ) -> Option<f32> {
+        buf.clear();
+        buf.extend(self.columns(voxels, footprint));
+        let rest = buf
+            .iter()
+            .map(|k| k.map(|k| self.local_height[k]).unwrap_or(self.height))
+            .fold(f32::NEG_INFINITY, f32::max)
+            .max(f32::MIN);
+        let (z0, z1) = interval(rest);
+        for k in buf.iter() {
+            if !self.column_clear(*k, z0, z1, unknown_blocks) {
+                return None;
+            }
+        }
+        Some(rest)
+    }
+
+    fn column_clear(&self, k: Option<usize>, z0: f32, z1: f32, unknown_blocks: bool) -> bool {
+        let Some(k) = k else {
+            return !unknown_blocks;
+        };
+        let occ = &self.occ[self.occ_start[k] as usize..self.occ_start[k + 1] as usize];
+        if occ.iter().any(|&(a, b)| b > z0 && a < z1) {
+            return false;
+        }
+        if unknown_blocks {
+            let unk = &self.unk[self.unk_start[k] as usize..self.unk_start[k + 1] as usize];
+            if unk.iter().any(|&(a, b)| b > z0 && a < z1) {
+                return false;
+            }
+        }
+        true
     }
 
     /// The height a box with this footprint rests at: the highest local height under
@@ -204,25 +270,15 @@ impl ClearanceMap {
     /// (and, with `unknown_blocks`, nothing unknown) between `z0` and `z1`, with the
     /// same strict interval tests as [`VoxelGrid::box_is_free`]. Columns outside the
     /// map count as unknown.
-    pub fn is_clear(&self, voxels: &VoxelGrid, footprint: &OrientedBox, z0: f32, z1: f32, unknown_blocks: bool) -> bool {
-        for k in self.columns(voxels, footprint) {
-            let Some(k) = k else {
-                if unknown_blocks {
-                    return false;
-                }
-                continue;
-            };
-            let occ = &self.occ[self.occ_start[k] as usize..self.occ_start[k + 1] as usize];
-            if occ.iter().any(|&(a, b)| b > z0 && a < z1) {
-                return false;
-            }
-            if unknown_blocks {
-                let unk = &self.unk[self.unk_start[k] as usize..self.unk_start[k + 1] as usize];
-                if unk.iter().any(|&(a, b)| b > z0 && a < z1) {
-                    return false;
-                }
-            }
-        }
-        true
+    pub fn is_clear(
+        &self,
+        voxels: &VoxelGrid,
+        footprint: &OrientedBox,
+        z0: f32,
+        z1: f32,
+        unknown_blocks: bool,
+    ) -> bool {
+        self.columns(voxels, footprint)
+            .all(|k| self.column_clear(k, z0, z1, unknown_blocks))
     }
 }

@@ -6,11 +6,12 @@ mod catalogue;
 mod clearance;
 
 pub use candidates::{
-    blocking_unknown, boxes_overlap, check_placement, find_all_candidates, find_candidates, find_sized_candidates,
-    surface_orientation, surface_yaws, Candidate, CandidateSet, CandidateSettings, MIN_TESTED_HEIGHT,
+    blocking_unknown, boxes_overlap, check_placement, find_all_candidates, find_candidates,
+    find_sized_candidates, surface_orientation, surface_yaws, Candidate, CandidateSet,
+    CandidateSettings, MIN_TESTED_HEIGHT,
 };
-pub use clearance::{ClearanceMap, HEIGHT_WINDOW, SURFACE_BAND};
 pub use catalogue::{
     edit_distance, parse_object_file, parse_object_list, parse_object_text, Catalogue, Category,
     CategoryInfo, ObjectRequest, ALIASES, MAX_COUNT,
 };
+pub use clearance::{ClearanceMap, HEIGHT_WINDOW, SURFACE_BAND};

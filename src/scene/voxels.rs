@@ -24,7 +24,7 @@
 mod oriented_box;
 mod raycast;
 
-pub use oriented_box::{boxes_overlap, OrientedBox};
+pub use oriented_box::{boxes_overlap, Footprint, OrientedBox};
 
 use crate::cloud::PointCloud;
 use crate::math::{Point3, Vector3};
@@ -217,7 +217,11 @@ impl VoxelGrid {
             }
             if (j - i) as u32 >= settings.min_points.max(1) {
                 let n = (j - i) as f64;
-                let mean = Point3::new((sum[0] / n) as f32, (sum[1] / n) as f32, (sum[2] / n) as f32);
+                let mean = Point3::new(
+                    (sum[0] / n) as f32,
+                    (sum[1] / n) as f32,
+                    (sum[2] / n) as f32,
+                );
                 occupied.push((idx as usize, keys[i].1, keys[j - 1].1, mean));
             }
             i = j;
@@ -455,7 +459,12 @@ impl VoxelGrid {
 
     /// [`VoxelGrid::box_is_free`] where only the unknown voxels for which
     /// `unknown_blocks(index)` holds block (space outside the grid always blocks).
-    pub fn box_is_free_where(&self, b: &OrientedBox, clearance: f32, unknown_blocks: impl Fn(usize) -> bool) -> bool {
+    pub fn box_is_free_where(
+        &self,
+        b: &OrientedBox,
+        clearance: f32,
+        unknown_blocks: impl Fn(usize) -> bool,
+    ) -> bool {
         if self.box_leaves_grid(&b.inflated(clearance)) {
             return false;
         }
@@ -469,34 +478,48 @@ impl VoxelGrid {
     /// separable passes, O(voxels).
     pub fn near_occupied(&self, k: usize) -> Vec<u64> {
         let [nx, ny, nz] = self.dims;
-        let mut a: Vec<u8> = self.states.iter().map(|s| u8::from(*s == VoxelState::Occupied)).collect();
-        let mut line = Vec::new();
-        let mut dilate = |a: &mut Vec<u8>, len: usize, stride: usize, starts: &mut dyn Iterator<Item = usize>| {
-            for start in starts {
-                line.clear();
-                line.extend((0..len).map(|i| a[start + i * stride]));
-                // Running count of set cells in the window [i - k, i + k].
-                let mut count: usize = line.iter().take(k.min(len)).map(|&v| v as usize).sum();
-                for i in 0..len {
-                    if i + k < len {
-                        count += line[i + k] as usize;
-                    }
-                    if i > k {
-                        count -= line[i - k - 1] as usize;
-                    }
-                    a[start + i * stride] = u8::from(count > 0);
-                }
-            }
-        };
-        dilate(&mut a, nx, 1, &mut (0..ny * nz).map(|r| r * nx));
-        dilate(&mut a, ny, nx, &mut (0..nz).flat_map(|z| (0..nx).map(move |x| z * nx * ny + x)));
-        dilate(&mut a, nz, nx * ny, &mut (0..nx * ny));
-        let mut bits = vec![0u64; a.len().div_ceil(64)];
-        for (i, &v) in a.iter().enumerate() {
-            if v != 0 {
-                bits[i / 64] |= 1 << (i % 64);
-            }
+        let layer = nx * ny;
+        let src: Vec<u8> = self
+            .states
+            .iter()
+            .map(|s| u8::from(*s == VoxelState::Occupied))
+            .collect();
+        if src.is_empty() {
+            return Vec::new();
         }
+        // x and y within each z layer: running window counts over contiguous memory.
+        let mut xy = vec![0u8; src.len()];
+        xy.par_chunks_mut(layer)
+            .zip(src.par_chunks(layer))
+            .for_each(|(out, inp)| {
+                let mut rows = vec![0u8; layer];
+                for (orow, irow) in rows.chunks_mut(nx).zip(inp.chunks(nx)) {
+                    let mut count: usize = irow.iter().take(k.min(nx)).map(|&v| v as usize).sum();
+                    for i in 0..nx {
+                        if i + k < nx {
+                            count += irow[i + k] as usize;
+                        }
+                        if i > k {
+                            count -= irow[i - k - 1] as usize;
+                        }
+                        orow[i] = u8::from(count > 0);
+                    }
+                }
+                window_or(&rows, out, nx, ny, k);
+            });
+        // z across layers.
+        let mut out = vec![0u8; src.len()];
+        window_or(&xy, &mut out, layer, nz, k);
+        let mut bits = vec![0u64; out.len().div_ceil(64)];
+        bits.par_iter_mut()
+            .zip(out.par_chunks(64))
+            .for_each(|(w, chunk)| {
+                for (i, &v) in chunk.iter().enumerate() {
+                    if v != 0 {
+                        *w |= 1 << i;
+                    }
+                }
+            });
         bits
     }
 
@@ -526,10 +549,11 @@ impl VoxelGrid {
         let (y0, y1) = self.range(1, lo.y, hi.y);
         let (k0, k1) = self.range(2, z0, z1);
         let s = self.size;
+        let fp = g.footprint();
         for iy in y0..y1 {
             for ix in x0..x1 {
                 let m = self.voxel_min(ix, iy, 0);
-                if !g.footprint_overlaps_rect([m.x, m.y], [m.x + s, m.y + s]) {
+                if !fp.overlaps_rect([m.x, m.y], [m.x + s, m.y + s]) {
                     continue;
                 }
                 for iz in k0..k1 {
@@ -715,6 +739,33 @@ pub struct BoxCensus {
     pub unknown: usize,
     /// Whether the box pokes out of the grid.
     pub leaves_grid: bool,
+}
+
+/// `out[j] = OR of inp[j - k ..= j + k]` over `n` consecutive blocks of `len` bytes
+/// (0/1 values), by running counts per byte position.
+fn window_or(inp: &[u8], out: &mut [u8], len: usize, n: usize, k: usize) {
+    let mut count = vec![0u16; len];
+    let block = |j: usize| &inp[j * len..(j + 1) * len];
+    for j in 0..k.min(n) {
+        for (c, &v) in count.iter_mut().zip(block(j)) {
+            *c += v as u16;
+        }
+    }
+    for j in 0..n {
+        if j + k < n {
+            for (c, &v) in count.iter_mut().zip(block(j + k)) {
+                *c += v as u16;
+            }
+        }
+        if j > k {
+            for (c, &v) in count.iter_mut().zip(block(j - k - 1)) {
+                *c -= v as u16;
+            }
+        }
+        for (o, &c) in out[j * len..(j + 1) * len].iter_mut().zip(&count) {
+            *o = u8::from(c > 0);
+        }
+    }
 }
 
 /// Share (0-1) of `b`'s footprint on `surface`'s mask cells; see

@@ -101,46 +101,60 @@ impl OrientedBox {
     /// The footprint sampled on an `n x m` grid of sub-rectangle centres, about one
     /// sample per `spacing` metres along each side (at least 2, at most 64 per side).
     pub fn footprint_samples(&self, spacing: f32) -> Vec<Point2> {
+        let mut out = Vec::new();
+        self.for_each_footprint_sample(spacing, |p| {
+            out.push(p);
+            true
+        });
+        out
+    }
+
+    /// Calls `f` on each sample of [`OrientedBox::footprint_samples`] in order, until
+    /// it returns false; returns the number of samples there are.
+    pub fn for_each_footprint_sample(
+        &self,
+        spacing: f32,
+        mut f: impl FnMut(Point2) -> bool,
+    ) -> usize {
         let per_side = |len: f32| ((len / spacing.max(1e-4)).ceil() as usize).clamp(2, 64);
         let (n, m) = (per_side(self.size.x), per_side(self.size.y));
         let (ax, ay) = self.axes();
-        let mut out = Vec::with_capacity(n * m);
         for j in 0..m {
             let v = ((j as f32 + 0.5) / m as f32 - 0.5) * self.size.y;
             for i in 0..n {
                 let u = ((i as f32 + 0.5) / n as f32 - 0.5) * self.size.x;
-                out.push(Point2::new(
+                let p = Point2::new(
                     self.bottom_center.x + u * ax[0] + v * ay[0],
                     self.bottom_center.y + u * ax[1] + v * ay[1],
-                ));
+                );
+                if !f(p) {
+                    return n * m;
+                }
             }
         }
-        out
+        n * m
     }
 
     /// True when the footprint strictly overlaps the axis-aligned rectangle
     /// `[lo, hi]` (2D separating axis test; touching edges do not overlap).
     pub fn footprint_overlaps_rect(&self, lo: [f32; 2], hi: [f32; 2]) -> bool {
+        self.footprint().overlaps_rect(lo, hi)
+    }
+
+    /// The footprint with its axes computed once, for many rectangle tests.
+    pub fn footprint(&self) -> Footprint {
         let (ax, ay) = self.axes();
         let [hx, hy] = self.half_extents();
-        let c = [self.bottom_center.x, self.bottom_center.y];
-        // Axes of the rectangle: the footprint's extent along x and y.
-        let ex = hx * ax[0].abs() + hy * ay[0].abs();
-        let ey = hx * ax[1].abs() + hy * ay[1].abs();
-        if c[0] + ex <= lo[0] || c[0] - ex >= hi[0] || c[1] + ey <= lo[1] || c[1] - ey >= hi[1] {
-            return false;
+        Footprint {
+            c: [self.bottom_center.x, self.bottom_center.y],
+            ax,
+            ay,
+            h: [hx, hy],
+            ext: [
+                hx * ax[0].abs() + hy * ay[0].abs(),
+                hx * ax[1].abs() + hy * ay[1].abs(),
+            ],
         }
-        // Axes of the footprint: the rectangle's projection onto them.
-        let rc = [0.5 * (lo[0] + hi[0]) - c[0], 0.5 * (lo[1] + hi[1]) - c[1]];
-        let rh = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])];
-        for (axis, h) in [(ax, hx), (ay, hy)] {
-            let centre = rc[0] * axis[0] + rc[1] * axis[1];
-            let radius = rh[0] * axis[0].abs() + rh[1] * axis[1].abs();
-            if centre - radius >= h || centre + radius <= -h {
-                return false;
-            }
-        }
-        true
     }
 
     /// True when two boxes overlap with positive volume: a 2D separating axis test on
@@ -168,6 +182,41 @@ impl OrientedBox {
             let (blo, bhi) = proj(&cb);
             // A small tolerance so boxes placed edge to edge count as touching.
             if ahi <= blo + 1e-6 || bhi <= alo + 1e-6 {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// A box's footprint (a rotated rectangle) ready for repeated overlap tests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    c: [f32; 2],
+    ax: [f32; 2],
+    ay: [f32; 2],
+    h: [f32; 2],
+    ext: [f32; 2],
+}
+
+impl Footprint {
+    /// True when it strictly overlaps the axis-aligned rectangle `[lo, hi]`.
+    #[inline]
+    pub fn overlaps_rect(&self, lo: [f32; 2], hi: [f32; 2]) -> bool {
+        let c = self.c;
+        if c[0] + self.ext[0] <= lo[0]
+            || c[0] - self.ext[0] >= hi[0]
+            || c[1] + self.ext[1] <= lo[1]
+            || c[1] - self.ext[1] >= hi[1]
+        {
+            return false;
+        }
+        let rc = [0.5 * (lo[0] + hi[0]) - c[0], 0.5 * (lo[1] + hi[1]) - c[1]];
+        let rh = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])];
+        for (axis, h) in [(self.ax, self.h[0]), (self.ay, self.h[1])] {
+            let centre = rc[0] * axis[0] + rc[1] * axis[1];
+            let radius = rh[0] * axis[0].abs() + rh[1] * axis[1].abs();
+            if centre - radius >= h || centre + radius <= -h {
                 return false;
             }
         }

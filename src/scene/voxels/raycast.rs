@@ -52,12 +52,20 @@ pub(crate) fn traverse(g: &GridGeom, from: [f64; 3], to: [f64; 3], mut mark: imp
         if end[a] > start[a] {
             stride[a] = strides[a];
             let boundary = g.origin[a] + (start[a] + 1) as f64 * g.size;
-            t_max[a] = if d[a] > 0.0 { (boundary - from[a]) / d[a] } else { 0.0 };
+            t_max[a] = if d[a] > 0.0 {
+                (boundary - from[a]) / d[a]
+            } else {
+                0.0
+            };
             t_delta[a] = if d[a] > 0.0 { g.size / d[a] } else { 0.0 };
         } else {
             stride[a] = -strides[a];
             let boundary = g.origin[a] + start[a] as f64 * g.size;
-            t_max[a] = if d[a] < 0.0 { (boundary - from[a]) / d[a] } else { 0.0 };
+            t_max[a] = if d[a] < 0.0 {
+                (boundary - from[a]) / d[a]
+            } else {
+                0.0
+            };
             t_delta[a] = if d[a] < 0.0 { -g.size / d[a] } else { 0.0 };
         }
     }
@@ -74,7 +82,11 @@ pub(crate) fn traverse(g: &GridGeom, from: [f64; 3], to: [f64; 3], mut mark: imp
         };
         idx += stride[a];
         remaining[a] -= 1;
-        t_max[a] = if remaining[a] == 0 { f64::INFINITY } else { t_max[a] + t_delta[a] };
+        t_max[a] = if remaining[a] == 0 {
+            f64::INFINITY
+        } else {
+            t_max[a] + t_delta[a]
+        };
     }
 }
 
