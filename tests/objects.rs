@@ -923,7 +923,10 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
             set.candidates.len()
         );
     }
-    eprintln!("{total} candidates checked against {} raw points", pts.len());
+    eprintln!(
+        "{total} candidates checked against {} raw points",
+        pts.len()
+    );
     // For the record: a fixed 2 cm margin flags a few candidates, all on floor and desk
     // points 3.5-5 m away, where Kinect noise is 2-3 cm.
     let mut nearest = f32::INFINITY;
@@ -944,8 +947,17 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
         .filter(|c| c.surface == desk.id)
         .map(|c| c.position.z)
         .collect();
-    let (lo, hi) = desk_z.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &z| (a.min(z), b.max(z)));
-    eprintln!("laptops rest at z {lo:.3}-{hi:.3} on the desk at {:.3}", desk.height);
+    let (lo, hi) = desk_z
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &z| {
+            (a.min(z), b.max(z))
+        });
+    eprintln!(
+        "laptops rest at z {lo:.3}-{hi:.3} on the desk at {:.3}",
+        desk.height
+    );
     // Resting heights follow the local desk, within the surface band.
-    assert!(desk_z.iter().all(|z| (z - desk.height).abs() <= 0.04 + 1e-4));
+    assert!(desk_z
+        .iter()
+        .all(|z| (z - desk.height).abs() <= 0.04 + 1e-4));
 }

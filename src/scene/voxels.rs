@@ -277,7 +277,7 @@ impl VoxelGrid {
         self.sensor
     }
 
-    /// Flags the voxels (not yet free) whose centre lies outside the view, making them
+    /// Flags the unknown voxels whose centre lies outside the view, making them
     /// free when `as_free`. 64 voxels per task so the bit words are not shared.
     fn mark_out_of_view(&mut self, hull: &raycast::ViewHull, as_free: bool) {
         let (o, s, d) = (self.origin, self.size as f64, self.dims);
@@ -295,7 +295,7 @@ impl VoxelGrid {
             .enumerate()
             .for_each(|(w, (word, states))| {
                 for (k, st) in states.iter_mut().enumerate() {
-                    if *st == VoxelState::Free {
+                    if *st != VoxelState::Unknown {
                         continue;
                     }
                     if hull.outside(centre(w * 64 + k)) {

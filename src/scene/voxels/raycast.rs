@@ -233,21 +233,21 @@ impl ViewHull {
     }
 
     /// True when the direction from the sensor to `p` lies outside the view.
+    #[inline]
     pub fn outside(&self, p: [f64; 3]) -> bool {
         let d = [
             p[0] - self.sensor[0],
             p[1] - self.sensor[1],
             p[2] - self.sensor[2],
         ];
-        let n = dot(d, d).sqrt();
-        if n < 1e-9 {
-            return false;
+        // Gnomonic coordinates are ratios: no need to normalise d.
+        let f = dot(d, self.axes[0]);
+        if f <= 1e-9 {
+            return dot(d, d) > 1e-18;
         }
-        let Some([u, v]) = project(&self.axes, [d[0] / n, d[1] / n, d[2] / n]) else {
-            return true;
-        };
+        let (u, v) = (dot(d, self.axes[1]) / f, dot(d, self.axes[2]) / f);
         let r = (v - self.v0) / ROW;
-        if r < 0.0 || r >= self.rows.len() as f64 {
+        if !(r >= 0.0 && r < self.rows.len() as f64) {
             return true;
         }
         let (lo, hi) = self.rows[r as usize];
