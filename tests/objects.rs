@@ -961,3 +961,70 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
         .iter()
         .all(|z| (z - desk.height).abs() <= 0.04 + 1e-4));
 }
+
+/// (candidates, candidates holding raw points) of `categories` on `rel` (margin as for
+/// office1), with the pipeline's voxel grid or one built from the raw canonical points.
+fn raw_points_in_candidates(
+    rel: &str,
+    categories: &[Category],
+    from_raw: bool,
+) -> Option<(usize, usize)> {
+    let path = crate::util::shared_cloud(rel)?;
+    let raw = place_cloud::cloud::read_pcd(&path).unwrap();
+    let scene = place_cloud::Perception::new(&Default::default())
+        .run(&raw)
+        .unwrap();
+    let voxels = if from_raw {
+        VoxelGrid::from_points(
+            &canonical_raw(&raw, &scene),
+            scene.sensor,
+            &VoxelSettings::default(),
+        )
+    } else {
+        scene.voxels.clone()
+    };
+    let sets = find_all_candidates(
+        &scene.surfaces,
+        &voxels,
+        &Catalogue::default(),
+        categories,
+        &CandidateSettings::default(),
+    )
+    .unwrap();
+    let sensor = scene.sensor.unwrap_or(Point3::origin());
+    let bins = PointBins::new(&canonical_raw(&raw, &scene), 0.05);
+    let margin = |p: &Point3| 0.01 + 0.0028 * (p - sensor).norm_squared();
+    let (mut total, mut bad) = (0, 0);
+    for set in &sets {
+        for c in &set.candidates {
+            total += 1;
+            let inside = bins.inside(&c.oriented_box(set.size), margin);
+            bad += usize::from(!inside.is_empty());
+        }
+    }
+    Some((total, bad))
+}
+
+#[test]
+fn floor_scans_have_floor_candidates_that_hold_no_raw_points() {
+    // Bottles on a carpet (camera 0.47 m up) and an office floor seen 32 degrees down.
+    // The grid is built from the raw points: on region_growing, statistical outlier
+    // removal drops a real 14-point object 4 cm above the floor at 3.3 m, and the
+    // pipeline's grid (from the preprocessed cloud) then lets 164 of 19354
+    // candidates overlap it (regression: build occupancy from the raw cloud).
+    for rel in [
+        "pcl/milk_cartoon_all_small_clorox.pcd",
+        "pcl-data/region_growing_rgb_tutorial.pcd",
+    ] {
+        let Some((total, bad)) = raw_points_in_candidates(
+            rel,
+            &[Category::Shoe, Category::Book, Category::Laptop],
+            true,
+        ) else {
+            return;
+        };
+        eprintln!("{rel}: {total} candidates, {bad} hold raw points");
+        assert!(total >= 1000, "{rel}: {total} candidates");
+        assert_eq!(bad, 0, "{rel}");
+    }
+}
