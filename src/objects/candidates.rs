@@ -147,6 +147,10 @@ impl CandidateSettings {
     }
 }
 
+/// Footprint support samples per surface cell side (0.5: one sample every half cell,
+/// 1.5 cm at 3 cm cells), the same as [`crate::scene::VoxelGrid::support_fraction`].
+const SUPPORT_SAMPLES_PER_CELL: f32 = 0.5;
+
 /// Smallest height of the tested box above the lift, metres: flat objects (a phone)
 /// are still kept off things that stand up from the surface.
 pub const MIN_TESTED_HEIGHT: f32 = 0.01;
@@ -179,19 +183,32 @@ impl CandidateSet {
 
 /// Support share of `b` on `surface`, stopping early once it cannot reach `need`.
 fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32> {
-    let samples = b.footprint_samples(0.5 * surface.grid.cell);
-    let n = samples.len();
+    let spacing = SUPPORT_SAMPLES_PER_CELL * surface.grid.cell;
+    let g = &surface.grid;
+    let inv = 1.0 / g.cell;
+    let on_mask = |x: f32, y: f32| {
+        let (fx, fy) = ((x - g.origin.x) * inv, (y - g.origin.y) * inv);
+        fx >= 0.0 && fy >= 0.0 && {
+            let (ix, iy) = (fx as usize, fy as usize);
+            ix < g.nx && iy < g.ny && g.mask[iy * g.nx + ix]
+        }
+    };
+    // The sample count first, so the early exit knows how many misses are allowed.
+    let n = b.for_each_footprint_sample(spacing, |_| false);
     let allowed_miss = ((1.0 - need) * n as f32).floor() as usize;
     let mut miss = 0;
-    for p in &samples {
-        if !surface.grid.contains(p.x, p.y) {
+    let mut failed = false;
+    b.for_each_footprint_sample(spacing, |p| {
+        if !on_mask(p.x, p.y) {
             miss += 1;
             if miss > allowed_miss {
-                return None;
+                failed = true;
+                return false;
             }
         }
-    }
-    Some((n - miss) as f32 / n as f32)
+        true
+    });
+    (!failed).then(|| (n - miss) as f32 / n as f32)
 }
 
 /// Whether one placement is feasible, by the same rules as [`find_candidates`] but
@@ -378,6 +395,7 @@ fn candidates_on(
     );
     let mut out = Vec::new();
     let mut ok: Vec<Option<(f32, f32)>> = vec![None; distinct];
+    let mut buf = Vec::new();
     for (x, y) in lattice(surface, settings.spacing) {
         let p = Point3::new(x, y, surface.height);
         for (k, slot) in ok.iter_mut().enumerate() {
@@ -387,10 +405,9 @@ fn candidates_on(
                     return None;
                 }
                 let fp = OrientedBox::new(p, yaws[k], grown);
-                let rest = map.resting_height(voxels, &fp);
-                let (z0, z1) = settings.tested_interval(rest, size.z);
-                map.is_clear(voxels, &fp, z0, z1, settings.unknown_blocks)
-                    .then_some((support, rest))
+                let interval = |rest| settings.tested_interval(rest, size.z);
+                map.rest_if_clear(voxels, &fp, interval, settings.unknown_blocks, &mut buf)
+                    .map(|rest| (support, rest))
             });
         }
         for (k, &yaw) in yaws.iter().enumerate() {
