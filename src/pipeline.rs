@@ -120,7 +120,9 @@ impl Perception {
         } else {
             None
         };
-        let voxels = VoxelGrid::build(&cloud, sensor, &c.voxels);
+        // Occupancy from every raw point: outlier removal may drop a small real object.
+        let raw_canonical = transform_points(&raw.points, &frame.canonical_from_sensor);
+        let voxels = VoxelGrid::from_points(&raw_canonical, sensor, &c.voxels);
         lap("voxels", &mut timings);
 
         Ok(Scene {
@@ -132,4 +134,15 @@ impl Perception {
             timings_ms: timings,
         })
     }
+}
+
+/// Applies `t` to every point, in parallel (order kept).
+fn transform_points(points: &[Point3], t: &crate::math::Rigid) -> Vec<Point3> {
+    use rayon::prelude::*;
+    let r = t.rotation.to_rotation_matrix().matrix().cast::<f32>();
+    let tr = t.translation.vector.cast::<f32>();
+    points
+        .par_iter()
+        .map(|p| Point3::from(r * p.coords + tr))
+        .collect()
 }
