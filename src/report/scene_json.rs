@@ -50,7 +50,7 @@ pub struct SurfaceJson {
 pub struct HeadroomJson {
     /// Smallest finite headroom (`null` when nothing was seen above any cell).
     pub min: Option<f64>,
-    /// Median over all cells (`null` when more than half the cells are open).
+    /// Lower median over all cells (`null` when more than half the cells are open).
     pub median: Option<f64>,
     /// Share of cells with nothing seen above them (unbounded headroom), 0-1.
     pub open_share: f64,
@@ -78,7 +78,9 @@ impl HeadroomJson {
         let finite = |h: &f32| h.is_finite().then(|| r4(*h as f64));
         HeadroomJson {
             min: sorted.first().and_then(finite),
-            median: sorted.get(sorted.len() / 2).and_then(finite),
+            median: sorted
+                .get(sorted.len().saturating_sub(1) / 2)
+                .and_then(finite),
             open_share: if cells.is_empty() {
                 0.0
             } else {
@@ -165,12 +167,15 @@ mod tests {
         let h = HeadroomJson::of(&s);
         assert_eq!(h.min, Some(0.2));
         assert_eq!(
-            h.median, None,
-            "two of four cells open: the median cell is open"
+            h.median,
+            Some(0.5),
+            "two of four open: the lower median is finite"
         );
         assert!((h.open_share - 0.5).abs() < 1e-9);
         let s = surface(vec![0.5, 0.1, 0.3, f32::INFINITY], vec![true; 4]);
         assert_eq!(HeadroomJson::of(&s).median, Some(0.3));
+        let s = surface(vec![0.5, f32::INFINITY, f32::INFINITY], vec![true; 3]);
+        assert_eq!(HeadroomJson::of(&s).median, None, "most cells open");
     }
 
     #[test]
