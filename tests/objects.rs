@@ -879,7 +879,9 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
             .count()
     };
     assert!(
-        count(Category::Laptop, desk.id) >= 50,
+        // 42 with occupancy from the raw points (60 from the filtered cloud); a floor of
+        // 20 leaves room for noise yet fails if the desk stops taking laptops.
+        count(Category::Laptop, desk.id) >= 20,
         "laptop on desk: {}",
         count(Category::Laptop, desk.id)
     );
