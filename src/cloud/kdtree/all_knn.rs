@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 /// Target points per leaf.
-const LEAF: usize = 32;
+const LEAF: usize = 16;
 /// Tree levels built with `rayon::join` (below this, sequential).
 const PAR_LEVELS: u32 = 6;
 
@@ -48,70 +48,207 @@ impl AllKnn {
     }
 
     /// `f(original index, neighbour original indices, squared distances)` for every point,
-    /// neighbours in no particular order, results in original point order. `k` must be in `1..=n`.
+    /// neighbours in no particular order, results in original point order.
+    /// `k` must be in `1..=n`.
     pub(crate) fn map<T, F>(&self, k: usize, f: F) -> Vec<T>
     where
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[f32]) -> T + Sync,
     {
-        let n = self.pts.len();
-        let in_tree_order: Vec<T> = (0..n)
-            .into_par_iter()
-            .with_min_len(512)
+        let per_leaf: Vec<Vec<T>> = self
+            .leaf_ranges()
+            .par_iter()
             .map_init(
-                || Best::new(k),
-                |best, j| {
-                    self.query(&self.pts[j], j, best);
-                    for v in best.idx[..best.len].iter_mut() {
-                        *v = self.perm[*v as usize];
-                    }
-                    f(self.perm[j] as usize, &best.idx[..best.len], &best.d2[..best.len])
+                || Scratch::new(k),
+                |s, &(lo, hi)| {
+                    let mut out = Vec::with_capacity(hi - lo);
+                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2| out.push(f(self.perm[j] as usize, idx, d2)));
+                    out
                 },
             )
             .collect();
-        let mut rank = vec![0u32; n];
-        for (j, &i) in self.perm.iter().enumerate() {
-            rank[i as usize] = j as u32;
-        }
-        rank.par_iter().map(|&j| in_tree_order[j as usize]).collect()
+        let in_tree_order: Vec<T> = per_leaf.into_iter().flatten().collect();
+        self.to_point_order(&in_tree_order, 1)
     }
 
-    /// All rows at once: `k` original indices and squared distances per point, in
-    /// original point order. `k` must be in `1..=n`.
+    /// All rows at once: `k` original indices and squared distances per point, nearest
+    /// first (ties by tree position), in original point order. `k` must be in `1..=n`.
     pub(crate) fn rows(&self, k: usize) -> (Vec<u32>, Vec<f32>) {
-        let n = self.pts.len();
-        let mut t_idx = vec![0u32; n * k];
-        let mut t_d2 = vec![0f32; n * k];
-        t_idx
-            .par_chunks_mut(k)
-            .zip(t_d2.par_chunks_mut(k))
-            .enumerate()
-            .with_min_len(512)
-            .for_each_init(
-                || Best::new(k),
-                |best, (j, (ri, rd))| {
-                    self.query(&self.pts[j], j, best);
-                    best.finish();
-                    for (o, &v) in ri.iter_mut().zip(&best.idx) {
-                        *o = self.perm[v as usize];
-                    }
-                    rd.copy_from_slice(&best.d2);
+        let per_leaf: Vec<(Vec<u32>, Vec<f32>)> = self
+            .leaf_ranges()
+            .par_iter()
+            .map_init(
+                || (Scratch::new(k), Vec::with_capacity(k)),
+                |(s, pairs): &mut (Scratch, Vec<(f32, u32)>), &(lo, hi)| {
+                    let (mut ri, mut rd) = (Vec::with_capacity((hi - lo) * k), Vec::with_capacity((hi - lo) * k));
+                    self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2| {
+                        pairs.clear();
+                        pairs.extend(d2.iter().copied().zip(idx.iter().copied()));
+                        pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                        ri.extend(pairs.iter().map(|x| x.1));
+                        rd.extend(pairs.iter().map(|x| x.0));
+                    });
+                    (ri, rd)
                 },
-            );
+            )
+            .collect();
+        let mut t_idx = Vec::with_capacity(self.pts.len() * k);
+        let mut t_d2 = Vec::with_capacity(self.pts.len() * k);
+        for (i, d) in per_leaf {
+            t_idx.extend(i);
+            t_d2.extend(d);
+        }
+        (self.to_point_order(&t_idx, k), self.to_point_order(&t_d2, k))
+    }
+
+    /// Rows of `width` values in tree order -> rows in original point order.
+    fn to_point_order<T: Copy + Send + Sync>(&self, tree_rows: &[T], width: usize) -> Vec<T> {
+        let n = self.pts.len();
         let mut rank = vec![0u32; n];
         for (j, &i) in self.perm.iter().enumerate() {
             rank[i as usize] = j as u32;
         }
-        let mut idx = vec![0u32; n * k];
-        let mut d2 = vec![0f32; n * k];
-        idx.par_chunks_mut(k).zip(d2.par_chunks_mut(k)).zip(rank.par_iter()).for_each(
-            |((ri, rd), &j)| {
-                let j = j as usize;
-                ri.copy_from_slice(&t_idx[j * k..(j + 1) * k]);
-                rd.copy_from_slice(&t_d2[j * k..(j + 1) * k]);
-            },
-        );
-        (idx, d2)
+        rank.par_iter()
+            .with_min_len(1024)
+            .flat_map_iter(|&j| tree_rows[j as usize * width..(j as usize + 1) * width].iter().copied())
+            .collect()
+    }
+
+    /// Tree-order ranges of the leaves, left to right.
+    fn leaf_ranges(&self) -> Vec<(usize, usize)> {
+        let mut ranges = vec![(0, self.pts.len())];
+        for _ in 0..self.depth {
+            ranges = ranges
+                .iter()
+                .flat_map(|&(lo, hi)| {
+                    let mid = lo + (hi - lo) / 2;
+                    [(lo, mid), (mid, hi)]
+                })
+                .collect();
+        }
+        ranges
+    }
+
+    /// The kNN of every query in the leaf `[lo, hi)` at once: one candidate set for the
+    /// leaf, from a radius bound that covers most of its queries; the rest (strays,
+    /// edges) get a tree search of their own. Emits `(tree position, original indices,
+    /// squared distances)` per query in tree order.
+    fn leaf_knn(&self, lo: usize, hi: usize, k: usize, s: &mut Scratch, emit: &mut impl FnMut(usize, &[u32], &[f32])) {
+        let n = self.pts.len();
+        let (mut blo, mut bhi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for q in &self.pts[lo..hi] {
+            for a in 0..3 {
+                blo[a] = blo[a].min(q[a]);
+                bhi[a] = bhi[a].max(q[a]);
+            }
+        }
+        // Search radius: from the previous leaf's k-th distances when there is one
+        // (neighbouring leaves have similar density), else the k-th distance of the
+        // leaf's middle point within a tree-order window. Any radius gives exact
+        // results; a good one only saves work.
+        let r2 = if s.next_r2.is_finite() {
+            s.next_r2
+        } else {
+            let q = &self.pts[lo + (hi - lo) / 2];
+            let w0 = lo.saturating_sub(k).min(n - k);
+            let w1 = (hi + k).min(n).max(w0 + k);
+            s.window.clear();
+            s.window.extend(self.pts[w0..w1].iter().map(|p| dist2(p, q)));
+            *s.window.select_nth_unstable_by(k - 1, f32::total_cmp).1
+        };
+        s.cx.clear();
+        s.cy.clear();
+        s.cz.clear();
+        s.ci.clear();
+        let mut off = [0f32; 3];
+        self.gather(0, 0, n, 0, &blo, &bhi, 0.0, &mut off, r2, s);
+        s.kth.clear();
+
+        for (j, q) in (lo..hi).zip(&self.pts[lo..hi]) {
+            // Distances first (a loop the compiler vectorises), then the filter.
+            s.dist.clear();
+            s.dist.extend(s.cx.iter().zip(&s.cy).zip(&s.cz).map(|((x, y), z)| {
+                let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
+                dx * dx + dy * dy + dz * dz
+            }));
+            s.pairs.clear();
+            for (&d, &i) in s.dist.iter().zip(&s.ci) {
+                if d <= r2 {
+                    s.pairs.push((d, i));
+                }
+            }
+            s.out_idx.clear();
+            s.out_d2.clear();
+            if s.pairs.len() >= k {
+                // k points within r2 of q: the true k-th distance is <= r2, and every
+                // point that close to q is within r2 of the leaf box, so a candidate.
+                if s.pairs.len() > k {
+                    s.pairs.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    s.pairs.truncate(k);
+                }
+                s.kth.push(s.pairs.iter().fold(0f32, |m, x| m.max(x.0)));
+                s.out_idx.extend(s.pairs.iter().map(|x| self.perm[x.1 as usize]));
+                s.out_d2.extend(s.pairs.iter().map(|x| x.0));
+            } else {
+                self.query(q, j, &mut s.best);
+                s.kth.push(s.best.worst);
+                s.out_idx.extend(s.best.idx[..s.best.len].iter().map(|&t| self.perm[t as usize]));
+                s.out_d2.extend_from_slice(&s.best.d2[..s.best.len]);
+            }
+            emit(j, &s.out_idx, &s.out_d2);
+        }
+        // Next radius: covers 80 % of this leaf's queries, with a margin.
+        s.kth.sort_unstable_by(f32::total_cmp);
+        s.next_r2 = s.kth[(s.kth.len() * 4) / 5] * 1.2;
+    }
+
+    /// Collects (SoA) every point within squared distance `r2` of the box `[blo, bhi]`.
+    #[allow(clippy::too_many_arguments)]
+    fn gather(
+        &self,
+        node: usize,
+        lo: usize,
+        hi: usize,
+        level: u32,
+        blo: &[f32; 3],
+        bhi: &[f32; 3],
+        rd: f32,
+        off: &mut [f32; 3],
+        r2: f32,
+        s: &mut Scratch,
+    ) {
+        if level == self.depth {
+            for (t, p) in (lo..hi).zip(&self.pts[lo..hi]) {
+                let g = |a: usize| (blo[a] - p[a]).max(p[a] - bhi[a]).max(0.0);
+                let (gx, gy, gz) = (g(0), g(1), g(2));
+                if gx * gx + gy * gy + gz * gz <= r2 {
+                    s.cx.push(p[0]);
+                    s.cy.push(p[1]);
+                    s.cz.push(p[2]);
+                    s.ci.push(t as u32);
+                }
+            }
+            return;
+        }
+        let a = self.axis[node] as usize;
+        let sv = self.split[node];
+        let mid = lo + (hi - lo) / 2;
+        let old = off[a];
+        // Left child: x_a <= sv; right child: x_a >= sv. Gaps only grow as regions shrink.
+        let gl = (blo[a] - sv).max(0.0).max(old);
+        let rl = rd - old * old + gl * gl;
+        if rl <= r2 {
+            off[a] = gl;
+            self.gather(2 * node + 1, lo, mid, level + 1, blo, bhi, rl, off, r2, s);
+            off[a] = old;
+        }
+        let gr = (sv - bhi[a]).max(0.0).max(old);
+        let rr = rd - old * old + gr * gr;
+        if rr <= r2 {
+            off[a] = gr;
+            self.gather(2 * node + 2, mid, hi, level + 1, blo, bhi, rr, off, r2, s);
+            off[a] = old;
+        }
     }
 
     /// Fills `best` with the `best.k` nearest tree-order points to `q`.
@@ -126,7 +263,7 @@ impl AllKnn {
         let w1 = (w0 + best.k).min(n);
         for (j, p) in self.pts[w0..w1].iter().enumerate() {
             let d = dist2(p, q);
-            if d < best.worst {
+            if best.better(d, (w0 + j) as u32) {
                 best.insert(d, (w0 + j) as u32);
             }
         }
@@ -151,7 +288,7 @@ impl AllKnn {
             for (j, p) in self.pts[lo..hi].iter().enumerate() {
                 let d = dist2(p, q);
                 let t = lo + j;
-                if d < best.worst && (t < seeded.0 || t >= seeded.1) {
+                if best.better(d, t as u32) && (t < seeded.0 || t >= seeded.1) {
                     best.insert(d, t as u32);
                 }
             }
@@ -165,7 +302,7 @@ impl AllKnn {
         self.search(near, nlo, nhi, level + 1, q, rd, off, seeded, best);
         let old = off[a];
         let far_rd = rd - old * old + diff * diff;
-        if far_rd < best.worst {
+        if far_rd <= best.worst {
             off[a] = diff;
             self.search(far, flo, fhi, level + 1, q, far_rd, off, seeded, best);
             off[a] = old;
@@ -229,6 +366,41 @@ fn build_node(items: &mut [([f32; 3], u32)], node: usize, level: u32, depth: u32
     }
 }
 
+/// Per-thread buffers of the leaf-batch kNN.
+struct Scratch {
+    window: Vec<f32>,
+    dist: Vec<f32>,
+    kth: Vec<f32>,
+    next_r2: f32,
+    cx: Vec<f32>,
+    cy: Vec<f32>,
+    cz: Vec<f32>,
+    ci: Vec<u32>,
+    pairs: Vec<(f32, u32)>,
+    out_idx: Vec<u32>,
+    out_d2: Vec<f32>,
+    best: Best,
+}
+
+impl Scratch {
+    fn new(k: usize) -> Scratch {
+        Scratch {
+            window: Vec::new(),
+            dist: Vec::new(),
+            kth: Vec::new(),
+            next_r2: f32::INFINITY,
+            cx: Vec::new(),
+            cy: Vec::new(),
+            cz: Vec::new(),
+            ci: Vec::new(),
+            pairs: Vec::new(),
+            out_idx: Vec::with_capacity(k),
+            out_d2: Vec::with_capacity(k),
+            best: Best::new(k),
+        }
+    }
+}
+
 /// The k best candidates so far: a binary max-heap on squared distance while
 /// searching, sorted ascending by (distance, tree position) by [`Best::finish`].
 struct Best {
@@ -249,9 +421,17 @@ impl Best {
         self.worst = f32::INFINITY;
     }
 
-    /// Inserts `(d, i)`; the caller checked `d < worst`.
+    /// Whether `(d, i)` beats the worst kept pair in the (distance, position) order.
+    #[inline]
+    fn better(&self, d: f32, i: u32) -> bool {
+        d < self.worst || (d == self.worst && self.len == self.k && i < self.idx[0])
+    }
+
+    /// Inserts `(d, i)`; the caller checked [`Best::better`]. Ordered by (distance,
+    /// position), so the kept set is unique whatever the visiting order.
     #[inline]
     fn insert(&mut self, d: f32, i: u32) {
+        let gt = |d1: f32, i1: u32, d2: f32, i2: u32| d1 > d2 || (d1 == d2 && i1 > i2);
         let (d2, idx) = (&mut self.d2[..self.k], &mut self.idx[..self.k]);
         if self.len < self.k {
             // Sift up.
@@ -259,7 +439,7 @@ impl Best {
             self.len += 1;
             while c > 0 {
                 let p = (c - 1) / 2;
-                if d2[p] >= d {
+                if !gt(d, i, d2[p], idx[p]) {
                     break;
                 }
                 d2[c] = d2[p];
@@ -281,8 +461,8 @@ impl Best {
                     break;
                 }
                 let r = l + 1;
-                let m = if r < n && d2[r] > d2[l] { r } else { l };
-                if d2[m] <= d {
+                let m = if r < n && gt(d2[r], idx[r], d2[l], idx[l]) { r } else { l };
+                if !gt(d2[m], idx[m], d, i) {
                     break;
                 }
                 d2[c] = d2[m];
