@@ -47,7 +47,9 @@ fn parse() -> Result<Args, String> {
         let mut val = || it.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
             "--cloud" => a.cloud = Some(PathBuf::from(val()?)),
-            "--synthetic" => a.synthetic = val()?.parse().map_err(|e| format!("--synthetic: {e}"))?,
+            "--synthetic" => {
+                a.synthetic = val()?.parse().map_err(|e| format!("--synthetic: {e}"))?
+            }
             "--op" => a.ops = val()?.split(',').map(str::to_string).collect(),
             "--repeat" => a.repeat = val()?.parse().map_err(|e| format!("--repeat: {e}"))?,
             "--voxel" => a.voxel = val()?.parse().map_err(|e| format!("--voxel: {e}"))?,
@@ -59,7 +61,9 @@ fn parse() -> Result<Args, String> {
         }
     }
     if a.ops.iter().any(|o| o == "all") {
-        a.ops = ["read", "voxel", "normals", "sor", "ransac"].map(String::from).to_vec();
+        a.ops = ["read", "voxel", "normals", "sor", "ransac"]
+            .map(String::from)
+            .to_vec();
     }
     a.repeat = a.repeat.max(1);
     Ok(a)
@@ -72,23 +76,51 @@ fn read(path: &Path) -> place_cloud::Result<PointCloud> {
     }
 }
 
-/// Median seconds of `repeat` runs of `f`, and the last run's value.
+/// CPU seconds (user + system, all threads) this process has used so far, from
+/// /proc/self/stat (Linux, 100 Hz ticks); NaN elsewhere.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesised command name; utime and stime are fields 14, 15.
+    let rest = stat.rsplit_once(')').map(|x| x.1).unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (tick(11) + tick(12)) / 100.0
+}
+
+thread_local! {
+    /// CPU seconds of the median run of the last `time` call.
+    static LAST_CPU: std::cell::Cell<f64> = const { std::cell::Cell::new(f64::NAN) };
+}
+
+/// Median wall seconds of `repeat` runs of `f`, and the last run's value; the CPU
+/// seconds of the same median run are left in `LAST_CPU`.
 fn time<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
-    let mut secs = Vec::with_capacity(repeat);
+    let mut runs = Vec::with_capacity(repeat);
     let mut last = None;
     for _ in 0..repeat {
-        let t = Instant::now();
+        let (c, t) = (cpu_seconds(), Instant::now());
         let v = f();
-        secs.push(t.elapsed().as_secs_f64());
+        runs.push((t.elapsed().as_secs_f64(), cpu_seconds() - c));
         last = Some(v);
     }
-    secs.sort_by(f64::total_cmp);
-    (secs[secs.len() / 2], last.expect("repeat >= 1"))
+    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (wall, cpu) = runs[runs.len() / 2];
+    LAST_CPU.with(|c| c.set(cpu));
+    (wall, last.expect("repeat >= 1"))
+}
+
+fn last_cpu() -> f64 {
+    LAST_CPU.with(|c| c.get())
 }
 
 /// Writes an `n x 3` little-endian f32 array in NumPy's .npy format.
 fn write_npy(path: &Path, rows: &[[f32; 3]]) -> std::io::Result<()> {
-    let dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, 3), }}", rows.len());
+    let dict = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, 3), }}",
+        rows.len()
+    );
     let mut header = dict.into_bytes();
     let total = 10 + header.len() + 1;
     header.extend(std::iter::repeat_n(b' ', (64 - total % 64) % 64));
@@ -122,13 +154,19 @@ fn run(a: &Args) -> Result<Value, String> {
             let (secs, c) = time(a.repeat, || read(p));
             let c = c.map_err(|e| e.to_string())?;
             if a.ops.iter().any(|o| o == "read") {
-                report.insert("read".into(), json!({"seconds": secs, "points": c.len()}));
+                report.insert(
+                    "read".into(),
+                    json!({"seconds": secs, "cpu_seconds": last_cpu(), "points": c.len()}),
+                );
             }
             report.insert("cloud".into(), json!(p.display().to_string()));
             c
         }
         None => {
-            report.insert("cloud".into(), json!(format!("synthetic room, {} points, seed 0", a.synthetic)));
+            report.insert(
+                "cloud".into(),
+                json!(format!("synthetic room, {} points, seed 0", a.synthetic)),
+            );
             synth_room::room(a.synthetic, 0)
         }
     };
@@ -147,7 +185,10 @@ fn run(a: &Args) -> Result<Value, String> {
             "read" => {}
             "voxel" => {
                 let (secs, v) = time(a.repeat, || cloud::voxel_downsample(&cloud, a.voxel));
-                report.insert("voxel".into(), json!({"seconds": secs, "size": a.voxel, "voxels": v.len()}));
+                report.insert(
+                    "voxel".into(),
+                    json!({"seconds": secs, "cpu_seconds": last_cpu(), "size": a.voxel, "voxels": v.len()}),
+                );
                 if let Some(p) = out("voxels.npy") {
                     write_npy(&p, &rows_p(&v.points)).map_err(|e| e.to_string())?;
                 }
@@ -159,7 +200,7 @@ fn run(a: &Args) -> Result<Value, String> {
                 let o = Orientation::Toward(cloud.sensor_origin.unwrap_or(Point3::origin()));
                 let mut c = cloud.clone();
                 let (secs, ()) = time(a.repeat, || cloud::estimate_normals(&mut c, &s, o));
-                report.insert("normals".into(), json!({"seconds": secs, "k": a.k}));
+                report.insert("normals".into(), json!({"seconds": secs, "cpu_seconds": last_cpu(), "k": a.k}));
                 if let (Some(p), Some(n)) = (out("normals.npy"), &c.normals) {
                     write_npy(&p, &rows_v(n)).map_err(|e| e.to_string())?;
                 }
@@ -184,11 +225,13 @@ fn run(a: &Args) -> Result<Value, String> {
                 });
                 let v = match res {
                     Ok((secs, Some((plane, inliers)))) => json!({
-                        "seconds": secs, "threshold": s.threshold, "iterations": s.iterations,
+                        "seconds": secs, "cpu_seconds": last_cpu(), "threshold": s.threshold, "iterations": s.iterations,
                         "normal": [plane.normal.x, plane.normal.y, plane.normal.z],
                         "offset": plane.offset, "inliers": inliers.len()}),
                     Ok((secs, None)) => json!({"seconds": secs, "error": "no plane"}),
-                    Err(_) => json!({"error": "fit_plane_ransac is not implemented on this branch"}),
+                    Err(_) => {
+                        json!({"error": "fit_plane_ransac is not implemented on this branch"})
+                    }
                 };
                 report.insert("ransac".into(), v);
             }

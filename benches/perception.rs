@@ -16,10 +16,14 @@ const N: usize = 1_000_000;
 fn preprocessing(c: &mut Criterion) {
     let room = synth_room::room(N, 0);
     let mut g = c.benchmark_group("preprocess_1M");
-    g.sample_size(10).measurement_time(Duration::from_secs(8)).warm_up_time(Duration::from_secs(1));
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(8))
+        .warm_up_time(Duration::from_secs(1));
     g.throughput(Throughput::Elements(N as u64));
 
-    g.bench_function("kdtree_build", |b| b.iter(|| KdTree::build(black_box(&room.points))));
+    g.bench_function("kdtree_build", |b| {
+        b.iter(|| KdTree::build(black_box(&room.points)))
+    });
     let tree = KdTree::build(&room.points);
     g.bench_function("knn_all_k20", |b| b.iter(|| tree.knn_all(black_box(20))));
     g.bench_function("voxel_downsample_2cm", |b| {
@@ -46,7 +50,12 @@ fn preprocessing(c: &mut Criterion) {
         b.iter(|| probes.iter().map(|p| tree.knn(p, 20).len()).sum::<usize>())
     });
     q.bench_function("within_5cm_x1000", |b| {
-        b.iter(|| probes.iter().map(|p| tree.within(p, 0.05).len()).sum::<usize>())
+        b.iter(|| {
+            probes
+                .iter()
+                .map(|p| tree.within(p, 0.05).len())
+                .sum::<usize>()
+        })
     });
     q.bench_function("nearest_x1000", |b| {
         b.iter(|| probes.iter().filter_map(|p| tree.nearest(p)).count())

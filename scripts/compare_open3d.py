@@ -28,24 +28,30 @@ import open3d as o3d  # noqa: E402
 TARGETS = {"read": 2.0, "voxel": 5.0, "normals": 2.0, "ransac": 3.0}
 
 
-def timed(f):
-    t = time.perf_counter()
+CPU = {}  # op -> CPU seconds (all threads) of Open3D's last timed call
+
+
+def timed(f, op=None):
+    c, t = time.process_time(), time.perf_counter()
     r = f()
-    return time.perf_counter() - t, r
+    wall = time.perf_counter() - t
+    if op:
+        CPU[op] = time.process_time() - c
+    return wall, r
 
 
 def open3d_round(path, voxel, k):
     t = {}
-    t["read"], pc = timed(lambda: o3d.io.read_point_cloud(path))
-    t["voxel"], v = timed(lambda: pc.voxel_down_sample(voxel))
+    t["read"], pc = timed(lambda: o3d.io.read_point_cloud(path), "read")
+    t["voxel"], v = timed(lambda: pc.voxel_down_sample(voxel), "voxel")
     fresh = o3d.geometry.PointCloud(pc.points)  # no normals: estimate from scratch
-    t["normals"], _ = timed(lambda: fresh.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k)))
+    t["normals"], _ = timed(lambda: fresh.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k)), "normals")
     try:  # probability=1 disables early termination: exactly 1000 iterations
         seg = lambda: pc.segment_plane(0.02, 3, 1000, probability=1.0)  # noqa: E731
         seg()
     except TypeError:
         seg = lambda: pc.segment_plane(0.02, 3, 1000)  # noqa: E731
-    t["ransac"], (plane, inl) = timed(seg)
+    t["ransac"], (plane, inl) = timed(seg, "ransac")
     return t, {"voxels": len(v.points), "plane": list(plane), "inliers": len(inl), "points": len(pc.points)}
 
 
@@ -67,15 +73,20 @@ def main():
             cloudgen.write_ply(path, pts, cols)
         o3d_t = {k: [] for k in TARGETS}
         pc_t = {k: [] for k in TARGETS}
+        o3d_c = {k: [] for k in TARGETS}
+        pc_c = {k: [] for k in TARGETS}
         for r in range(a.rounds):
             t, o3d_res = open3d_round(path, a.voxel, a.k)
             for k in TARGETS:
                 o3d_t[k].append(t[k])
+                o3d_c[k].append(CPU[k])
             rep = cloudgen.run_ops(binary, path, ["read", "voxel", "normals", "ransac"],
                                    extra=["--voxel", str(a.voxel), "--k", str(a.k)])
             for k in TARGETS:
                 if "seconds" in rep.get(k, {}):
                     pc_t[k].append(rep[k]["seconds"])
+                    if rep[k].get("cpu_seconds") is not None:
+                        pc_c[k].append(rep[k]["cpu_seconds"])
             print(f"round {r + 1}/{a.rounds}: " + ", ".join(
                 f"{k} {o3d_t[k][-1]:.3f}/{pc_t[k][-1] if pc_t[k] else float('nan'):.3f}" for k in TARGETS),
                 file=sys.stderr, flush=True)
@@ -84,7 +95,10 @@ def main():
           f"{o3d_res['points']} points; open3d {o3d.__version__}; "
           f"{os.cpu_count()} CPUs, place-cloud threads {rep['threads']}; "
           f"load average {os.getloadavg()[0]:.1f}; median of {a.rounds} interleaved rounds")
-    print(f"{'operation':<34}{'Open3D s':>10}{'place-cloud s':>15}{'ratio':>8}{'target':>8}")
+    print("wall = elapsed seconds (what a user waits); cpu = CPU seconds over all threads "
+          "(robust to a busy machine); ratio = Open3D / place-cloud")
+    print(f"{'operation':<34}{'Open3D s':>10}{'place-cloud s':>15}{'ratio':>8}{'target':>8}"
+          f"{'O3D cpu':>10}{'pc cpu':>9}{'cpu ratio':>11}")
     names = {"read": "read_point_cloud (binary PLY)", "voxel": f"voxel_down_sample({a.voxel})",
              "normals": f"estimate_normals(KNN {a.k})", "ransac": "segment_plane(0.02, 3, 1000)"}
     for k, target in TARGETS.items():
@@ -92,8 +106,13 @@ def main():
         if pc_t[k]:
             p = statistics.median(pc_t[k])
             ratio = o / p
-            flag = "ok" if ratio >= target else "MISS"
-            print(f"{names[k]:<34}{o:>10.4f}{p:>15.4f}{ratio:>7.1f}x{target:>6.0f}x {flag}")
+            flag = "ok  " if ratio >= target else "MISS"
+            oc = statistics.median(o3d_c[k])
+            cpu = ""
+            if pc_c[k]:
+                pcc = statistics.median(pc_c[k])
+                cpu = f"{oc:>10.3f}{pcc:>9.3f}{oc / max(pcc, 1e-9):>10.1f}x"
+            print(f"{names[k]:<34}{o:>10.4f}{p:>15.4f}{ratio:>7.1f}x{target:>6.0f}x {flag}{cpu}")
         else:
             print(f"{names[k]:<34}{o:>10.4f}{'n/a':>15}{'':>8}{target:>6.0f}x ({rep.get(k)})")
     print(f"voxels: Open3D {o3d_res['voxels']}, place-cloud {rep['voxel']['voxels']}")

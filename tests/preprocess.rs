@@ -2,11 +2,11 @@
 //! scans, voxel down-sampling vs a HashMap reference, outlier removal vs a direct
 //! computation, normals vs known surfaces; and on a real Kinect scan.
 
+use crate::shared_or_skip;
 use place_cloud::cloud::{
     self, voxel_keys, KdTree, NormalSettings, Orientation, OutlierSettings, PointCloud,
 };
 use place_cloud::math::{Point3, Vector3};
-use crate::shared_or_skip;
 use proptest::prelude::*;
 use rand::Rng as _;
 use std::collections::HashMap;
@@ -23,8 +23,12 @@ fn cloud_strategy() -> impl Strategy<Value = Vec<Point3>> {
             .into_iter()
             .map(|(x, y, z)| Point3::new(x as f32 * 0.1, y as f32 * 0.1, z as f32 * 0.1))
             .collect()),
-        proptest::collection::vec((-2.0f32..2.0, -2.0f32..2.0, -1.0f32..1.0), 1..400)
-            .prop_map(|v| v.into_iter().map(|(x, y, z)| Point3::new(x, y, z)).collect()),
+        proptest::collection::vec((-2.0f32..2.0, -2.0f32..2.0, -1.0f32..1.0), 1..400).prop_map(
+            |v| v
+                .into_iter()
+                .map(|(x, y, z)| Point3::new(x, y, z))
+                .collect()
+        ),
     ]
 }
 
@@ -121,7 +125,7 @@ proptest! {
             let c = [p.x as f64, p.y as f64, p.z as f64];
             let key = [0, 1, 2].map(|a| ((c[a] - origin[a]) / size64).floor() as i64);
             let e = map.entry(key).or_insert(([0.0; 3], 0));
-            for a in 0..3 { e.0[a] += c[a]; }
+            for (acc, v) in e.0.iter_mut().zip(c) { *acc += v; }
             e.1 += 1;
         }
         let mut want: Vec<([i64; 3], [f64; 3])> = map.into_iter()
@@ -216,12 +220,22 @@ fn normals_of_a_noisy_sphere() {
         .collect();
     let mut cloud = PointCloud::from_points(pts);
     // Toward the centre, so every normal points inward.
-    cloud::estimate_normals(&mut cloud, &NormalSettings::default(), Orientation::Toward(Point3::origin()));
+    cloud::estimate_normals(
+        &mut cloud,
+        &NormalSettings::default(),
+        Orientation::Toward(Point3::origin()),
+    );
     let mut err: Vec<f32> = cloud
         .points
         .iter()
         .zip(cloud.normals.as_ref().unwrap())
-        .map(|(p, n)| (-p.coords.normalize()).dot(n).clamp(-1.0, 1.0).acos().to_degrees())
+        .map(|(p, n)| {
+            (-p.coords.normalize())
+                .dot(n)
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        })
         .collect();
     err.sort_by(f32::total_cmp);
     let p99 = err[err.len() * 99 / 100];
@@ -235,17 +249,31 @@ fn normals_of_a_noisy_sphere() {
 fn preprocessing_is_thread_count_independent() {
     let mut rng = place_cloud::rng::stream(11, "test-threads", 0);
     let pts: Vec<Point3> = (0..150_000)
-        .map(|_| Point3::new(rng.random_range(0.0..3.0), rng.random_range(0.0..3.0), rng.random_range(0.0..0.05)))
+        .map(|_| {
+            Point3::new(
+                rng.random_range(0.0..3.0),
+                rng.random_range(0.0..3.0),
+                rng.random_range(0.0..0.05),
+            )
+        })
         .collect();
     let cloud = PointCloud::from_points(pts);
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-            let v = cloud::voxel_downsample(&cloud, 0.02);
-            let s = cloud::remove_statistical_outliers(&cloud, &OutlierSettings::default());
-            let mut c = v.clone();
-            cloud::estimate_normals(&mut c, &NormalSettings::default(), Orientation::Along(Vector3::z()));
-            (v.points, s.points, c.normals.unwrap())
-        })
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let v = cloud::voxel_downsample(&cloud, 0.02);
+                let s = cloud::remove_statistical_outliers(&cloud, &OutlierSettings::default());
+                let mut c = v.clone();
+                cloud::estimate_normals(
+                    &mut c,
+                    &NormalSettings::default(),
+                    Orientation::Along(Vector3::z()),
+                );
+                (v.points, s.points, c.normals.unwrap())
+            })
     };
     assert!(run(1) == run(4));
 }
@@ -257,23 +285,44 @@ fn office1_preprocessing() {
     let raw = cloud::read_pcd(&path).unwrap();
     let v = cloud::voxel_downsample(&raw, 0.02);
     // Open3D's voxel_down_sample(0.02) gives the same count (scripts/RESULTS.md).
-    assert!(v.len() > 10_000 && v.len() < raw.len() / 3, "{} of {}", v.len(), raw.len());
+    assert!(
+        v.len() > 10_000 && v.len() < raw.len() / 3,
+        "{} of {}",
+        v.len(),
+        raw.len()
+    );
     assert!(v.colors.is_some());
     let s = cloud::remove_statistical_outliers(&v, &OutlierSettings::default());
     let dropped = (v.len() - s.len()) as f64 / v.len() as f64;
     assert!(dropped > 0.001 && dropped < 0.08, "dropped {dropped}");
     let origin = raw.sensor_origin.unwrap_or(Point3::origin());
     let mut n = s.clone();
-    cloud::estimate_normals(&mut n, &NormalSettings::default(), Orientation::Toward(origin));
+    cloud::estimate_normals(
+        &mut n,
+        &NormalSettings::default(),
+        Orientation::Toward(origin),
+    );
     let normals = n.normals.as_ref().unwrap();
-    assert!(n.points.iter().zip(normals).all(|(p, m)| m.dot(&(origin - p)) >= 0.0));
+    assert!(n
+        .points
+        .iter()
+        .zip(normals)
+        .all(|(p, m)| m.dot(&(origin - p)) >= 0.0));
     // The floor and walls dominate: many normals are near one of a few directions;
     // at least 30 % agree with the most common within 10 degrees.
     let dirs: Vec<Vector3> = normals.iter().step_by(50).copied().collect();
     let best = dirs
         .iter()
-        .map(|d| normals.iter().filter(|m| m.dot(d) > 10f32.to_radians().cos()).count())
+        .map(|d| {
+            normals
+                .iter()
+                .filter(|m| m.dot(d) > 10f32.to_radians().cos())
+                .count()
+        })
         .max()
         .unwrap();
-    assert!(best as f64 > 0.3 * normals.len() as f64, "largest direction cluster {best}");
+    assert!(
+        best as f64 > 0.3 * normals.len() as f64,
+        "largest direction cluster {best}"
+    );
 }

@@ -35,11 +35,7 @@ pub struct Neighbours {
 impl Neighbours {
     /// Number of query points (rows).
     pub fn len(&self) -> usize {
-        if self.k == 0 {
-            0
-        } else {
-            self.indices.len() / self.k
-        }
+        self.indices.len().checked_div(self.k).unwrap_or(0)
     }
 
     /// True when there are no rows.
@@ -68,7 +64,11 @@ impl KdTree {
         } else {
             ImmutableKdTree::new_from_slice(&points).ok()
         };
-        KdTree { tree, points, batch: OnceLock::new() }
+        KdTree {
+            tree,
+            points,
+            batch: OnceLock::new(),
+        }
     }
 
     /// Number of points in the tree.
@@ -130,7 +130,11 @@ impl KdTree {
         let n = self.points.len();
         let k = k.min(n);
         if k == 0 {
-            return Neighbours { k, indices: Vec::new(), dist2: Vec::new() };
+            return Neighbours {
+                k,
+                indices: Vec::new(),
+                dist2: Vec::new(),
+            };
         }
         let (indices, dist2) = self.batch().rows(k);
         Neighbours { k, indices, dist2 }

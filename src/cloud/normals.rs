@@ -47,7 +47,11 @@ impl Default for NormalSettings {
 /// `orientation`. Degenerate neighbourhoods (fewer than 3 points, all coincident)
 /// get the orientation's reference direction. Cost: one kNN query and one 3x3
 /// eigensolve per point (parallel, deterministic).
-pub fn estimate_normals(cloud: &mut PointCloud, settings: &NormalSettings, orientation: Orientation) {
+pub fn estimate_normals(
+    cloud: &mut PointCloud,
+    settings: &NormalSettings,
+    orientation: Orientation,
+) {
     let (normals, _) = normals_with_curvature(&cloud.points, settings, orientation);
     cloud.normals = Some(normals);
 }
@@ -62,18 +66,29 @@ pub fn normals_with_curvature(
 ) -> (Vec<Vector3>, Vec<f32>) {
     let per_point: Vec<[f32; 4]> = map_knn_points(points, settings.k, |i, nb, _| {
         let p = &points[i];
-        let (n, curvature) = pca_normal(points, p, nb).unwrap_or_else(|| (fallback(&orientation, p), 0.0));
-        let n = if n.dot(&orientation.reference(p)) < 0.0 { -n } else { n };
+        let (n, curvature) =
+            pca_normal(points, p, nb).unwrap_or_else(|| (fallback(&orientation, p), 0.0));
+        let n = if n.dot(&orientation.reference(p)) < 0.0 {
+            -n
+        } else {
+            n
+        };
         [n.x, n.y, n.z, curvature]
     });
-    let normals = per_point.iter().map(|v| Vector3::new(v[0], v[1], v[2])).collect();
+    let normals = per_point
+        .iter()
+        .map(|v| Vector3::new(v[0], v[1], v[2]))
+        .collect();
     let curvature = per_point.iter().map(|v| v[3]).collect();
     (normals, curvature)
 }
 
 /// The unit reference direction, or +z when it has no length.
 fn fallback(orientation: &Orientation, p: &Point3) -> Vector3 {
-    orientation.reference(p).try_normalize(1e-12).unwrap_or_else(Vector3::z)
+    orientation
+        .reference(p)
+        .try_normalize(1e-12)
+        .unwrap_or_else(Vector3::z)
 }
 
 /// Normal and surface variation of the neighbourhood `nb` of `p`; `None` if degenerate.
@@ -108,7 +123,11 @@ fn pca_normal(points: &[Point3], p: &Point3, nb: &[u32]) -> Option<(Vector3, f32
     };
     let (normal, lambda_min) = smallest_eigenvector(&c)?;
     let trace = c.a00 + c.a11 + c.a22;
-    let variation = if trace > 0.0 { (lambda_min.max(0.0) / trace) as f32 } else { 0.0 };
+    let variation = if trace > 0.0 {
+        (lambda_min.max(0.0) / trace) as f32
+    } else {
+        0.0
+    };
     let v = Vector3::new(normal[0] as f32, normal[1] as f32, normal[2] as f32);
     v.try_normalize(1e-6).map(|v| (v, variation))
 }
@@ -128,7 +147,11 @@ type V3 = [f64; 3];
 
 #[inline]
 fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 #[inline]
@@ -232,7 +255,13 @@ fn eigenvector1(a: &Sym3, w: V3, e: f64) -> V3 {
     let mut m01 = dot(u, av);
     let mut m11 = dot(v, av) - e;
     let (abs00, abs01, abs11) = (m00.abs(), m01.abs(), m11.abs());
-    let comb = |x: f64, y: f64| [x * u[0] - y * v[0], x * u[1] - y * v[1], x * u[2] - y * v[2]];
+    let comb = |x: f64, y: f64| {
+        [
+            x * u[0] - y * v[0],
+            x * u[1] - y * v[1],
+            x * u[2] - y * v[2],
+        ]
+    };
     if abs00 >= abs11 {
         if abs00.max(abs01) <= 0.0 {
             return u;
@@ -283,7 +312,9 @@ mod tests {
     use proptest::prelude::*;
 
     fn to_matrix(a: &Sym3) -> Matrix3<f64> {
-        Matrix3::new(a.a00, a.a01, a.a02, a.a01, a.a11, a.a12, a.a02, a.a12, a.a22)
+        Matrix3::new(
+            a.a00, a.a01, a.a02, a.a01, a.a11, a.a12, a.a02, a.a12, a.a22,
+        )
     }
 
     proptest! {
@@ -321,9 +352,23 @@ mod tests {
 
     #[test]
     fn diagonal_and_zero_matrices() {
-        let a = Sym3 { a00: 3.0, a01: 0.0, a02: 0.0, a11: 1.0, a12: 0.0, a22: 2.0 };
+        let a = Sym3 {
+            a00: 3.0,
+            a01: 0.0,
+            a02: 0.0,
+            a11: 1.0,
+            a12: 0.0,
+            a22: 2.0,
+        };
         assert_eq!(smallest_eigenvector(&a).unwrap(), ([0.0, 1.0, 0.0], 1.0));
-        let z = Sym3 { a00: 0.0, a01: 0.0, a02: 0.0, a11: 0.0, a12: 0.0, a22: 0.0 };
+        let z = Sym3 {
+            a00: 0.0,
+            a01: 0.0,
+            a02: 0.0,
+            a11: 0.0,
+            a12: 0.0,
+            a22: 0.0,
+        };
         assert!(smallest_eigenvector(&z).is_none());
     }
 
@@ -336,18 +381,30 @@ mod tests {
             }
         }
         let mut cloud = PointCloud::from_points(pts);
-        estimate_normals(&mut cloud, &NormalSettings::default(), Orientation::Toward(Point3::origin()));
+        estimate_normals(
+            &mut cloud,
+            &NormalSettings::default(),
+            Orientation::Toward(Point3::origin()),
+        );
         for n in cloud.normals.as_ref().unwrap() {
             assert!((n - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-4, "{n:?}");
         }
-        estimate_normals(&mut cloud, &NormalSettings::default(), Orientation::Along(Vector3::z()));
+        estimate_normals(
+            &mut cloud,
+            &NormalSettings::default(),
+            Orientation::Along(Vector3::z()),
+        );
         assert!(cloud.normals.as_ref().unwrap().iter().all(|n| n.z > 0.9999));
     }
 
     #[test]
     fn degenerate_neighbourhoods_get_the_reference() {
         let mut cloud = PointCloud::from_points(vec![Point3::new(1.0, 0.0, 0.0); 5]);
-        estimate_normals(&mut cloud, &NormalSettings::default(), Orientation::Toward(Point3::origin()));
+        estimate_normals(
+            &mut cloud,
+            &NormalSettings::default(),
+            Orientation::Toward(Point3::origin()),
+        );
         for n in cloud.normals.as_ref().unwrap() {
             assert!((n - Vector3::new(-1.0, 0.0, 0.0)).norm() < 1e-6);
         }

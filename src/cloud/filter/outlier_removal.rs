@@ -14,7 +14,10 @@ pub struct OutlierSettings {
 
 impl Default for OutlierSettings {
     fn default() -> Self {
-        OutlierSettings { k: 20, std_ratio: 2.0 }
+        OutlierSettings {
+            k: 20,
+            std_ratio: 2.0,
+        }
     }
 }
 
@@ -35,7 +38,10 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, settings: &OutlierSetting
 }
 
 /// Indices of the points kept by [`remove_statistical_outliers`], ascending.
-pub(crate) fn statistical_inliers(points: &[crate::math::Point3], s: &OutlierSettings) -> Vec<usize> {
+pub(crate) fn statistical_inliers(
+    points: &[crate::math::Point3],
+    s: &OutlierSettings,
+) -> Vec<usize> {
     let n = points.len();
     if s.k < 2 || !s.std_ratio.is_finite() || n < 3 {
         return (0..n).collect();
@@ -70,12 +76,18 @@ mod tests {
         let out = remove_statistical_outliers(&cloud, &OutlierSettings::default());
         assert_eq!(out.len(), grid);
         // Attributes follow their points.
-        assert_eq!(out.labels.as_ref().unwrap()[..], (0..grid as u32).collect::<Vec<_>>()[..]);
+        assert_eq!(
+            out.labels.as_ref().unwrap()[..],
+            (0..grid as u32).collect::<Vec<_>>()[..]
+        );
     }
 
     #[test]
     fn tiny_clouds_are_unchanged() {
         let cloud = PointCloud::from_points(vec![Point3::origin(), Point3::new(1.0, 0.0, 0.0)]);
-        assert_eq!(remove_statistical_outliers(&cloud, &OutlierSettings::default()).len(), 2);
+        assert_eq!(
+            remove_statistical_outliers(&cloud, &OutlierSettings::default()).len(),
+            2
+        );
     }
 }

@@ -83,7 +83,10 @@ impl Grid {
             .par_iter()
             .with_min_len(4096)
             .fold(init, |(l, h), p| {
-                ([l[0].min(p.x), l[1].min(p.y), l[2].min(p.z)], [h[0].max(p.x), h[1].max(p.y), h[2].max(p.z)])
+                (
+                    [l[0].min(p.x), l[1].min(p.y), l[2].min(p.z)],
+                    [h[0].max(p.x), h[1].max(p.y), h[2].max(p.z)],
+                )
             })
             .reduce(init, |(l1, h1), (l2, h2)| {
                 (
@@ -96,7 +99,11 @@ impl Grid {
         let size = size.to_string().parse::<f64>().unwrap_or(size as f64);
         let half = 0.5 * size;
         let mut g = Grid {
-            origin: [lo[0] as f64 - half, lo[1] as f64 - half, lo[2] as f64 - half],
+            origin: [
+                lo[0] as f64 - half,
+                lo[1] as f64 - half,
+                lo[2] as f64 - half,
+            ],
             size,
             max_key: [0; 3],
         };
@@ -108,7 +115,11 @@ impl Grid {
     #[inline]
     fn key(&self, p: &Point3) -> VoxelKey {
         let k = |v: f32, o: f64| ((v as f64 - o) / self.size).floor() as i64;
-        [k(p.x, self.origin[0]), k(p.y, self.origin[1]), k(p.z, self.origin[2])]
+        [
+            k(p.x, self.origin[0]),
+            k(p.y, self.origin[1]),
+            k(p.z, self.origin[2]),
+        ]
     }
 }
 
@@ -138,14 +149,29 @@ fn sorted_by_voxel(points: &[Point3], grid: &Grid) -> Sorted {
             .map(|(i, p)| ((pack(&grid.key(p)) as u64) << idx_bits) | i as u64)
             .collect();
         radix_sort_bits(&mut items, idx_bits, idx_bits + key_bits);
-        let mask = if idx_bits == 0 { 0 } else { u64::MAX >> (64 - idx_bits) };
-        let indices = items.par_iter().with_min_len(4096).map(|&x| (x & mask) as u32).collect();
-        let keys = items.par_iter().with_min_len(4096).map(|&x| x >> idx_bits).collect();
+        let mask = if idx_bits == 0 {
+            0
+        } else {
+            u64::MAX >> (64 - idx_bits)
+        };
+        let indices = items
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&x| (x & mask) as u32)
+            .collect();
+        let keys = items
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&x| x >> idx_bits)
+            .collect();
         Sorted { keys, indices }
     } else {
         let keys: Vec<VoxelKey> = points.par_iter().map(|p| grid.key(p)).collect();
         let mut items: Vec<(u128, u32)> = if key_bits <= 128 {
-            keys.par_iter().enumerate().map(|(i, k)| (pack(k), i as u32)).collect()
+            keys.par_iter()
+                .enumerate()
+                .map(|(i, k)| (pack(k), i as u32))
+                .collect()
         } else {
             // Absurd extents relative to the size: fall back to lexicographic ranks.
             let mut uniq = keys.clone();
@@ -169,7 +195,10 @@ fn sorted_by_voxel(points: &[Point3], grid: &Grid) -> Sorted {
                 rank
             })
             .collect();
-        Sorted { keys, indices: items.iter().map(|x| x.1).collect() }
+        Sorted {
+            keys,
+            indices: items.iter().map(|x| x.1).collect(),
+        }
     }
 }
 
@@ -241,7 +270,13 @@ struct Accumulated {
     labels: Vec<u32>,
 }
 
-fn accumulate(cloud: &PointCloud, order: &[u32], runs: &[usize], r0: usize, r1: usize) -> Accumulated {
+fn accumulate(
+    cloud: &PointCloud,
+    order: &[u32],
+    runs: &[usize],
+    r0: usize,
+    r1: usize,
+) -> Accumulated {
     let mut acc = Accumulated {
         points: Vec::with_capacity(r1 - r0),
         ..Default::default()
@@ -257,7 +292,11 @@ fn accumulate(cloud: &PointCloud, order: &[u32], runs: &[usize], r0: usize, r1: 
             s[1] += p.y as f64;
             s[2] += p.z as f64;
         }
-        acc.points.push(Point3::new((s[0] / count) as f32, (s[1] / count) as f32, (s[2] / count) as f32));
+        acc.points.push(Point3::new(
+            (s[0] / count) as f32,
+            (s[1] / count) as f32,
+            (s[2] / count) as f32,
+        ));
         if let Some(colors) = &cloud.colors {
             let mut c = [0u32; 3];
             for &i in members {
@@ -347,7 +386,9 @@ mod tests {
 
     #[test]
     fn radix_sort_sorts() {
-        let mut v: Vec<u64> = (0..5000u64).map(|i| (i * 7919 % 5003) << 13 | (i & 0x1fff)).collect();
+        let mut v: Vec<u64> = (0..5000u64)
+            .map(|i| (i * 7919 % 5003) << 13 | (i & 0x1fff))
+            .collect();
         let mut want = v.clone();
         want.sort();
         radix_sort_bits(&mut v, 0, 64);

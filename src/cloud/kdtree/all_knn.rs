@@ -35,16 +35,29 @@ impl AllKnn {
             depth += 1;
         }
         let internal = (1usize << depth) - 1;
-        let mut items: Vec<([f32; 3], u32)> = points.iter().enumerate().map(|(i, p)| (*p, i as u32)).collect();
+        let mut items: Vec<([f32; 3], u32)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (*p, i as u32))
+            .collect();
         let mut axis = vec![0u8; internal];
         let mut split = vec![0f32; internal];
         {
-            let nodes = NodeSink { axis: SendPtr(axis.as_mut_ptr()), split: SendPtr(split.as_mut_ptr()) };
+            let nodes = NodeSink {
+                axis: SendPtr(axis.as_mut_ptr()),
+                split: SendPtr(split.as_mut_ptr()),
+            };
             build_node(&mut items, 0, 0, depth, &nodes);
         }
         let pts = items.iter().map(|x| x.0).collect();
         let perm = items.iter().map(|x| x.1).collect();
-        AllKnn { pts, perm, axis, split, depth }
+        AllKnn {
+            pts,
+            perm,
+            axis,
+            split,
+            depth,
+        }
     }
 
     /// `f(original index, neighbour original indices, squared distances)` for every point,
@@ -62,7 +75,9 @@ impl AllKnn {
                 || Scratch::new(k),
                 |s, &(lo, hi)| {
                     let mut out = Vec::with_capacity(hi - lo);
-                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2| out.push(f(self.perm[j] as usize, idx, d2)));
+                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2| {
+                        out.push(f(self.perm[j] as usize, idx, d2))
+                    });
                     out
                 },
             )
@@ -80,7 +95,10 @@ impl AllKnn {
             .map_init(
                 || (Scratch::new(k), Vec::with_capacity(k)),
                 |(s, pairs): &mut (Scratch, Vec<(f32, u32)>), &(lo, hi)| {
-                    let (mut ri, mut rd) = (Vec::with_capacity((hi - lo) * k), Vec::with_capacity((hi - lo) * k));
+                    let (mut ri, mut rd) = (
+                        Vec::with_capacity((hi - lo) * k),
+                        Vec::with_capacity((hi - lo) * k),
+                    );
                     self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2| {
                         pairs.clear();
                         pairs.extend(d2.iter().copied().zip(idx.iter().copied()));
@@ -98,7 +116,10 @@ impl AllKnn {
             t_idx.extend(i);
             t_d2.extend(d);
         }
-        (self.to_point_order(&t_idx, k), self.to_point_order(&t_d2, k))
+        (
+            self.to_point_order(&t_idx, k),
+            self.to_point_order(&t_d2, k),
+        )
     }
 
     /// Rows of `width` values in tree order -> rows in original point order.
@@ -110,7 +131,11 @@ impl AllKnn {
         }
         rank.par_iter()
             .with_min_len(1024)
-            .flat_map_iter(|&j| tree_rows[j as usize * width..(j as usize + 1) * width].iter().copied())
+            .flat_map_iter(|&j| {
+                tree_rows[j as usize * width..(j as usize + 1) * width]
+                    .iter()
+                    .copied()
+            })
             .collect()
     }
 
@@ -133,7 +158,14 @@ impl AllKnn {
     /// leaf, from a radius bound that covers most of its queries; the rest (strays,
     /// edges) get a tree search of their own. Emits `(tree position, original indices,
     /// squared distances)` per query in tree order.
-    fn leaf_knn(&self, lo: usize, hi: usize, k: usize, s: &mut Scratch, emit: &mut impl FnMut(usize, &[u32], &[f32])) {
+    fn leaf_knn(
+        &self,
+        lo: usize,
+        hi: usize,
+        k: usize,
+        s: &mut Scratch,
+        emit: &mut impl FnMut(usize, &[u32], &[f32]),
+    ) {
         let n = self.pts.len();
         let (mut blo, mut bhi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for q in &self.pts[lo..hi] {
@@ -153,7 +185,8 @@ impl AllKnn {
             let w0 = lo.saturating_sub(k).min(n - k);
             let w1 = (hi + k).min(n).max(w0 + k);
             s.window.clear();
-            s.window.extend(self.pts[w0..w1].iter().map(|p| dist2(p, q)));
+            s.window
+                .extend(self.pts[w0..w1].iter().map(|p| dist2(p, q)));
             *s.window.select_nth_unstable_by(k - 1, f32::total_cmp).1
         };
         s.cx.clear();
@@ -167,10 +200,11 @@ impl AllKnn {
         for (j, q) in (lo..hi).zip(&self.pts[lo..hi]) {
             // Distances first (a loop the compiler vectorises), then the filter.
             s.dist.clear();
-            s.dist.extend(s.cx.iter().zip(&s.cy).zip(&s.cz).map(|((x, y), z)| {
-                let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
-                dx * dx + dy * dy + dz * dz
-            }));
+            s.dist
+                .extend(s.cx.iter().zip(&s.cy).zip(&s.cz).map(|((x, y), z)| {
+                    let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
+                    dx * dx + dy * dy + dz * dz
+                }));
             s.pairs.clear();
             for (&d, &i) in s.dist.iter().zip(&s.ci) {
                 if d <= r2 {
@@ -183,16 +217,23 @@ impl AllKnn {
                 // k points within r2 of q: the true k-th distance is <= r2, and every
                 // point that close to q is within r2 of the leaf box, so a candidate.
                 if s.pairs.len() > k {
-                    s.pairs.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    s.pairs.select_nth_unstable_by(k - 1, |a, b| {
+                        a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+                    });
                     s.pairs.truncate(k);
                 }
                 s.kth.push(s.pairs.iter().fold(0f32, |m, x| m.max(x.0)));
-                s.out_idx.extend(s.pairs.iter().map(|x| self.perm[x.1 as usize]));
+                s.out_idx
+                    .extend(s.pairs.iter().map(|x| self.perm[x.1 as usize]));
                 s.out_d2.extend(s.pairs.iter().map(|x| x.0));
             } else {
                 self.query(q, j, &mut s.best);
                 s.kth.push(s.best.worst);
-                s.out_idx.extend(s.best.idx[..s.best.len].iter().map(|&t| self.perm[t as usize]));
+                s.out_idx.extend(
+                    s.best.idx[..s.best.len]
+                        .iter()
+                        .map(|&t| self.perm[t as usize]),
+                );
                 s.out_d2.extend_from_slice(&s.best.d2[..s.best.len]);
             }
             emit(j, &s.out_idx, &s.out_d2);
@@ -298,7 +339,11 @@ impl AllKnn {
         let diff = q[a] - self.split[node];
         let mid = lo + (hi - lo) / 2;
         let (l, r) = (2 * node + 1, 2 * node + 2);
-        let (near, nlo, nhi, far, flo, fhi) = if diff < 0.0 { (l, lo, mid, r, mid, hi) } else { (r, mid, hi, l, lo, mid) };
+        let (near, nlo, nhi, far, flo, fhi) = if diff < 0.0 {
+            (l, lo, mid, r, mid, hi)
+        } else {
+            (r, mid, hi, l, lo, mid)
+        };
         self.search(near, nlo, nhi, level + 1, q, rd, off, seeded, best);
         let old = off[a];
         let far_rd = rd - old * old + diff * diff;
@@ -413,7 +458,13 @@ struct Best {
 
 impl Best {
     fn new(k: usize) -> Best {
-        Best { k, len: 0, d2: vec![0.0; k], idx: vec![0; k], worst: f32::INFINITY }
+        Best {
+            k,
+            len: 0,
+            d2: vec![0.0; k],
+            idx: vec![0; k],
+            worst: f32::INFINITY,
+        }
     }
 
     fn clear(&mut self) {
@@ -461,7 +512,11 @@ impl Best {
                     break;
                 }
                 let r = l + 1;
-                let m = if r < n && gt(d2[r], idx[r], d2[l], idx[l]) { r } else { l };
+                let m = if r < n && gt(d2[r], idx[r], d2[l], idx[l]) {
+                    r
+                } else {
+                    l
+                };
                 if !gt(d2[m], idx[m], d, i) {
                     break;
                 }
@@ -476,6 +531,7 @@ impl Best {
     }
 
     /// Sorts the found neighbours ascending by (distance, tree position).
+    #[cfg(test)]
     fn finish(&mut self) {
         let (d2, idx) = (&mut self.d2[..self.len], &mut self.idx[..self.len]);
         for j in 1..d2.len() {
@@ -506,10 +562,15 @@ mod tests {
                 }
             }
         }
-        pts.extend_from_slice(&pts[..40].to_vec()); // duplicates
+        pts.extend_from_within(..40); // duplicates
         let t = AllKnn::build(&pts);
         for k in [1, 5, 20, 64] {
-            let got: Vec<[f32; 2]> = t.map(k, |_, _, d| [d.iter().fold(f32::INFINITY, |a, &b| a.min(b)), d.len() as f32]);
+            let got: Vec<[f32; 2]> = t.map(k, |_, _, d| {
+                [
+                    d.iter().fold(f32::INFINITY, |a, &b| a.min(b)),
+                    d.len() as f32,
+                ]
+            });
             let d2s: Vec<Vec<f32>> = t.map_rows(k);
             for (i, p) in pts.iter().enumerate() {
                 let mut all: Vec<f32> = pts
