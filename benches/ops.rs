@@ -85,7 +85,11 @@ fn cpu_seconds() -> f64 {
     // Fields after the parenthesised command name; utime and stime are fields 14, 15.
     let rest = stat.rsplit_once(')').map(|x| x.1).unwrap_or("");
     let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let tick = |i: usize| {
+        f.get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
     (tick(11) + tick(12)) / 100.0
 }
 
@@ -200,7 +204,10 @@ fn run(a: &Args) -> Result<Value, String> {
                 let o = Orientation::Toward(cloud.sensor_origin.unwrap_or(Point3::origin()));
                 let mut c = cloud.clone();
                 let (secs, ()) = time(a.repeat, || cloud::estimate_normals(&mut c, &s, o));
-                report.insert("normals".into(), json!({"seconds": secs, "cpu_seconds": last_cpu(), "k": a.k}));
+                report.insert(
+                    "normals".into(),
+                    json!({"seconds": secs, "cpu_seconds": last_cpu(), "k": a.k}),
+                );
                 if let (Some(p), Some(n)) = (out("normals.npy"), &c.normals) {
                     write_npy(&p, &rows_v(n)).map_err(|e| e.to_string())?;
                 }

@@ -22,10 +22,20 @@ const TASK: usize = 1 << 16;
 /// smallest label. A non-positive or non-finite `size` returns an unorganised copy.
 /// Cost: O(n) key computation, an O(n) radix sort, O(n) accumulation (parallel).
 pub fn voxel_downsample(cloud: &PointCloud, size: f32) -> PointCloud {
-    let mut out = cloud.clone();
-    out.layout = Layout::Unorganised;
     let Some(grid) = Grid::new(&cloud.points, size) else {
+        let mut out = cloud.clone();
+        out.layout = Layout::Unorganised;
         return out;
+    };
+    // Attributes are rebuilt below: copy only the small fields.
+    let mut out = PointCloud {
+        points: Vec::new(),
+        colors: None,
+        normals: None,
+        labels: None,
+        layout: Layout::Unorganised,
+        sensor_origin: cloud.sensor_origin,
+        provenance: cloud.provenance.clone(),
     };
     let order = sorted_by_voxel(&cloud.points, &grid);
     let runs = run_starts(&order.keys);
@@ -112,9 +122,18 @@ impl Grid {
         Some(g)
     }
 
+    /// The voxel of `p`. For points of the cloud `(p - origin) / size >= 0.5`, so
+    /// truncation is floor (and avoids a libm call on baseline x86-64); others floor.
     #[inline]
     fn key(&self, p: &Point3) -> VoxelKey {
-        let k = |v: f32, o: f64| ((v as f64 - o) / self.size).floor() as i64;
+        let k = |v: f32, o: f64| {
+            let x = (v as f64 - o) / self.size;
+            if x >= 0.0 {
+                x as i64
+            } else {
+                x.floor() as i64
+            }
+        };
         [
             k(p.x, self.origin[0]),
             k(p.y, self.origin[1]),
