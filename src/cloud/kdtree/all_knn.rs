@@ -1,10 +1,12 @@
 //! Exact k nearest neighbours of every point of a cloud at once: a bucketed,
-//! implicitly laid-out KD-tree whose points are stored in tree order, queried in that
-//! same order so consecutive queries touch the same leaves (cache-friendly).
+//! implicitly laid-out KD-tree whose points are stored in tree order. Each leaf gathers
+//! one candidate set (every point within an adaptive radius of the leaf's box) and
+//! answers all its queries from it; a query with fewer than k candidates within the
+//! radius falls back to an exact tree search.
 //!
 //! The single-query API ([`super::KdTree`]) uses kiddo; this is the batch path behind
-//! [`super::KdTree::knn_all`] and [`super::KdTree::map_knn`], measured ~3x faster than
-//! per-point kiddo queries on 1M-point scans.
+//! [`super::KdTree::knn_all`] and [`super::KdTree::map_knn`]: on a 1M-point room,
+//! normals took 12 s with per-point kiddo queries and 3.5 s with this (busy machine).
 
 use rayon::prelude::*;
 
