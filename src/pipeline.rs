@@ -3,8 +3,10 @@
 //! surfaces, voxels. Later stages (poses, sampling, arrangement) build on [`Scene`].
 
 use crate::cloud::{self, NormalSettings, Orientation, OutlierSettings, PointCloud};
-use crate::math::{Point3, Vector3};
-use crate::scene::{self, Frame, GravitySettings, Surface, SurfaceSettings, VoxelGrid, VoxelSettings};
+use crate::math::Point3;
+use crate::scene::{
+    self, Frame, GravitySettings, Surface, SurfaceSettings, VoxelGrid, VoxelSettings,
+};
 use std::time::Instant;
 
 /// Every setting of the perception stages, with defaults.
@@ -98,6 +100,14 @@ impl Perception {
         let mut rng = crate::rng::stream(c.seed, "gravity", 0);
         let frame = scene::find_frame(&cloud, &c.gravity, &mut rng)?;
         cloud.transform(&frame.canonical_from_sensor);
+        if !raw.is_organised() {
+            // Fused scans have no single viewpoint: orient normals up (SPEC 3.2).
+            if let Some(normals) = &mut cloud.normals {
+                for n in normals.iter_mut().filter(|n| n.z < 0.0) {
+                    *n = -*n;
+                }
+            }
+        }
         lap("gravity", &mut timings);
 
         let surfaces = scene::extract_surfaces(&cloud, &c.surfaces);
@@ -110,7 +120,9 @@ impl Perception {
         } else {
             None
         };
-        let voxels = VoxelGrid::build(&cloud, sensor, &c.voxels);
+        // Occupancy from every raw point: outlier removal may drop a small real object.
+        let raw_canonical = transform_points(&raw.points, &frame.canonical_from_sensor);
+        let voxels = VoxelGrid::from_points(&raw_canonical, sensor, &c.voxels);
         lap("voxels", &mut timings);
 
         Ok(Scene {
@@ -124,10 +136,13 @@ impl Perception {
     }
 }
 
-/// Up in the canonical frame (for orienting fused-scan normals).
-pub fn canonical_up() -> Vector3 {
-    Vector3::z()
+/// Applies `t` to every point, in parallel (order kept).
+fn transform_points(points: &[Point3], t: &crate::math::Rigid) -> Vec<Point3> {
+    use rayon::prelude::*;
+    let r = t.rotation.to_rotation_matrix().matrix().cast::<f32>();
+    let tr = t.translation.vector.cast::<f32>();
+    points
+        .par_iter()
+        .map(|p| Point3::from(r * p.coords + tr))
+        .collect()
 }
-
-#[allow(dead_code)]
-fn _settings_are_copy(_: NormalSettings, _: OutlierSettings, _: GravitySettings, _: SurfaceSettings, _: VoxelSettings) {}

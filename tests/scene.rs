@@ -615,3 +615,120 @@ fn gravity_and_surfaces_work_without_normals() {
         tilt_deg(&frame)
     );
 }
+
+#[test]
+#[ignore]
+fn dump_desk_mask() {
+    use place_cloud::scene::SurfaceKind;
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let (_, _, _, surfaces) = perceive(&path);
+    let d = surfaces
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Table)
+        .max_by(|a, b| a.area.total_cmp(&b.area))
+        .unwrap();
+    let g = &d.grid;
+    println!(
+        "desk z {:.3} area {:.3} origin {:?} {}x{}",
+        d.height, d.area, g.origin, g.nx, g.ny
+    );
+    for iy in (0..g.ny).rev() {
+        let row: String = (0..g.nx)
+            .map(|ix| {
+                let c = iy * g.nx + ix;
+                if !g.mask[c] {
+                    ' '
+                } else {
+                    let h = g.headroom[c];
+                    if h.is_infinite() {
+                        '.'
+                    } else if h > 0.3 {
+                        'o'
+                    } else if h > 0.1 {
+                        '+'
+                    } else {
+                        '#'
+                    }
+                }
+            })
+            .collect();
+        println!("|{row}|");
+    }
+}
+
+#[test]
+#[ignore]
+fn dump_office_small() {
+    use place_cloud::cloud::{self, NormalSettings, Orientation, OutlierSettings};
+    use place_cloud::scene::{find_frame_explained, GravitySettings};
+    let raw = place_cloud::cloud::read_ply(&crate::util::repo_cloud("office_small.ply")).unwrap();
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    ds = cloud::remove_statistical_outliers(&ds, &OutlierSettings::default());
+    cloud::estimate_normals(
+        &mut ds,
+        &NormalSettings::default(),
+        Orientation::Toward(Point3::origin()),
+    );
+    let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+    let (f, hyps) = find_frame_explained(&ds, &GravitySettings::default(), &mut rng).unwrap();
+    println!(
+        "{:?} h {:.3} up {:?} conf {:.2}",
+        f.source, f.sensor_height, f.normal_sensor, f.confidence
+    );
+    let fl = hyps[1].plane;
+    let mut hist = vec![0usize; 70];
+    for p in &ds.points {
+        let h = fl.distance(p);
+        if h > 0.0 && h < 3.5 {
+            hist[(h / 0.05) as usize] += 1;
+        }
+    }
+    println!("n {} hist 5cm: {:?}", ds.len(), hist);
+    for h in &hyps {
+        println!(
+            "   n ({:+.3},{:+.3},{:+.3}) h {:.3} sup {:.3} below {:.3} prior {:.0} walls {:.3} cov {:.2} struct {:.2} score {:.2}",
+            h.plane.normal.x, h.plane.normal.y, h.plane.normal.z, h.sensor_height, h.support, h.below,
+            h.prior_deg, h.walls, h.coverage, h.structure, h.score
+        );
+    }
+}
+
+#[test]
+fn generated_fused_scan_in_its_first_camera_frame() {
+    // clouds/office_small.ply: five views fused in the first camera's frame (y down,
+    // tilted 28 degrees); the generator records the true up and sensor height.
+    use place_cloud::cloud::{self, NormalSettings, Orientation, OutlierSettings};
+    use place_cloud::scene::{find_frame, GravitySettings, UpSource};
+    let path = crate::util::repo_cloud("office_small.ply");
+    let facts: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(crate::util::repo_cloud("office_small.scene.json")).unwrap(),
+    )
+    .unwrap();
+    let raw = cloud::read_ply(&path).unwrap();
+    let mut ds = cloud::voxel_downsample(&raw, 0.02);
+    ds = cloud::remove_statistical_outliers(&ds, &OutlierSettings::default());
+    cloud::estimate_normals(
+        &mut ds,
+        &NormalSettings::default(),
+        Orientation::Toward(Point3::origin()),
+    );
+    let mut rng = place_cloud::rng::stream(0, "gravity", 0);
+    let f = find_frame(&ds, &GravitySettings::default(), &mut rng).unwrap();
+    assert_eq!(f.source, UpSource::Floor);
+    let up: Vec<f32> = (0..3)
+        .map(|k| facts["up_in_cloud"][k].as_f64().unwrap() as f32)
+        .collect();
+    let dot = up[0] * f.normal_sensor.x + up[1] * f.normal_sensor.y + up[2] * f.normal_sensor.z;
+    assert!(
+        dot > 1f32.to_radians().cos(),
+        "up {:?} vs {up:?}",
+        f.normal_sensor
+    );
+    let h0 = facts["sensor_height"].as_f64().unwrap() as f32;
+    assert!(
+        (f.sensor_height - h0).abs() < 0.02,
+        "{} vs {h0}",
+        f.sensor_height
+    );
+    assert!(f.confidence >= 0.5, "confidence {}", f.confidence);
+}
