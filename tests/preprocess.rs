@@ -125,7 +125,7 @@ proptest! {
             let c = [p.x as f64, p.y as f64, p.z as f64];
             let key = [0, 1, 2].map(|a| ((c[a] - origin[a]) / size64).floor() as i64);
             let e = map.entry(key).or_insert(([0.0; 3], 0));
-            for a in 0..3 { e.0[a] += c[a]; }
+            for (acc, v) in e.0.iter_mut().zip(c) { *acc += v; }
             e.1 += 1;
         }
         let mut want: Vec<([i64; 3], [f64; 3])> = map.into_iter()
