@@ -181,6 +181,71 @@ impl CandidateSet {
     }
 }
 
+/// Summed-area table of a surface mask: `(nx + 1) x (ny + 1)` counts of mask cells
+/// in `[0, ix) x [0, iy)`, for O(1) "is this cell rectangle all mask" tests.
+struct MaskTable {
+    nx: usize,
+    ny: usize,
+    sum: Vec<u32>,
+}
+
+impl MaskTable {
+    fn new(surface: &Surface) -> Self {
+        let g = &surface.grid;
+        let w = g.nx + 1;
+        let mut sum = vec![0u32; w * (g.ny + 1)];
+        for iy in 0..g.ny {
+            let mut row = 0u32;
+            for ix in 0..g.nx {
+                row += g.mask[iy * g.nx + ix] as u32;
+                sum[(iy + 1) * w + ix + 1] = sum[iy * w + ix + 1] + row;
+            }
+        }
+        MaskTable {
+            nx: g.nx,
+            ny: g.ny,
+            sum,
+        }
+    }
+
+    /// Mask cells in the cell rectangle `[x0, x1] x [y0, y1]` (inclusive, in range).
+    fn count(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> u32 {
+        let w = self.nx + 1;
+        self.sum[(y1 + 1) * w + x1 + 1] + self.sum[y0 * w + x0]
+            - self.sum[y0 * w + x1 + 1]
+            - self.sum[(y1 + 1) * w + x0]
+    }
+
+    /// True when every footprint sample of `b` certainly lies on a mask cell: the
+    /// cells under its bounds, grown by a millimetre against rounding, are all in
+    /// the grid and all mask. Then [`support_at_least`] finds no miss (share 1).
+    fn all_on_mask(&self, b: &OrientedBox, surface: &Surface) -> bool {
+        let g = &surface.grid;
+        let (lo, hi) = b.aabb();
+        const EPS: f32 = 1e-3;
+        let inv = 1.0 / g.cell;
+        let fx0 = ((lo.x - EPS - g.origin.x) * inv).floor();
+        let fy0 = ((lo.y - EPS - g.origin.y) * inv).floor();
+        let fx1 = ((hi.x + EPS - g.origin.x) * inv).floor();
+        let fy1 = ((hi.y + EPS - g.origin.y) * inv).floor();
+        if !(fx0 >= 0.0 && fy0 >= 0.0 && fx1 < self.nx as f32 && fy1 < self.ny as f32) {
+            return false;
+        }
+        let (x0, y0, x1, y1) = (fx0 as usize, fy0 as usize, fx1 as usize, fy1 as usize);
+        self.count(x0, x1, y0, y1) as usize == (x1 - x0 + 1) * (y1 - y0 + 1)
+    }
+}
+
+/// [`support_at_least`], first trying the exact shortcut of
+/// [`MaskTable::all_on_mask`] (same result: no sample misses, share 1).
+fn support_fast(b: &OrientedBox, surface: &Surface, table: &MaskTable, need: f32) -> Option<f32> {
+    if table.all_on_mask(b, surface) {
+        Some(1.0)
+    } else {
+        support_at_least(b, surface, need)
+    }
+}
+
 /// Support share of `b` on `surface`, stopping early once it cannot reach `need`.
 fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32> {
     let spacing = SUPPORT_SAMPLES_PER_CELL * surface.grid.cell;
@@ -396,11 +461,12 @@ fn candidates_on(
     let mut out = Vec::new();
     let mut ok: Vec<Option<(f32, f32)>> = vec![None; distinct];
     let mut buf = Vec::new();
+    let table = MaskTable::new(surface);
     for (x, y) in lattice(surface, settings.spacing) {
         let p = Point3::new(x, y, surface.height);
         for (k, slot) in ok.iter_mut().enumerate() {
             let b = OrientedBox::new(p, yaws[k], size);
-            *slot = support_at_least(&b, surface, settings.min_support).and_then(|support| {
+            *slot = support_fast(&b, surface, &table, settings.min_support).and_then(|support| {
                 if settings.use_headroom && !headroom_fits(surface, &b) {
                     return None;
                 }
