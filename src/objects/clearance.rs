@@ -225,7 +225,35 @@ impl ClearanceMap {
         buf: &mut Vec<Option<usize>>,
     ) -> Option<f32> {
         buf.clear();
-        buf.extend(self.columns(voxels, footprint));
+        // The columns as in [`ClearanceMap::columns`], as a plain loop; a column off
+        // the map blocks whatever the interval when unknown space blocks, so stop there.
+        let s = voxels.size;
+        let (lo, hi) = footprint.aabb();
+        let fx = |v: f32, a: usize| ((v - voxels.origin[a]) / s).floor() as i64;
+        let (cx0, cx1) = (fx(lo.x, 0), fx(hi.x, 0));
+        let (cy0, cy1) = (fx(lo.y, 1), fx(hi.y, 1));
+        let fp = footprint.footprint();
+        for cy in cy0..=cy1 {
+            for cx in cx0..=cx1 {
+                let m = [
+                    voxels.origin.x + cx as f32 * s,
+                    voxels.origin.y + cy as f32 * s,
+                ];
+                if !fp.overlaps_rect(m, [m[0] + s, m[1] + s]) {
+                    continue;
+                }
+                let inside = cx >= self.ix0 as i64
+                    && cy >= self.iy0 as i64
+                    && cx < (self.ix0 + self.nx) as i64
+                    && cy < (self.iy0 + self.ny) as i64;
+                if !inside && unknown_blocks {
+                    return None;
+                }
+                buf.push(
+                    inside.then(|| (cy as usize - self.iy0) * self.nx + (cx as usize - self.ix0)),
+                );
+            }
+        }
         let rest = buf
             .iter()
             .map(|k| k.map(|k| self.local_height[k]).unwrap_or(self.height))
