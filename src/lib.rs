@@ -11,6 +11,27 @@
 //! 4. **surfaces** ([`scene`]): support surfaces with kind, height, area, headroom;
 //! 5. **voxels** ([`scene`]): occupancy with free/unknown space for physical checks;
 //! 6. **candidates** ([`objects`]): feasible placements per category, 8 yaws.
+//!
+//! Later stages (human poses, the potential of Eq. 1, DP Gibbs inference, the final
+//! arrangement) build on the [`Scene`] these stages produce.
+//!
+//! ```
+//! use place_cloud::cloud::{read_scan, ScanSource};
+//! use place_cloud::objects::{find_candidates, CandidateSettings, Catalogue, Category};
+//! use place_cloud::scene::SurfaceKind;
+//! use place_cloud::{Perception, PerceptionConfig};
+//!
+//! // A generated office, scanned by a virtual depth sensor (committed in clouds/).
+//! let raw = read_scan(&ScanSource::File("clouds/office_small.ply".into()))?;
+//! let scene = Perception::new(&PerceptionConfig::default()).run(&raw)?;
+//! let desk = scene.surfaces.iter().find(|s| s.kind == SurfaceKind::Table).unwrap();
+//! assert!((desk.height - 0.73).abs() < 0.03); // metres above the floor
+//!
+//! let size = Catalogue::default().size(Category::Laptop);
+//! let laptops = find_candidates(&scene.surfaces, &scene.voxels, size, &CandidateSettings::default())?;
+//! assert!(laptops.iter().any(|c| c.surface == desk.id));
+//! # Ok::<(), place_cloud::Error>(())
+//! ```
 
 #![warn(missing_docs)]
 
