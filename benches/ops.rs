@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo bench --bench ops -- [--cloud FILE.ply|FILE.pcd | --synthetic N] \
-//!     [--op read|voxel|normals|sor|ransac|all] [--repeat N] [--voxel 0.02] [--k 20] \
+//!     [--op read|voxel|normals|sor|ransac|ransac_full|all] [--repeat N] [--voxel 0.02] [--k 20] \
 //!     [--out DIR] [--json]
 //! ```
 //! Prints the median wall time of `--repeat` runs per operation, and its result (voxel
@@ -61,7 +61,7 @@ fn parse() -> Result<Args, String> {
         }
     }
     if a.ops.iter().any(|o| o == "all") {
-        a.ops = ["read", "voxel", "normals", "sor", "ransac"]
+        a.ops = ["read", "voxel", "normals", "sor", "ransac", "ransac_full"]
             .map(String::from)
             .to_vec();
     }
@@ -220,8 +220,13 @@ fn run(a: &Args) -> Result<Value, String> {
                     json!({"seconds": secs, "k": s.k, "std_ratio": s.std_ratio, "kept": c.len()}),
                 );
             }
-            "ransac" => {
-                let s = RansacSettings::default();
+            "ransac" | "ransac_full" => {
+                // `ransac`: default (subset scoring); `ransac_full`: every hypothesis on
+                // every point, Open3D's amount of work.
+                let mut s = RansacSettings::default();
+                if op == "ransac_full" {
+                    s.score_subset = 0;
+                }
                 let pts = &cloud.points;
                 // The RANSAC fit lands from another branch; report its absence, not a crash.
                 let res = std::panic::catch_unwind(|| {
@@ -232,7 +237,8 @@ fn run(a: &Args) -> Result<Value, String> {
                 });
                 let v = match res {
                     Ok((secs, Some((plane, inliers)))) => json!({
-                        "seconds": secs, "cpu_seconds": last_cpu(), "threshold": s.threshold, "iterations": s.iterations,
+                        "seconds": secs, "cpu_seconds": last_cpu(), "threshold": s.threshold,
+                        "iterations": s.iterations, "score_subset": s.score_subset,
                         "normal": [plane.normal.x, plane.normal.y, plane.normal.z],
                         "offset": plane.offset, "inliers": inliers.len()}),
                     Ok((secs, None)) => json!({"seconds": secs, "error": "no plane"}),
@@ -240,7 +246,7 @@ fn run(a: &Args) -> Result<Value, String> {
                         json!({"error": "fit_plane_ransac is not implemented on this branch"})
                     }
                 };
-                report.insert("ransac".into(), v);
+                report.insert(op.to_string(), v);
             }
             other => return Err(format!("unknown --op {other}")),
         }

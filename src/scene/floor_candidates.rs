@@ -257,6 +257,7 @@ fn plane_along<R: rand::Rng>(
         let settings = RansacSettings {
             threshold,
             iterations: 300,
+            ..RansacSettings::default()
         };
         if let Some((p, _)) = fit_plane_ransac(&slab_pts, &settings, rng) {
             let p = p.oriented_along(up);

@@ -22,6 +22,6 @@ pub use surfaces::{
     SurfaceSettings, MAX_HOLE_AREA,
 };
 pub use voxels::{
-    boxes_overlap, segment_box_distance, segment_point_distance, support_fraction, BoxCensus, Footprint,
-    OrientedBox, VoxelCounts, VoxelGrid, VoxelSettings, VoxelState, MAX_VOXELS,
+    boxes_overlap, segment_box_distance, segment_point_distance, support_fraction, BoxCensus,
+    Footprint, OrientedBox, VoxelCounts, VoxelGrid, VoxelSettings, VoxelState, MAX_VOXELS,
 };

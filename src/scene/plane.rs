@@ -1,10 +1,13 @@
 //! RANSAC plane fitting with a least-squares (PCA) refit on the inliers.
 //!
-//! Speed: hypotheses are scored on a fixed random subset of the points (at most
-//! [`SCORE_SUBSET`]), the best few are re-scored on every point, and the winner is
-//! refitted by PCA. On 1M points and 1000 iterations this is tens of milliseconds, where
-//! Open3D's `segment_plane` (which scores every hypothesis on every point) takes ~1 s.
-//! Deterministic for a given `rng` state, whatever the thread count.
+//! Speed: by default hypotheses are scored on a fixed random subset of the points (at
+//! most [`RansacSettings::score_subset`], default [`SCORE_SUBSET`]), the best few are
+//! re-scored on every point, and the winner is refitted by PCA. On 1M points and 1000
+//! iterations this is tens of milliseconds, where Open3D's `segment_plane` (which scores
+//! every hypothesis on every point) takes ~1 s. With `score_subset: 0` every hypothesis is
+//! scored on every point (Open3D's amount of work), tiled: each block of points is scored
+//! against all hypotheses while it sits in cache, blocks in parallel, integer counts
+//! summed. Deterministic for a given `rng` state, whatever the thread count.
 
 use crate::math::{Point3, Vector3};
 use rayon::prelude::*;
@@ -70,6 +73,15 @@ pub struct RansacSettings {
     pub threshold: f32,
     /// Hypotheses tried (default 1000).
     pub iterations: usize,
+    /// Points each hypothesis is scored on before the finalists are re-scored on all
+    /// points (default [`SCORE_SUBSET`]); `0` or at least the cloud size scores every
+    /// hypothesis on every point.
+    #[serde(default = "default_score_subset")]
+    pub score_subset: usize,
+}
+
+fn default_score_subset() -> usize {
+    SCORE_SUBSET
 }
 
 impl Default for RansacSettings {
@@ -77,6 +89,7 @@ impl Default for RansacSettings {
         RansacSettings {
             threshold: 0.02,
             iterations: 1000,
+            score_subset: SCORE_SUBSET,
         }
     }
 }
@@ -97,8 +110,13 @@ pub fn fit_plane_ransac<R: rand::Rng>(
     if n < 3 || !(t > 0.0 && t.is_finite()) || settings.iterations == 0 {
         return None;
     }
+    let m = settings.score_subset;
+    if m == 0 || m >= n {
+        let best = best_on_all_points(points, settings.iterations, t, rng)?;
+        return Some(refine(points, best, t));
+    }
     // The scoring subset, structure-of-arrays so the inner loop vectorises.
-    let subset = Soa::sample(points, SCORE_SUBSET, rng);
+    let subset = Soa::sample(points, m, rng);
     let mut finalists: Vec<(usize, Plane)> = Vec::with_capacity(FINALISTS + 1);
     for _ in 0..settings.iterations {
         let a = rng.random_range(0..n);
@@ -130,6 +148,75 @@ pub fn fit_plane_ransac<R: rand::Rng>(
             best = *plane;
         }
     }
+    Some(refine(points, best, t))
+}
+
+/// The hypotheses of `iterations` draws (degenerate draws skipped), in draw order.
+fn hypotheses<R: rand::Rng>(points: &[Point3], iterations: usize, rng: &mut R) -> Vec<Plane> {
+    let n = points.len();
+    let mut out = Vec::with_capacity(iterations);
+    for _ in 0..iterations {
+        let a = rng.random_range(0..n);
+        let b = rng.random_range(0..n);
+        let c = rng.random_range(0..n);
+        if a == b || b == c || a == c {
+            continue;
+        }
+        if let Some(plane) = Plane::through(&points[a], &points[b], &points[c]) {
+            out.push(plane);
+        }
+    }
+    out
+}
+
+/// Points per tile of the full-scoring mode (12 bytes each: stays in L1/L2).
+const TILE: usize = 2048;
+
+/// Scores every hypothesis on every point; the one with most inliers (earliest on ties).
+fn best_on_all_points<R: rand::Rng>(
+    points: &[Point3],
+    iterations: usize,
+    t: f32,
+    rng: &mut R,
+) -> Option<Plane> {
+    let planes = hypotheses(points, iterations, rng);
+    if planes.is_empty() {
+        return None;
+    }
+    let coef: Vec<[f32; 4]> = planes
+        .iter()
+        .map(|p| [p.normal.x, p.normal.y, p.normal.z, p.offset])
+        .collect();
+    let h = coef.len();
+    let counts = points
+        .par_chunks(TILE)
+        .fold(
+            || (vec![0u32; h], Soa::with_capacity(TILE)),
+            |(mut counts, mut soa), chunk| {
+                soa.fill(chunk);
+                soa.count_many(&coef, t, &mut counts);
+                (counts, soa)
+            },
+        )
+        .map(|(c, _)| c)
+        .reduce(
+            || vec![0u32; h],
+            |mut a, b| {
+                a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                a
+            },
+        );
+    let mut best = 0;
+    for (i, &c) in counts.iter().enumerate() {
+        if c > counts[best] {
+            best = i;
+        }
+    }
+    Some(planes[best])
+}
+
+/// Inliers of `best`, then two least-squares refits (refit, recollect, refit).
+fn refine(points: &[Point3], mut best: Plane, t: f32) -> (Plane, Vec<usize>) {
     let mut inliers = inlier_indices(points, &best, t);
     for _ in 0..2 {
         let Some(refit) = fit_plane_lsq(points, &inliers) else {
@@ -142,7 +229,7 @@ pub fn fit_plane_ransac<R: rand::Rng>(
         best = refit;
         inliers = again;
     }
-    Some((best, inliers))
+    (best, inliers)
 }
 
 /// Least-squares plane (PCA: the centroid and the eigenvector of the smallest
@@ -248,6 +335,59 @@ impl Soa {
         }
     }
 
+    fn with_capacity(m: usize) -> Soa {
+        Soa {
+            x: Vec::with_capacity(m),
+            y: Vec::with_capacity(m),
+            z: Vec::with_capacity(m),
+        }
+    }
+
+    /// Replaces the contents with `pts`.
+    fn fill(&mut self, pts: &[Point3]) {
+        self.x.clear();
+        self.y.clear();
+        self.z.clear();
+        self.x.extend(pts.iter().map(|p| p.x));
+        self.y.extend(pts.iter().map(|p| p.y));
+        self.z.extend(pts.iter().map(|p| p.z));
+    }
+
+    /// Adds to `counts[i]` the inliers of the plane `coef[i]` (a, b, c, d).
+    fn count_many(&self, coef: &[[f32; 4]], t: f32, counts: &mut [u32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { self.count_many_avx2(coef, t, counts) };
+            return;
+        }
+        self.count_many_plain(coef, t, counts);
+    }
+
+    /// The same loop compiled for AVX2 (no FMA: results equal the plain loop's).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn count_many_avx2(&self, coef: &[[f32; 4]], t: f32, counts: &mut [u32]) {
+        self.count_many_plain(coef, t, counts);
+    }
+
+    #[inline(always)]
+    fn count_many_plain(&self, coef: &[[f32; 4]], t: f32, counts: &mut [u32]) {
+        for (k, c) in coef.iter().zip(counts.iter_mut()) {
+            *c += self.count_coef(k, t);
+        }
+    }
+
+    #[inline(always)]
+    fn count_coef(&self, &[a, b, c, d]: &[f32; 4], t: f32) -> u32 {
+        let mut count = 0u32;
+        for ((x, y), z) in self.x.iter().zip(&self.y).zip(&self.z) {
+            let dist = a * x + b * y + c * z + d;
+            count += (dist.abs() < t) as u32;
+        }
+        count
+    }
+
     #[inline]
     fn count_inliers(&self, plane: &Plane, t: f32) -> usize {
         let (a, b, c, d) = (plane.normal.x, plane.normal.y, plane.normal.z, plane.offset);
@@ -348,6 +488,43 @@ mod tests {
     }
 
     #[test]
+    fn full_scoring_matches_brute_force_for_any_thread_count() {
+        // 5000 points: 3 tiles, the last one partial.
+        let pts = synthetic(Vector3::new(0.3, 0.1, 1.0), 0.2, 0.01, 3000, 2000, 5);
+        let t = 0.02;
+        let planes = hypotheses(&pts, 200, &mut crate::rng::stream(4, "ransac", 0));
+        let counts: Vec<usize> = planes.iter().map(|p| count_inliers(&pts, p, t)).collect();
+        let max = *counts.iter().max().unwrap();
+        let first = counts.iter().position(|&c| c == max).unwrap();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let best = pool.install(|| {
+                best_on_all_points(&pts, 200, t, &mut crate::rng::stream(4, "ransac", 0))
+            });
+            assert_eq!(best, Some(planes[first]), "{threads} threads");
+        }
+    }
+
+    #[test]
+    fn full_scoring_recovers_the_plane() {
+        let normal = Vector3::new(-0.2, 0.5, 1.0).normalize();
+        let pts = synthetic(normal, -0.7, 0.005, 20_000, 10_000, 8);
+        let s = RansacSettings {
+            score_subset: 0,
+            ..RansacSettings::default()
+        };
+        let mut rng = crate::rng::stream(1, "ransac", 0);
+        let (plane, inliers) = fit_plane_ransac(&pts, &s, &mut rng).unwrap();
+        let plane = plane.oriented_along(&normal);
+        assert!(angle_deg(&plane.normal, &normal) < 0.5);
+        assert!((plane.offset + 0.7).abs() < 0.005);
+        assert!(inliers.iter().filter(|&&i| i < 20_000).count() >= 19_950);
+    }
+
+    #[test]
     fn lsq_matches_exact_plane() {
         let pts = synthetic(Vector3::new(0.3, -0.4, 0.8), -1.2, 0.0, 500, 0, 1);
         let idx: Vec<usize> = (0..pts.len()).collect();
@@ -370,6 +547,7 @@ mod tests {
         let bad = RansacSettings {
             threshold: f32::NAN,
             iterations: 10,
+            ..RansacSettings::default()
         };
         let pts = synthetic(Vector3::z(), 0.0, 0.0, 100, 0, 0);
         assert!(fit_plane_ransac(&pts, &bad, &mut rng).is_none());
