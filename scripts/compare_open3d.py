@@ -2,10 +2,14 @@
 """Speed: Open3D vs place-cloud on the same 1M-point cloud, in one run.
 
 Times Open3D's read_point_cloud, voxel_down_sample(0.02), estimate_normals(KNN 20)
-and segment_plane(0.02, 3, 1000) and place-cloud's same operations (benches/ops.rs) on
+and segment_plane(0.02, 3, 1000, probability=1.0: exactly 1000 iterations, each
+scored on every point) and place-cloud's same operations (benches/ops.rs) on
 the same binary PLY file. The two are interleaved round by round, so a busy machine
 slows both alike; each figure is the median over rounds. Prints a table of the ratios
-(Open3D time / place-cloud time).
+(Open3D time / place-cloud time). RANSAC is reported twice against the same Open3D
+call: place-cloud's default mode (1000 hypotheses scored on a 16k-point subset, 8
+finalists on all points) and its equal-work mode (score_subset 0: every hypothesis on
+every point).
 
     scripts/setup_venv.sh
     .venv/bin/python scripts/compare_open3d.py [--points 1000000] [--rounds 5] [--cloud FILE]
@@ -25,7 +29,7 @@ import cloudgen  # noqa: E402
 
 import open3d as o3d  # noqa: E402
 
-TARGETS = {"read": 2.0, "voxel": 5.0, "normals": 2.0, "ransac": 3.0}
+TARGETS = {"read": 2.0, "voxel": 5.0, "normals": 2.0, "ransac": 3.0, "ransac_full": 3.0}
 
 
 CPU = {}  # op -> CPU seconds (all threads) of Open3D's last timed call
@@ -52,6 +56,8 @@ def open3d_round(path, voxel, k):
     except TypeError:
         seg = lambda: pc.segment_plane(0.02, 3, 1000)  # noqa: E731
     t["ransac"], (plane, inl) = timed(seg, "ransac")
+    # The same Open3D call is the reference for both place-cloud modes.
+    t["ransac_full"], CPU["ransac_full"] = t["ransac"], CPU["ransac"]
     return t, {"voxels": len(v.points), "plane": list(plane), "inliers": len(inl), "points": len(pc.points)}
 
 
@@ -80,7 +86,7 @@ def main():
             for k in TARGETS:
                 o3d_t[k].append(t[k])
                 o3d_c[k].append(CPU[k])
-            rep = cloudgen.run_ops(binary, path, ["read", "voxel", "normals", "ransac"],
+            rep = cloudgen.run_ops(binary, path, ["read", "voxel", "normals", "ransac", "ransac_full"],
                                    extra=["--voxel", str(a.voxel), "--k", str(a.k)])
             for k in TARGETS:
                 if "seconds" in rep.get(k, {}):
@@ -100,7 +106,8 @@ def main():
     print(f"{'operation':<34}{'Open3D s':>10}{'place-cloud s':>15}{'ratio':>8}{'target':>8}"
           f"{'O3D cpu':>10}{'pc cpu':>9}{'cpu ratio':>11}")
     names = {"read": "read_point_cloud (binary PLY)", "voxel": f"voxel_down_sample({a.voxel})",
-             "normals": f"estimate_normals(KNN {a.k})", "ransac": "segment_plane(0.02, 3, 1000)"}
+             "normals": f"estimate_normals(KNN {a.k})", "ransac": "segment_plane(0.02, 3, 1000) subset",
+             "ransac_full": "segment_plane ... equal work"}
     for k, target in TARGETS.items():
         o = statistics.median(o3d_t[k])
         if pc_t[k]:

@@ -169,6 +169,22 @@ where
     map_knn(&pts, k, f, None)
 }
 
+/// `f(original index, neighbour tree positions, points in tree order)` for every point
+/// (its k nearest neighbours, exact), results in original point order. For callers that
+/// need neighbour coordinates only: they are read from the spatially ordered copy.
+pub(crate) fn map_knn_coords<T, F>(points: &[Point3], k: usize, f: F) -> Vec<T>
+where
+    T: Copy + Send + Sync,
+    F: Fn(usize, &[u32], &[[f32; 3]]) -> T + Sync,
+{
+    let pts: Vec<[f32; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let k = k.min(points.len());
+    if k == 0 {
+        return (0..points.len()).map(|i| f(i, &[], &pts)).collect();
+    }
+    AllKnn::build(&pts).map_tree(k, f)
+}
+
 fn map_knn<T, F>(points: &[[f32; 3]], k: usize, f: F, batch: Option<&AllKnn>) -> Vec<T>
 where
     T: Copy + Send + Sync,

@@ -6,7 +6,7 @@
 //! symmetric eigensolver ("A Robust Eigensolver for 3x3 Symmetric Matrices", the one
 //! Open3D uses) in f64.
 
-use super::kdtree::map_knn_points;
+use super::kdtree::map_knn_coords;
 use super::PointCloud;
 use crate::math::{Point3, Vector3};
 
@@ -64,10 +64,10 @@ pub fn normals_with_curvature(
     settings: &NormalSettings,
     orientation: Orientation,
 ) -> (Vec<Vector3>, Vec<f32>) {
-    let per_point: Vec<[f32; 4]> = map_knn_points(points, settings.k, |i, nb, _| {
+    let per_point: Vec<[f32; 4]> = map_knn_coords(points, settings.k, |i, nb, tree| {
         let p = &points[i];
         let (n, curvature) =
-            pca_normal(points, p, nb).unwrap_or_else(|| (fallback(&orientation, p), 0.0));
+            pca_normal(tree, p, nb).unwrap_or_else(|| (fallback(&orientation, p), 0.0));
         let n = if n.dot(&orientation.reference(p)) < 0.0 {
             -n
         } else {
@@ -91,8 +91,8 @@ fn fallback(orientation: &Orientation, p: &Point3) -> Vector3 {
         .unwrap_or_else(Vector3::z)
 }
 
-/// Normal and surface variation of the neighbourhood `nb` of `p`; `None` if degenerate.
-fn pca_normal(points: &[Point3], p: &Point3, nb: &[u32]) -> Option<(Vector3, f32)> {
+/// Normal and surface variation of the neighbourhood `nb` (positions in `points`) of `p`; `None` if degenerate.
+fn pca_normal(points: &[[f32; 3]], p: &Point3, nb: &[u32]) -> Option<(Vector3, f32)> {
     if nb.len() < 3 {
         return None;
     }
@@ -100,7 +100,11 @@ fn pca_normal(points: &[Point3], p: &Point3, nb: &[u32]) -> Option<(Vector3, f32
     let (mut s, mut ss) = ([0f64; 3], [0f64; 6]);
     for &j in nb {
         let q = &points[j as usize];
-        let d = [(q.x - p.x) as f64, (q.y - p.y) as f64, (q.z - p.z) as f64];
+        let d = [
+            (q[0] - p.x) as f64,
+            (q[1] - p.y) as f64,
+            (q[2] - p.z) as f64,
+        ];
         s[0] += d[0];
         s[1] += d[1];
         s[2] += d[2];

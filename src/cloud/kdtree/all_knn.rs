@@ -77,8 +77,34 @@ impl AllKnn {
                 || Scratch::new(k),
                 |s, &(lo, hi)| {
                     let mut out = Vec::with_capacity(hi - lo);
-                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2| {
+                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2, _| {
                         out.push(f(self.perm[j] as usize, idx, d2))
+                    });
+                    out
+                },
+            )
+            .collect();
+        let in_tree_order: Vec<T> = per_leaf.into_iter().flatten().collect();
+        self.to_point_order(&in_tree_order, 1)
+    }
+
+    /// Like [`AllKnn::map`], but `f(original index, neighbour tree positions, points in
+    /// tree order)`: neighbour coordinates are read from the tree-ordered copy, which is
+    /// spatially local (no scattered gather from the caller's array).
+    pub(crate) fn map_tree<T, F>(&self, k: usize, f: F) -> Vec<T>
+    where
+        T: Copy + Send + Sync,
+        F: Fn(usize, &[u32], &[[f32; 3]]) -> T + Sync,
+    {
+        let per_leaf: Vec<Vec<T>> = self
+            .leaf_ranges()
+            .par_iter()
+            .map_init(
+                || Scratch::new(k),
+                |s, &(lo, hi)| {
+                    let mut out = Vec::with_capacity(hi - lo);
+                    self.leaf_knn(lo, hi, k, s, &mut |j, _, _, tree| {
+                        out.push(f(self.perm[j] as usize, tree, &self.pts))
                     });
                     out
                 },
@@ -101,7 +127,7 @@ impl AllKnn {
                         Vec::with_capacity((hi - lo) * k),
                         Vec::with_capacity((hi - lo) * k),
                     );
-                    self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2| {
+                    self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2, _| {
                         pairs.clear();
                         pairs.extend(d2.iter().copied().zip(idx.iter().copied()));
                         pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -166,7 +192,7 @@ impl AllKnn {
         hi: usize,
         k: usize,
         s: &mut Scratch,
-        emit: &mut impl FnMut(usize, &[u32], &[f32]),
+        emit: &mut impl FnMut(usize, &[u32], &[f32], &[u32]),
     ) {
         let n = self.pts.len();
         let (mut blo, mut bhi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
@@ -215,6 +241,7 @@ impl AllKnn {
             }
             s.out_idx.clear();
             s.out_d2.clear();
+            s.out_tree.clear();
             if s.pairs.len() >= k {
                 // k points within r2 of q: the true k-th distance is <= r2, and every
                 // point that close to q is within r2 of the leaf box, so a candidate.
@@ -228,6 +255,7 @@ impl AllKnn {
                 s.out_idx
                     .extend(s.pairs.iter().map(|x| self.perm[x.1 as usize]));
                 s.out_d2.extend(s.pairs.iter().map(|x| x.0));
+                s.out_tree.extend(s.pairs.iter().map(|x| x.1));
             } else {
                 self.query(q, j, &mut s.best);
                 s.kth.push(s.best.worst);
@@ -237,8 +265,9 @@ impl AllKnn {
                         .map(|&t| self.perm[t as usize]),
                 );
                 s.out_d2.extend_from_slice(&s.best.d2[..s.best.len]);
+                s.out_tree.extend_from_slice(&s.best.idx[..s.best.len]);
             }
-            emit(j, &s.out_idx, &s.out_d2);
+            emit(j, &s.out_idx, &s.out_d2, &s.out_tree);
         }
         // Next radius: covers 80 % of this leaf's queries, with a margin.
         s.kth.sort_unstable_by(f32::total_cmp);
@@ -426,6 +455,7 @@ struct Scratch {
     pairs: Vec<(f32, u32)>,
     out_idx: Vec<u32>,
     out_d2: Vec<f32>,
+    out_tree: Vec<u32>,
     best: Best,
 }
 
@@ -443,6 +473,7 @@ impl Scratch {
             pairs: Vec::new(),
             out_idx: Vec::with_capacity(k),
             out_d2: Vec::with_capacity(k),
+            out_tree: Vec::with_capacity(k),
             best: Best::new(k),
         }
     }
