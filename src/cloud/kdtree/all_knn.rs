@@ -233,29 +233,32 @@ impl AllKnn {
                     let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
                     dx * dx + dy * dy + dz * dz
                 }));
-            s.pairs.clear();
+            // Keys `(distance bits, tree position)`: squared distances are >= +0, so the
+            // bit pattern orders like the value, and one u64 compare is (distance, index).
+            s.keys.clear();
             for (&d, &i) in s.dist.iter().zip(&s.ci) {
                 if d <= r2 {
-                    s.pairs.push((d, i));
+                    s.keys.push(((d.to_bits() as u64) << 32) | i as u64);
                 }
             }
             s.out_idx.clear();
             s.out_d2.clear();
             s.out_tree.clear();
-            if s.pairs.len() >= k {
+            if s.keys.len() >= k {
                 // k points within r2 of q: the true k-th distance is <= r2, and every
                 // point that close to q is within r2 of the leaf box, so a candidate.
-                if s.pairs.len() > k {
-                    s.pairs.select_nth_unstable_by(k - 1, |a, b| {
-                        a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
-                    });
-                    s.pairs.truncate(k);
+                if s.keys.len() > k {
+                    s.keys.select_nth_unstable(k - 1);
+                    s.keys.truncate(k);
                 }
-                s.kth.push(s.pairs.iter().fold(0f32, |m, x| m.max(x.0)));
-                s.out_idx
-                    .extend(s.pairs.iter().map(|x| self.perm[x.1 as usize]));
-                s.out_d2.extend(s.pairs.iter().map(|x| x.0));
-                s.out_tree.extend(s.pairs.iter().map(|x| x.1));
+                let worst = s.keys.iter().fold(0u64, |m, &x| m.max(x));
+                s.kth.push(f32::from_bits((worst >> 32) as u32));
+                for &key in &s.keys {
+                    let t = key as u32;
+                    s.out_tree.push(t);
+                    s.out_idx.push(self.perm[t as usize]);
+                    s.out_d2.push(f32::from_bits((key >> 32) as u32));
+                }
             } else {
                 self.query(q, j, &mut s.best);
                 s.kth.push(s.best.worst);
@@ -452,7 +455,7 @@ struct Scratch {
     cy: Vec<f32>,
     cz: Vec<f32>,
     ci: Vec<u32>,
-    pairs: Vec<(f32, u32)>,
+    keys: Vec<u64>,
     out_idx: Vec<u32>,
     out_d2: Vec<f32>,
     out_tree: Vec<u32>,
@@ -470,7 +473,7 @@ impl Scratch {
             cy: Vec::new(),
             cz: Vec::new(),
             ci: Vec::new(),
-            pairs: Vec::new(),
+            keys: Vec::new(),
             out_idx: Vec::with_capacity(k),
             out_d2: Vec::with_capacity(k),
             out_tree: Vec::with_capacity(k),
