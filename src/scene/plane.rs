@@ -1,7 +1,7 @@
 //! RANSAC plane fitting with a least-squares (PCA) refit on the inliers.
 //!
 //! Speed: by default hypotheses are scored on a fixed random subset of the points (at
-//! most [`RansacSettings::score_subset`], default [`SCORE_SUBSET`]), the best few are
+//! most [`RansacSettings::score_subset`], default 16 384), the best few are
 //! re-scored on every point, and the winner is refitted by PCA. On 1M points and 1000
 //! iterations this is tens of milliseconds, where Open3D's `segment_plane` (which scores
 //! every hypothesis on every point) takes ~1 s. With `score_subset: 0` every hypothesis is
@@ -74,7 +74,7 @@ pub struct RansacSettings {
     /// Hypotheses tried (default 1000).
     pub iterations: usize,
     /// Points each hypothesis is scored on before the finalists are re-scored on all
-    /// points (default [`SCORE_SUBSET`]); `0` or at least the cloud size scores every
+    /// points (default 16 384); `0` or at least the cloud size scores every
     /// hypothesis on every point.
     #[serde(default = "default_score_subset")]
     pub score_subset: usize,
