@@ -732,3 +732,54 @@ fn generated_fused_scan_in_its_first_camera_frame() {
     );
     assert!(f.confidence >= 0.5, "confidence {}", f.confidence);
 }
+
+/// Regression: a world-frame room whose coordinate origin lies on the floor (a corner, as
+/// map exports put it) lost its up: the floor was rejected because "the
+/// sensor" (the origin) was not above it, and the largest wall became the floor.
+#[test]
+fn world_frame_room_with_origin_on_the_floor_keeps_z_up() {
+    use place_cloud::scene::{SurfaceKind, UpSource};
+    use rand::Rng;
+    let mut rng = place_cloud::rng::stream(3, "test-room", 0);
+    let (w, d, h) = (5.0f32, 4.0f32, 2.6f32);
+    // (origin, u, v) of each rectangle: floor, four walls, a table top at 0.75 m.
+    let patches: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
+        ([0.0, 0.0, 0.0], [w, 0.0, 0.0], [0.0, d, 0.0]),
+        ([0.0, 0.0, 0.0], [w, 0.0, 0.0], [0.0, 0.0, h]),
+        ([0.0, d, 0.0], [w, 0.0, 0.0], [0.0, 0.0, h]),
+        ([0.0, 0.0, 0.0], [0.0, d, 0.0], [0.0, 0.0, h]),
+        ([w, 0.0, 0.0], [0.0, d, 0.0], [0.0, 0.0, h]),
+        ([1.5, 1.2, 0.75], [1.6, 0.0, 0.0], [0.0, 0.8, 0.0]),
+    ];
+    let mut points = Vec::new();
+    for (o, u, v) in patches {
+        let area = (u[0] + u[1] + u[2]) * (v[0] + v[1] + v[2]);
+        for _ in 0..(area * 2500.0) as usize {
+            let (a, b): (f32, f32) = (rng.random(), rng.random());
+            let p = [0, 1, 2].map(|k| o[k] + a * u[k] + b * v[k]);
+            points.push(Point3::new(p[0], p[1], p[2]));
+        }
+    }
+    for p in points.iter_mut() {
+        // +-3 mm of noise on every axis.
+        for k in 0..3 {
+            p[k] += (rng.random::<f32>() - 0.5) * 0.006;
+        }
+    }
+    let raw = PointCloud::from_points(points);
+    let scene = place_cloud::Perception::new(&Default::default())
+        .run(&raw)
+        .unwrap();
+    assert_eq!(scene.frame.source, UpSource::Floor);
+    assert!(
+        scene.frame.normal_sensor.z > 0.999,
+        "up {:?}",
+        scene.frame.normal_sensor
+    );
+    let table = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Table)
+        .expect("the table top is a table");
+    assert!((table.height - 0.75).abs() < 0.02, "{}", table.height);
+}

@@ -165,6 +165,9 @@ pub fn find_frame_explained<R: rand::Rng>(
     let nrm = nrm.as_deref();
     let origin = cloud.sensor_origin.unwrap_or(Point3::origin());
     let camera = cloud.is_organised() || looks_like_camera_view(&pts, &origin);
+    // A fused scan without a viewpoint has only its coordinate origin, which may lie on
+    // the floor (world-frame maps): then "the sensor is above the floor" proves nothing.
+    let sensor_known = cloud.sensor_origin.is_some() || camera;
     let mut warnings = Vec::new();
 
     if let Some(h) = settings.up_hint {
@@ -227,7 +230,16 @@ pub fn find_frame_explained<R: rand::Rng>(
             else {
                 continue;
             };
-            let h = hypothesis(&fit, &pts, nrm, &origin, &orientations, camera, prior_deg);
+            let h = hypothesis(
+                &fit,
+                &pts,
+                nrm,
+                &origin,
+                sensor_known,
+                &orientations,
+                camera,
+                prior_deg,
+            );
             if h.score > f32::NEG_INFINITY {
                 hyps.push(h);
             } else {
@@ -236,7 +248,16 @@ pub fn find_frame_explained<R: rand::Rng>(
             // The largest slab along this up may be the table of a tabletop view
             // (the fallback when no floor is accepted).
             if let Some(big) = largest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, rng) {
-                let mut h = hypothesis(&big, &pts, nrm, &origin, &orientations, camera, prior_deg);
+                let mut h = hypothesis(
+                    &big,
+                    &pts,
+                    nrm,
+                    &origin,
+                    sensor_known,
+                    &orientations,
+                    camera,
+                    prior_deg,
+                );
                 h.score = f32::NEG_INFINITY;
                 fallbacks.push(h);
             }
@@ -320,6 +341,7 @@ fn hypothesis(
     pts: &[Point3],
     normals: Option<&[Vector3]>,
     origin: &Point3,
+    sensor_known: bool,
     orientations: &[super::floor_candidates::Orientation],
     camera: bool,
     prior_deg: f32,
@@ -336,7 +358,9 @@ fn hypothesis(
     } else {
         1.0
     };
-    let valid = fit.below <= MAX_BELOW && sensor_height > 0.1 && (!camera || sensor_height < 3.5);
+    let valid = fit.below <= MAX_BELOW
+        && (!sensor_known || sensor_height > 0.1)
+        && (!camera || sensor_height < 3.5);
     let prior = 1.0 - (prior_deg / 75.0).powi(2);
     let structure = room_structure(pts, normals, &fit.plane);
     let score = if valid {
