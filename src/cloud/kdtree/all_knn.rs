@@ -77,8 +77,34 @@ impl AllKnn {
                 || Scratch::new(k),
                 |s, &(lo, hi)| {
                     let mut out = Vec::with_capacity(hi - lo);
-                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2| {
+                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2, _| {
                         out.push(f(self.perm[j] as usize, idx, d2))
+                    });
+                    out
+                },
+            )
+            .collect();
+        let in_tree_order: Vec<T> = per_leaf.into_iter().flatten().collect();
+        self.to_point_order(&in_tree_order, 1)
+    }
+
+    /// Like [`AllKnn::map`], but `f(original index, neighbour tree positions, points in
+    /// tree order)`: neighbour coordinates are read from the tree-ordered copy, which is
+    /// spatially local (no scattered gather from the caller's array).
+    pub(crate) fn map_tree<T, F>(&self, k: usize, f: F) -> Vec<T>
+    where
+        T: Copy + Send + Sync,
+        F: Fn(usize, &[u32], &[[f32; 3]]) -> T + Sync,
+    {
+        let per_leaf: Vec<Vec<T>> = self
+            .leaf_ranges()
+            .par_iter()
+            .map_init(
+                || Scratch::new(k),
+                |s, &(lo, hi)| {
+                    let mut out = Vec::with_capacity(hi - lo);
+                    self.leaf_knn(lo, hi, k, s, &mut |j, _, _, tree| {
+                        out.push(f(self.perm[j] as usize, tree, &self.pts))
                     });
                     out
                 },
@@ -101,7 +127,7 @@ impl AllKnn {
                         Vec::with_capacity((hi - lo) * k),
                         Vec::with_capacity((hi - lo) * k),
                     );
-                    self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2| {
+                    self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2, _| {
                         pairs.clear();
                         pairs.extend(d2.iter().copied().zip(idx.iter().copied()));
                         pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -166,7 +192,7 @@ impl AllKnn {
         hi: usize,
         k: usize,
         s: &mut Scratch,
-        emit: &mut impl FnMut(usize, &[u32], &[f32]),
+        emit: &mut impl FnMut(usize, &[u32], &[f32], &[u32]),
     ) {
         let n = self.pts.len();
         let (mut blo, mut bhi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
@@ -207,27 +233,32 @@ impl AllKnn {
                     let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
                     dx * dx + dy * dy + dz * dz
                 }));
-            s.pairs.clear();
+            // Keys `(distance bits, tree position)`: squared distances are >= +0, so the
+            // bit pattern orders like the value, and one u64 compare is (distance, index).
+            s.keys.clear();
             for (&d, &i) in s.dist.iter().zip(&s.ci) {
                 if d <= r2 {
-                    s.pairs.push((d, i));
+                    s.keys.push(((d.to_bits() as u64) << 32) | i as u64);
                 }
             }
             s.out_idx.clear();
             s.out_d2.clear();
-            if s.pairs.len() >= k {
+            s.out_tree.clear();
+            if s.keys.len() >= k {
                 // k points within r2 of q: the true k-th distance is <= r2, and every
                 // point that close to q is within r2 of the leaf box, so a candidate.
-                if s.pairs.len() > k {
-                    s.pairs.select_nth_unstable_by(k - 1, |a, b| {
-                        a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
-                    });
-                    s.pairs.truncate(k);
+                if s.keys.len() > k {
+                    s.keys.select_nth_unstable(k - 1);
+                    s.keys.truncate(k);
                 }
-                s.kth.push(s.pairs.iter().fold(0f32, |m, x| m.max(x.0)));
-                s.out_idx
-                    .extend(s.pairs.iter().map(|x| self.perm[x.1 as usize]));
-                s.out_d2.extend(s.pairs.iter().map(|x| x.0));
+                let worst = s.keys.iter().fold(0u64, |m, &x| m.max(x));
+                s.kth.push(f32::from_bits((worst >> 32) as u32));
+                for &key in &s.keys {
+                    let t = key as u32;
+                    s.out_tree.push(t);
+                    s.out_idx.push(self.perm[t as usize]);
+                    s.out_d2.push(f32::from_bits((key >> 32) as u32));
+                }
             } else {
                 self.query(q, j, &mut s.best);
                 s.kth.push(s.best.worst);
@@ -237,8 +268,9 @@ impl AllKnn {
                         .map(|&t| self.perm[t as usize]),
                 );
                 s.out_d2.extend_from_slice(&s.best.d2[..s.best.len]);
+                s.out_tree.extend_from_slice(&s.best.idx[..s.best.len]);
             }
-            emit(j, &s.out_idx, &s.out_d2);
+            emit(j, &s.out_idx, &s.out_d2, &s.out_tree);
         }
         // Next radius: covers 80 % of this leaf's queries, with a margin.
         s.kth.sort_unstable_by(f32::total_cmp);
@@ -423,9 +455,10 @@ struct Scratch {
     cy: Vec<f32>,
     cz: Vec<f32>,
     ci: Vec<u32>,
-    pairs: Vec<(f32, u32)>,
+    keys: Vec<u64>,
     out_idx: Vec<u32>,
     out_d2: Vec<f32>,
+    out_tree: Vec<u32>,
     best: Best,
 }
 
@@ -440,9 +473,10 @@ impl Scratch {
             cy: Vec::new(),
             cz: Vec::new(),
             ci: Vec::new(),
-            pairs: Vec::new(),
+            keys: Vec::new(),
             out_idx: Vec::with_capacity(k),
             out_d2: Vec::with_capacity(k),
+            out_tree: Vec::with_capacity(k),
             best: Best::new(k),
         }
     }
