@@ -70,22 +70,7 @@ impl AllKnn {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[f32]) -> T + Sync,
     {
-        let per_leaf: Vec<Vec<T>> = self
-            .leaf_ranges()
-            .par_iter()
-            .map_init(
-                || Scratch::new(k),
-                |s, &(lo, hi)| {
-                    let mut out = Vec::with_capacity(hi - lo);
-                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2, _| {
-                        out.push(f(self.perm[j] as usize, idx, d2))
-                    });
-                    out
-                },
-            )
-            .collect();
-        let in_tree_order: Vec<T> = per_leaf.into_iter().flatten().collect();
-        self.to_point_order(&in_tree_order, 1)
+        self.map_leaves(k, |j, idx, d2, _| f(self.perm[j] as usize, idx, d2))
     }
 
     /// Like [`AllKnn::map`], but `f(original index, neighbour tree positions, points in
@@ -96,6 +81,17 @@ impl AllKnn {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[[f32; 3]]) -> T + Sync,
     {
+        self.map_leaves(k, |j, _, _, tree| f(self.perm[j] as usize, tree, &self.pts))
+    }
+
+    /// Runs the leaf-batched search and maps every query's row with
+    /// `g(tree position, neighbour indices, squared distances, neighbour tree positions)`,
+    /// results in original point order.
+    fn map_leaves<T, G>(&self, k: usize, g: G) -> Vec<T>
+    where
+        T: Copy + Send + Sync,
+        G: Fn(usize, &[u32], &[f32], &[u32]) -> T + Sync,
+    {
         let per_leaf: Vec<Vec<T>> = self
             .leaf_ranges()
             .par_iter()
@@ -103,8 +99,8 @@ impl AllKnn {
                 || Scratch::new(k),
                 |s, &(lo, hi)| {
                     let mut out = Vec::with_capacity(hi - lo);
-                    self.leaf_knn(lo, hi, k, s, &mut |j, _, _, tree| {
-                        out.push(f(self.perm[j] as usize, tree, &self.pts))
+                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2, tree| {
+                        out.push(g(j, idx, d2, tree))
                     });
                     out
                 },
