@@ -210,6 +210,14 @@ pub fn find_frame_explained<R: rand::Rng>(
             cloud.provenance.path.display()
         )));
     }
+    let evidence = Evidence {
+        pts: &pts,
+        normals: nrm,
+        origin: &origin,
+        sensor_known,
+        orientations: &orientations,
+        camera,
+    };
     let cam_prior = -Vector3::y();
     let z_prior = Vector3::z();
     let mut hyps: Vec<FloorHypothesis> = Vec::new();
@@ -230,16 +238,7 @@ pub fn find_frame_explained<R: rand::Rng>(
             else {
                 continue;
             };
-            let h = hypothesis(
-                &fit,
-                &pts,
-                nrm,
-                &origin,
-                sensor_known,
-                &orientations,
-                camera,
-                prior_deg,
-            );
+            let h = evidence.hypothesis(&fit, prior_deg);
             if h.score > f32::NEG_INFINITY {
                 hyps.push(h);
             } else {
@@ -248,16 +247,7 @@ pub fn find_frame_explained<R: rand::Rng>(
             // The largest slab along this up may be the table of a tabletop view
             // (the fallback when no floor is accepted).
             if let Some(big) = largest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, rng) {
-                let mut h = hypothesis(
-                    &big,
-                    &pts,
-                    nrm,
-                    &origin,
-                    sensor_known,
-                    &orientations,
-                    camera,
-                    prior_deg,
-                );
+                let mut h = evidence.hypothesis(&big, prior_deg);
                 h.score = f32::NEG_INFINITY;
                 fallbacks.push(h);
             }
@@ -334,51 +324,63 @@ fn stage(problem: String) -> crate::Error {
     }
 }
 
-/// Scores one floor fit.
-#[allow(clippy::too_many_arguments)]
-fn hypothesis(
-    fit: &FloorFit,
-    pts: &[Point3],
-    normals: Option<&[Vector3]>,
-    origin: &Point3,
+/// What one scan offers every floor hypothesis: the work points, their normals, the
+/// viewpoint and the dominant orientations.
+struct Evidence<'a> {
+    pts: &'a [Point3],
+    normals: Option<&'a [Vector3]>,
+    origin: &'a Point3,
+    /// False for a fused scan with no viewpoint: its coordinate origin proves nothing.
     sensor_known: bool,
-    orientations: &[super::floor_candidates::Orientation],
+    orientations: &'a [super::floor_candidates::Orientation],
     camera: bool,
-    prior_deg: f32,
-) -> FloorHypothesis {
-    let up = fit.plane.normal;
-    let sensor_height = fit.plane.distance(origin);
-    let walls: f32 = orientations
-        .iter()
-        .filter(|o| o.dir.dot(&up).abs() < 10f32.to_radians().sin())
-        .map(|o| o.weight)
-        .sum();
-    let coverage = if camera {
-        frustum_coverage(pts, origin, &fit.plane)
-    } else {
-        1.0
-    };
-    let valid = fit.below <= MAX_BELOW
-        && (!sensor_known || sensor_height > 0.1)
-        && (!camera || sensor_height < 3.5);
-    let prior = 1.0 - (prior_deg / 75.0).powi(2);
-    let structure = room_structure(pts, normals, &fit.plane);
-    let score = if valid {
-        2.0 * prior + (fit.support / 0.2).min(1.0) + 0.5 * (walls / 0.2).min(1.0) + structure
-            - 10.0 * fit.below
-    } else {
-        f32::NEG_INFINITY
-    };
-    FloorHypothesis {
-        plane: fit.plane,
-        support: fit.support,
-        below: fit.below,
-        sensor_height,
-        prior_deg,
-        walls,
-        coverage,
-        structure,
-        score,
+}
+
+impl Evidence<'_> {
+    /// Scores one floor fit.
+    fn hypothesis(&self, fit: &FloorFit, prior_deg: f32) -> FloorHypothesis {
+        let Evidence {
+            pts,
+            normals,
+            origin,
+            sensor_known,
+            orientations,
+            camera,
+        } = *self;
+        let up = fit.plane.normal;
+        let sensor_height = fit.plane.distance(origin);
+        let walls: f32 = orientations
+            .iter()
+            .filter(|o| o.dir.dot(&up).abs() < 10f32.to_radians().sin())
+            .map(|o| o.weight)
+            .sum();
+        let coverage = if camera {
+            frustum_coverage(pts, origin, &fit.plane)
+        } else {
+            1.0
+        };
+        let valid = fit.below <= MAX_BELOW
+            && (!sensor_known || sensor_height > 0.1)
+            && (!camera || sensor_height < 3.5);
+        let prior = 1.0 - (prior_deg / 75.0).powi(2);
+        let structure = room_structure(pts, normals, &fit.plane);
+        let score = if valid {
+            2.0 * prior + (fit.support / 0.2).min(1.0) + 0.5 * (walls / 0.2).min(1.0) + structure
+                - 10.0 * fit.below
+        } else {
+            f32::NEG_INFINITY
+        };
+        FloorHypothesis {
+            plane: fit.plane,
+            support: fit.support,
+            below: fit.below,
+            sensor_height,
+            prior_deg,
+            walls,
+            coverage,
+            structure,
+            score,
+        }
     }
 }
 
