@@ -37,11 +37,15 @@
 
 pub mod atomic;
 pub mod bench_data;
+pub mod benchmark;
 pub mod cloud;
 pub mod error;
+pub mod evaluation;
 pub mod math;
 pub mod objects;
 pub mod pipeline;
+pub mod placement;
+pub mod render;
 pub mod report;
 pub mod rng;
 pub mod scene;

@@ -81,7 +81,7 @@ pub struct SceneFacts {
 }
 
 /// A box of the room, for the facts file.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PartRecord {
     /// What it belongs to.
     pub kind: super::room::PartKind,

@@ -55,6 +55,10 @@ pub enum RawCommand {
     /// Read a scan and show its frame, floor, support surfaces and placement candidates.
     #[command(after_help = EXAMPLES)]
     Inspect(RawInspect),
+    /// Generate the labelled benchmark: rooms, virtual scans and labellers' placements.
+    Synth(RawSynth),
+    /// Evaluate placement methods on a benchmark by cross-validation (Table 1).
+    Eval(RawEval),
     /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
     #[command(hide = true)]
     MakeClouds(RawMakeClouds),
@@ -122,11 +126,52 @@ pub struct RawMakeClouds {
     pub seed: u64,
 }
 
+/// Raw flags of `synth` (validated in `cli/synth.rs`).
+#[derive(Debug, Args)]
+pub struct RawSynth {
+    /// Output folder: one sub-folder per room (scan.ply, scene.json, topdown.png).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Seed of every room, scan and labeller.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Rooms to generate (7 kitchens, 6 living rooms, 7 offices for 20).
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    pub rooms: usize,
+}
+
+/// Raw flags of `eval` (validated in `cli/eval.rs`).
+#[derive(Debug, Args)]
+pub struct RawEval {
+    /// A benchmark folder written by `place-cloud synth`.
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// Cross-validation folds, split by room.
+    #[arg(long, value_name = "K", default_value_t = 5)]
+    pub folds: usize,
+    /// Which scenario: new-objects, empty-room or both.
+    #[arg(long, value_name = "SCENARIO", default_value = "both")]
+    pub scenario: String,
+    /// Methods, comma-separated (open,height,room,obj,class), or `all`.
+    #[arg(long, value_name = "LIST", default_value = "all")]
+    pub methods: String,
+    /// Results folder: table1.csv and table1.md.
+    #[arg(long, value_name = "RESULTS")]
+    pub out: PathBuf,
+    /// Seed of the fold split and of every method.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+}
+
 /// A validated command.
 #[derive(Debug)]
 pub enum Command {
     /// `inspect`.
     Inspect(Box<InspectArgs>),
+    /// `synth` (validated by `cli/synth.rs`).
+    Synth(RawSynth),
+    /// `eval` (validated by `cli/eval.rs`).
+    Eval(RawEval),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -160,6 +205,8 @@ pub struct InspectArgs {
 pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
     match raw.command {
         Some(RawCommand::Inspect(r)) => Ok(Command::Inspect(Box::new(validate_inspect(r)?))),
+        Some(RawCommand::Synth(r)) => Ok(Command::Synth(r)),
+        Some(RawCommand::Eval(r)) => Ok(Command::Eval(r)),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
             seed: r.seed,

@@ -5,9 +5,11 @@
 //! exit status 2 for usage and input errors and 1 for internal failures.
 
 mod args;
+mod eval;
 mod inspect;
 mod inspect_text;
 mod progress;
+mod synth;
 
 use std::process::ExitCode;
 
@@ -113,6 +115,8 @@ fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
     match parsed {
         Parsed::Done(code) => Ok(code),
         Parsed::Run(args::Command::Inspect(a)) => inspect::run(&a),
+        Parsed::Run(args::Command::Synth(a)) => synth::run(&a),
+        Parsed::Run(args::Command::Eval(a)) => eval::run(&a),
         Parsed::Run(args::Command::MakeClouds { dir, seed }) => {
             let settings = place_cloud::bench_data::CloudSettings {
                 seed,

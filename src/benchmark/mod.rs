@@ -1,0 +1,20 @@
+//! The labelled benchmark (SPEC 5): generated kitchens, living rooms and offices built
+//! from furniture boxes, simulated labellers who place each room's objects by a
+//! designer rulebook, a virtual depth scan of every room, and the `scene.json` file
+//! that stores it all.
+//!
+//! - [`room`]: room types and the room model (structure + furniture);
+//! - [`furniture`]: furniture pieces as boxes with named support regions;
+//! - [`labellers`]: simulated labellers following the rulebook;
+//! - [`scene_file`]: the labelled scene file (SPEC 6) and its validating loader.
+
+pub mod furniture;
+pub mod labellers;
+pub mod room;
+pub mod scene_file;
+
+pub use furniture::{Furniture, FurnitureKind, SupportRegion};
+pub use room::{BenchRoom, RoomType};
+pub use scene_file::{
+    LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, SceneFile, SCENE_FORMAT,
+};
