@@ -6,4 +6,5 @@ mod objects;
 mod preprocess;
 mod readers;
 mod scene;
+mod synth;
 mod util;

@@ -26,6 +26,26 @@ pub enum PartKind {
     Chair,
     /// A bookcase (sides, boards, back).
     Bookcase,
+    /// A sofa (base, seat cushions, back, arms).
+    Sofa,
+    /// An armchair (base, seat, back, arms).
+    Armchair,
+    /// A coffee table (top, legs).
+    CoffeeTable,
+    /// A side table (top, legs).
+    SideTable,
+    /// A dining table (top, legs).
+    DiningTable,
+    /// A dining chair (seat, back, legs).
+    DiningChair,
+    /// A TV stand (cabinet and top).
+    TvStand,
+    /// A kitchen counter's cabinets and plain worktop.
+    Counter,
+    /// The stove section of a counter's worktop.
+    Stove,
+    /// The sink section of a counter's worktop.
+    Sink,
 }
 
 impl PartKind {
@@ -39,6 +59,16 @@ impl PartKind {
             PartKind::Desk => [168, 118, 66],
             PartKind::Chair => [48, 52, 70],
             PartKind::Bookcase => [196, 170, 128],
+            PartKind::Sofa => [92, 120, 150],
+            PartKind::Armchair => [150, 80, 70],
+            PartKind::CoffeeTable => [110, 76, 50],
+            PartKind::SideTable => [140, 100, 150],
+            PartKind::DiningTable => [186, 150, 96],
+            PartKind::DiningChair => [90, 130, 80],
+            PartKind::TvStand => [60, 60, 62],
+            PartKind::Counter => [222, 222, 214],
+            PartKind::Stove => [32, 32, 34],
+            PartKind::Sink => [170, 178, 186],
         }
     }
 }
@@ -133,6 +163,29 @@ fn local_part(
 }
 
 impl Room {
+    /// A room of the given boxes with no generator facts (the scanner needs only the
+    /// boxes): how the benchmark's rooms are scanned.
+    pub fn from_parts(
+        room_type: &str,
+        size: [Real; 2],
+        wall_height: Real,
+        parts: Vec<Part>,
+    ) -> Room {
+        Room {
+            size,
+            wall_height,
+            parts,
+            facts: RoomFacts {
+                room_type: room_type.into(),
+                desk_height: 0.0,
+                desk_size: [0.0, 0.0],
+                desk_center: [0.0, 0.0],
+                seat_height: 0.0,
+                shelf_heights: Vec::new(),
+            },
+        }
+    }
+
     /// An office: floor, four walls, ceiling, a door, a desk against the back wall
     /// (y = `size[1]`) with an office chair in front of it, and a bookcase against the
     /// right wall (x = `size[0]`). Sizes are drawn from SPEC Appendix A with `rng`.

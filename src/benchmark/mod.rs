@@ -6,14 +6,21 @@
 //! - [`room`]: room types and the room model (structure + furniture);
 //! - [`furniture`]: furniture pieces as boxes with named support regions;
 //! - [`labellers`]: simulated labellers following the rulebook;
-//! - [`scene_file`]: the labelled scene file (SPEC 6) and its validating loader.
+//! - [`layout`]: the room generators, one per room type;
+//! - [`scan_room`]: the virtual depth scan of a room (fused cloud, organised frames);
+//! - [`scene_file`]: the labelled scene file (SPEC 6) and its validating loader;
+//! - [`synth`]: the whole benchmark: rooms, scans, perception, labels, files.
 
 pub mod furniture;
 pub mod labellers;
+pub mod layout;
 pub mod room;
+pub mod scan_room;
 pub mod scene_file;
+pub mod synth;
 
 pub use furniture::{Furniture, FurnitureKind, SupportRegion};
+pub use layout::generate_room;
 pub use room::{BenchRoom, RoomType};
 pub use scene_file::{
     LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, SceneFile, SCENE_FORMAT,
