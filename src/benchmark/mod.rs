@@ -5,12 +5,17 @@
 //!
 //! - [`room`]: room types and the room model (structure + furniture);
 //! - [`furniture`]: furniture pieces as boxes with named support regions;
+//! - [`rulebook`]: the designer rulebook the labellers follow (Appendix B);
+//! - [`object_lists`]: each room's list of objects;
 //! - [`labellers`]: simulated labellers following the rulebook;
 //! - [`scene_file`]: the labelled scene file (SPEC 6) and its validating loader.
 
 pub mod furniture;
+mod label_spots;
 pub mod labellers;
+pub mod object_lists;
 pub mod room;
+pub mod rulebook;
 pub mod scene_file;
 
 pub use furniture::{Furniture, FurnitureKind, SupportRegion};
