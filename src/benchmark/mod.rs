@@ -5,6 +5,8 @@
 //!
 //! - [`room`]: room types and the room model (structure + furniture);
 //! - [`furniture`]: furniture pieces as boxes with named support regions;
+//! - [`rulebook`]: the designer rulebook the labellers follow (Appendix B);
+//! - [`object_lists`]: each room's list of objects;
 //! - [`labellers`]: simulated labellers following the rulebook;
 //! - [`layout`]: the room generators, one per room type;
 //! - [`scan_room`]: the virtual depth scan of a room (fused cloud, organised frames);
@@ -12,9 +14,12 @@
 //! - [`synth`]: the whole benchmark: rooms, scans, perception, labels, files.
 
 pub mod furniture;
+mod label_spots;
 pub mod labellers;
 pub mod layout;
+pub mod object_lists;
 pub mod room;
+pub mod rulebook;
 pub mod scan_room;
 pub mod scene_file;
 pub mod synth;
