@@ -5,5 +5,6 @@ mod cli;
 mod objects;
 mod preprocess;
 mod readers;
+mod render;
 mod scene;
 mod util;

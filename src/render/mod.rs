@@ -1,4 +1,14 @@
-//! Pictures for people, as PNG in pure Rust: top-down views of rooms, scans and
-//! placements.
+//! Pictures for people, as PNG in pure Rust: a small raster layer (anti-aliased
+//! shapes and embedded-font text on an RGBA canvas) and the pictures drawn with it,
+//! starting with top-down views of benchmark rooms, scans and placements.
 
+pub mod canvas;
+pub mod palette;
+pub mod raster;
+pub mod text;
 pub mod topdown;
+
+pub use canvas::{Canvas, LabelStyle, Rgba};
+pub use text::TextStyle;
+pub use topdown::{render_room_topdown, write_room_topdown, write_room_topdown_with};
+pub use topdown::{PointColoring, TopdownSettings, TopdownView};

@@ -1,0 +1,156 @@
+//! Colours and short names shared by the pictures: one colour per furniture kind,
+//! one per labeller (or method), a two-letter tag per object category, and a height
+//! colour ramp.
+
+use super::canvas::Rgba;
+use crate::benchmark::FurnitureKind;
+use crate::objects::Category;
+
+/// The fill colour of a furniture kind in pictures (woods for tables, greys and
+/// blues for upholstery, stone for counters).
+pub fn furniture_color(kind: FurnitureKind) -> Rgba {
+    match kind {
+        FurnitureKind::Desk => Rgba::rgb(176, 124, 70),
+        FurnitureKind::OfficeChair => Rgba::rgb(72, 78, 104),
+        FurnitureKind::Sofa => Rgba::rgb(112, 138, 168),
+        FurnitureKind::Armchair => Rgba::rgb(146, 118, 160),
+        FurnitureKind::CoffeeTable => Rgba::rgb(150, 102, 64),
+        FurnitureKind::SideTable => Rgba::rgb(196, 150, 96),
+        FurnitureKind::DiningTable => Rgba::rgb(136, 92, 52),
+        FurnitureKind::DiningChair => Rgba::rgb(104, 80, 62),
+        FurnitureKind::TvStand => Rgba::rgb(86, 86, 90),
+        FurnitureKind::Counter => Rgba::rgb(160, 164, 160),
+        FurnitureKind::Bookcase => Rgba::rgb(204, 176, 128),
+        FurnitureKind::Door => Rgba::rgb(124, 80, 46),
+    }
+}
+
+/// The snake_case name of a furniture kind, as in `scene.json`, with spaces.
+pub fn furniture_name(kind: FurnitureKind) -> &'static str {
+    match kind {
+        FurnitureKind::Desk => "desk",
+        FurnitureKind::OfficeChair => "office chair",
+        FurnitureKind::Sofa => "sofa",
+        FurnitureKind::Armchair => "armchair",
+        FurnitureKind::CoffeeTable => "coffee table",
+        FurnitureKind::SideTable => "side table",
+        FurnitureKind::DiningTable => "dining table",
+        FurnitureKind::DiningChair => "dining chair",
+        FurnitureKind::TvStand => "tv stand",
+        FurnitureKind::Counter => "counter",
+        FurnitureKind::Bookcase => "bookcase",
+        FurnitureKind::Door => "door",
+    }
+}
+
+/// Saturated colours for labellers (or methods), distinct from the furniture
+/// colours: blue, red, green, purple, orange, teal, magenta, olive.
+pub const SERIES: [Rgba; 8] = [
+    Rgba::rgb(31, 100, 220),
+    Rgba::rgb(220, 30, 40),
+    Rgba::rgb(20, 150, 40),
+    Rgba::rgb(150, 60, 200),
+    Rgba::rgb(245, 130, 0),
+    Rgba::rgb(0, 160, 170),
+    Rgba::rgb(220, 40, 160),
+    Rgba::rgb(120, 130, 0),
+];
+
+/// The colour of series (labeller, method) `k`; repeats after [`SERIES`].
+pub fn series_color(k: usize) -> Rgba {
+    SERIES[k % SERIES.len()]
+}
+
+/// A two-letter tag for a category, for labels on small boxes.
+pub fn category_tag(c: Category) -> &'static str {
+    match c {
+        Category::Book => "Bk",
+        Category::CleanTool => "Cl",
+        Category::Laptop => "Lp",
+        Category::Monitor => "Mo",
+        Category::Keyboard => "Kb",
+        Category::Mouse => "Ms",
+        Category::Pen => "Pn",
+        Category::Deco => "Dc",
+        Category::Dishware => "Di",
+        Category::Pan => "Pa",
+        Category::Cushion => "Cu",
+        Category::Tv => "TV",
+        Category::DeskLight => "DL",
+        Category::FloorLight => "FL",
+        Category::Utensil => "Ut",
+        Category::Food => "Fd",
+        Category::Shoe => "Sh",
+        Category::Remote => "Rm",
+        Category::Phone => "Ph",
+    }
+}
+
+/// A colour ramp for `t` in [0, 1] (clamped): deep blue -> teal -> green -> yellow,
+/// a viridis-like ramp that stays readable when lightened.
+pub fn ramp(t: f32) -> Rgba {
+    const STOPS: [[f32; 3]; 5] = [
+        [68.0, 1.0, 84.0],
+        [59.0, 82.0, 139.0],
+        [33.0, 145.0, 140.0],
+        [94.0, 201.0, 98.0],
+        [253.0, 231.0, 37.0],
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (STOPS.len() - 1) as f32;
+    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - i as f32;
+    let c = |k: usize| (STOPS[i][k] * (1.0 - f) + STOPS[i + 1][k] * f).round() as u8;
+    Rgba::rgb(c(0), c(1), c(2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tags_are_unique_and_short() {
+        let mut seen = std::collections::HashSet::new();
+        for c in Category::ALL {
+            let t = category_tag(c);
+            assert!(t.len() <= 2 && seen.insert(t), "{t}");
+        }
+    }
+
+    #[test]
+    fn series_colours_differ_from_furniture() {
+        use FurnitureKind::*;
+        let kinds = [
+            Desk,
+            OfficeChair,
+            Sofa,
+            Armchair,
+            CoffeeTable,
+            SideTable,
+            DiningTable,
+            DiningChair,
+            TvStand,
+            Counter,
+            Bookcase,
+            Door,
+        ];
+        for s in SERIES.iter().take(5) {
+            for k in kinds {
+                let f = furniture_color(k);
+                let d: i32 = (0..3).map(|i| (s.0[i] as i32 - f.0[i] as i32).abs()).sum();
+                assert!(d > 90, "{s:?} vs {k:?}: {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn ramp_ends() {
+        assert_eq!(ramp(0.0), Rgba::rgb(68, 1, 84));
+        assert_eq!(ramp(1.0), Rgba::rgb(253, 231, 37));
+        assert_eq!(ramp(f32::NAN), ramp(0.0));
+    }
+}
