@@ -5,6 +5,7 @@ mod cli;
 mod objects;
 mod preprocess;
 mod readers;
+mod render;
 mod scene;
 mod synth;
 mod util;
