@@ -1,0 +1,39 @@
+//! Cross-validation folds by room (paper section 6: 5 folds of the 20 rooms, training
+//! on 16 and testing on 4), deterministic for a seed and balanced by room type.
+
+use crate::benchmark::RoomType;
+use crate::{Error, Result};
+use rand::seq::SliceRandom;
+
+/// The fold (0..k) of each room. Rooms are grouped by type (in [`RoomType::ALL`]
+/// order), each group shuffled with `crate::rng::stream(seed, "eval-folds", 0)`, then
+/// dealt round-robin to the folds, continuing from group to group: every fold gets
+/// `n / k` or `n / k + 1` rooms, and each type is spread as evenly as it can be.
+/// Errors unless `2 <= k <= n`.
+pub fn assign_folds(room_types: &[RoomType], k: usize, seed: u64) -> Result<Vec<usize>> {
+    let n = room_types.len();
+    if k < 2 {
+        return Err(Error::invalid(
+            "folds",
+            format!("{k} folds: cross-validation needs at least 2"),
+        ));
+    }
+    if k > n {
+        return Err(Error::invalid(
+            "folds",
+            format!("{k} folds but only {n} rooms: each fold needs a test room"),
+        ));
+    }
+    let mut rng = crate::rng::stream(seed, "eval-folds", 0);
+    let mut fold = vec![0; n];
+    let mut next = 0;
+    for t in RoomType::ALL {
+        let mut group: Vec<usize> = (0..n).filter(|&i| room_types[i] == t).collect();
+        group.shuffle(&mut rng);
+        for i in group {
+            fold[i] = next % k;
+            next += 1;
+        }
+    }
+    Ok(fold)
+}

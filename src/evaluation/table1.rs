@@ -1,0 +1,210 @@
+//! Table 1 writers: `table1.csv` (SPEC 6 columns), `table1.md` (the paper's Table 1,
+//! transposed so the 19 categories are rows and the methods columns), `eval.json`
+//! (settings, rooms, folds, timings, unplaced counts) and a short text table.
+
+use super::metrics::Summary;
+use super::run::{EvalResults, MethodResult, Scenario};
+use crate::objects::Category;
+use crate::Result;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The header of `table1.csv` (SPEC 6).
+pub const CSV_HEADER: &str = "scenario,method,category,metric,mean,stderr,n";
+
+/// The two metrics, in file order.
+const METRICS: [&str; 2] = ["location", "height"];
+
+/// The summary of `metric` for `category` (`None`: AVG) in `r`, if it has samples.
+fn summary(r: &MethodResult, category: Option<Category>, metric: &str) -> Option<Summary> {
+    let s = match category {
+        None => {
+            if metric == "location" {
+                r.location_avg
+            } else {
+                r.height_avg
+            }
+        }
+        Some(c) => {
+            let c = r.categories.iter().find(|x| x.category == c)?;
+            if metric == "location" {
+                c.location
+            } else {
+                c.height
+            }
+        }
+    };
+    (s.n > 0).then_some(s)
+}
+
+/// Every category with samples in any block of `scenario`, in category order.
+fn categories(results: &EvalResults, scenario: Scenario) -> Vec<Category> {
+    let mut out: Vec<Category> = results
+        .results
+        .iter()
+        .filter(|r| r.scenario == scenario)
+        .flat_map(|r| r.categories.iter().map(|c| c.category))
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// The csv text: one row per scenario, method, category (then `AVG`) and metric.
+pub fn csv(results: &EvalResults) -> String {
+    let mut out = format!("{CSV_HEADER}\n");
+    for r in &results.results {
+        let cats = categories(results, r.scenario);
+        for metric in METRICS {
+            for c in cats.iter().map(|&c| Some(c)).chain([None]) {
+                if let Some(s) = summary(r, c, metric) {
+                    let name = c.map_or("AVG", |c| c.name());
+                    let _ = writeln!(
+                        out,
+                        "{},{},{name},{metric},{:.4},{:.4},{}",
+                        r.scenario.name(),
+                        r.method,
+                        s.mean,
+                        s.stderr,
+                        s.n
+                    );
+                }
+            }
+        }
+    }
+    out
+}
+
+fn cell(s: Option<Summary>) -> String {
+    match s {
+        Some(s) => format!("{:.2} ± {:.2}", s.mean, s.stderr),
+        None => "–".into(),
+    }
+}
+
+/// The markdown text: per scenario, a location block and a height block (rows:
+/// categories and AVG; columns: methods; cells mean ± standard error, metres), the
+/// unplaced counts, and how the numbers were computed.
+pub fn markdown(results: &EvalResults) -> String {
+    let s = &results.settings;
+    let mut out = String::from("# Table 1: placement errors on the generated benchmark\n\n");
+    let _ = writeln!(
+        out,
+        "{} rooms, {}-fold cross-validation by room, seed {}. Errors in metres, mean ± \
+         standard error over labelled instances (each labeller's arrangement of each \
+         test room counts). Location: 3D distance between predicted and labelled bottom \
+         centres, instances matched by the Hungarian method within a category; height: \
+         |dz|. An instance a method leaves unplaced is charged the room's floor \
+         diagonal (location) and wall height (height). AVG is the unweighted mean over \
+         categories, with standard error sqrt(sum of squared category standard \
+         errors) / categories.\n",
+        results.rooms.len(),
+        s.folds,
+        s.seed
+    );
+    for &scenario in &s.scenarios {
+        let blocks: Vec<&MethodResult> = results
+            .results
+            .iter()
+            .filter(|r| r.scenario == scenario)
+            .collect();
+        let title = match scenario {
+            Scenario::NewObjects => "Arranging new objects",
+            Scenario::EmptyRoom => "Arranging empty rooms",
+        };
+        let _ = writeln!(out, "## {title} (`{}`)\n", scenario.name());
+        let cats = categories(results, scenario);
+        for metric in METRICS {
+            let _ = writeln!(out, "### {metric} (m)\n");
+            let head: Vec<&str> = blocks.iter().map(|r| r.method.as_str()).collect();
+            let _ = writeln!(out, "| category | {} |", head.join(" | "));
+            let _ = writeln!(out, "|---|{}", "---|".repeat(head.len()));
+            for c in cats.iter().map(|&c| Some(c)).chain([None]) {
+                let name = c.map_or("**AVG**".to_string(), |c| c.name().to_string());
+                let cells: Vec<String> =
+                    blocks.iter().map(|r| cell(summary(r, c, metric))).collect();
+                let _ = writeln!(out, "| {name} | {} |", cells.join(" | "));
+            }
+            out.push('\n');
+        }
+        let unplaced: Vec<String> = blocks
+            .iter()
+            .map(|r| format!("{}: {} of {}", r.method, r.unplaced, r.instances))
+            .collect();
+        let _ = writeln!(out, "Unplaced instances: {}.\n", unplaced.join("; "));
+    }
+    out
+}
+
+/// A short text table for the terminal: AVG location / height per scenario and method.
+pub fn text_summary(results: &EvalResults) -> String {
+    let mut out = format!(
+        "{:<12} {:<8} {:>16} {:>16} {:>10}\n",
+        "scenario", "method", "location (m)", "height (m)", "unplaced"
+    );
+    for r in &results.results {
+        let _ = writeln!(
+            out,
+            "{:<12} {:<8} {:>16} {:>16} {:>10}",
+            r.scenario.name(),
+            r.method,
+            format!("{:.2} ± {:.2}", r.location_avg.mean, r.location_avg.stderr),
+            format!("{:.2} ± {:.2}", r.height_avg.mean, r.height_avg.stderr),
+            format!("{}/{}", r.unplaced, r.instances)
+        );
+    }
+    out
+}
+
+/// Extra facts for `eval.json`.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RunFacts {
+    /// The benchmark folder.
+    pub benchmark: PathBuf,
+    /// Per room: name and load time (read + perception + candidates), milliseconds.
+    pub room_load_ms: Vec<(String, f64)>,
+    /// Wall time of loading the benchmark, milliseconds.
+    pub load_wall_ms: f64,
+}
+
+/// Writes `table1.csv`, `table1.md` and `eval.json` into `dir` (created if missing),
+/// each atomically; returns the paths written.
+pub fn write_results(dir: &Path, results: &EvalResults, facts: &RunFacts) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, e))?;
+    let csv_path = dir.join("table1.csv");
+    let text = csv(results);
+    crate::atomic::write_atomic(&csv_path, |w| w.write_all(text.as_bytes()))?;
+    let md_path = dir.join("table1.md");
+    let text = markdown(results);
+    crate::atomic::write_atomic(&md_path, |w| w.write_all(text.as_bytes()))?;
+    let json_path = dir.join("eval.json");
+    let value = serde_json::json!({
+        "format": "place-cloud/eval@1",
+        "benchmark": facts.benchmark,
+        "settings": results.settings,
+        "rooms": results.rooms,
+        "folds": results.folds,
+        "methods": results.methods,
+        "unplaced": results.results.iter().map(|r| serde_json::json!({
+            "scenario": r.scenario.name(),
+            "method": r.method,
+            "unplaced": r.unplaced,
+            "instances": r.instances,
+            "by_category": r.categories.iter().filter(|c| c.unplaced > 0)
+                .map(|c| (c.category.name(), c.unplaced)).collect::<std::collections::BTreeMap<_, _>>(),
+        })).collect::<Vec<_>>(),
+        "timings_ms": {
+            "load_wall": facts.load_wall_ms,
+            "rooms": facts.room_load_ms,
+            "fit": results.fit_ms,
+            "place": results.results.iter().map(|r| (format!("{}/{}", r.scenario.name(), r.method), r.place_ms)).collect::<Vec<_>>(),
+            "eval_wall": results.wall_ms,
+        },
+        "results": results.results,
+    });
+    crate::atomic::write_atomic(&json_path, |w| {
+        serde_json::to_writer_pretty(&mut *w, &value).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })?;
+    Ok(vec![csv_path, md_path, json_path])
+}
