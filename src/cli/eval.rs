@@ -90,7 +90,6 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
             args.folds
         )));
     }
-    let methods = parse_methods(&args.methods)?;
     let paths = evaluation::scene_paths(&args.dir)?;
     if args.folds > paths.len() {
         return Err(usage(format!(
@@ -99,6 +98,7 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
             paths.len()
         )));
     }
+    let methods = parse_methods(&args.methods)?;
 
     let clock = Instant::now();
     let loading = bar(paths.len(), "rooms");
