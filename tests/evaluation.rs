@@ -437,7 +437,7 @@ fn placed(category: Category, instance: usize, c: Option<&Candidate>) -> Placeme
     }
 }
 
-fn candidates<'a>(room: &'a RoomContext, c: Category) -> &'a [Candidate] {
+fn candidates(room: &RoomContext, c: Category) -> &[Candidate] {
     room.candidates(c).map_or(&[], |s| &s.candidates)
 }
 
