@@ -9,6 +9,25 @@
 //! Everything here is in the canonical frame of the room's perceived scene (z up,
 //! floor z = 0); a placer sees the scan only through [`RoomContext`].
 
+pub mod classifier;
+pub mod feasible;
+pub mod height_preference;
+pub mod logistic;
+pub mod object_context;
+pub mod open_area;
+pub mod open_space;
+pub mod placement_features;
+pub mod room_frame;
+pub mod room_info;
+pub mod room_relative;
+pub mod yaw_model;
+
+pub use classifier::Classifier;
+pub use height_preference::HeightPreference;
+pub use object_context::ObjectContext;
+pub use open_area::OpenArea;
+pub use room_relative::RoomRelative;
+
 use crate::math::{Point3, Vector3};
 use crate::objects::{CandidateSet, Category, ObjectRequest};
 use crate::scene::OrientedBox;
@@ -131,4 +150,28 @@ pub trait Placer: Send + Sync {
         task: &PlacementTask<'_>,
         rng: &mut crate::rng::Rng,
     ) -> crate::Result<Vec<Placement>>;
+}
+
+/// The baselines' names (SPEC 4), in the paper's Table 1 order.
+pub const BASELINES: [&str; 5] = ["open", "height", "room", "obj", "class"];
+
+/// The method called `name` (one of [`BASELINES`]) with its default settings.
+/// Unknown names are an error listing the known ones.
+pub fn method(name: &str) -> crate::Result<Box<dyn Method>> {
+    Ok(match name {
+        "open" => Box::new(OpenArea::default()),
+        "height" => Box::new(HeightPreference),
+        "room" => Box::new(RoomRelative),
+        "obj" => Box::new(ObjectContext),
+        "class" => Box::new(Classifier::default()),
+        _ => {
+            return Err(crate::Error::invalid(
+                "method",
+                format!(
+                    "unknown method '{name}'; known methods: {}",
+                    BASELINES.join(", ")
+                ),
+            ))
+        }
+    })
 }

@@ -1,0 +1,108 @@
+//! The open-area baseline (`open`; Schuster et al. 2010, paper section 5): place an
+//! object where it is farthest from existing clutter, in the orientation closest to
+//! those in the training set.
+//!
+//! Exact rule: primary score = clearance of the candidate's centre, capped at
+//! [`OpenArea::cap`] (1 m): the distance to the nearest obstacle on its surface
+//! (the surface's edge, anything the scan shows standing on it, see
+//! [`super::open_space`]) or to the footprint of a given or already placed object on
+//! that surface. Candidates within [`OpenArea::tie`] (2 cm) of the best tie; among
+//! them the learned yaw ([`YawModels`], relative to the room centre) wins; then a
+//! uniform draw from the task's rng. Training only learns the yaws, so the height of
+//! the chosen surface is whatever is most open (often the floor).
+
+use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer};
+use super::yaw_model::YawModels;
+use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
+use crate::objects::Candidate;
+
+/// The `open` method's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OpenArea {
+    /// Largest clearance that still counts, metres (default 1.0): beyond it, all
+    /// places are equally open.
+    pub cap: f32,
+    /// Clearances within this of the best tie, metres (default 0.02).
+    pub tie: f32,
+}
+
+impl Default for OpenArea {
+    fn default() -> Self {
+        OpenArea {
+            cap: 1.0,
+            tie: 0.02,
+        }
+    }
+}
+
+/// A fitted `open` placer.
+#[derive(Debug, Clone)]
+pub struct OpenAreaPlacer {
+    settings: OpenArea,
+    yaws: YawModels,
+}
+
+impl Method for OpenArea {
+    fn name(&self) -> &'static str {
+        "open"
+    }
+
+    fn fit(&self, examples: &[Example<'_>], _seed: u64) -> crate::Result<Box<dyn Placer>> {
+        if !(self.cap.is_finite() && self.cap > 0.0 && self.tie.is_finite() && self.tie >= 0.0) {
+            return Err(crate::Error::invalid(
+                "open-area settings",
+                format!(
+                    "cap {} must be > 0 and tie {} >= 0 metres",
+                    self.cap, self.tie
+                ),
+            ));
+        }
+        Ok(Box::new(OpenAreaPlacer {
+            settings: *self,
+            yaws: YawModels::fit(examples),
+        }))
+    }
+}
+
+impl Scorer for OpenAreaPlacer {
+    fn score(
+        &self,
+        ctx: &ScoreContext<'_>,
+        inst: &Instance<'_>,
+        free: &[&Candidate],
+        others: &[PlacedObject],
+        out: &mut Vec<Choice>,
+    ) -> f64 {
+        let cap = self.settings.cap;
+        let frame = &ctx.info.frame;
+        for c in free {
+            let (x, y) = (c.position.x, c.position.y);
+            let clear = ctx
+                .info
+                .field(c.surface)
+                .map(|f| f.clearance(x, y, others))
+                .unwrap_or(0.0)
+                .min(cap);
+            out.push(Choice {
+                primary: clear as f64,
+                secondary: self.yaws.score(inst.category, frame, x, y, c.yaw),
+                confidence: clear / cap,
+            });
+        }
+        self.settings.tie as f64
+    }
+}
+
+impl Placer for OpenAreaPlacer {
+    fn name(&self) -> &'static str {
+        "open"
+    }
+
+    fn place(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut crate::rng::Rng,
+    ) -> crate::Result<Vec<Placement>> {
+        place_greedy(task, rng, self)
+    }
+}
