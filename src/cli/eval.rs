@@ -9,14 +9,12 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 /// The method names `--methods all` stands for, in Table 1 order.
-const ALL_METHODS: [&str; 5] = ["open", "height", "room", "obj", "class"];
+const ALL_METHODS: [&str; 5] = place_cloud::placement::BASELINES;
 
 /// The one place that turns a method name into a method: the registry of
 /// `place_cloud::placement` (baselines helper).
 fn lookup(name: &str) -> Option<Box<dyn Method>> {
-    // Wired to `place_cloud::placement::method(name)` when the baselines land.
-    let _ = name;
-    None
+    place_cloud::placement::method(name).ok()
 }
 
 /// The names that resolve, in Table 1 order.
