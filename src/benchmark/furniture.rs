@@ -583,9 +583,13 @@ pub fn bookcase<R: Rng>(low: bool, rng: &mut R) -> Furniture {
     let inner = (w - 2.0 * side, d - back);
     let iy = back / 2.0;
     // Plinth, then boards every `pitch` while a full gap fits under the top.
-    b.part(PartKind::Bookcase, (0.0, iy, 0.0), (inner.0, inner.1, 0.06));
+    b.part(
+        PartKind::Bookcase,
+        (0.0, iy, 0.0),
+        (inner.0, inner.1, PLINTH),
+    );
     let mut tops = Vec::new();
-    let mut z = 0.06;
+    let mut z = PLINTH;
     while z + board + 0.25 < h - board {
         b.part(PartKind::Bookcase, (0.0, iy, z), (inner.0, inner.1, board));
         tops.push(z + board);
@@ -605,6 +609,10 @@ pub fn bookcase<R: Rng>(low: bool, rng: &mut R) -> Furniture {
     b.support("top", (0.0, 0.0), h, [w, d], f32::INFINITY);
     b.finish()
 }
+
+/// Height of a bookcase's plinth under its lowest board, metres: the board's top at
+/// 0.11 m stands clear of the floor for the perception stage.
+const PLINTH: f32 = 0.09;
 
 /// A door leaf, 0.9 x 2.05 (SPEC Appendix A), 4 cm proud of its wall; its front (local
 /// +y) faces into the room. No regions.

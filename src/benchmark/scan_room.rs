@@ -23,7 +23,7 @@ pub struct ScanSettings {
     pub fused_frames: u32,
     /// Eye height range of the viewpoints, metres (default 1.5-1.7).
     pub eye_height: [f32; 2],
-    /// Most viewpoints in front of individual pieces (default 8).
+    /// Most viewpoints in front of individual pieces (default 12).
     pub max_piece_views: usize,
 }
 
@@ -34,7 +34,7 @@ impl Default for ScanSettings {
             voxel: 0.02,
             fused_frames: 16,
             eye_height: [1.5, 1.7],
-            max_piece_views: 8,
+            max_piece_views: 12,
         }
     }
 }
@@ -65,8 +65,8 @@ pub fn scanner_room(room: &BenchRoom) -> Room {
     )
 }
 
-/// Whether an eye at `(x, y)` stands clear of every piece (0.25 m margin) and 0.3 m
-/// inside the walls.
+/// Whether an eye at `(x, y)` stands 0.3 m inside the walls and 0.15 m clear of
+/// every piece's footprint (a person holding the sensor stands beside furniture).
 fn eye_is_free(room: &BenchRoom, x: f32, y: f32) -> bool {
     let m = 0.3;
     if x < m || y < m || x > room.size[0] - m || y > room.size[1] - m {
@@ -77,7 +77,7 @@ fn eye_is_free(room: &BenchRoom, x: f32, y: f32) -> bool {
         .iter()
         .filter(|f| f.kind != FurnitureKind::Door)
         .all(|f| {
-            let mut b = f.footprint().inflated(0.25);
+            let mut b = f.footprint().inflated(0.15);
             b.bottom_center.z = 0.0;
             b.size.z = 1.0;
             !b.contains(&p)
@@ -103,10 +103,11 @@ fn aim_height(f: &Furniture) -> f32 {
 
 /// The viewpoints of `room`: the first from just inside the door (it defines the
 /// fused cloud's frame), then one from each corner looking at the room's centre, then
-/// one in front of each piece that holds objects (desks, tables, counters, seats,
-/// bookcases, TV stands; at most `settings.max_piece_views`), 1.2-2.2 m from its front,
-/// looking at its regions below eye height. Eye heights are drawn from
-/// `settings.eye_height`.
+/// one in front of each piece that holds objects (desks, tables, counters, sofas,
+/// armchairs, bookcases, TV stands, side tables; at most `settings.max_piece_views`),
+/// 1.0-2.4 m from its front, looking at its regions below eye height, then two raised
+/// views (2.3 m, or 0.25 m under the ceiling) over each dining table. Eye heights are
+/// drawn from `settings.eye_height`; every eye stands clear of the furniture.
 pub fn room_viewpoints(
     room: &BenchRoom,
     settings: &ScanSettings,
@@ -148,7 +149,8 @@ pub fn room_viewpoints(
             }
         }
     }
-    // In front of each piece with regions.
+    // In front of each piece with regions: the first free eye of a few distances and
+    // sideways offsets, tried in an order drawn from the rng.
     let mut piece_views = 0;
     for f in &room.furniture {
         if piece_views >= settings.max_piece_views {
@@ -158,17 +160,27 @@ pub fn room_viewpoints(
             f.kind,
             FurnitureKind::Desk
                 | FurnitureKind::Sofa
+                | FurnitureKind::Armchair
                 | FurnitureKind::DiningTable
                 | FurnitureKind::TvStand
                 | FurnitureKind::Counter
                 | FurnitureKind::Bookcase
+                | FurnitureKind::SideTable
         );
         if !wanted {
             continue;
         }
         let aim = aim_height(f);
-        let lateral = rng.random_range(-0.3..0.3) * f.size.x;
-        for dist in [2.2f32, 1.9, 1.6, 1.4, 1.2] {
+        let mut tries: Vec<(f32, f32)> = Vec::new();
+        for dist in [1.7f32, 1.4, 2.0, 1.2, 2.4, 1.0] {
+            let mut lat = [0.0f32, 0.3, -0.3, 0.6, -0.6, 0.9, -0.9];
+            // Shuffle the sideways offsets (Fisher-Yates on the rng).
+            for k in (1..lat.len()).rev() {
+                lat.swap(k, rng.random_range(0..=k));
+            }
+            tries.extend(lat.iter().map(|l| (dist, l * f.size.x.max(1.0) * 0.5)));
+        }
+        for (dist, lateral) in tries {
             let [x, y] = f.to_world([lateral, f.size.y / 2.0 + dist]);
             if eye_is_free(room, x, y) {
                 let [tx, ty] = f.to_world([0.0, 0.0]);
@@ -179,6 +191,24 @@ pub fn room_viewpoints(
                 piece_views += 1;
                 break;
             }
+        }
+    }
+    // Over each dining table, raised (the sensor held up): two views looking down at
+    // the table and the seats of the chairs around it, which no eye-height view sees
+    // (the top hides the far chairs, the backs the near ones).
+    let raised = (room.wall_height - 0.25).min(2.3);
+    for f in room
+        .furniture
+        .iter()
+        .filter(|f| f.kind == FurnitureKind::DiningTable)
+    {
+        for side in [-1.0f32, 1.0] {
+            let [x, y] = f.to_world([side * f.size.x / 4.0, 0.0]);
+            let [tx, ty] = f.to_world([side * f.size.x / 4.0, side * 0.35]);
+            views.push(Viewpoint {
+                eye: [x, y, raised],
+                target: [tx, ty, 0.45],
+            });
         }
     }
     if views.is_empty() {
