@@ -104,6 +104,34 @@ fn perceived_regions(room: &synth::SynthRoom, max_board: f32) -> Vec<(String, St
                 })
                 .count();
             let cells = (r.extent[0] * r.extent[1] / 0.0004).max(1.0);
+            // Flat points of the perceived cloud there (canonical frame).
+            let cfw = *v.canonical_from_world();
+            let (mut flat, mut all) = (0, 0);
+            let zc = (cfw
+                * nalgebra::Point3::new(r.center.x as f64, r.center.y as f64, r.center.z as f64))
+            .z as f32;
+            for (k, p) in room.perceived.cloud.points.iter().enumerate() {
+                if (p.z - zc).abs() > 0.02 {
+                    continue;
+                }
+                let q = cfw.inverse() * nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64);
+                let (dx, dy) = (q.x as f32 - r.center.x, q.y as f32 - r.center.y);
+                let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+                if lx.abs() <= r.extent[0] / 2.0 && ly.abs() <= r.extent[1] / 2.0 {
+                    all += 1;
+                    let n = room.perceived.cloud.normals.as_ref().unwrap()[k];
+                    if n.z.abs() > 0.866 * n.norm() {
+                        flat += 1;
+                    }
+                }
+            }
+            if hit * 2 < samples.len() {
+                eprintln!(
+                    "    {} {}: canonical z {zc:.3}, {all} cloud points, {flat} flat",
+                    f.kind.name(),
+                    r.name
+                );
+            }
             out.push((
                 format!(
                     "{}#{} ({:.0} % pts)",
@@ -140,6 +168,17 @@ fn perceived_surface_table() {
             room.timings
         );
         debug_picture(&room);
+        if std::env::var("PLACE_CLOUD_DEBUG_DIR").is_ok() {
+            let mut hist = [0usize; 40];
+            let ns = room.perceived.cloud.normals.as_ref().unwrap();
+            for (p, n) in room.perceived.cloud.points.iter().zip(ns) {
+                let b = ((p.z - 0.30) / 0.01).floor();
+                if (0.0..40.0).contains(&b) && n.z.abs() > 0.866 * n.norm() {
+                    hist[b as usize] += 1;
+                }
+            }
+            eprintln!("  flat histogram 0.30..0.70 by cm: {hist:?}");
+        }
         for v in &room.scene.viewpoints {
             eprintln!("  view {:?} -> {:?}", v.eye, v.target);
         }

@@ -58,15 +58,17 @@ pub fn generate_room(room_type: RoomType, rng: &mut crate::rng::Rng) -> BenchRoo
 }
 
 /// Support levels closer than this (and not shared) are pulled apart, metres.
-pub const LEVEL_GAP: f32 = 0.08;
-/// Levels within this of each other count as one, metres.
-pub const LEVEL_SHARED: f32 = 0.012;
+pub const LEVEL_GAP: f32 = 0.09;
+/// Levels within this of each other are made one, metres.
+pub const LEVEL_SHARED: f32 = 0.02;
+/// The most a level moves, metres.
+pub const LEVEL_SHIFT: f32 = 0.08;
 
-/// Keeps the room's support levels (region heights below 1.5 m) either shared (within
-/// [`LEVEL_SHARED`]) or at least [`LEVEL_GAP`] apart, by scaling pieces vertically: a
-/// piece with one level by up to 12 %, one with several by up to 10 %, the smallest
-/// change that leaves the fewest conflicts (weighted by region area), biggest pieces
-/// first.
+/// Keeps the room's support levels (region heights below 1.5 m) either equal or at
+/// least [`LEVEL_GAP`] apart: biggest pieces first, each level of a piece moves by at
+/// most [`LEVEL_SHIFT`] to the nearest height that is an established level or clear
+/// of all of them (it stays where it is when none is), and the piece is stretched
+/// vertically, piecewise linearly between its levels, to match.
 ///
 /// Why: the perception stage finds support heights as peaks of one height histogram
 /// per scan (`scene::surfaces`), one peak per 5 cm, so a small surface 2-7 cm from a
@@ -74,76 +76,105 @@ pub const LEVEL_SHARED: f32 = 0.012;
 /// 0.44 m) is never found, and nothing could be placed on it. Real rooms do have such
 /// heights; remove this step once the perception stage finds levels per region.
 fn separate_levels(pieces: &mut [Furniture]) {
-    let levels_of = |f: &Furniture| -> Vec<(f32, f32)> {
+    let area = |f: &Furniture| {
         f.supports
             .iter()
             .filter(|r| r.center.z < 1.5)
-            .map(|r| (r.center.z, r.extent[0] * r.extent[1]))
-            .collect()
+            .map(|r| r.extent[0] * r.extent[1])
+            .fold(0.0f32, f32::max)
     };
     let mut order: Vec<usize> = (0..pieces.len()).collect();
-    let biggest = |f: &Furniture| levels_of(f).iter().map(|l| l.1).fold(0.0f32, f32::max);
     order.sort_by(|&a, &b| {
-        biggest(&pieces[b])
-            .total_cmp(&biggest(&pieces[a]))
+        area(&pieces[b])
+            .total_cmp(&area(&pieces[a]))
             .then(a.cmp(&b))
     });
     let mut established: Vec<f32> = vec![0.0];
     for i in order {
-        let own = levels_of(&pieces[i]);
+        let mut own: Vec<f32> = pieces[i]
+            .supports
+            .iter()
+            .map(|r| r.center.z)
+            .filter(|&z| z < 1.5)
+            .collect();
+        own.sort_by(f32::total_cmp);
+        own.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
         if own.is_empty() {
             continue;
         }
-        let range = if own.len() == 1 { 0.12 } else { 0.10 };
-        let steps = (range / 0.002) as i32;
-        let mut best = (f32::INFINITY, 1.0f32);
-        for k in 0..=2 * steps {
-            // 0, +1, -1, +2, -2, ...: the smallest change first.
-            let j = if k % 2 == 1 { (k + 1) / 2 } else { -(k / 2) };
-            let scale = 1.0 + j as f32 * 0.002;
-            let cost: f32 = own
-                .iter()
-                .map(|&(z, area)| {
-                    let z = z * scale;
-                    let bad = established
-                        .iter()
-                        .filter(|&&l| {
-                            let d = (z - l).abs();
-                            d > LEVEL_SHARED && d < LEVEL_GAP
-                        })
-                        .count();
-                    bad as f32 * area
-                })
-                .sum();
-            if cost < best.0 {
-                best = (cost, scale);
-                if cost == 0.0 {
-                    break;
-                }
-            }
+        let mut knots = vec![(0.0f32, 0.0f32)];
+        for &z in &own {
+            let to = new_level(z, &established);
+            established.push(to);
+            knots.push((z, to));
         }
-        let scale = best.1;
-        if scale != 1.0 {
-            scale_piece(&mut pieces[i], scale);
+        if knots.iter().any(|(a, b)| a != b) {
+            remap_heights(&mut pieces[i], &knots);
         }
-        established.extend(levels_of(&pieces[i]).iter().map(|l| l.0));
     }
 }
 
-/// Stretches a piece vertically by `scale` (every box, region height and headroom).
-fn scale_piece(f: &mut Furniture, scale: f32) {
+/// Where a level at `z` goes given the `established` ones (see [`separate_levels`]).
+fn new_level(z: f32, established: &[f32]) -> f32 {
+    let clear = |h: f32| established.iter().all(|&l| (h - l).abs() >= LEVEL_GAP);
+    // Share a level within LEVEL_SHARED, else stay, else the nearest clear height.
+    if let Some(&l) = established
+        .iter()
+        .filter(|&&l| (l - z).abs() <= LEVEL_SHARED && l > 0.0)
+        .min_by(|a, b| (*a - z).abs().total_cmp(&(*b - z).abs()))
+    {
+        return l;
+    }
+    if clear(z) {
+        return z;
+    }
+    let mut options: Vec<f32> = established
+        .iter()
+        .filter(|&&l| l > 0.0)
+        .copied()
+        .chain(
+            established
+                .iter()
+                .flat_map(|&l| [l - LEVEL_GAP, l + LEVEL_GAP]),
+        )
+        .filter(|&h| (h - z).abs() <= LEVEL_SHIFT && h > 0.05)
+        .filter(|&h| clear(h) || established.iter().any(|&l| l > 0.0 && (l - h).abs() < 1e-6))
+        .collect();
+    options.sort_by(|a, b| (*a - z).abs().total_cmp(&(*b - z).abs()));
+    options.first().copied().unwrap_or(z)
+}
+
+/// Maps every height of `f` through the piecewise-linear map through `knots`
+/// (ascending `(from, to)`, starting at (0, 0)), shifted constantly above the last.
+fn remap_heights(f: &mut Furniture, knots: &[(f32, f32)]) {
+    let map = |z: f32| -> f32 {
+        for w in knots.windows(2) {
+            let ((a0, b0), (a1, b1)) = (w[0], w[1]);
+            if z <= a1 {
+                let t = if a1 > a0 { (z - a0) / (a1 - a0) } else { 0.0 };
+                return b0 + t * (b1 - b0);
+            }
+        }
+        let (a, b) = knots[knots.len() - 1];
+        z + (b - a)
+    };
     for p in &mut f.parts {
-        p.shape.bottom_center.z *= scale;
-        p.shape.size.z *= scale;
+        let (z0, z1) = p.shape.z_range();
+        let (m0, m1) = (map(z0), map(z1));
+        p.shape.bottom_center.z = m0;
+        p.shape.size.z = m1 - m0;
     }
     for r in &mut f.supports {
-        r.center.z *= scale;
+        let z = r.center.z;
+        let top = z + r.headroom;
+        r.center.z = map(z);
         if r.headroom.is_finite() {
-            r.headroom *= scale;
+            r.headroom = map(top) - r.center.z;
         }
     }
-    f.bottom_center.z *= scale;
-    f.size.z *= scale;
+    let top = f.bottom_center.z + f.size.z;
+    f.bottom_center.z = map(f.bottom_center.z);
+    f.size.z = map(top) - f.bottom_center.z;
 }
 
 /// Floor, ceiling and four walls around `[0, sx] x [0, sy]`.

@@ -138,6 +138,16 @@ pub struct RawSynth {
     /// Rooms to generate (7 kitchens, 6 living rooms, 7 offices for 20).
     #[arg(long, value_name = "N", default_value_t = 20)]
     pub rooms: usize,
+    /// Also write one organised RGB-D frame per viewpoint (frame_K_depth.png,
+    /// frame_K_rgb.png, frame_K_intrinsics.json).
+    #[arg(long)]
+    pub frames: bool,
+    /// Do not draw topdown.png.
+    #[arg(long)]
+    pub no_pictures: bool,
+    /// Pixels per virtual view, WxH.
+    #[arg(long, value_name = "WxH", default_value = "320x240")]
+    pub resolution: String,
 }
 
 /// Raw flags of `eval` (validated in `cli/eval.rs`).

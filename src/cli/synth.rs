@@ -1,10 +1,89 @@
 //! `place-cloud synth`: generates the labelled benchmark (SPEC 5).
 
 use super::args::RawSynth;
+use super::Usage;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use place_cloud::benchmark::synth::{self, RoomReport, SynthSettings};
+use std::io::IsTerminal;
 use std::process::ExitCode;
+
+/// Most rooms one run makes.
+const MAX_ROOMS: usize = 1000;
+
+fn parse_resolution(s: &str) -> anyhow::Result<[u32; 2]> {
+    let bad = || {
+        Usage(format!(
+            "--resolution {s}: expected WxH, e.g. 320x240 (16-1280 each)"
+        ))
+    };
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=1280).contains(&w) || !(16..=1280).contains(&h) {
+        return Err(bad().into());
+    }
+    Ok([w, h])
+}
 
 /// Validates the flags and writes the benchmark.
 pub fn run(args: &RawSynth) -> anyhow::Result<ExitCode> {
-    let _ = args;
-    Err(super::Usage("`synth` is being built (issue 3)".into()).into())
+    if args.rooms == 0 || args.rooms > MAX_ROOMS {
+        return Err(Usage(format!("--rooms {}: must be 1-{MAX_ROOMS}", args.rooms)).into());
+    }
+    let mut settings = SynthSettings {
+        seed: args.seed,
+        rooms: args.rooms,
+        frames: args.frames,
+        pictures: !args.no_pictures,
+        ..SynthSettings::default()
+    };
+    settings.scan.resolution = parse_resolution(&args.resolution)?;
+    synth::check_output_dir(&args.out).map_err(|e| Usage(e.to_string()))?;
+
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(args.rooms as u64);
+        b.set_draw_target(ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:30} {pos}/{len} rooms {msg} [{elapsed}]")
+        {
+            b.set_style(style);
+        }
+        Some(b)
+    } else {
+        None
+    };
+    let progress = |r: &RoomReport| {
+        if let Some(b) = &bar {
+            b.set_message(r.entry.name.clone());
+            b.inc(1);
+        }
+    };
+    let start = std::time::Instant::now();
+    let reports =
+        synth::write_benchmark(&args.out, &settings, &synth::rulebook_labeller, &progress);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let reports = reports?;
+    for r in &reports {
+        let t = &r.timings;
+        println!(
+            "{:16} {:7} points {:3} surfaces {:3} objects {} labellers  (scan {:.1} s, perception {:.1} s, labels {:.1} s)",
+            r.entry.name,
+            r.entry.points,
+            r.surfaces,
+            r.entry.objects,
+            r.entry.labellers,
+            t.scan / 1e3,
+            t.perception / 1e3,
+            t.labels / 1e3
+        );
+    }
+    println!(
+        "{} rooms in {} ({:.1} s)",
+        reports.len(),
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
 }
