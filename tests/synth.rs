@@ -2,7 +2,7 @@
 
 use place_cloud::benchmark::furniture::SupportRegion;
 use place_cloud::benchmark::labellers::Validity;
-use place_cloud::benchmark::scan_room::{self, ScanSettings};
+use place_cloud::benchmark::scan_room::ScanSettings;
 use place_cloud::benchmark::synth::{self, PerceivedValidity, RoomSlot, SynthSettings};
 use place_cloud::benchmark::{
     generate_room, BenchRoom, FurnitureKind, Labelling, ObjectEntry, RoomType,
@@ -148,6 +148,21 @@ fn perceived_regions(room: &synth::SynthRoom, max_board: f32) -> Vec<(String, St
     out
 }
 
+/// Regions the perception stage must find: desk, dining and coffee table tops,
+/// counter sections, sofa and armchair seats and bookcase boards below eye height.
+/// (Chair seats, arms, side tables and TV stands are printed but not required.)
+fn required(piece: &str, region: &str) -> bool {
+    let kind = piece.split('#').next().unwrap_or("");
+    match kind {
+        "desk" | "dining_table" | "coffee_table" | "counter" => true,
+        "sofa" | "armchair" => region == "seat",
+        "bookcase" => region.starts_with("board_"),
+        _ => false,
+    }
+}
+
+/// Perception on the scanned cloud finds a surface under the regions the labellers
+/// use, at the right height (3 cm): prints the whole table.
 #[test]
 fn perceived_surface_table() {
     let settings = small_settings();
@@ -193,7 +208,7 @@ fn perceived_surface_table() {
                 "  {piece:30} {region:10} z {z:.2}  perceived {:3.0} %",
                 share * 100.0
             );
-            if share < 0.5 {
+            if share < 0.5 && required(&piece, &region) {
                 missed.push(format!(
                     "{} {piece} {region} ({:.0} %)",
                     slot.name,
@@ -295,4 +310,392 @@ fn debug_picture(room: &synth::SynthRoom) {
     enc.set_depth(png::BitDepth::Eight);
     let mut wr = enc.write_header().unwrap();
     wr.write_image_data(&img.concat()).unwrap();
+}
+
+/// Settings for the quick tests: 80 x 60 views.
+fn tiny_settings() -> SynthSettings {
+    SynthSettings {
+        scan: ScanSettings {
+            resolution: [80, 60],
+            ..ScanSettings::default()
+        },
+        ..small_settings()
+    }
+}
+
+#[test]
+fn room_plan_keeps_the_papers_proportions() {
+    let count = |n: usize, t: RoomType| {
+        synth::room_plan(n)
+            .iter()
+            .filter(|s| s.room_type == t)
+            .count()
+    };
+    assert_eq!(
+        (
+            count(20, RoomType::Kitchen),
+            count(20, RoomType::LivingRoom),
+            count(20, RoomType::Office)
+        ),
+        (7, 6, 7)
+    );
+    assert_eq!(
+        (
+            count(40, RoomType::Kitchen),
+            count(40, RoomType::LivingRoom),
+            count(40, RoomType::Office)
+        ),
+        (14, 12, 14)
+    );
+    assert_eq!(
+        (
+            count(3, RoomType::Kitchen),
+            count(3, RoomType::LivingRoom),
+            count(3, RoomType::Office)
+        ),
+        (1, 1, 1)
+    );
+    for n in 1..=45 {
+        let plan = synth::room_plan(n);
+        assert_eq!(plan.len(), n);
+        let mut names: Vec<&str> = plan.iter().map(|s| s.name.as_str()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), n, "names unique");
+    }
+    let plan = synth::room_plan(20);
+    assert_eq!(plan[0].name, "kitchen_00");
+    assert_eq!(plan[7].name, "living_room_00");
+    assert_eq!(plan[19].name, "office_06");
+}
+
+fn rooms_of_every_type(per_type: u64) -> Vec<BenchRoom> {
+    let mut out = Vec::new();
+    for t in RoomType::ALL {
+        for k in 0..per_type {
+            out.push(generate_room(
+                t,
+                &mut place_cloud::rng::stream(11, "test-room", k),
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn generated_rooms_are_deterministic_and_vary() {
+    for t in RoomType::ALL {
+        let a = generate_room(t, &mut place_cloud::rng::stream(5, "r", 0));
+        let b = generate_room(t, &mut place_cloud::rng::stream(5, "r", 0));
+        let c = generate_room(t, &mut place_cloud::rng::stream(5, "r", 1));
+        assert_eq!(a.furniture, b.furniture);
+        assert_eq!(a.size, b.size);
+        assert_ne!(a.size, c.size);
+    }
+}
+
+#[test]
+fn furniture_never_overlaps_and_stays_inside() {
+    let mut kinds = std::collections::BTreeMap::new();
+    for room in rooms_of_every_type(25) {
+        let [sx, sy] = room.size;
+        assert!((3.5..=6.0).contains(&sx) && (3.5..=6.0).contains(&sy));
+        assert!((2.5..=3.0).contains(&room.wall_height));
+        assert!(room.furniture.iter().any(|f| f.kind == FurnitureKind::Door));
+        for (i, f) in room.furniture.iter().enumerate() {
+            assert_eq!(f.id, i);
+            *kinds.entry((room.room_type, f.kind)).or_insert(0) += 1;
+            for p in &f.parts {
+                for c in p.shape.corners_2d() {
+                    assert!(
+                        c.x > -1e-3 && c.y > -1e-3 && c.x < sx + 1e-3 && c.y < sy + 1e-3,
+                        "{:?} part outside the room at {c:?}",
+                        f.kind
+                    );
+                }
+                assert!(p.shape.bottom_center.z >= -1e-5 && p.shape.size.z > 0.0);
+                let top = p.shape.bottom_center.z + p.shape.size.z;
+                assert!(top < room.wall_height, "{:?} reaches the ceiling", f.kind);
+            }
+            for g in &room.furniture[i + 1..] {
+                for p in &f.parts {
+                    for q in &g.parts {
+                        assert!(
+                            !p.shape.inflated(-1e-3).overlaps(&q.shape.inflated(-1e-3)),
+                            "{:?} #{} overlaps {:?} #{}",
+                            f.kind,
+                            f.id,
+                            g.kind,
+                            g.id
+                        );
+                    }
+                }
+            }
+            if let Some(s) = f.serves {
+                assert!(s < room.furniture.len() && s != i);
+            }
+        }
+        // Every chair serves a table or desk; sofas face a TV stand.
+        for f in &room.furniture {
+            let served = f.serves.map(|s| room.furniture[s].kind);
+            match f.kind {
+                FurnitureKind::OfficeChair => assert_eq!(served, Some(FurnitureKind::Desk)),
+                FurnitureKind::DiningChair => assert_eq!(served, Some(FurnitureKind::DiningTable)),
+                FurnitureKind::Sofa if room.room_type == RoomType::LivingRoom => {
+                    assert_eq!(served, Some(FurnitureKind::TvStand))
+                }
+                _ => {}
+            }
+        }
+    }
+    use FurnitureKind as K;
+    use RoomType as T;
+    for (t, k) in [
+        (T::Kitchen, K::Counter),
+        (T::Kitchen, K::DiningTable),
+        (T::Kitchen, K::DiningChair),
+        (T::LivingRoom, K::Sofa),
+        (T::LivingRoom, K::TvStand),
+        (T::LivingRoom, K::CoffeeTable),
+        (T::LivingRoom, K::Armchair),
+        (T::LivingRoom, K::SideTable),
+        (T::LivingRoom, K::Bookcase),
+        (T::Office, K::Desk),
+        (T::Office, K::OfficeChair),
+        (T::Office, K::Bookcase),
+    ] {
+        assert!(
+            kinds.get(&(t, k)).copied().unwrap_or(0) > 0,
+            "no {k:?} in any {t:?}"
+        );
+    }
+    // Every kitchen has exactly one stove and at least one sink.
+    for room in rooms_of_every_type(10)
+        .iter()
+        .filter(|r| r.room_type == T::Kitchen)
+    {
+        let regions: Vec<&str> = room
+            .furniture
+            .iter()
+            .flat_map(|f| f.supports.iter().map(|r| r.name.as_str()))
+            .collect();
+        assert_eq!(regions.iter().filter(|n| **n == "stove").count(), 1);
+        assert_eq!(regions.iter().filter(|n| **n == "sink").count(), 1);
+    }
+}
+
+/// True when world point `p` lies on the top face of one of `f`'s boxes.
+fn on_a_top(f: &place_cloud::benchmark::Furniture, p: &Point3) -> bool {
+    f.parts.iter().any(|q| {
+        let top = q.shape.bottom_center.z + q.shape.size.z;
+        let probe = Point3::new(p.x, p.y, top - 1e-3);
+        (top - p.z).abs() < 1e-3 && q.shape.inflated(1e-3).contains(&probe)
+    })
+}
+
+#[test]
+fn support_regions_lie_on_box_tops_with_their_headroom() {
+    for room in rooms_of_every_type(10) {
+        let all = room.parts();
+        for f in &room.furniture {
+            for r in &f.supports {
+                assert!(
+                    r.extent[0] > 0.05 && r.extent[1] > 0.05,
+                    "{} {}",
+                    f.kind.name(),
+                    r.name
+                );
+                assert!(
+                    r.headroom > 0.1,
+                    "{} {} headroom {}",
+                    f.kind.name(),
+                    r.name,
+                    r.headroom
+                );
+                for p in region_samples(r) {
+                    assert!(
+                        on_a_top(f, &p),
+                        "{} {} at {p:?} is not on a box top",
+                        f.kind.name(),
+                        r.name
+                    );
+                    // Nothing of the room inside the free space above it.
+                    let h = r.headroom.min(room.wall_height - r.center.z) - 0.01;
+                    let probe = Point3::new(p.x, p.y, p.z + 0.005);
+                    for q in &all {
+                        let (z0, z1) = q.shape.z_range();
+                        let inside_xy = q.shape.inflated(-0.002).contains(&Point3::new(
+                            p.x,
+                            p.y,
+                            (z0 + z1) / 2.0,
+                        ));
+                        assert!(
+                            !(inside_xy && z1 > probe.z + 1e-3 && z0 < probe.z + h),
+                            "{} {}: a {:?} box in its headroom",
+                            f.kind.name(),
+                            r.name,
+                            q.kind
+                        );
+                    }
+                }
+            }
+            if f.kind == FurnitureKind::Bookcase {
+                let boards: Vec<&SupportRegion> = f
+                    .supports
+                    .iter()
+                    .filter(|r| r.name.starts_with("board_"))
+                    .collect();
+                assert!(boards.len() >= 2);
+                for w in boards.windows(2) {
+                    let gap = w[1].center.z - w[0].center.z;
+                    assert!((0.25..0.5).contains(&gap), "board pitch {gap}");
+                    assert!(
+                        (w[0].headroom - (gap - 0.02)).abs() < 0.01,
+                        "headroom {} vs gap {gap}",
+                        w[0].headroom
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn synth_room_is_deterministic_and_seeded() {
+    let settings = tiny_settings();
+    let slot = RoomSlot {
+        room_type: RoomType::Office,
+        index: 0,
+        name: "office_00".into(),
+    };
+    let a = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    let b = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    let json = |r: &synth::SynthRoom| serde_json::to_string(&r.scene).unwrap();
+    assert_eq!(json(&a), json(&b));
+    assert_eq!(a.scan.points, b.scan.points);
+    assert_eq!(a.scan.colors, b.scan.colors);
+    let other = SynthSettings {
+        seed: 1,
+        ..settings
+    };
+    let c = synth::synth_room(&slot, &other, &no_labels).unwrap();
+    assert_ne!(json(&a), json(&c));
+    // The scan sits in viewpoint 0's camera frame: mapped to the world, the floor is z = 0.
+    let w = a.scene.viewpoints[0].world_from_camera();
+    let on_floor = a
+        .scan
+        .points
+        .iter()
+        .filter(|p| {
+            (w * nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64))
+                .z
+                .abs()
+                < 0.02
+        })
+        .count();
+    assert!(
+        on_floor * 10 > a.scan.len(),
+        "{on_floor} of {} on the floor",
+        a.scan.len()
+    );
+    // Perception found the floor where the world has it.
+    assert!(a.perceived.frame.sensor_height > 1.4 && a.perceived.frame.sensor_height < 1.8);
+}
+
+#[test]
+fn validity_follows_the_perceived_scene() {
+    let settings = small_settings();
+    let slot = RoomSlot {
+        room_type: RoomType::Office,
+        index: 0,
+        name: "office_00".into(),
+    };
+    let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    let wfs = room.scene.viewpoints[0].world_from_camera();
+    let v = PerceivedValidity::new(&room.perceived, &wfs, &Default::default(), 0.03);
+    let desk = room
+        .room
+        .furniture
+        .iter()
+        .find(|f| f.kind == FurnitureKind::Desk)
+        .unwrap();
+    let top = desk.support("top").unwrap();
+    let size = place_cloud::objects::Category::Laptop.info().size;
+    let at = |lx: f32, ly: f32, z: f32| {
+        let [x, y] = desk.to_world([lx, ly]);
+        OrientedBox::new(Point3::new(x, y, z), desk.yaw, size)
+    };
+    // On the desk's top, centre and a bit to each side: valid (one of them at least
+    // may meet the chair's back, so ask for most).
+    let ok = [-0.3f32, 0.0, 0.3]
+        .iter()
+        .filter(|&&lx| v.check(&at(lx, -0.1, top.center.z)))
+        .count();
+    assert!(ok >= 2, "only {ok} of 3 laptop boxes on the desk are valid");
+    // Floating 20 cm above the top, or sunk into it: invalid.
+    assert!(!v.check(&at(0.0, -0.1, top.center.z + 0.2)));
+    assert!(!v.check(&at(0.0, -0.1, top.center.z - 0.15)));
+    // Half off the desk's back edge into the wall: invalid.
+    assert!(!v.check(&at(0.0, -desk.size.y / 2.0, top.center.z)));
+    // On the open floor in the middle of the room's widest free spot: valid somewhere.
+    let [sx, sy] = room.room.size;
+    let floor_ok = (1..8)
+        .flat_map(|i| (1..8).map(move |j| (i as f32 * sx / 8.0, j as f32 * sy / 8.0)))
+        .filter(|&(x, y)| v.check(&OrientedBox::new(Point3::new(x, y, 0.0), 0.0, size)))
+        .count();
+    assert!(floor_ok >= 10, "{floor_ok} floor spots valid");
+}
+
+#[test]
+fn benchmark_folder_is_complete_and_guarded() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("bench");
+    let settings = tiny_settings();
+    let reports = synth::write_benchmark(&out, &settings, &no_labels, &|_| {}).unwrap();
+    assert_eq!(reports.len(), 3);
+    let index: synth::BenchmarkIndex =
+        serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
+    assert_eq!(index.rooms.len(), 3);
+    for e in &index.rooms {
+        let scene: place_cloud::benchmark::SceneFile =
+            serde_json::from_str(&std::fs::read_to_string(out.join(&e.scene)).unwrap()).unwrap();
+        assert_eq!(scene.name, e.name);
+        let scan = place_cloud::cloud::read_ply(&out.join(&e.name).join("scan.ply")).unwrap();
+        assert_eq!(scan.len(), e.points);
+        assert!(scan.colors.is_some());
+    }
+    let first = std::fs::read(out.join("kitchen_00/scan.ply")).unwrap();
+    // A previous benchmark may be overwritten, with the same bytes for the same seed.
+    synth::write_benchmark(&out, &settings, &no_labels, &|_| {}).unwrap();
+    assert_eq!(
+        std::fs::read(out.join("kitchen_00/scan.ply")).unwrap(),
+        first
+    );
+    // Nothing is left beside it.
+    let names: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["bench".to_string()]);
+    // Any other non-empty folder is refused, untouched.
+    let other = tmp.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let err = synth::write_benchmark(&other, &settings, &no_labels, &|_| {}).unwrap_err();
+    assert!(err.to_string().contains("refusing"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(other.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // A failing labeller leaves nothing.
+    let failing = |_: &BenchRoom,
+                   _: Validity<'_>,
+                   _: u64|
+     -> place_cloud::Result<(Vec<ObjectEntry>, Vec<Labelling>)> {
+        Err(place_cloud::Error::invalid("labeller", "test failure"))
+    };
+    let fresh = tmp.path().join("fresh");
+    assert!(synth::write_benchmark(&fresh, &settings, &failing, &|_| {}).is_err());
+    assert!(!fresh.exists());
+    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 2);
 }

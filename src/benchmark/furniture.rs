@@ -63,8 +63,28 @@ pub struct SupportRegion {
     pub yaw: f32,
     /// (w, d) of the rectangle, metres.
     pub extent: [f32; 2],
-    /// Free height above the rectangle, metres (`f32::INFINITY` if open to the ceiling).
+    /// Free height above the rectangle, metres (`f32::INFINITY` if open to the ceiling;
+    /// `null` in JSON).
+    #[serde(with = "headroom_json")]
     pub headroom: f32,
+}
+
+/// Headroom in JSON: a number, or `null` for open to the ceiling (JSON has no
+/// infinity).
+mod headroom_json {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(h: &f32, s: S) -> Result<S::Ok, S::Error> {
+        if h.is_finite() {
+            s.serialize_f32(*h)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+        Ok(Option::<f32>::deserialize(d)?.unwrap_or(f32::INFINITY))
+    }
 }
 
 /// One furniture piece, world frame.

@@ -45,6 +45,7 @@ pub fn generate_room(room_type: RoomType, rng: &mut crate::rng::Rng) -> BenchRoo
         };
         if ok {
             separate_levels(&mut plan.pieces);
+            limit_headroom(&mut plan.pieces);
             return BenchRoom {
                 room_type,
                 size: [sx, sy],
@@ -142,6 +143,36 @@ fn new_level(z: f32, established: &[f32]) -> f32 {
         .collect();
     options.sort_by(|a, b| (*a - z).abs().total_cmp(&(*b - z).abs()));
     options.first().copied().unwrap_or(z)
+}
+
+/// Lowers each region's headroom to the lowest box of the room above it (a chair
+/// seat slid under its desk's top).
+fn limit_headroom(pieces: &mut [Furniture]) {
+    let boxes: Vec<OrientedBox> = pieces
+        .iter()
+        .flat_map(|f| f.parts.iter().map(|p| p.shape))
+        .collect();
+    for f in pieces.iter_mut() {
+        for r in &mut f.supports {
+            let rect = OrientedBox::new(
+                Point3::new(r.center.x, r.center.y, r.center.z),
+                r.yaw,
+                Vector3::new(r.extent[0] - 0.02, r.extent[1] - 0.02, 1e-3),
+            );
+            for b in &boxes {
+                let bottom = b.bottom_center.z;
+                if bottom < r.center.z + 1e-3 {
+                    continue;
+                }
+                let mut column = *b;
+                column.bottom_center.z = rect.bottom_center.z;
+                column.size.z = 1.0;
+                if column.overlaps(&rect) {
+                    r.headroom = r.headroom.min(bottom - r.center.z);
+                }
+            }
+        }
+    }
 }
 
 /// Maps every height of `f` through the piecewise-linear map through `knots`
