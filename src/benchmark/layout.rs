@@ -44,6 +44,8 @@ pub fn generate_room(room_type: RoomType, rng: &mut crate::rng::Rng) -> BenchRoo
             RoomType::Office => office(&mut plan, rng),
         };
         if ok {
+            separate_levels(&mut plan.pieces);
+            limit_headroom(&mut plan.pieces);
             return BenchRoom {
                 room_type,
                 size: [sx, sy],
@@ -54,6 +56,156 @@ pub fn generate_room(room_type: RoomType, rng: &mut crate::rng::Rng) -> BenchRoo
         }
     }
     unreachable!("200 room layouts in a row failed: the generator's ranges are inconsistent")
+}
+
+/// Support levels closer than this (and not shared) are pulled apart, metres.
+pub const LEVEL_GAP: f32 = 0.09;
+/// Levels within this of each other are made one, metres.
+pub const LEVEL_SHARED: f32 = 0.02;
+/// The most a level moves, metres.
+pub const LEVEL_SHIFT: f32 = 0.08;
+
+/// Keeps the room's support levels (region heights below 1.5 m) either equal or at
+/// least [`LEVEL_GAP`] apart: biggest pieces first, each level of a piece moves by at
+/// most [`LEVEL_SHIFT`] to the nearest height that is an established level or clear
+/// of all of them (it stays where it is when none is), and the piece is stretched
+/// vertically, piecewise linearly between its levels, to match.
+///
+/// Why: the perception stage finds support heights as peaks of one height histogram
+/// per scan (`scene::surfaces`), one peak per 5 cm, so a small surface 2-7 cm from a
+/// bigger one elsewhere in the room (a TV stand at 0.47 m beside a sofa seat at
+/// 0.44 m) is never found, and nothing could be placed on it. Real rooms do have such
+/// heights; remove this step once the perception stage finds levels per region.
+fn separate_levels(pieces: &mut [Furniture]) {
+    let area = |f: &Furniture| {
+        f.supports
+            .iter()
+            .filter(|r| r.center.z < 1.5)
+            .map(|r| r.extent[0] * r.extent[1])
+            .fold(0.0f32, f32::max)
+    };
+    let mut order: Vec<usize> = (0..pieces.len()).collect();
+    order.sort_by(|&a, &b| {
+        area(&pieces[b])
+            .total_cmp(&area(&pieces[a]))
+            .then(a.cmp(&b))
+    });
+    let mut established: Vec<f32> = vec![0.0];
+    for i in order {
+        let mut own: Vec<f32> = pieces[i]
+            .supports
+            .iter()
+            .map(|r| r.center.z)
+            .filter(|&z| z < 1.5)
+            .collect();
+        own.sort_by(f32::total_cmp);
+        own.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
+        if own.is_empty() {
+            continue;
+        }
+        let mut knots = vec![(0.0f32, 0.0f32)];
+        for &z in &own {
+            let to = new_level(z, &established);
+            established.push(to);
+            knots.push((z, to));
+        }
+        if knots.iter().any(|(a, b)| a != b) {
+            remap_heights(&mut pieces[i], &knots);
+        }
+    }
+}
+
+/// Where a level at `z` goes given the `established` ones (see [`separate_levels`]).
+fn new_level(z: f32, established: &[f32]) -> f32 {
+    let clear = |h: f32| established.iter().all(|&l| (h - l).abs() >= LEVEL_GAP);
+    // Share a level within LEVEL_SHARED, else stay, else the nearest clear height.
+    if let Some(&l) = established
+        .iter()
+        .filter(|&&l| (l - z).abs() <= LEVEL_SHARED && l > 0.0)
+        .min_by(|a, b| (*a - z).abs().total_cmp(&(*b - z).abs()))
+    {
+        return l;
+    }
+    if clear(z) {
+        return z;
+    }
+    let mut options: Vec<f32> = established
+        .iter()
+        .filter(|&&l| l > 0.0)
+        .copied()
+        .chain(
+            established
+                .iter()
+                .flat_map(|&l| [l - LEVEL_GAP, l + LEVEL_GAP]),
+        )
+        .filter(|&h| (h - z).abs() <= LEVEL_SHIFT && h > 0.05)
+        .filter(|&h| clear(h) || established.iter().any(|&l| l > 0.0 && (l - h).abs() < 1e-6))
+        .collect();
+    options.sort_by(|a, b| (*a - z).abs().total_cmp(&(*b - z).abs()));
+    options.first().copied().unwrap_or(z)
+}
+
+/// Lowers each region's headroom to the lowest box of the room above it (a chair
+/// seat slid under its desk's top).
+fn limit_headroom(pieces: &mut [Furniture]) {
+    let boxes: Vec<OrientedBox> = pieces
+        .iter()
+        .flat_map(|f| f.parts.iter().map(|p| p.shape))
+        .collect();
+    for f in pieces.iter_mut() {
+        for r in &mut f.supports {
+            let rect = OrientedBox::new(
+                Point3::new(r.center.x, r.center.y, r.center.z),
+                r.yaw,
+                Vector3::new(r.extent[0] - 0.02, r.extent[1] - 0.02, 1e-3),
+            );
+            for b in &boxes {
+                let bottom = b.bottom_center.z;
+                if bottom < r.center.z + 1e-3 {
+                    continue;
+                }
+                let mut column = *b;
+                column.bottom_center.z = rect.bottom_center.z;
+                column.size.z = 1.0;
+                if column.overlaps(&rect) {
+                    r.headroom = r.headroom.min(bottom - r.center.z);
+                }
+            }
+        }
+    }
+}
+
+/// Maps every height of `f` through the piecewise-linear map through `knots`
+/// (ascending `(from, to)`, starting at (0, 0)), shifted constantly above the last.
+fn remap_heights(f: &mut Furniture, knots: &[(f32, f32)]) {
+    let map = |z: f32| -> f32 {
+        for w in knots.windows(2) {
+            let ((a0, b0), (a1, b1)) = (w[0], w[1]);
+            if z <= a1 {
+                let t = if a1 > a0 { (z - a0) / (a1 - a0) } else { 0.0 };
+                return b0 + t * (b1 - b0);
+            }
+        }
+        let (a, b) = knots[knots.len() - 1];
+        z + (b - a)
+    };
+    for p in &mut f.parts {
+        let (z0, z1) = p.shape.z_range();
+        let (m0, m1) = (map(z0), map(z1));
+        p.shape.bottom_center.z = m0;
+        p.shape.size.z = m1 - m0;
+    }
+    for r in &mut f.supports {
+        let z = r.center.z;
+        let top = z + r.headroom;
+        r.center.z = map(z);
+        if r.headroom.is_finite() {
+            r.headroom = map(top) - r.center.z;
+        }
+    }
+    let top = f.bottom_center.z + f.size.z;
+    f.bottom_center.z = map(f.bottom_center.z);
+    f.size.z = map(top) - f.bottom_center.z;
 }
 
 /// Floor, ceiling and four walls around `[0, sx] x [0, sy]`.
