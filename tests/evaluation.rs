@@ -791,3 +791,52 @@ fn eval_command_rejects_bad_flags_helpfully() {
     assert!(usage && err.contains("no_such_benchmark"), "{err}");
     assert!(!res.exists(), "a failed eval left {}", res.display());
 }
+
+#[test]
+fn benchmark_folder_follows_index_json_and_skips_a_bad_room() {
+    let src = tiny_dir();
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("office_00");
+    std::fs::create_dir_all(&good).unwrap();
+    for f in ["scan.ply", "scene.json"] {
+        std::fs::copy(src.join("office_00").join(f), good.join(f)).unwrap();
+    }
+    let bad = dir.path().join("office_01");
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::write(bad.join("scene.json"), "{ \"format\": ").unwrap();
+    // Without index.json: every */scene.json, sorted; the bad one is reported, not fatal.
+    let paths = evaluation::scene_paths(dir.path()).unwrap();
+    assert_eq!(paths, vec![good.join("scene.json"), bad.join("scene.json")]);
+    let hidden = indicatif::ProgressBar::hidden();
+    let data = evaluation::load_benchmark(dir.path(), &hidden).unwrap();
+    assert_eq!(data.rooms.len(), 1);
+    assert_eq!(data.rooms[0].name, "office_00");
+    assert_eq!(data.skipped.len(), 1);
+    assert!(data.skipped[0].0.ends_with("office_01/scene.json"));
+    assert!(
+        data.skipped[0].1.contains("not a valid scene file"),
+        "{:?}",
+        data.skipped
+    );
+    // index.json decides which rooms, in its order; a listed room that is absent fails.
+    std::fs::write(
+        dir.path().join("index.json"),
+        r#"{"rooms": [{"name": "office_00"}]}"#,
+    )
+    .unwrap();
+    assert_eq!(
+        evaluation::scene_paths(dir.path()).unwrap(),
+        vec![good.join("scene.json")]
+    );
+    std::fs::write(dir.path().join("index.json"), r#"{"rooms": ["office_01"]}"#).unwrap();
+    let e = evaluation::load_benchmark(dir.path(), &hidden)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("office_01") && e.contains("not a valid scene file"),
+        "{e}"
+    );
+    std::fs::write(dir.path().join("index.json"), r#"{"roomz": []}"#).unwrap();
+    let e = evaluation::scene_paths(dir.path()).unwrap_err().to_string();
+    assert!(e.contains("index.json") && e.contains("rooms"), "{e}");
+}

@@ -104,6 +104,9 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
     let loading = bar(paths.len(), "rooms");
     let dataset = evaluation::load_benchmark(&args.dir, &loading)?;
     loading.finish_and_clear();
+    for (path, why) in &dataset.skipped {
+        eprintln!("place-cloud: warning: skipped {}: {why}", path.display());
+    }
     let load_wall_ms = clock.elapsed().as_secs_f64() * 1e3;
 
     let settings = EvalSettings {

@@ -48,6 +48,9 @@ pub struct Dataset {
     pub dir: PathBuf,
     /// Rooms, in index order (or sorted by name).
     pub rooms: Vec<EvalRoom>,
+    /// Rooms that could not be loaded or perceived, with the error (SPEC 7: a batch
+    /// goes on past a bad scan and reports it).
+    pub skipped: Vec<(PathBuf, String)>,
 }
 
 /// The `scene.json` files of a benchmark folder: the rooms listed in `DIR/index.json`
@@ -108,17 +111,34 @@ pub fn scene_paths(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// Loads every room of `dir` in parallel (see [`load_room`]); `progress` advances by
-/// one per room.
+/// one per room. A room that fails (malformed scene.json, unreadable scan, no floor)
+/// is left out and listed in [`Dataset::skipped`]; it is an error only if no room
+/// loads, or two rooms share a name.
 pub fn load_benchmark(dir: &Path, progress: &indicatif::ProgressBar) -> Result<Dataset> {
     let paths = scene_paths(dir)?;
-    let rooms = paths
+    let loaded: Vec<Result<EvalRoom>> = paths
         .par_iter()
         .map(|p| {
             let r = load_room(p);
             progress.inc(1);
             r
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect();
+    let mut rooms = Vec::new();
+    let mut skipped = Vec::new();
+    let mut first_error = None;
+    for (p, r) in paths.iter().zip(loaded) {
+        match r {
+            Ok(room) => rooms.push(room),
+            Err(e) => {
+                skipped.push((p.clone(), e.to_string()));
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    if rooms.is_empty() {
+        return Err(first_error.unwrap_or_else(|| Error::content(dir, "no rooms")));
+    }
     let mut names = std::collections::BTreeSet::new();
     for r in &rooms {
         if !names.insert(r.name.as_str()) {
@@ -131,6 +151,7 @@ pub fn load_benchmark(dir: &Path, progress: &indicatif::ProgressBar) -> Result<D
     Ok(Dataset {
         dir: dir.to_path_buf(),
         rooms,
+        skipped,
     })
 }
 

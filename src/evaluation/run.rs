@@ -123,6 +123,8 @@ pub struct EvalResults {
     pub settings: EvalSettings,
     /// Room names, in dataset order.
     pub rooms: Vec<String>,
+    /// Rooms left out because they failed to load: (scene.json, error).
+    pub skipped: Vec<(std::path::PathBuf, String)>,
     /// Each room's fold, parallel to `rooms`.
     pub folds: Vec<usize>,
     /// Methods, in the order given.
@@ -284,6 +286,7 @@ pub fn evaluate(
     Ok(EvalResults {
         settings: settings.clone(),
         rooms: dataset.rooms.iter().map(|r| r.name.clone()).collect(),
+        skipped: dataset.skipped.clone(),
         folds,
         methods: methods.iter().map(|m| m.name().to_string()).collect(),
         results,

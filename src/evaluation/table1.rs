@@ -102,6 +102,9 @@ pub fn markdown(results: &EvalResults) -> String {
         s.folds,
         s.seed
     );
+    for (path, why) in &results.skipped {
+        let _ = writeln!(out, "Skipped {}: {why}\n", path.display());
+    }
     for &scenario in &s.scenarios {
         let blocks: Vec<&MethodResult> = results
             .results
@@ -183,6 +186,7 @@ pub fn write_results(dir: &Path, results: &EvalResults, facts: &RunFacts) -> Res
         "benchmark": facts.benchmark,
         "settings": results.settings,
         "rooms": results.rooms,
+        "skipped": results.skipped.iter().map(|(p, e)| serde_json::json!({"scene": p, "error": e})).collect::<Vec<_>>(),
         "folds": results.folds,
         "methods": results.methods,
         "unplaced": results.results.iter().map(|r| serde_json::json!({
