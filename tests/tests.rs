@@ -3,6 +3,7 @@
 
 mod cli;
 mod objects;
+mod placement;
 mod preprocess;
 mod readers;
 mod scene;

@@ -106,6 +106,13 @@ impl Method for ObjectContext {
     }
 
     fn fit(&self, examples: &[Example<'_>], _seed: u64) -> crate::Result<Box<dyn Placer>> {
+        Ok(Box::new(self.fit_placer(examples)))
+    }
+}
+
+impl ObjectContext {
+    /// [`Method::fit`] with the concrete placer type (its references can be read).
+    pub fn fit_placer(&self, examples: &[Example<'_>]) -> ObjectContextPlacer {
         // samples[c][r] = (relative positions, relative yaws)
         let mut samples: Vec<Vec<(Vec<[f64; 3]>, Vec<f64>)>> =
             vec![vec![(Vec::new(), Vec::new()); 19]; 19];
@@ -152,11 +159,11 @@ impl Method for ObjectContext {
                 refs
             })
             .collect();
-        Ok(Box::new(ObjectContextPlacer {
+        ObjectContextPlacer {
             references,
             heights: HeightModel::fit(examples),
             yaws: YawModels::fit(examples),
-        }))
+        }
     }
 }
 

@@ -82,12 +82,16 @@ pub fn placement_features(
     out.push(rel.cos());
     out.push(rel.sin());
     let front = category.info().has_front;
-    for k in Category::ALL {
-        let nearest = others
-            .iter()
-            .filter(|o| o.category == k)
-            .map(|o| ((o.position - p).norm(), o))
-            .min_by(|a, b| a.0.total_cmp(&b.0));
+    // Nearest standing object of each category, in one pass.
+    let mut nearest: [Option<(f32, &PlacedObject)>; 19] = [None; 19];
+    for o in others {
+        let d = (o.position - p).norm();
+        let slot = &mut nearest[o.category.index()];
+        if slot.is_none_or(|(best, _)| d < best) {
+            *slot = Some((d, o));
+        }
+    }
+    for (k, nearest) in Category::ALL.into_iter().zip(nearest) {
         match nearest {
             None => out.extend([DISTANCE_CAP as f64, 0.0, 0.0, 0.0]),
             Some((d, o)) => {
