@@ -293,16 +293,13 @@ mod tests {
             for ((r, &yi), wi) in x.iter().zip(&y).zip(&w) {
                 let e = wi * (gd.probability(r) - if yi { 1.0 } else { 0.0 });
                 gb += e;
-                for k in 0..gw.len() {
-                    gw[k] += e * (r[k] - gd.mean[k]) * gd.inv_std[k];
+                for (k, g) in gw.iter_mut().enumerate() {
+                    *g += e * (r[k] - gd.mean[k]) * gd.inv_std[k];
                 }
             }
-            for k in 0..gw.len() {
-                gw[k] += lambda * gd.weights[k];
-            }
             gd.bias -= 1e-3 * gb;
-            for k in 0..gw.len() {
-                gd.weights[k] -= 1e-3 * gw[k];
+            for (b, g) in gd.weights.iter_mut().zip(&gw) {
+                *b -= 1e-3 * (g + lambda * *b);
             }
         }
         assert!((gd.bias - m.bias).abs() < 1e-4, "{} vs {}", gd.bias, m.bias);
@@ -319,12 +316,11 @@ mod tests {
         let w = vec![1.0; x.len()];
         let m = Logistic::fit(&x, &y, &w, &LogisticSettings::default()).unwrap();
         let sd = (16.0f64 / 12.0).sqrt();
-        for k in 0..3 {
+        for (k, t) in truth.iter().enumerate() {
             let raw = m.weights[k] * m.inv_std[k];
             assert!(
-                (raw - truth[k]).abs() < 0.1,
-                "weight {k}: {raw} vs {} (scaled {})",
-                truth[k],
+                (raw - t).abs() < 0.1,
+                "weight {k}: {raw} vs {t} (scaled {})",
                 m.weights[k] / sd
             );
         }

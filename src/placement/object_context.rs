@@ -114,8 +114,7 @@ impl ObjectContext {
     /// [`Method::fit`] with the concrete placer type (its references can be read).
     pub fn fit_placer(&self, examples: &[Example<'_>]) -> ObjectContextPlacer {
         // samples[c][r] = (relative positions, relative yaws)
-        let mut samples: Vec<Vec<(Vec<[f64; 3]>, Vec<f64>)>> =
-            vec![vec![(Vec::new(), Vec::new()); 19]; 19];
+        let mut samples: Vec<Vec<Samples>> = vec![vec![Samples::default(); 19]; 19];
         for ex in examples {
             let objs = ex.arrangement;
             for (i, o) in objs.iter().enumerate() {
@@ -133,9 +132,9 @@ impl ObjectContext {
                     let Some(q) = nearest else { continue };
                     let radial = !r.info().has_front;
                     let s = &mut samples[o.category.index()][r.index()];
-                    s.0.push(relative_position(&o.position, q, radial));
+                    s.positions.push(relative_position(&o.position, q, radial));
                     if !radial && o.category.info().has_front {
-                        s.1.push(wrap_angle(o.yaw as f64 - q.yaw as f64));
+                        s.yaws.push(wrap_angle(o.yaw as f64 - q.yaw as f64));
                     }
                 }
             }
@@ -146,8 +145,8 @@ impl ObjectContext {
                 let mut refs: Vec<ReferenceModel> = Category::ALL
                     .iter()
                     .filter_map(|&r| {
-                        let (pos, yaws) = &samples[c.index()][r.index()];
-                        fit_reference(r, pos, yaws)
+                        let s = &samples[c.index()][r.index()];
+                        fit_reference(r, &s.positions, &s.yaws)
                     })
                     .collect();
                 refs.sort_by(|a, b| {
@@ -165,6 +164,15 @@ impl ObjectContext {
             yaws: YawModels::fit(examples),
         }
     }
+}
+
+/// Training samples of one (category, reference) pair.
+#[derive(Debug, Clone, Default)]
+struct Samples {
+    /// Relative positions (see [`relative_position`]).
+    positions: Vec<[f64; 3]>,
+    /// Relative yaws, radians.
+    yaws: Vec<f64>,
 }
 
 fn fit_reference(reference: Category, pos: &[[f64; 3]], yaws: &[f64]) -> Option<ReferenceModel> {
