@@ -2,9 +2,12 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod cli;
+mod evaluation;
 mod objects;
 mod placement;
 mod preprocess;
 mod readers;
+mod render;
 mod scene;
+mod synth;
 mod util;
