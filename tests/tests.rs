@@ -4,6 +4,7 @@
 mod cli;
 mod evaluation;
 mod objects;
+mod placement;
 mod preprocess;
 mod readers;
 mod render;

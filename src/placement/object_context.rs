@@ -106,9 +106,15 @@ impl Method for ObjectContext {
     }
 
     fn fit(&self, examples: &[Example<'_>], _seed: u64) -> crate::Result<Box<dyn Placer>> {
+        Ok(Box::new(self.fit_placer(examples)))
+    }
+}
+
+impl ObjectContext {
+    /// [`Method::fit`] with the concrete placer type (its references can be read).
+    pub fn fit_placer(&self, examples: &[Example<'_>]) -> ObjectContextPlacer {
         // samples[c][r] = (relative positions, relative yaws)
-        let mut samples: Vec<Vec<(Vec<[f64; 3]>, Vec<f64>)>> =
-            vec![vec![(Vec::new(), Vec::new()); 19]; 19];
+        let mut samples: Vec<Vec<Samples>> = vec![vec![Samples::default(); 19]; 19];
         for ex in examples {
             let objs = ex.arrangement;
             for (i, o) in objs.iter().enumerate() {
@@ -126,9 +132,9 @@ impl Method for ObjectContext {
                     let Some(q) = nearest else { continue };
                     let radial = !r.info().has_front;
                     let s = &mut samples[o.category.index()][r.index()];
-                    s.0.push(relative_position(&o.position, q, radial));
+                    s.positions.push(relative_position(&o.position, q, radial));
                     if !radial && o.category.info().has_front {
-                        s.1.push(wrap_angle(o.yaw as f64 - q.yaw as f64));
+                        s.yaws.push(wrap_angle(o.yaw as f64 - q.yaw as f64));
                     }
                 }
             }
@@ -139,8 +145,8 @@ impl Method for ObjectContext {
                 let mut refs: Vec<ReferenceModel> = Category::ALL
                     .iter()
                     .filter_map(|&r| {
-                        let (pos, yaws) = &samples[c.index()][r.index()];
-                        fit_reference(r, pos, yaws)
+                        let s = &samples[c.index()][r.index()];
+                        fit_reference(r, &s.positions, &s.yaws)
                     })
                     .collect();
                 refs.sort_by(|a, b| {
@@ -152,12 +158,21 @@ impl Method for ObjectContext {
                 refs
             })
             .collect();
-        Ok(Box::new(ObjectContextPlacer {
+        ObjectContextPlacer {
             references,
             heights: HeightModel::fit(examples),
             yaws: YawModels::fit(examples),
-        }))
+        }
     }
+}
+
+/// Training samples of one (category, reference) pair.
+#[derive(Debug, Clone, Default)]
+struct Samples {
+    /// Relative positions (see [`relative_position`]).
+    positions: Vec<[f64; 3]>,
+    /// Relative yaws, radians.
+    yaws: Vec<f64>,
 }
 
 fn fit_reference(reference: Category, pos: &[[f64; 3]], yaws: &[f64]) -> Option<ReferenceModel> {
