@@ -194,7 +194,7 @@ fn text_draws_inside_its_box() {
         for x in 0..200 {
             if c.pixel(x, y).unwrap() != Rgba::WHITE {
                 assert!(
-                    x >= 10 && (x as f32) <= 10.0 + w + 1.0 && y >= 10 && y <= 27,
+                    x >= 10 && (x as f32) <= 10.0 + w + 1.0 && (10..=27).contains(&y),
                     "({x},{y})"
                 );
                 ink += 1;
@@ -564,24 +564,34 @@ fn example_picture_of_the_scanned_bench_office() {
             .collect();
         let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
         for p in &parts {
+            let (s, c) = p.yaw.sin_cos();
+            let r = [
+                0.5 * (c.abs() * p.size[0] + s.abs() * p.size[1]),
+                0.5 * (s.abs() * p.size[0] + c.abs() * p.size[1]),
+            ];
             for k in 0..2 {
-                let r = 0.5 * p.size[0].max(p.size[1]);
-                lo[k] = lo[k].min(p.bottom_center[k] - r);
-                hi[k] = hi[k].max(p.bottom_center[k] + r);
+                lo[k] = lo[k].min(p.bottom_center[k] - r[k]);
+                hi[k] = hi[k].max(p.bottom_center[k] + r[k]);
             }
             hi[2] = hi[2].max(p.bottom_center[2] + p.size[2]);
         }
-        let yaw = if fk == FurnitureKind::Desk {
-            std::f32::consts::PI
+        // fronts: the desk faces the room (-y), the bookcase opens to -x
+        let yaw = match fk {
+            FurnitureKind::Desk => std::f32::consts::PI,
+            FurnitureKind::Bookcase => std::f32::consts::FRAC_PI_2,
+            _ => 0.0,
+        };
+        let size = if fk == FurnitureKind::Bookcase {
+            [hi[1] - lo[1], hi[0] - lo[0], hi[2]]
         } else {
-            0.0
+            [hi[0] - lo[0], hi[1] - lo[1], hi[2]]
         };
         furniture.push(FurnitureRecord {
             id: furniture.len(),
             kind: fk,
             bottom_center: [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, 0.0],
             yaw,
-            size: [hi[0] - lo[0], hi[1] - lo[1], hi[2]],
+            size,
             serves: None,
             parts,
             supports: vec![],
@@ -660,6 +670,12 @@ fn example_picture_of_the_scanned_bench_office() {
         .unwrap_or_else(|| dir.path().join("office.png"));
     write_room_topdown(&scene, &cloud, &path).unwrap();
     let (c, view) = render_room_topdown(&scene, &cloud, &TopdownSettings::default()).unwrap();
+    if std::env::var_os("PLACE_CLOUD_RENDER_EXAMPLE").is_some() {
+        // a 2x close-up of the desk, for a person checking the small print
+        let [x0, y0] = view.to_pixel(dx - 0.9, dy + 0.6);
+        let close = c.crop(x0 as u32, y0 as u32, 400, 260, 2);
+        close.write_png(&path.with_extension("desk.png")).unwrap();
+    }
     // the scan fills the room: most floor pixels a metre from the walls got a point
     let (mut hit, mut all) = (0, 0);
     for i in 0..20 {

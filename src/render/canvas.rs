@@ -112,6 +112,25 @@ impl Canvas {
             .then(|| Rgba(self.pixels[(y * self.width + x) as usize]))
     }
 
+    /// The `w x h` window with top-left pixel `(x, y)`, clipped to the image, each
+    /// pixel repeated `zoom` times in x and y (nearest neighbour; `zoom` >= 1), for
+    /// close-ups.
+    pub fn crop(&self, x: u32, y: u32, w: u32, h: u32, zoom: u32) -> Canvas {
+        let zoom = zoom.max(1);
+        let x = x.min(self.width);
+        let y = y.min(self.height);
+        let w = w.min(self.width - x);
+        let h = h.min(self.height - y);
+        let mut out = Canvas::new(w * zoom, h * zoom, Rgba::TRANSPARENT);
+        for j in 0..h * zoom {
+            for i in 0..w * zoom {
+                let src = self.pixels[((y + j / zoom) * self.width + x + i / zoom) as usize];
+                out.pixels[(j * w * zoom + i) as usize] = src;
+            }
+        }
+        out
+    }
+
     /// All pixels, row-major RGBA bytes.
     pub fn rgba_bytes(&self) -> Vec<u8> {
         self.pixels.iter().flatten().copied().collect()
@@ -134,9 +153,9 @@ impl Canvas {
             *dst = [0; 4];
             return;
         }
-        for k in 0..3 {
-            let v = (color.0[k] as f32 * sa + dst[k] as f32 * da * (1.0 - sa)) / oa;
-            dst[k] = v.round().clamp(0.0, 255.0) as u8;
+        for (d, &s) in dst.iter_mut().zip(&color.0).take(3) {
+            let v = (s as f32 * sa + *d as f32 * da * (1.0 - sa)) / oa;
+            *d = v.round().clamp(0.0, 255.0) as u8;
         }
         dst[3] = (oa * 255.0).round() as u8;
     }
@@ -343,6 +362,18 @@ mod tests {
         let mut t = Canvas::new(1, 1, Rgba::TRANSPARENT);
         t.blend(0, 0, Rgba::rgb(10, 20, 30).with_alpha(0.5), 1.0);
         assert_eq!(t.pixel(0, 0).unwrap().0, [10, 20, 30, 128]);
+    }
+
+    #[test]
+    fn crop_zooms_and_clips() {
+        let mut c = Canvas::new(4, 3, Rgba::WHITE);
+        c.blend(2, 1, Rgba::BLACK, 1.0);
+        let z = c.crop(1, 1, 10, 10, 2);
+        assert_eq!((z.width(), z.height()), (6, 4));
+        assert_eq!(z.pixel(2, 0), Some(Rgba::BLACK));
+        assert_eq!(z.pixel(3, 1), Some(Rgba::BLACK));
+        assert_eq!(z.pixel(4, 0), Some(Rgba::WHITE));
+        assert_eq!(c.crop(9, 9, 2, 2, 1).width(), 0);
     }
 
     #[test]

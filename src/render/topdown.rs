@@ -185,8 +185,15 @@ pub fn render_room_topdown(
     }
     draw_furniture(&mut canvas, &view, scene);
     draw_viewpoints(&mut canvas, &view, scene);
+    let shown: Vec<usize> = (0..scene.labellings.len())
+        .filter(|k| settings.labellers.as_ref().is_none_or(|o| o.contains(k)))
+        .collect();
     let mut labels = LabelSpace::default();
-    draw_placements(&mut canvas, &view, scene, settings, &mut labels);
+    let names = place_furniture_names(&view, scene, &shown, &mut labels);
+    draw_placements(&mut canvas, &view, scene, &shown, &mut labels);
+    for (at, text) in names {
+        canvas.label(at, text, &name_style());
+    }
     draw_title(&mut canvas, scene, scan);
     draw_scale(&mut canvas, &view, map_h);
     legend.draw(&mut canvas, MARGIN * 2.0 + map_w, TITLE_H);
@@ -292,12 +299,6 @@ fn draw_furniture(canvas: &mut Canvas, view: &TopdownView, scene: &SceneFile) {
         canvas.fill_polygon(fp, c.with_alpha(0.5));
         canvas.outline_polygon(fp, 1.0, c.darker(0.35).with_alpha(0.9));
     }
-    let style = LabelStyle {
-        text: TextStyle::regular(13.0),
-        color: INK,
-        background: Rgba::WHITE.with_alpha(0.6),
-        pad: 3.0,
-    };
     for f in &scene.furniture {
         let b = f.bottom_center;
         // the front side (+y local): a short dark bar just inside the front edge
@@ -308,11 +309,105 @@ fn draw_furniture(canvas: &mut Canvas, view: &TopdownView, scene: &SceneFile) {
         let at = |lx: f32, ly: f32| view.to_pixel(b[0] + c * lx - s * ly, b[1] + s * lx + c * ly);
         let dark = furniture_color(f.kind).darker(0.5);
         canvas.line(at(-half, fy - inset), at(half, fy - inset), 2.5, dark);
-        if f.kind != FurnitureKind::Door {
-            let name = furniture_name(f.kind);
-            canvas.label(view.to_pixel(b[0], b[1]), name, &style);
+    }
+}
+
+fn name_style() -> LabelStyle {
+    LabelStyle {
+        text: TextStyle::regular(13.0),
+        color: INK,
+        background: Rgba::WHITE.with_alpha(0.72),
+        pad: 3.0,
+    }
+}
+
+/// Where each piece's name goes: the first of a few spots on or beside the piece
+/// (centre, towards its back, front and sides, then just outside its front and back)
+/// whose box covers no placement and no other name; else the spot covering the least.
+fn place_furniture_names(
+    view: &TopdownView,
+    scene: &SceneFile,
+    shown: &[usize],
+    labels: &mut LabelSpace,
+) -> Vec<(Pt, &'static str)> {
+    let mut boxes: Vec<[f32; 4]> = Vec::new();
+    for &k in shown {
+        for p in &scene.labellings[k].placements {
+            let info = p.category.info();
+            let fp = view.footprint(
+                [p.position[0], p.position[1]],
+                p.yaw,
+                info.size.x,
+                info.size.y,
+            );
+            boxes.push(bounds(&fp, 3.0));
         }
     }
+    let style = name_style();
+    let mut out = Vec::new();
+    for f in &scene.furniture {
+        if f.kind == FurnitureKind::Door {
+            continue;
+        }
+        let text = furniture_name(f.kind);
+        let (w, h) = (
+            style.text.width(text) + 2.0 * style.pad,
+            style.text.line_height() + style.pad,
+        );
+        let b = f.bottom_center;
+        let (s, c) = f.yaw.sin_cos();
+        let (hw, hd) = (f.size[0] * 0.5, f.size[1] * 0.5);
+        let gap = (h * 0.7) / view.px_per_m;
+        let spots = [
+            (0.0, 0.0),
+            (0.0, -hd * 0.6),
+            (0.0, hd * 0.6),
+            (-hw * 0.55, 0.0),
+            (hw * 0.55, 0.0),
+            (0.0, hd + gap),
+            (0.0, -hd - gap),
+        ];
+        let mut best: Option<(f32, [f32; 4], Pt)> = None;
+        for (lx, ly) in spots {
+            let at = view.to_pixel(b[0] + c * lx - s * ly, b[1] + s * lx + c * ly);
+            let r = [at[0] - w * 0.5, at[1] - h * 0.5, w, h];
+            let cost: f32 = boxes
+                .iter()
+                .chain(&labels.taken)
+                .map(|t| overlap(&r, t))
+                .sum();
+            if best.as_ref().is_none_or(|(bc, ..)| cost < *bc) {
+                best = Some((cost, r, at));
+            }
+            if cost == 0.0 {
+                break;
+            }
+        }
+        if let Some((_, r, at)) = best {
+            labels.taken.push(r);
+            out.push((at, text));
+        }
+    }
+    out
+}
+
+/// The pixel bounding rectangle `[x, y, w, h]` of points, grown by `pad`.
+fn bounds(pts: &[Pt], pad: f32) -> [f32; 4] {
+    let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for p in pts {
+        x0 = x0.min(p[0]);
+        y0 = y0.min(p[1]);
+        x1 = x1.max(p[0]);
+        y1 = y1.max(p[1]);
+    }
+    [x0 - pad, y0 - pad, x1 - x0 + 2.0 * pad, y1 - y0 + 2.0 * pad]
+}
+
+/// Overlap area of two rectangles `[x, y, w, h]`, pixels.
+fn overlap(a: &[f32; 4], b: &[f32; 4]) -> f32 {
+    let w = (a[0] + a[2]).min(b[0] + b[2]) - a[0].max(b[0]);
+    let h = (a[1] + a[3]).min(b[1] + b[3]) - a[1].max(b[1]);
+    w.max(0.0) * h.max(0.0)
 }
 
 fn draw_viewpoints(canvas: &mut Canvas, view: &TopdownView, scene: &SceneFile) {
@@ -333,16 +428,12 @@ fn draw_placements(
     canvas: &mut Canvas,
     view: &TopdownView,
     scene: &SceneFile,
-    settings: &TopdownSettings,
+    shown: &[usize],
     labels: &mut LabelSpace,
 ) {
     let tag = TextStyle::regular(11.0);
-    for (k, labelling) in scene.labellings.iter().enumerate() {
-        if let Some(only) = &settings.labellers {
-            if !only.contains(&k) {
-                continue;
-            }
-        }
+    for &k in shown {
+        let labelling = &scene.labellings[k];
         let color = series_color(k);
         for p in &labelling.placements {
             let info = p.category.info();
@@ -357,17 +448,17 @@ fn draw_placements(
             let a = view.to_pixel(c[0] - s * hd, c[1] + co * hd);
             let b = view.to_pixel(c[0] - s * (hd + len), c[1] + co * (hd + len));
             canvas.line(a, b, 2.0, color);
-            let centre = view.to_pixel(c[0], c[1]);
+        }
+    }
+    // tags last, so no later box covers them
+    for &k in shown {
+        let color = series_color(k);
+        for p in &scene.labellings[k].placements {
+            let centre = view.to_pixel(p.position[0], p.position[1]);
             let text = category_tag(p.category);
-            if let Some(rect) = labels.place(centre, text, &tag) {
-                canvas.fill_rect(
-                    rect[0],
-                    rect[1],
-                    rect[2],
-                    rect[3],
-                    Rgba::WHITE.with_alpha(0.7),
-                );
-                canvas.text(rect[0] + 1.0, rect[1], text, &tag, color.darker(0.2));
+            if let Some(r) = labels.place(centre, text, &tag) {
+                canvas.fill_rect(r[0], r[1], r[2], r[3], Rgba::WHITE.with_alpha(0.7));
+                canvas.text(r[0] + 1.0, r[1], text, &tag, color.darker(0.2));
             }
         }
     }
