@@ -2,9 +2,11 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod cli;
+mod evaluation;
 mod objects;
 mod preprocess;
 mod readers;
 mod render;
 mod scene;
+mod synth;
 mod util;
