@@ -35,6 +35,8 @@ pub const MIN_LABELLERS: usize = 3;
 pub const MAX_LABELLERS: usize = 5;
 /// Attempts (fresh noise, anchors, regions) per rule option before the next one.
 pub const TRIES_PER_OPTION: usize = 12;
+/// Nudges tried when a proposed box is rejected, metres.
+pub const SETTLE_STEPS: [f32; 3] = [0.02, 0.04, 0.06];
 /// Share of right-handed labellers (Appendix B).
 pub const RIGHT_HANDED: f64 = 0.85;
 /// Labeller position noise range, metres (Appendix B).
@@ -54,6 +56,50 @@ pub fn object_list(room: &BenchRoom, rng: &mut crate::rng::Rng) -> Vec<ObjectEnt
     super::object_lists::object_list(room, rng)
 }
 
+/// An instance no rule option could place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unfit {
+    /// Its category.
+    pub category: Category,
+    /// Its instance index.
+    pub instance: usize,
+    /// What failed, for a person.
+    pub message: String,
+}
+
+/// Like [`label_room`], but an instance that fits nowhere (for any labeller) is
+/// dropped from the list, with every later instance of its category, and the room is
+/// labelled again from the same random state. Returns the list actually labelled,
+/// the labellings, and what was dropped (category, instances removed).
+pub fn label_room_fitting(
+    room: &BenchRoom,
+    objects: &[ObjectEntry],
+    valid: Validity<'_>,
+    rng: &mut crate::rng::Rng,
+) -> crate::Result<(Vec<ObjectEntry>, Vec<Labelling>, Vec<(Category, usize)>)> {
+    let mut list = objects.to_vec();
+    let mut dropped = Vec::new();
+    let start = rng.clone();
+    loop {
+        *rng = start.clone();
+        check_list(&list)?;
+        match try_label(room, &list, valid, rng) {
+            Ok(labels) => return Ok((list, labels, dropped)),
+            Err(u) => {
+                let Some(entry) = list.iter_mut().find(|o| o.category == u.category) else {
+                    return Err(crate::Error::invalid("object list", u.message));
+                };
+                dropped.push((u.category, entry.count - u.instance));
+                entry.count = u.instance;
+                list.retain(|o| o.count > 0);
+                if list.is_empty() {
+                    return Err(crate::Error::invalid("object list", u.message));
+                }
+            }
+        }
+    }
+}
+
 /// 3-5 labellers, each placing every instance of `objects` in `room`.
 ///
 /// Errors when the list is empty or has a zero count, or when an instance fits
@@ -64,6 +110,13 @@ pub fn label_room(
     valid: Validity<'_>,
     rng: &mut crate::rng::Rng,
 ) -> crate::Result<Vec<Labelling>> {
+    check_list(objects)?;
+    try_label(room, objects, valid, rng)
+        .map_err(|u| crate::Error::invalid("object list", u.message))
+}
+
+/// An empty list or a zero count is an error.
+fn check_list(objects: &[ObjectEntry]) -> crate::Result<()> {
     if objects.is_empty() {
         return Err(crate::Error::invalid("object list", "no objects to label"));
     }
@@ -73,6 +126,16 @@ pub fn label_room(
             format!("{} has count 0", e.category),
         ));
     }
+    Ok(())
+}
+
+/// Labels the room; the first instance that fits nowhere stops it.
+fn try_label(
+    room: &BenchRoom,
+    objects: &[ObjectEntry],
+    valid: Validity<'_>,
+    rng: &mut crate::rng::Rng,
+) -> std::result::Result<Vec<Labelling>, Unfit> {
     let n = rng.random_range(MIN_LABELLERS..=MAX_LABELLERS);
     let style = RoomStyle::draw(rng);
     let regions = Region::all(room);
@@ -263,7 +326,7 @@ impl Labeller<'_> {
         &mut self,
         objects: &[ObjectEntry],
         rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Vec<LabelledPlacement>> {
+    ) -> std::result::Result<Vec<LabelledPlacement>, Unfit> {
         let mut counts = [0usize; 19];
         for e in objects {
             counts[e.category.index()] += e.count;
@@ -307,7 +370,7 @@ impl Labeller<'_> {
         cat: Category,
         instance: usize,
         rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Placed> {
+    ) -> std::result::Result<Placed, Unfit> {
         let size = self.catalogue.size(cat);
         let opts = rulebook::rules(cat);
         let mut weighted: Vec<(usize, f32)> = opts
@@ -353,15 +416,16 @@ impl Labeller<'_> {
                 return Ok(p);
             }
         }
-        Err(crate::Error::invalid(
-            "object list",
-            format!(
+        Err(Unfit {
+            category: cat,
+            instance,
+            message: format!(
                 "{cat} {instance} fits nowhere in this {} ({} by {} m): no rule option gives a supported, collision-free box",
                 self.room.room_type.name(),
                 self.room.size[0],
                 self.room.size[1]
             ),
-        ))
+        })
     }
 
     /// Up to [`TRIES_PER_OPTION`] attempts at one option.
@@ -379,7 +443,7 @@ impl Labeller<'_> {
                 Proposal::Miss => continue,
                 Proposal::Box(region, bx) => (region, bx),
             };
-            if self.accepts(region, &bx) {
+            if let Some(bx) = self.settle(region, &bx) {
                 return Some(Placed {
                     category: cat,
                     instance,
@@ -387,6 +451,27 @@ impl Labeller<'_> {
                     region,
                     rule: format!("{cat}/{}", opt.name),
                 });
+            }
+        }
+        None
+    }
+
+    /// `bx` if it is acceptable, else the first acceptable copy nudged by up to
+    /// [`SETTLE_STEPS`] in one of 8 directions, as a person shifts an object that
+    /// touches a wall or a backrest until it rests freely.
+    fn settle(&self, region: usize, bx: &OrientedBox) -> Option<OrientedBox> {
+        if self.accepts(region, bx) {
+            return Some(*bx);
+        }
+        for step in SETTLE_STEPS {
+            for k in 0..8 {
+                let a = k as f32 * std::f32::consts::FRAC_PI_4;
+                let mut b = *bx;
+                b.bottom_center.x += step * a.cos();
+                b.bottom_center.y += step * a.sin();
+                if self.accepts(region, &b) {
+                    return Some(b);
+                }
             }
         }
         None

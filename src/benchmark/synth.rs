@@ -138,7 +138,8 @@ pub fn rulebook_labeller(
     seed: u64,
 ) -> Result<(Vec<ObjectEntry>, Vec<Labelling>)> {
     let objects = labellers::object_list(room, &mut crate::rng::stream(seed, "synth-objects", 0));
-    let labels = labellers::label_room(
+    // An instance the perceived scene cannot hold anywhere is dropped from the list.
+    let (objects, labels, _dropped) = labellers::label_room_fitting(
         room,
         &objects,
         valid,
