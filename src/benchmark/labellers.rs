@@ -67,6 +67,10 @@ pub struct Unfit {
     pub message: String,
 }
 
+/// What [`label_room_fitting`] labelled: the list, the labellings, and the dropped
+/// (category, instances removed).
+pub type Fitted = (Vec<ObjectEntry>, Vec<Labelling>, Vec<(Category, usize)>);
+
 /// Like [`label_room`], but an instance that fits nowhere (for any labeller) is
 /// dropped from the list, with every later instance of its category, and the room is
 /// labelled again from the same random state. Returns the list actually labelled,
@@ -76,7 +80,7 @@ pub fn label_room_fitting(
     objects: &[ObjectEntry],
     valid: Validity<'_>,
     rng: &mut crate::rng::Rng,
-) -> crate::Result<(Vec<ObjectEntry>, Vec<Labelling>, Vec<(Category, usize)>)> {
+) -> crate::Result<Fitted> {
     let mut list = objects.to_vec();
     let mut dropped = Vec::new();
     let start = rng.clone();
