@@ -690,3 +690,69 @@ fn example_picture_of_the_scanned_bench_office() {
         "{hit} of {all} floor pixels show scan points"
     );
 }
+
+/// Real benchmark rooms (the synth generator, scanner and rulebook labellers): every
+/// placement's pixel shows something drawn over the floor, and the picture fits the
+/// size cap. With `$PLACE_CLOUD_RENDER_ROOMS` set to a folder, the pictures of one
+/// kitchen, living room and office at full scan resolution are written there.
+#[test]
+fn synth_rooms_render_their_placements() {
+    use place_cloud::benchmark::scan_room::ScanSettings;
+    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
+    use place_cloud::benchmark::RoomType;
+    let out = std::env::var_os("PLACE_CLOUD_RENDER_ROOMS").map(std::path::PathBuf::from);
+    let mut settings = SynthSettings::default();
+    if out.is_none() {
+        settings.scan = ScanSettings {
+            resolution: [160, 120],
+            ..ScanSettings::default()
+        };
+    }
+    let mut rendered = 0;
+    for room_type in RoomType::ALL {
+        // the first of a few rooms of this type that the generator makes (its own
+        // failures are tests/synth.rs's business, not the picture's)
+        let Some((slot, room)) = (0..3).find_map(|index| {
+            let slot = RoomSlot {
+                room_type,
+                index,
+                name: format!("{}_{:02}", room_type.name(), index),
+            };
+            match synth::synth_room(&slot, &settings, &synth::rulebook_labeller) {
+                Ok(room) => Some((slot, room)),
+                Err(e) => {
+                    eprintln!("skipped {}: {e}", slot.name);
+                    None
+                }
+            }
+        }) else {
+            continue;
+        };
+        rendered += 1;
+        let (c, view) =
+            render_room_topdown(&room.scene, &room.scan, &TopdownSettings::default()).unwrap();
+        assert!(c.width() <= 1400 && c.height() <= 1400);
+        let mut placed = 0;
+        for l in &room.scene.labellings {
+            for p in &l.placements {
+                let q = view.to_pixel(p.position[0], p.position[1]);
+                assert_ne!(
+                    px(&c, q),
+                    FLOOR,
+                    "{}: {:?} at {:?}",
+                    slot.name,
+                    p.category,
+                    p.position
+                );
+                placed += 1;
+            }
+        }
+        assert!(placed > 0, "{}: no placements", slot.name);
+        if let Some(dir) = &out {
+            std::fs::create_dir_all(dir).unwrap();
+            c.write_png(&dir.join(format!("{}.png", slot.name)))
+                .unwrap();
+        }
+    }
+    assert!(rendered >= 1, "no room could be generated");
+}
