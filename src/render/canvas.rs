@@ -183,6 +183,33 @@ impl Canvas {
         self.fill_path(&path, color);
     }
 
+    /// A dashed polyline: dashes `dash` px long with `gap` px between, `width` px
+    /// wide, continuing across vertices; closed when `closed`.
+    pub fn dashed(
+        &mut self,
+        points: &[Pt],
+        width: f32,
+        [dash, gap]: [f32; 2],
+        closed: bool,
+        color: Rgba,
+    ) {
+        let path = dash_path(points, width, [dash, gap], closed);
+        self.fill_path(&path, color);
+    }
+
+    /// Draws `other` with its top-left pixel at `(x, y)`, blended source-over.
+    pub fn blit(&mut self, other: &Canvas, x: i64, y: i64) {
+        for j in 0..other.height {
+            for i in 0..other.width {
+                let (px, py) = (x + i as i64, y + j as i64);
+                if px >= 0 && py >= 0 {
+                    let c = Rgba(other.pixels[(j * other.width + i) as usize]);
+                    self.blend(px as u32, py as u32, c, 1.0);
+                }
+            }
+        }
+    }
+
     /// A line segment `a`-`b`, `width` px wide, round caps.
     pub fn line(&mut self, a: Pt, b: Pt, width: f32, color: Rgba) {
         self.stroke(&[a, b], width, false, color);
@@ -326,6 +353,48 @@ pub fn stroke_path(points: &[Pt], width: f32, closed: bool) -> Vec<Vec<Pt>> {
     path
 }
 
+/// The contours of a dashed polyline (see [`Canvas::dashed`]): one capless
+/// rectangle per dash. A non-positive dash or gap gives the solid stroke.
+pub fn dash_path(points: &[Pt], width: f32, [dash, gap]: [f32; 2], closed: bool) -> Vec<Vec<Pt>> {
+    if !(dash > 0.0 && gap > 0.0) {
+        return stroke_path(points, width, closed);
+    }
+    let mut path = Vec::new();
+    let n = points.len();
+    if n < 2 || width <= 0.0 {
+        return path;
+    }
+    let segs = if closed && n > 2 { n } else { n - 1 };
+    let period = dash + gap;
+    let mut phase = 0.0f32; // distance along the line at the segment's start
+    for k in 0..segs {
+        let (a, b) = (points[k], points[(k + 1) % n]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        if !(len > 1e-6 && len.is_finite()) {
+            continue;
+        }
+        let at = |t: f32| [a[0] + dx * t / len, a[1] + dy * t / len];
+        // dashes cover [m * period, m * period + dash) in line distance
+        let mut m = (phase / period).floor();
+        loop {
+            let d0 = (m * period - phase).max(0.0);
+            let d1 = (m * period + dash - phase).min(len);
+            if d0 >= len {
+                break;
+            }
+            if d1 > d0 {
+                if let Some(c) = raster::segment_contour(at(d0), at(d1), width) {
+                    path.push(c);
+                }
+            }
+            m += 1.0;
+        }
+        phase += len;
+    }
+    path
+}
+
 /// A rectangle `[x, y, w, h]` with corners rounded by `r` px, positively oriented.
 pub fn rounded_rect(rect: [f32; 4], r: f32) -> Vec<Pt> {
     let [x, y, w, h] = rect;
@@ -374,6 +443,46 @@ mod tests {
         assert_eq!(z.pixel(3, 1), Some(Rgba::BLACK));
         assert_eq!(z.pixel(4, 0), Some(Rgba::WHITE));
         assert_eq!(c.crop(9, 9, 2, 2, 1).width(), 0);
+    }
+
+    #[test]
+    fn dashes_cover_their_share_of_the_line() {
+        // a 100 px horizontal line, 4 on 6 off: dashes at 0-4, 10-14, ..., 90-94
+        let mut c = Canvas::new(120, 20, Rgba::WHITE);
+        c.dashed(
+            &[[10.0, 10.0], [110.0, 10.0]],
+            2.0,
+            [4.0, 6.0],
+            false,
+            Rgba::BLACK,
+        );
+        let ink: f32 = (0..120)
+            .flat_map(|x| (0..20).map(move |y| (x, y)))
+            .map(|(x, y)| 1.0 - c.pixel(x, y).unwrap().0[0] as f32 / 255.0)
+            .sum();
+        assert!((ink - 10.0 * 4.0 * 2.0).abs() < 1.5, "ink {ink}");
+        assert_eq!(c.pixel(12, 10), Some(Rgba::BLACK));
+        assert_eq!(c.pixel(17, 10), Some(Rgba::WHITE));
+        // the pattern runs on across a corner
+        let p = dash_path(
+            &[[0.0, 0.0], [7.0, 0.0], [7.0, 20.0]],
+            1.0,
+            [4.0, 6.0],
+            false,
+        );
+        assert_eq!(p.len(), 3); // 0-4, 10-14 (at the corner: 7+3), 20-24
+    }
+
+    #[test]
+    fn blit_composes() {
+        let mut a = Canvas::new(4, 4, Rgba::WHITE);
+        let mut b = Canvas::new(2, 2, Rgba::TRANSPARENT);
+        b.blend(1, 1, Rgba::BLACK, 1.0);
+        a.blit(&b, 2, 2);
+        a.blit(&b, -1, -1);
+        assert_eq!(a.pixel(3, 3), Some(Rgba::BLACK));
+        assert_eq!(a.pixel(0, 0), Some(Rgba::BLACK));
+        assert_eq!(a.pixel(2, 2), Some(Rgba::WHITE));
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! with a thin wall band, 1 m grid, the scan's top-most point per pixel (ceiling
 //! removed) coloured by height or by its scan colour, each furniture box as a
 //! translucent footprint coloured by kind (higher boxes over lower ones) with its
-//! name, the sensor viewpoints, and each labeller's placements as small oriented
+//! name, a bar inside its front edge and its support regions dashed, the sensor
+//! viewpoints, and each labeller's placements as small oriented
 //! boxes in the labeller's colour with a tick on the object's front (+y) side and a
 //! two-letter category tag. A side panel holds the legend; a 1 m scale bar and the
 //! axes sit under the map.
@@ -298,6 +299,24 @@ fn draw_furniture(canvas: &mut Canvas, view: &TopdownView, scene: &SceneFile) {
         let c = furniture_color(*kind);
         canvas.fill_polygon(fp, c.with_alpha(0.5));
         canvas.outline_polygon(fp, 1.0, c.darker(0.35).with_alpha(0.9));
+    }
+    // support regions (where objects may rest): thin dashed outlines; counter
+    // sections that are not plain worktop are named
+    let small = LabelStyle {
+        text: TextStyle::regular(11.0),
+        color: MUTED,
+        background: Rgba::TRANSPARENT,
+        pad: 0.0,
+    };
+    for f in &scene.furniture {
+        let edge = furniture_color(f.kind).darker(0.55).with_alpha(0.55);
+        for r in &f.supports {
+            let fp = view.footprint([r.center.x, r.center.y], r.yaw, r.extent[0], r.extent[1]);
+            canvas.dashed(&fp, 1.0, [4.0, 3.0], true, edge);
+            if r.name == "stove" || r.name == "sink" {
+                canvas.label(view.to_pixel(r.center.x, r.center.y), &r.name, &small);
+            }
+        }
     }
     for f in &scene.furniture {
         let b = f.bottom_center;
