@@ -535,6 +535,36 @@ fn big_rooms_are_scaled_to_the_size_cap_and_empty_scans_are_fine() {
         c.height()
     );
     assert!(view.px_per_m < 150.0 && view.px_per_m > 20.0);
+
+    // nothing in the room at all
+    let mut empty = hand_scene();
+    empty.furniture.clear();
+    empty.labellings.clear();
+    empty.objects.clear();
+    empty.viewpoints.clear();
+    let empty_scan = PointCloud::from_points(vec![]);
+    let (c, view) = render_room_topdown(&empty, &empty_scan, &TopdownSettings::default()).unwrap();
+    assert_eq!(px(&c, view.to_pixel(2.5, 3.5)), FLOOR);
+
+    // placements far outside the room or at NaN draw nothing and do not panic
+    let (base, _) = render_room_topdown(&empty, &empty_scan, &TopdownSettings::default()).unwrap();
+    let mut wild = empty.clone();
+    wild.labellings = vec![Labelling {
+        labeller: 0,
+        traits: traits(true),
+        placements: vec![
+            placement(Category::Tv, 0, [f32::NAN, 1.0, 0.0], 0.0),
+            placement(Category::Tv, 1, [1e30, -1e30, 0.0], f32::INFINITY),
+            placement(Category::Tv, 2, [-50.0, 2.0, 0.0], 0.0),
+        ],
+    }];
+    let (c, _) = render_room_topdown(&wild, &empty_scan, &TopdownSettings::default()).unwrap();
+    // only the title and legend differ (one labeller listed), not the map
+    let differs_left_of_panel = (view.origin[1] as u32..c.height())
+        .flat_map(|y| (0..(view.to_pixel(5.3, 0.0)[0] as u32)).map(move |x| (x, y)))
+        .filter(|&(x, y)| c.pixel(x, y) != base.pixel(x, y))
+        .count();
+    assert_eq!(differs_left_of_panel, 0);
 }
 
 /// The bench office (bench_data), ray-cast from its five viewpoints, with two
@@ -729,8 +759,22 @@ fn synth_rooms_render_their_placements() {
             continue;
         };
         rendered += 1;
+        let t = std::time::Instant::now();
         let (c, view) =
             render_room_topdown(&room.scene, &room.scan, &TopdownSettings::default()).unwrap();
+        eprintln!(
+            "{}: {} points, {} placements, {} x {} px, rendered in {:.0} ms",
+            slot.name,
+            room.scan.len(),
+            room.scene
+                .labellings
+                .iter()
+                .map(|l| l.placements.len())
+                .sum::<usize>(),
+            c.width(),
+            c.height(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
         assert!(c.width() <= 1400 && c.height() <= 1400);
         let mut placed = 0;
         for l in &room.scene.labellings {

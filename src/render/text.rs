@@ -84,6 +84,9 @@ pub fn rasterize_text(
     height: u32,
     mut emit: impl FnMut(u32, u32, f32),
 ) -> f32 {
+    if !(x.is_finite() && y.is_finite()) || x > width as f32 + 1e4 || y > height as f32 + 1e4 {
+        return style.width(text);
+    }
     let (h, scale) = style.raster();
     let weight = style.weight();
     let advance = style.advance();
@@ -96,6 +99,9 @@ pub fn rasterize_text(
             continue;
         }
         let gx = x + k as f32 * advance;
+        if gx > width as f32 || gx < -1e4 || y < -1e4 {
+            continue;
+        }
         let (gw, gh) = (glyph.width(), glyph.height());
         let sample = |sx: f32, sy: f32| -> f32 {
             // box-filtered source value over the output pixel's footprint
@@ -186,6 +192,20 @@ mod tests {
         let (b, ..) = ink("MMMM", &TextStyle::regular(12.0));
         let ratio = b / a;
         assert!((ratio - 0.5625).abs() < 0.08, "ratio {ratio}");
+    }
+
+    #[test]
+    fn far_or_non_finite_positions_draw_nothing() {
+        for (x, y) in [
+            (f32::NAN, 0.0),
+            (0.0, f32::INFINITY),
+            (1e30, 5.0),
+            (-1e30, -1e30),
+        ] {
+            let mut n = 0;
+            rasterize_text("abc", x, y, &TextStyle::default(), 50, 50, |_, _, _| n += 1);
+            assert_eq!(n, 0, "({x}, {y})");
+        }
     }
 
     #[test]
