@@ -705,6 +705,14 @@ fn example_picture_of_the_scanned_bench_office() {
         let [x0, y0] = view.to_pixel(dx - 0.9, dy + 0.6);
         let close = c.crop(x0 as u32, y0 as u32, 400, 260, 2);
         close.write_png(&path.with_extension("desk.png")).unwrap();
+        let by_colour = TopdownSettings {
+            points: place_cloud::render::PointColoring::Scan,
+            labellers: Some(vec![0]),
+            ..TopdownSettings::default()
+        };
+        let (c, _) = render_room_topdown(&scene, &cloud, &by_colour).unwrap();
+        c.write_png(&path.with_extension("scan_colours.png"))
+            .unwrap();
     }
     // the scan fills the room: most floor pixels a metre from the walls got a point
     let (mut hit, mut all) = (0, 0);

@@ -195,7 +195,7 @@ pub fn render_room_topdown(
     for (at, text) in names {
         canvas.label(at, text, &name_style());
     }
-    draw_title(&mut canvas, scene, scan);
+    draw_title(&mut canvas, scene, scan, shown.len());
     draw_scale(&mut canvas, &view, map_h);
     legend.draw(&mut canvas, MARGIN * 2.0 + map_w, TITLE_H);
     Ok((canvas, view))
@@ -521,7 +521,7 @@ impl LabelSpace {
     }
 }
 
-fn draw_title(canvas: &mut Canvas, scene: &SceneFile, scan: &PointCloud) {
+fn draw_title(canvas: &mut Canvas, scene: &SceneFile, scan: &PointCloud, shown: usize) {
     let room_type = match scene.room_type {
         crate::benchmark::RoomType::Kitchen => "kitchen",
         crate::benchmark::RoomType::LivingRoom => "living room",
@@ -533,13 +533,18 @@ fn draw_title(canvas: &mut Canvas, scene: &SceneFile, scan: &PointCloud) {
     );
     canvas.text(MARGIN, 10.0, &title, &TextStyle::bold(20.0), INK);
     let instances: usize = scene.objects.iter().map(|o| o.count).sum();
+    let labellers = if shown == scene.labellings.len() {
+        format!("{} labellers", shown)
+    } else {
+        format!("{} labellers ({} shown)", scene.labellings.len(), shown)
+    };
     let sub = format!(
-        "seed {}  |  {} furniture pieces  |  {} objects ({} categories)  |  {} labellers  |  {} scan points  |  top view, world frame",
+        "seed {}  |  {} furniture pieces  |  {} objects ({} categories)  |  {}  |  {} scan points  |  top view, world frame",
         scene.seed,
         scene.furniture.len(),
         instances,
         scene.objects.len(),
-        scene.labellings.len(),
+        labellers,
         scan.len()
     );
     canvas.text(MARGIN, 34.0, &sub, &TextStyle::regular(13.0), MUTED);
