@@ -535,6 +535,36 @@ fn big_rooms_are_scaled_to_the_size_cap_and_empty_scans_are_fine() {
         c.height()
     );
     assert!(view.px_per_m < 150.0 && view.px_per_m > 20.0);
+
+    // nothing in the room at all
+    let mut empty = hand_scene();
+    empty.furniture.clear();
+    empty.labellings.clear();
+    empty.objects.clear();
+    empty.viewpoints.clear();
+    let empty_scan = PointCloud::from_points(vec![]);
+    let (c, view) = render_room_topdown(&empty, &empty_scan, &TopdownSettings::default()).unwrap();
+    assert_eq!(px(&c, view.to_pixel(2.5, 3.5)), FLOOR);
+
+    // placements far outside the room or at NaN draw nothing and do not panic
+    let (base, _) = render_room_topdown(&empty, &empty_scan, &TopdownSettings::default()).unwrap();
+    let mut wild = empty.clone();
+    wild.labellings = vec![Labelling {
+        labeller: 0,
+        traits: traits(true),
+        placements: vec![
+            placement(Category::Tv, 0, [f32::NAN, 1.0, 0.0], 0.0),
+            placement(Category::Tv, 1, [1e30, -1e30, 0.0], f32::INFINITY),
+            placement(Category::Tv, 2, [-50.0, 2.0, 0.0], 0.0),
+        ],
+    }];
+    let (c, _) = render_room_topdown(&wild, &empty_scan, &TopdownSettings::default()).unwrap();
+    // only the title and legend differ (one labeller listed), not the map
+    let differs_left_of_panel = (view.origin[1] as u32..c.height())
+        .flat_map(|y| (0..(view.to_pixel(5.3, 0.0)[0] as u32)).map(move |x| (x, y)))
+        .filter(|&(x, y)| c.pixel(x, y) != base.pixel(x, y))
+        .count();
+    assert_eq!(differs_left_of_panel, 0);
 }
 
 /// The bench office (bench_data), ray-cast from its five viewpoints, with two
@@ -675,6 +705,14 @@ fn example_picture_of_the_scanned_bench_office() {
         let [x0, y0] = view.to_pixel(dx - 0.9, dy + 0.6);
         let close = c.crop(x0 as u32, y0 as u32, 400, 260, 2);
         close.write_png(&path.with_extension("desk.png")).unwrap();
+        let by_colour = TopdownSettings {
+            points: place_cloud::render::PointColoring::Scan,
+            labellers: Some(vec![0]),
+            ..TopdownSettings::default()
+        };
+        let (c, _) = render_room_topdown(&scene, &cloud, &by_colour).unwrap();
+        c.write_png(&path.with_extension("scan_colours.png"))
+            .unwrap();
     }
     // the scan fills the room: most floor pixels a metre from the walls got a point
     let (mut hit, mut all) = (0, 0);
@@ -689,4 +727,84 @@ fn example_picture_of_the_scanned_bench_office() {
         hit * 10 >= all * 3,
         "{hit} of {all} floor pixels show scan points"
     );
+}
+
+/// Real benchmark rooms (the synth generator, scanner and rulebook labellers): every
+/// placement's pixel shows something drawn over the floor, and the picture fits the
+/// size cap. With `$PLACE_CLOUD_RENDER_ROOMS` set to a folder, the pictures of one
+/// kitchen, living room and office at full scan resolution are written there.
+#[test]
+fn synth_rooms_render_their_placements() {
+    use place_cloud::benchmark::scan_room::ScanSettings;
+    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
+    use place_cloud::benchmark::RoomType;
+    let out = std::env::var_os("PLACE_CLOUD_RENDER_ROOMS").map(std::path::PathBuf::from);
+    let mut settings = SynthSettings::default();
+    if out.is_none() {
+        settings.scan = ScanSettings {
+            resolution: [160, 120],
+            ..ScanSettings::default()
+        };
+    }
+    let mut rendered = 0;
+    for room_type in RoomType::ALL {
+        // the first of a few rooms of this type that the generator makes (its own
+        // failures are tests/synth.rs's business, not the picture's)
+        let Some((slot, room)) = (0..3).find_map(|index| {
+            let slot = RoomSlot {
+                room_type,
+                index,
+                name: format!("{}_{:02}", room_type.name(), index),
+            };
+            match synth::synth_room(&slot, &settings, &synth::rulebook_labeller) {
+                Ok(room) => Some((slot, room)),
+                Err(e) => {
+                    eprintln!("skipped {}: {e}", slot.name);
+                    None
+                }
+            }
+        }) else {
+            continue;
+        };
+        rendered += 1;
+        let t = std::time::Instant::now();
+        let (c, view) =
+            render_room_topdown(&room.scene, &room.scan, &TopdownSettings::default()).unwrap();
+        eprintln!(
+            "{}: {} points, {} placements, {} x {} px, rendered in {:.0} ms",
+            slot.name,
+            room.scan.len(),
+            room.scene
+                .labellings
+                .iter()
+                .map(|l| l.placements.len())
+                .sum::<usize>(),
+            c.width(),
+            c.height(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        assert!(c.width() <= 1400 && c.height() <= 1400);
+        let mut placed = 0;
+        for l in &room.scene.labellings {
+            for p in &l.placements {
+                let q = view.to_pixel(p.position[0], p.position[1]);
+                assert_ne!(
+                    px(&c, q),
+                    FLOOR,
+                    "{}: {:?} at {:?}",
+                    slot.name,
+                    p.category,
+                    p.position
+                );
+                placed += 1;
+            }
+        }
+        assert!(placed > 0, "{}: no placements", slot.name);
+        if let Some(dir) = &out {
+            std::fs::create_dir_all(dir).unwrap();
+            c.write_png(&dir.join(format!("{}.png", slot.name)))
+                .unwrap();
+        }
+    }
+    assert!(rendered >= 1, "no room could be generated");
 }
