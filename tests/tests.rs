@@ -2,6 +2,7 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod cli;
+mod labels;
 mod objects;
 mod preprocess;
 mod readers;

@@ -178,17 +178,20 @@ impl Labeller<'_> {
             anchor = Some(a);
             a.region
         } else if matches!(opt.spot, Spot::Row(..)) && attempt < TRIES_SAME_ROW {
-            match self
-                .placed
-                .iter()
-                .rev()
-                .find(|p| p.category == cat && cands.contains(&p.region))
-            {
-                Some(p) => p.region,
-                None => cands[rng.random_range(0..cands.len())],
+            // Rows already started, most recent first, two attempts each.
+            let mut started: Vec<usize> = Vec::new();
+            for p in self.placed.iter().rev() {
+                if p.category == cat && cands.contains(&p.region) && !started.contains(&p.region) {
+                    started.push(p.region);
+                }
+            }
+            if started.is_empty() {
+                cands[self.pick(cat, 1, cands.len(), rng)]
+            } else {
+                started[(attempt / 2) % started.len()]
             }
         } else {
-            cands[rng.random_range(0..cands.len())]
+            cands[self.pick(cat, 1, cands.len(), rng)]
         };
         let r = &self.regions[ri];
         let (hw, hd) = (0.5 * r.extent[0], 0.5 * r.extent[1]);
@@ -256,7 +259,7 @@ impl Labeller<'_> {
                 let (ax, _) = a.bx.axes();
                 let sign = match side {
                     Side::Handed => self.handed_sign(),
-                    Side::Either => coin(rng),
+                    Side::Either => self.side(cat, 2, rng),
                 };
                 let dist =
                     0.5 * a.bx.size.x + self.in_range(cat, lo, hi, rng) + half_along(size, yaw, ax);
@@ -278,17 +281,27 @@ impl Labeller<'_> {
                 match row.first() {
                     None => {
                         let gap = self.in_range(cat, lo, hi, rng);
-                        (coin(rng) * (hw - ex - gap), -hd + ey + uni(rng, 0.0, 0.02))
+                        (
+                            self.side(cat, 3, rng) * (hw - ex - gap),
+                            -hd + ey + uni(rng, 0.0, 0.02),
+                        )
                     }
                     Some(first) => {
+                        // Continue the row from its far end; later attempts try
+                        // either side of any member (the row may have a gap).
                         let dir = if local(first)[0] < 0.0 { 1.0 } else { -1.0 };
-                        let last = row
-                            .iter()
-                            .max_by(|a, b| (dir * local(a)[0]).total_cmp(&(dir * local(b)[0])))
-                            .expect("row is not empty");
-                        let [ul, vl] = local(last);
-                        let [exl, _] = ext(last.bx.yaw);
-                        (ul + dir * (exl + self.in_range(cat, lo, hi, rng) + ex), vl)
+                        let (member, dir) = if attempt < 2 {
+                            let last = row
+                                .iter()
+                                .max_by(|a, b| (dir * local(a)[0]).total_cmp(&(dir * local(b)[0])))
+                                .expect("row is not empty");
+                            (*last, dir)
+                        } else {
+                            (row[rng.random_range(0..row.len())], coin(rng))
+                        };
+                        let [um, vm] = local(member);
+                        let [exm, _] = ext(member.bx.yaw);
+                        (um + dir * (exm + self.in_range(cat, lo, hi, rng) + ex), vm)
                     }
                 }
             }
@@ -332,7 +345,7 @@ impl Labeller<'_> {
                 if doors.is_empty() {
                     return Proposal::NotHere;
                 }
-                let door = &self.room.furniture[doors[rng.random_range(0..doors.len())]];
+                let door = &self.room.furniture[doors[self.pick(cat, 4, doors.len(), rng)]];
                 let dc = [door.bottom_center.x, door.bottom_center.y];
                 let ws = walls(self.room.size);
                 let w = ws
@@ -346,7 +359,7 @@ impl Labeller<'_> {
                 let t_door =
                     (dc[0] - w.origin[0]) * w.along[0] + (dc[1] - w.origin[1]) * w.along[1];
                 let t = t_door
-                    + coin(rng)
+                    + self.side(cat, 5, rng)
                         * (door_half
                             + self.in_range(cat, lo, hi, rng)
                             + half_along(size, yaw, w.along));
@@ -356,7 +369,7 @@ impl Labeller<'_> {
             Spot::Corner(lo, hi) => {
                 noise_share = RELATIVE_NOISE;
                 let ws = walls(self.room.size);
-                let k = rng.random_range(0..4);
+                let k = self.pick(cat, 6, 4, rng);
                 let (w, w2) = (&ws[k], &ws[(k + 3) % 4]);
                 if opt.facing == Facing::Room {
                     let d = [w.normal[0] + w2.normal[0], w.normal[1] + w2.normal[1]];
@@ -374,13 +387,13 @@ impl Labeller<'_> {
                 if pieces.is_empty() {
                     return Proposal::NotHere;
                 }
-                let f = &self.room.furniture[pieces[rng.random_range(0..pieces.len())]];
+                let f = &self.room.furniture[pieces[self.pick(cat, 7, pieces.len(), rng)]];
                 let (s, c) = f.yaw.sin_cos();
                 let (ax, ay) = ([c, s], [-s, c]);
                 if opt.facing == Facing::Room {
                     yaw = f.yaw + yaw_noise;
                 }
-                let x = coin(rng)
+                let x = self.side(cat, 8, rng)
                     * (0.5 * f.size.x
                         + self.in_range(cat, lo, hi, rng)
                         + half_along(size, yaw, ax));
@@ -395,16 +408,7 @@ impl Labeller<'_> {
             Spot::AgainstWall(lo, hi) => {
                 noise_share = RELATIVE_NOISE;
                 let ws = walls(self.room.size);
-                let total: f32 = ws.iter().map(|w| w.length).sum();
-                let mut pick = uni(rng, 0.0, total);
-                let mut k = 3;
-                for (j, w) in ws.iter().enumerate() {
-                    if pick < w.length {
-                        k = j;
-                        break;
-                    }
-                    pick -= w.length;
-                }
+                let k = self.pick(cat, 10, 4, rng);
                 let w = &ws[k];
                 if opt.facing == Facing::Room {
                     yaw = yaw_toward(w.normal) + yaw_noise;
@@ -445,6 +449,30 @@ impl Labeller<'_> {
         )
     }
 
+    /// Whether the room has what `opt` needs: its furniture and named regions, its
+    /// anchor category among the objects placed so far or to come.
+    pub(super) fn present(&self, opt: &RuleOption) -> bool {
+        let has_kind = |kinds: &[F]| self.room.furniture.iter().any(|f| kinds.contains(&f.kind));
+        let rest = match opt.rest {
+            Rest::On(kinds, names) => self.regions.iter().any(|r| {
+                r.piece
+                    .is_some_and(|p| kinds.contains(&self.room.furniture[p].kind))
+                    && names.iter().any(|n| name_matches(n, &r.name))
+            }),
+            Rest::Anchor | Rest::Floor => true,
+        };
+        let spot = match opt.spot {
+            Spot::Between(a, ..) | Spot::Beside(a, ..) => {
+                self.placed.iter().any(|p| p.category == a)
+            }
+            Spot::ByDoor(..) => has_kind(&[F::Door]),
+            Spot::BesidePiece(kinds, ..) => has_kind(kinds),
+            Spot::Toward(name, ..) => self.regions.iter().any(|r| r.name == name),
+            _ => true,
+        };
+        rest && spot
+    }
+
     /// A floor point `t` along wall `w` and `n` into the room, as floor coordinates.
     fn floor_local(&self, floor: &Region, w: &Wall, t: f32, n: f32) -> (f32, f32) {
         let p = [
@@ -468,7 +496,9 @@ impl Labeller<'_> {
             Across::Centre => 0.0,
             Across::Seat => seat_local.map_or(0.0, |s| s[0]),
             Across::Random => uni(rng, -hw + ex, hw - ex),
-            Across::End(lo, hi) => coin(rng) * (hw - ex - self.in_range(cat, lo, hi, rng)),
+            Across::End(lo, hi) => {
+                self.side(cat, 9, rng) * (hw - ex - self.in_range(cat, lo, hi, rng))
+            }
             Across::HandedEnd(lo, hi) => {
                 self.handed_sign() * (hw - ex - self.in_range(cat, lo, hi, rng))
             }
@@ -558,8 +588,8 @@ impl Labeller<'_> {
     }
 }
 
-/// Attempts at a row that continue on the region of the labeller's last object of
-/// the same category before any region is tried.
+/// Attempts at a row that continue rows the labeller has started (on regions holding
+/// its objects of the same category) before any region is tried.
 const TRIES_SAME_ROW: usize = 6;
 
 /// Whether an object of `size` can rest on the region at all (some turn fits, and

@@ -44,7 +44,10 @@ pub const YAW_NOISE_DEG: (f32, f32) = (5.0, 15.0);
 /// Clearance kept between an object's footprint and its region's edges, metres.
 pub const EDGE_MARGIN: f32 = 0.005;
 /// Spread of the per-room option weight factors (log scale).
-const STYLE_WEIGHT_SPREAD: f32 = 0.6;
+const STYLE_WEIGHT_SPREAD: f32 = 1.0;
+/// Chance that a labeller makes a discrete choice (which region, which end, which
+/// corner) the room's way rather than at random.
+const ROOM_CONSENSUS: f64 = 0.75;
 /// Spread of a labeller's draw about the room's preferred point in a lo..hi range,
 /// as a share of the range.
 const STYLE_RANGE_SPREAD: f32 = 0.2;
@@ -147,6 +150,8 @@ pub fn draw_traits(room: &BenchRoom, rng: &mut crate::rng::Rng) -> LabellerTrait
 pub(super) struct RoomStyle {
     weight: [[f32; 8]; 19],
     point: [f32; 19],
+    choice: [u64; 19],
+    favourite: [f32; 19],
 }
 
 impl RoomStyle {
@@ -158,7 +163,14 @@ impl RoomStyle {
             }
         }
         let point = std::array::from_fn(|_| rng.random::<f32>());
-        RoomStyle { weight, point }
+        let choice = std::array::from_fn(|_| rng.random::<u64>());
+        let favourite = std::array::from_fn(|_| rng.random::<f32>());
+        RoomStyle {
+            weight,
+            point,
+            choice,
+            favourite,
+        }
     }
 }
 
@@ -313,7 +325,7 @@ impl Labeller<'_> {
         let mut weighted: Vec<(usize, f32)> = opts
             .iter()
             .enumerate()
-            .filter(|(_, o)| o.weight > 0.0)
+            .filter(|(_, o)| o.weight > 0.0 && self.present(o))
             .map(|(i, o)| {
                 let pref =
                     if rulebook::preferred(cat, o.name, &self.traits.books, &self.traits.laptop) {
@@ -327,9 +339,18 @@ impl Labeller<'_> {
                 )
             })
             .collect();
+        let mut first = true;
         while !weighted.is_empty() {
             let total: f32 = weighted.iter().map(|w| w.1).sum();
-            let mut pick = rng.random::<f32>() * total;
+            // The first choice is the room's favourite (a draw by the same weights
+            // shared by the room's labellers) with probability ROOM_CONSENSUS.
+            let u = if first && rng.random_bool(ROOM_CONSENSUS) {
+                self.style.favourite[cat.index()]
+            } else {
+                rng.random::<f32>()
+            };
+            first = false;
+            let mut pick = u * total;
             let mut k = weighted.len() - 1;
             for (j, w) in weighted.iter().enumerate() {
                 if pick < w.1 {
@@ -422,6 +443,29 @@ impl Labeller<'_> {
         lo + t * (hi - lo)
     }
 
+    /// One of `n` choices for decision `what` about `cat`: the room's choice with
+    /// probability [`ROOM_CONSENSUS`], else uniform.
+    pub fn pick(&self, cat: Category, what: u64, n: usize, rng: &mut crate::rng::Rng) -> usize {
+        if n <= 1 {
+            return 0;
+        }
+        if rng.random_bool(ROOM_CONSENSUS) {
+            (splitmix(self.style.choice[cat.index()] ^ what.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+                % n as u64) as usize
+        } else {
+            rng.random_range(0..n)
+        }
+    }
+
+    /// +1 or -1 for decision `what` about `cat`, the room's way or at random.
+    pub fn side(&self, cat: Category, what: u64, rng: &mut crate::rng::Rng) -> f32 {
+        if self.pick(cat, what, 2, rng) == 0 {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
     /// +1 or -1: the local x sign of the labeller's handed side.
     pub fn handed_sign(&self) -> f32 {
         if self.traits.right_handed {
@@ -441,6 +485,14 @@ pub(super) fn lifted(b: &OrientedBox) -> OrientedBox {
         b.yaw,
         Vector3::new(b.size.x, b.size.y, (b.size.z - lift).max(lift)),
     )
+}
+
+/// The splitmix64 finaliser, to turn a room's choice seed into independent choices.
+fn splitmix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
 }
 
 /// A standard normal draw (Box-Muller).

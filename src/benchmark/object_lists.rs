@@ -100,7 +100,7 @@ pub fn object_list(room: &BenchRoom, rng: &mut crate::rng::Rng) -> Vec<ObjectEnt
             }
         }
         RoomType::Kitchen => {
-            let plates = dining_chairs.max(1).min(6) + rng.random_range(0..=2);
+            let plates = dining_chairs.clamp(1, 6) + rng.random_range(0..=2);
             c.add(C::Dishware, plates);
             c.add(
                 C::Utensil,
@@ -123,7 +123,7 @@ pub fn object_list(room: &BenchRoom, rng: &mut crate::rng::Rng) -> Vec<ObjectEnt
     // least specific categories.
     let pad = match room.room_type {
         RoomType::Kitchen => [C::Food, C::Dishware, C::Deco],
-        RoomType::LivingRoom => [C::Book, C::Deco, C::Cushion],
+        RoomType::LivingRoom => [C::Book, C::Deco, C::Dishware],
         RoomType::Office => [C::Book, C::Deco, C::Pen],
     };
     let mut k = 0;

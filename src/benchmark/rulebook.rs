@@ -192,11 +192,13 @@ const TOPS: &[F] = &[
     F::SideTable,
     F::DiningTable,
     F::TvStand,
+    F::Counter,
+    F::Bookcase,
 ];
 const SEATS: &[F] = &[F::Sofa, F::Armchair];
 const TOP: &[&str] = &["top"];
 const BOARDS: &[&str] = &["board_*", "top"];
-const COUNTER: &[&str] = &["counter"];
+const COUNTER: &[&str] = &["counter*"];
 
 use Across as A;
 use Depth as D;
@@ -206,7 +208,8 @@ use Spot as S;
 
 /// The order a labeller places categories in: anchors before what is placed
 /// relative to them (monitor, keyboard, mouse; tv, remote; plates, utensils; books,
-/// pens), big things before small ones.
+/// pens), big things before small ones (pans before the utensils that share their
+/// counter).
 pub const ORDER: [C; 19] = [
     C::Tv,
     C::Monitor,
@@ -214,9 +217,9 @@ pub const ORDER: [C; 19] = [
     C::Mouse,
     C::Laptop,
     C::Cushion,
+    C::Pan,
     C::Dishware,
     C::Utensil,
-    C::Pan,
     C::Food,
     C::DeskLight,
     C::FloorLight,
@@ -291,7 +294,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
     (C::Cushion, &[
         opt("sofa_ends", 1.0, On(&[F::Sofa], &["seat"]), S::At(A::End(0.0, 0.05), D::Back(0.0, 0.03)), Fc::Front),
         opt("armchair", 0.5, On(&[F::Armchair], &["seat"]), S::At(A::Centre, D::Back(0.0, 0.03)), Fc::Front),
-        opt("sofa_seat", 0.0, On(SEATS, &["seat"]), S::At(A::Random, D::Back(0.0, 0.05)), Fc::Front),
+        opt("sofa_row", 0.0, On(&[F::Sofa], &["seat"]), S::Row(0.0, 0.05), Fc::Front),
     ]),
     (C::FloorLight, &[
         opt("sofa_end", 1.0, Floor, S::BesidePiece(SEATS, 0.05, 0.25), Fc::Room),
@@ -310,7 +313,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("against_wall", 0.0, Floor, S::AgainstWall(0.01, 0.05), Fc::Room),
     ]),
     (C::Dishware, &[
-        opt("dining_each_chair", 1.0, On(&[F::DiningTable], TOP), S::EachSeat(0.05, 0.15), Fc::Seat),
+        opt("dining_each_chair", 2.5, On(&[F::DiningTable], TOP), S::EachSeat(0.05, 0.15), Fc::Seat),
         opt("counter_by_sink", 0.6, On(&[F::Counter], COUNTER), S::Toward("sink", 0.02, 0.3), Fc::Front),
         opt("shelf_row", 0.4, On(&[F::Bookcase], BOARDS), S::Row(0.0, 0.03), Fc::Front),
         opt("desk_handed", 0.5, On(&[F::Desk], TOP), S::At(A::HandedEnd(0.05, 0.3), D::Front(0.1, 0.3)), Fc::Seat),
@@ -321,8 +324,10 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("counter_by_stove", 0.5, On(&[F::Counter], COUNTER), S::Toward("stove", 0.02, 0.25), Fc::Front),
     ]),
     (C::Pan, &[
-        opt("stove", 1.0, On(&[F::Counter], &["stove"]), S::At(A::Random, D::Random), Fc::Front),
+        opt("stove", 2.5, On(&[F::Counter], &["stove"]), S::At(A::Random, D::Random), Fc::Front),
         opt("counter_by_stove", 0.4, On(&[F::Counter], COUNTER), S::Toward("stove", 0.02, 0.15), Fc::Front),
+    opt("counter", 0.0, On(&[F::Counter], COUNTER), S::Anywhere, Fc::Front),
+    opt("dining_table", 0.0, On(&[F::DiningTable], TOP), S::Anywhere, Fc::Any),
     ]),
     (C::Food, &[
         opt("counter", 1.0, On(&[F::Counter], COUNTER), S::At(A::Random, D::Back(0.02, 0.15)), Fc::Any),
@@ -346,21 +351,10 @@ pub fn rules(category: C) -> &'static [RuleOption] {
 
 /// Last resorts after a category's own options: any free table top, counter or
 /// board, then the floor against a wall.
+#[rustfmt::skip]
 pub const FALLBACKS: [RuleOption; 2] = [
-    opt(
-        "any_top",
-        0.0,
-        On(TOPS, &["top", "counter", "board_*"]),
-        S::Anywhere,
-        Fc::Square,
-    ),
-    opt(
-        "floor_by_wall",
-        0.0,
-        Floor,
-        S::AgainstWall(0.01, 0.05),
-        Fc::Room,
-    ),
+    opt("any_top", 0.0, On(TOPS, &["top", "counter*", "board_*"]), S::Anywhere, Fc::Square),
+    opt("floor_by_wall", 0.0, Floor, S::AgainstWall(0.01, 0.05), Fc::Room),
 ];
 
 /// The book options a labeller may prefer (`LabellerTraits::books`).
