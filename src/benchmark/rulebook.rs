@@ -207,15 +207,15 @@ use Rest::{Anchor, Floor, On};
 use Spot as S;
 
 /// The order a labeller places categories in: anchors before what is placed
-/// relative to them (monitor, keyboard, mouse; tv, remote; plates, utensils; books,
+/// relative to them (monitor, laptop, keyboard, mouse; tv, remote; plates, utensils; books,
 /// pens), big things before small ones (pans before the utensils that share their
 /// counter).
 pub const ORDER: [C; 19] = [
     C::Tv,
     C::Monitor,
+    C::Laptop,
     C::Keyboard,
     C::Mouse,
-    C::Laptop,
     C::Cushion,
     C::Pan,
     C::Dishware,
