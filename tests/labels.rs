@@ -411,6 +411,9 @@ fn kitchen(seed: u64) -> BenchRoom {
     b.room
 }
 
+/// The rooms every check below runs on: hand-built here. Once the room generator
+/// is on main, returning `place_cloud::benchmark::generate_room(kind, &mut
+/// stream(seed, "gen", 0))` instead runs the same checks on generated rooms.
 fn room(kind: RoomType, seed: u64) -> BenchRoom {
     match kind {
         RoomType::Office => office(seed),

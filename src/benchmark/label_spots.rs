@@ -526,6 +526,9 @@ impl Labeller<'_> {
                 .placed
                 .iter()
                 .any(|p| p.region == ri && p.category == c),
+            When::PieceIs(kinds) => self.regions[ri]
+                .piece
+                .is_some_and(|i| kinds.contains(&self.room.furniture[i].kind)),
             When::Near(kinds, dist) => self.regions[ri].piece.is_some_and(|i| {
                 let c = self.room.furniture[i].bottom_center;
                 self.room.furniture.iter().any(|g| {

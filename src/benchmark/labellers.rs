@@ -35,6 +35,8 @@ pub const MIN_LABELLERS: usize = 3;
 pub const MAX_LABELLERS: usize = 5;
 /// Attempts (fresh noise, anchors, regions) per rule option before the next one.
 pub const TRIES_PER_OPTION: usize = 12;
+/// Attempts per fallback option.
+pub const FALLBACK_TRIES: usize = 40;
 /// Share of right-handed labellers (Appendix B).
 pub const RIGHT_HANDED: f64 = 0.85;
 /// Labeller position noise range, metres (Appendix B).
@@ -93,6 +95,7 @@ pub fn label_room(
             style: &style,
             catalogue: Catalogue::default(),
             placed: Vec::new(),
+            consensus: std::cell::Cell::new(true),
         };
         let placements = labeller.place_all(objects, &mut lrng)?;
         out.push(Labelling {
@@ -266,6 +269,9 @@ pub(super) struct Labeller<'a> {
     pub style: &'a RoomStyle,
     pub catalogue: Catalogue,
     pub placed: Vec<Placed>,
+    /// Whether discrete choices follow the room's way now (weighted options, first
+    /// half of the attempts); fallbacks and late attempts choose at random.
+    pub consensus: std::cell::Cell<bool>,
 }
 
 impl Labeller<'_> {
@@ -385,7 +391,8 @@ impl Labeller<'_> {
         ))
     }
 
-    /// Up to [`TRIES_PER_OPTION`] attempts at one option.
+    /// Up to [`TRIES_PER_OPTION`] attempts at one option ([`FALLBACK_TRIES`] at a
+    /// fallback).
     fn try_option(
         &self,
         cat: Category,
@@ -394,7 +401,15 @@ impl Labeller<'_> {
         opt: &RuleOption,
         rng: &mut crate::rng::Rng,
     ) -> Option<Placed> {
-        for attempt in 0..TRIES_PER_OPTION {
+        // Fallbacks search wider: they sample anywhere on many regions.
+        let tries = if opt.weight > 0.0 {
+            TRIES_PER_OPTION
+        } else {
+            FALLBACK_TRIES
+        };
+        for attempt in 0..tries {
+            self.consensus
+                .set(opt.weight > 0.0 && attempt < TRIES_PER_OPTION / 2);
             let (region, bx) = match self.propose(cat, instance, size, opt, attempt, rng) {
                 Proposal::NotHere => return None,
                 Proposal::Miss => continue,
@@ -444,12 +459,12 @@ impl Labeller<'_> {
     }
 
     /// One of `n` choices for decision `what` about `cat`: the room's choice with
-    /// probability [`ROOM_CONSENSUS`], else uniform.
+    /// probability [`ROOM_CONSENSUS`] (while `consensus` holds), else uniform.
     pub fn pick(&self, cat: Category, what: u64, n: usize, rng: &mut crate::rng::Rng) -> usize {
         if n <= 1 {
             return 0;
         }
-        if rng.random_bool(ROOM_CONSENSUS) {
+        if self.consensus.get() && rng.random_bool(ROOM_CONSENSUS) {
             (splitmix(self.style.choice[cat.index()] ^ what.wrapping_mul(0x9e37_79b9_7f4a_7c15))
                 % n as u64) as usize
         } else {

@@ -29,6 +29,15 @@ impl Counts {
     }
 }
 
+/// How many cushions (0.45 m wide) fit side by side on a piece's seat.
+fn seat_capacity(f: &super::furniture::Furniture) -> usize {
+    f.supports
+        .iter()
+        .filter(|s| s.name == "seat")
+        .map(|s| (s.extent[0] / 0.5) as usize)
+        .sum()
+}
+
 /// The object list of `room`: 10-30 objects whose kinds and counts fit its type and
 /// furniture, in category order. Deterministic for `rng`.
 pub fn object_list(room: &BenchRoom, rng: &mut crate::rng::Rng) -> Vec<ObjectEntry> {
@@ -36,7 +45,6 @@ pub fn object_list(room: &BenchRoom, rng: &mut crate::rng::Rng) -> Vec<ObjectEnt
     let mut c = Counts([0; 19]);
     // Draws are made in a fixed order so lists are reproducible.
     let desks = n(F::Desk);
-    let sofas = n(F::Sofa) + n(F::Armchair);
     let side = n(F::SideTable);
     let coffee = n(F::CoffeeTable);
     let shelves = n(F::Bookcase);
@@ -44,6 +52,13 @@ pub fn object_list(room: &BenchRoom, rng: &mut crate::rng::Rng) -> Vec<ObjectEnt
     let dining_chairs = n(F::DiningChair);
     let tv_stands = n(F::TvStand);
     let doors = n(F::Door);
+    // One cushion per armchair whose seat is wide enough for it.
+    let armchair_cushions: usize = room
+        .furniture
+        .iter()
+        .filter(|f| f.kind == F::Armchair)
+        .map(|f| seat_capacity(f).min(1))
+        .sum();
     match room.room_type {
         RoomType::Office => {
             for _ in 0..desks.max(1) {
@@ -70,19 +85,24 @@ pub fn object_list(room: &BenchRoom, rng: &mut crate::rng::Rng) -> Vec<ObjectEnt
             c.add(C::Deco, rng.random_range(1..=2));
             c.add(C::FloorLight, usize::from(rng.random_bool(0.4)));
             c.add(C::Shoe, usize::from(doors > 0 && rng.random_bool(0.4)));
-            if sofas > 0 {
-                c.add(C::Cushion, rng.random_range(1..=2));
-            }
+            c.add(
+                C::Cushion,
+                n(F::Sofa) * rng.random_range(1..=2) + armchair_cushions,
+            );
         }
         RoomType::LivingRoom => {
             c.add(C::Tv, tv_stands.min(1));
             if c.get(C::Tv) > 0 {
                 c.add(C::Remote, 1 + usize::from(rng.random_bool(0.3)));
             }
-            c.add(
-                C::Cushion,
-                n(F::Sofa) * rng.random_range(2..=3) + n(F::Armchair),
-            );
+            let per_sofa = rng.random_range(2..=3);
+            let on_sofas: usize = room
+                .furniture
+                .iter()
+                .filter(|f| f.kind == F::Sofa)
+                .map(|f| per_sofa.min(seat_capacity(f)))
+                .sum();
+            c.add(C::Cushion, on_sofas + armchair_cushions);
             c.add(C::Book, rng.random_range(2..=4) + 2 * shelves.min(2));
             c.add(C::Deco, rng.random_range(1..=3));
             c.add(C::FloorLight, usize::from(rng.random_bool(0.6)));

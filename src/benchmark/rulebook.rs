@@ -144,6 +144,9 @@ pub enum When {
     /// The piece stands within this many metres (centre to centre) of a piece of
     /// these kinds (a side table by the sofa).
     Near(&'static [F], f32),
+    /// The region belongs to a piece of one of these kinds (a pen beside a book on
+    /// a table, not on a shelf).
+    PieceIs(&'static [F]),
 }
 
 /// One way of placing an object.
@@ -196,6 +199,7 @@ const TOPS: &[F] = &[
     F::Bookcase,
 ];
 const SEATS: &[F] = &[F::Sofa, F::Armchair];
+const TABLES: &[F] = &[F::Desk, F::CoffeeTable, F::SideTable, F::DiningTable];
 const TOP: &[&str] = &["top"];
 const BOARDS: &[&str] = &["board_*", "top"];
 const COUNTER: &[&str] = &["counter*"];
@@ -207,14 +211,14 @@ use Rest::{Anchor, Floor, On};
 use Spot as S;
 
 /// The order a labeller places categories in: anchors before what is placed
-/// relative to them (monitor, laptop, keyboard, mouse; tv, remote; plates, utensils; books,
+/// relative to them (monitor, keyboard, laptop, mouse; tv, remote; plates, utensils; books,
 /// pens), big things before small ones (pans before the utensils that share their
 /// counter).
 pub const ORDER: [C; 19] = [
     C::Tv,
     C::Monitor,
-    C::Laptop,
     C::Keyboard,
+    C::Laptop,
     C::Mouse,
     C::Cushion,
     C::Pan,
@@ -243,6 +247,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
     (C::Keyboard, &[
         opt("before_monitor", 1.0, Anchor, S::Between(C::Monitor, 0.05, 0.20), Fc::Seat),
         opt("desk_front", 0.0, On(&[F::Desk], TOP), S::At(A::Seat, D::Front(0.05, 0.20)), Fc::Seat),
+    opt("desk_any", 0.0, On(&[F::Desk], TOP), S::At(A::Random, D::Front(0.02, 0.3)), Fc::Seat),
     ]),
     (C::Mouse, &[
         opt("beside_keyboard", 1.0, Anchor, S::Beside(C::Keyboard, Side::Handed, 0.05, 0.15), Fc::Anchor(0.0)),
@@ -254,17 +259,19 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
             When::FreeOf(C::Monitor)),
         opt("coffee_table", 1.0, On(&[F::CoffeeTable], TOP), S::NearSeat(0.05, 0.2), Fc::Seat),
         opt("dining_table", 0.5, On(&[F::DiningTable], TOP), S::NearSeat(0.05, 0.2), Fc::Seat),
-        opt("desk_side", 0.0, On(&[F::Desk], TOP), S::At(A::End(0.02, 0.2), D::Random), Fc::Seat),
+        opt("desk_side", 0.0, On(&[F::Desk], TOP), S::At(A::End(0.02, 0.2), D::Back(0.02, 0.15)), Fc::Seat),
     ]),
     (C::DeskLight, &[
         opt("desk_back_corner", 1.0, On(&[F::Desk], TOP), S::At(A::AwayEnd(0.02, 0.10), D::Back(0.02, 0.08)), Fc::Seat),
         when(opt("side_table_by_sofa", 0.6, On(&[F::SideTable], TOP), S::At(A::Centre, D::Middle), Fc::Seat),
             When::Near(SEATS, 1.6)),
         opt("side_table", 0.0, On(&[F::SideTable], TOP), S::Anywhere, Fc::Seat),
+    opt("desk_any", 0.0, On(&[F::Desk], TOP), S::At(A::Random, D::Back(0.02, 0.2)), Fc::Seat),
     ]),
     (C::Pen, &[
         opt("beside_keyboard", 1.0, Anchor, S::Beside(C::Keyboard, Side::Handed, 0.15, 0.30), Fc::Anchor(90.0)),
-        opt("beside_book", 0.6, Anchor, S::Beside(C::Book, Side::Either, 0.02, 0.10), Fc::Anchor(0.0)),
+        when(opt("beside_book", 0.6, Anchor, S::Beside(C::Book, Side::Either, 0.02, 0.10), Fc::Anchor(0.0)),
+        When::PieceIs(TABLES)),
         opt("desk", 0.3, On(&[F::Desk], TOP), S::At(A::HandedEnd(0.05, 0.3), D::Random), Fc::Square),
     ]),
     (C::Phone, &[
@@ -272,6 +279,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("side_table", 0.7, On(&[F::SideTable], TOP), S::Anywhere, Fc::Any),
         opt("coffee_table", 0.7, On(&[F::CoffeeTable], TOP), S::Anywhere, Fc::Any),
         opt("counter", 0.3, On(&[F::Counter], COUNTER), S::At(A::Random, D::Front(0.05, 0.2)), Fc::Any),
+    opt("desk_any", 0.0, On(&[F::Desk], TOP), S::Anywhere, Fc::Any),
     ]),
     // Books lie flat side by side (never stacked, see the module comment).
     (C::Book, &[
@@ -279,6 +287,8 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("desk", 0.6, On(&[F::Desk], TOP), S::At(A::End(0.02, 0.15), D::Random), Fc::Square),
         opt("coffee_table", 0.6, On(&[F::CoffeeTable], TOP), S::Anywhere, Fc::Square),
         opt("side_table", 0.4, On(&[F::SideTable], TOP), S::Anywhere, Fc::Square),
+    opt("bookcase_any", 0.0, On(&[F::Bookcase], BOARDS), S::Anywhere, Fc::Front),
+    opt("table_any", 0.0, On(TOPS, TOP), S::Anywhere, Fc::Square),
     ]),
     (C::Tv, &[
         opt("stand_facing_sofa", 1.0, On(&[F::TvStand], TOP), S::At(A::Centre, D::Middle), Fc::Seat),
@@ -295,6 +305,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("sofa_ends", 1.0, On(&[F::Sofa], &["seat"]), S::At(A::End(0.0, 0.05), D::Back(0.0, 0.03)), Fc::Front),
         opt("armchair", 0.5, On(&[F::Armchair], &["seat"]), S::At(A::Centre, D::Back(0.0, 0.03)), Fc::Front),
         opt("sofa_row", 0.0, On(&[F::Sofa], &["seat"]), S::Row(0.0, 0.05), Fc::Front),
+    opt("floor_by_seat", 0.0, Floor, S::BesidePiece(SEATS, 0.02, 0.15), Fc::Room),
     ]),
     (C::FloorLight, &[
         opt("sofa_end", 1.0, Floor, S::BesidePiece(SEATS, 0.05, 0.25), Fc::Room),
