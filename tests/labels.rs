@@ -8,7 +8,9 @@ use place_cloud::bench_data::{Part, PartKind};
 use place_cloud::benchmark::furniture::{Furniture, FurnitureKind as F, SupportRegion};
 use place_cloud::benchmark::labellers::{label_room, object_list, MAX_LABELLERS, MIN_LABELLERS};
 use place_cloud::benchmark::object_lists::{MAX_OBJECTS, MIN_OBJECTS};
-use place_cloud::benchmark::{BenchRoom, LabelledPlacement, Labelling, ObjectEntry, RoomType};
+use place_cloud::benchmark::{
+    generate_room, BenchRoom, LabelledPlacement, Labelling, ObjectEntry, RoomType,
+};
 use place_cloud::math::{Point3, Vector3};
 use place_cloud::objects::Category as C;
 use place_cloud::rng::stream;
@@ -411,9 +413,26 @@ fn kitchen(seed: u64) -> BenchRoom {
     b.room
 }
 
-/// The rooms every check below runs on: hand-built here. Once the room generator
-/// is on main, returning `place_cloud::benchmark::generate_room(kind, &mut
-/// stream(seed, "gen", 0))` instead runs the same checks on generated rooms.
+/// Where a test room comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Source {
+    /// Built by hand above.
+    Hand,
+    /// The benchmark's room generator.
+    Generated,
+}
+
+const SOURCES: [Source; 2] = [Source::Hand, Source::Generated];
+
+/// A room of `kind` from `source`, varied by `seed`.
+fn room_from(source: Source, kind: RoomType, seed: u64) -> BenchRoom {
+    match source {
+        Source::Hand => room(kind, seed),
+        Source::Generated => generate_room(kind, &mut stream(seed, "test-generated", 0)),
+    }
+}
+
+/// A hand-built room of `kind`, varied by `seed`.
 fn room(kind: RoomType, seed: u64) -> BenchRoom {
     match kind {
         RoomType::Office => office(seed),
@@ -540,11 +559,11 @@ fn check_physical(room: &BenchRoom, objects: &[ObjectEntry], labels: &[Labelling
 
 const SEEDS: u64 = 12;
 
-fn all_rooms() -> Vec<(BenchRoom, Vec<ObjectEntry>, Vec<Labelling>)> {
+fn all_rooms(source: Source) -> Vec<(BenchRoom, Vec<ObjectEntry>, Vec<Labelling>)> {
     let mut out = Vec::new();
     for kind in RoomType::ALL {
         for s in 0..SEEDS {
-            let r = room(kind, s);
+            let r = room_from(source, kind, s);
             let (o, l) = labelled(&r, 100 + s);
             out.push((r, o, l));
         }
@@ -574,8 +593,8 @@ fn find(l: &Labelling, c: C) -> Vec<&LabelledPlacement> {
 
 #[test]
 fn labelling_is_deterministic_for_a_seed() {
-    for kind in RoomType::ALL {
-        let r = room(kind, 3);
+    for (source, kind) in SOURCES.iter().flat_map(|&s| RoomType::ALL.map(|k| (s, k))) {
+        let r = room_from(source, kind, 3);
         let (o1, l1) = labelled(&r, 7);
         let (o2, l2) = labelled(&r, 7);
         assert_eq!(o1, o2);
@@ -587,15 +606,15 @@ fn labelling_is_deterministic_for_a_seed() {
 
 #[test]
 fn object_lists_fit_the_room_type() {
-    for kind in RoomType::ALL {
+    for (source, kind) in SOURCES.iter().flat_map(|&s| RoomType::ALL.map(|k| (s, k))) {
         let mut seen = [0usize; 19];
         for s in 0..30 {
-            let r = room(kind, s % SEEDS);
+            let r = room_from(source, kind, s % SEEDS);
             let list = object_list(&r, &mut stream(s, "test-objects", 0));
             let total: usize = list.iter().map(|e| e.count).sum();
             assert!(
                 (MIN_OBJECTS..=MAX_OBJECTS).contains(&total),
-                "{kind:?}: {total}"
+                "{source:?} {kind:?}: {total}"
             );
             for e in &list {
                 assert!(e.count >= 1);
@@ -623,8 +642,10 @@ fn object_lists_fit_the_room_type() {
 
 #[test]
 fn every_placement_is_supported_and_collision_free() {
-    for (r, o, l) in all_rooms() {
-        check_physical(&r, &o, &l);
+    for source in SOURCES {
+        for (r, o, l) in all_rooms(source) {
+            check_physical(&r, &o, &l);
+        }
     }
 }
 
@@ -655,7 +676,14 @@ fn the_validity_check_is_obeyed() {
 
 #[test]
 fn rulebook_relations_hold_on_average() {
-    let rooms = all_rooms();
+    for source in SOURCES {
+        eprintln!("{source:?} rooms:");
+        rulebook_relations_hold_on_average_in(source);
+    }
+}
+
+fn rulebook_relations_hold_on_average_in(source: Source) {
+    let rooms = all_rooms(source);
     let (mut monitor_err, mut tv_err) = (Vec::new(), Vec::new());
     let (mut kb_front, mut kb_total, mut kb_offset) = (0, 0, Vec::new());
     let (mut mouse_ok, mut mouse_total) = (0, 0);
@@ -786,11 +814,18 @@ fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
 
 #[test]
 fn labellers_disagree_but_agree_more_within_a_room_than_across_rooms() {
+    for source in SOURCES {
+        eprintln!("{source:?} rooms:");
+        labellers_disagree_but_agree_more_within_a_room_than_across_rooms_in(source);
+    }
+}
+
+fn labellers_disagree_but_agree_more_within_a_room_than_across_rooms_in(source: Source) {
     // Statistic: for each category with one instance in both rooms, the distance
     // between two labellers' placements in the frame of the room's main piece,
     // averaged over labeller pairs of one room (within) and over pairs of labellers
     // of two different rooms of the same type (across); heights too.
-    let rooms = all_rooms();
+    let rooms = all_rooms(source);
     let mut within = Vec::new();
     let mut across = Vec::new();
     let mut within_same_support = (0usize, 0usize);
@@ -871,7 +906,7 @@ fn labellers_disagree_but_agree_more_within_a_room_than_across_rooms() {
 #[ignore]
 fn print_rule_histogram() {
     let mut h = std::collections::BTreeMap::new();
-    for (r, _, l) in all_rooms() {
+    for (r, _, l) in all_rooms(Source::Generated) {
         for l in &l {
             for p in &l.placements {
                 *h.entry((r.room_type.name(), p.rule.clone())).or_insert(0) += 1;
