@@ -917,3 +917,51 @@ fn print_rule_histogram() {
         eprintln!("{k:?} {v}");
     }
 }
+
+#[test]
+fn labels_of_synthesised_rooms_pass_the_perceived_check() {
+    // The whole synth path: generated room, virtual scan, perception, and the
+    // labellers with the perceived support and collision check as `valid`. Every
+    // placement must also pass the box checks, and the perceived check again.
+    use place_cloud::benchmark::synth::{self, PerceivedValidity, RoomSlot, SynthSettings};
+    let settings = SynthSettings {
+        rooms: 3,
+        pictures: false,
+        ..SynthSettings::default()
+    };
+    for (k, room_type) in RoomType::ALL.into_iter().enumerate() {
+        let slot = RoomSlot {
+            room_type,
+            index: k,
+            name: format!("{}_{k:02}", room_type.name()),
+        };
+        let r = synth::synth_room(&slot, &settings, &synth::rulebook_labeller)
+            .unwrap_or_else(|e| panic!("{}: {e}", slot.name));
+        check_physical(&r.room, &r.scene.objects, &r.scene.labellings);
+        let wfs = r.scene.viewpoints[0].world_from_camera();
+        let v = PerceivedValidity::new(&r.perceived, &wfs, &Default::default(), 0.03);
+        let n: usize = r.scene.labellings.iter().map(|l| l.placements.len()).sum();
+        for l in &r.scene.labellings {
+            for p in &l.placements {
+                assert!(
+                    v.check(&object_box(p)),
+                    "{}: {} fails the perceived check",
+                    slot.name,
+                    p.rule
+                );
+            }
+        }
+        let last_resort = r
+            .scene
+            .labellings
+            .iter()
+            .flat_map(|l| &l.placements)
+            .filter(|p| p.rule.ends_with("/any_top") || p.rule.ends_with("/floor_by_wall"))
+            .count();
+        eprintln!(
+            "{}: {n} placements by {} labellers pass ({last_resort} by the last-resort fallbacks)",
+            slot.name,
+            r.scene.labellings.len()
+        );
+    }
+}
