@@ -247,7 +247,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
     (C::Keyboard, &[
         opt("before_monitor", 1.0, Anchor, S::Between(C::Monitor, 0.05, 0.20), Fc::Seat),
         opt("desk_front", 0.0, On(&[F::Desk], TOP), S::At(A::Seat, D::Front(0.05, 0.20)), Fc::Seat),
-    opt("desk_any", 0.0, On(&[F::Desk], TOP), S::At(A::Random, D::Front(0.02, 0.3)), Fc::Seat),
+        opt("desk_any", 0.0, On(&[F::Desk], TOP), S::At(A::Random, D::Front(0.02, 0.3)), Fc::Seat),
     ]),
     (C::Mouse, &[
         opt("beside_keyboard", 1.0, Anchor, S::Beside(C::Keyboard, Side::Handed, 0.05, 0.15), Fc::Anchor(0.0)),
@@ -266,12 +266,12 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         when(opt("side_table_by_sofa", 0.6, On(&[F::SideTable], TOP), S::At(A::Centre, D::Middle), Fc::Seat),
             When::Near(SEATS, 1.6)),
         opt("side_table", 0.0, On(&[F::SideTable], TOP), S::Anywhere, Fc::Seat),
-    opt("desk_any", 0.0, On(&[F::Desk], TOP), S::At(A::Random, D::Back(0.02, 0.2)), Fc::Seat),
+        opt("desk_any", 0.0, On(&[F::Desk], TOP), S::At(A::Random, D::Back(0.02, 0.2)), Fc::Seat),
     ]),
     (C::Pen, &[
         opt("beside_keyboard", 1.0, Anchor, S::Beside(C::Keyboard, Side::Handed, 0.15, 0.30), Fc::Anchor(90.0)),
         when(opt("beside_book", 0.6, Anchor, S::Beside(C::Book, Side::Either, 0.02, 0.10), Fc::Anchor(0.0)),
-        When::PieceIs(TABLES)),
+            When::PieceIs(TABLES)),
         opt("desk", 0.3, On(&[F::Desk], TOP), S::At(A::HandedEnd(0.05, 0.3), D::Random), Fc::Square),
     ]),
     (C::Phone, &[
@@ -279,7 +279,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("side_table", 0.7, On(&[F::SideTable], TOP), S::Anywhere, Fc::Any),
         opt("coffee_table", 0.7, On(&[F::CoffeeTable], TOP), S::Anywhere, Fc::Any),
         opt("counter", 0.3, On(&[F::Counter], COUNTER), S::At(A::Random, D::Front(0.05, 0.2)), Fc::Any),
-    opt("desk_any", 0.0, On(&[F::Desk], TOP), S::Anywhere, Fc::Any),
+        opt("desk_any", 0.0, On(&[F::Desk], TOP), S::Anywhere, Fc::Any),
     ]),
     // Books lie flat side by side (never stacked, see the module comment).
     (C::Book, &[
@@ -287,8 +287,8 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("desk", 0.6, On(&[F::Desk], TOP), S::At(A::End(0.02, 0.15), D::Random), Fc::Square),
         opt("coffee_table", 0.6, On(&[F::CoffeeTable], TOP), S::Anywhere, Fc::Square),
         opt("side_table", 0.4, On(&[F::SideTable], TOP), S::Anywhere, Fc::Square),
-    opt("bookcase_any", 0.0, On(&[F::Bookcase], BOARDS), S::Anywhere, Fc::Front),
-    opt("table_any", 0.0, On(TOPS, TOP), S::Anywhere, Fc::Square),
+        opt("bookcase_any", 0.0, On(&[F::Bookcase], BOARDS), S::Anywhere, Fc::Front),
+        opt("table_any", 0.0, On(TOPS, TOP), S::Anywhere, Fc::Square),
     ]),
     (C::Tv, &[
         opt("stand_facing_sofa", 1.0, On(&[F::TvStand], TOP), S::At(A::Centre, D::Middle), Fc::Seat),
@@ -305,7 +305,7 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
         opt("sofa_ends", 1.0, On(&[F::Sofa], &["seat"]), S::At(A::End(0.0, 0.05), D::Back(0.0, 0.03)), Fc::Front),
         opt("armchair", 0.5, On(&[F::Armchair], &["seat"]), S::At(A::Centre, D::Back(0.0, 0.03)), Fc::Front),
         opt("sofa_row", 0.0, On(&[F::Sofa], &["seat"]), S::Row(0.0, 0.05), Fc::Front),
-    opt("floor_by_seat", 0.0, Floor, S::BesidePiece(SEATS, 0.02, 0.15), Fc::Room),
+        opt("floor_by_seat", 0.0, Floor, S::BesidePiece(SEATS, 0.02, 0.15), Fc::Room),
     ]),
     (C::FloorLight, &[
         opt("sofa_end", 1.0, Floor, S::BesidePiece(SEATS, 0.05, 0.25), Fc::Room),
@@ -337,8 +337,8 @@ pub const RULEBOOK: &[(C, &[RuleOption])] = &[
     (C::Pan, &[
         opt("stove", 2.5, On(&[F::Counter], &["stove"]), S::At(A::Random, D::Random), Fc::Front),
         opt("counter_by_stove", 0.4, On(&[F::Counter], COUNTER), S::Toward("stove", 0.02, 0.15), Fc::Front),
-    opt("counter", 0.0, On(&[F::Counter], COUNTER), S::Anywhere, Fc::Front),
-    opt("dining_table", 0.0, On(&[F::DiningTable], TOP), S::Anywhere, Fc::Any),
+        opt("counter", 0.0, On(&[F::Counter], COUNTER), S::Anywhere, Fc::Front),
+        opt("dining_table", 0.0, On(&[F::DiningTable], TOP), S::Anywhere, Fc::Any),
     ]),
     (C::Food, &[
         opt("counter", 1.0, On(&[F::Counter], COUNTER), S::At(A::Random, D::Back(0.02, 0.15)), Fc::Any),
