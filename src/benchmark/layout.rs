@@ -328,7 +328,7 @@ impl Plan {
     }
 
     fn wall_len(&self, wall: usize) -> f32 {
-        if wall % 2 == 0 {
+        if wall.is_multiple_of(2) {
             self.size[0]
         } else {
             self.size[1]
