@@ -54,8 +54,8 @@ impl FurnitureKind {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SupportRegion {
     /// Region name within its piece: `top`, `seat`, `arm_left`, `arm_right`,
-    /// `board_0` (lowest) .., `stove`, `sink`, `counter_0`, `counter_1`, ... (plain
-    /// counter sections, numbered from the piece's local -x end).
+    /// `board_0` (lowest) .., `stove`, `sink`, `counter` (a plain counter section; a
+    /// counter has several, in order along its local x).
     pub name: String,
     /// Centre of the rectangle; z is its height above the floor.
     pub center: Point3,
@@ -503,8 +503,8 @@ pub const STOVE_WIDTH: f32 = 0.6;
 /// A kitchen counter `length` long (at least 0.6; 1.8 or more to hold a stove and a
 /// sink), depth 0.6, top 0.90 (SPEC Appendix A): cabinets with a toe kick and a
 /// worktop split into sections along local x, each its own region: `stove` (0.6 m,
-/// dark), `sink` (0.5-0.8 m, steel) and plain sections `counter_0`, `counter_1`, ...
-/// numbered from the -x end. `with_appliances` = false gives plain sections only.
+/// dark), `sink` (0.5-0.8 m, steel) and plain sections, each called `counter`, in
+/// order along local x. `with_appliances` = false gives plain sections only.
 pub fn counter<R: Rng>(length: f32, with_appliances: bool, rng: &mut R) -> Furniture {
     let d = COUNTER_DEPTH;
     let h = COUNTER_HEIGHT;
@@ -550,7 +550,6 @@ pub fn counter<R: Rng>(length: f32, with_appliances: bool, rng: &mut R) -> Furni
         sections.push(("counter", length));
     }
     let mut x = -length / 2.0;
-    let mut k = 0;
     for (name, w) in sections {
         let kind = match name {
             "stove" => PartKind::Stove,
@@ -559,13 +558,7 @@ pub fn counter<R: Rng>(length: f32, with_appliances: bool, rng: &mut R) -> Furni
         };
         let cx = x + w / 2.0;
         b.part(kind, (cx, 0.0, h - wt), (w, d, wt));
-        let label = if name == "counter" {
-            k += 1;
-            format!("counter_{}", k - 1)
-        } else {
-            name.to_string()
-        };
-        b.support(&label, (cx, 0.0), h, [w, d], f32::INFINITY);
+        b.support(name, (cx, 0.0), h, [w, d], f32::INFINITY);
         x += w;
     }
     b.finish()

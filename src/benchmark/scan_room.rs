@@ -102,7 +102,8 @@ fn aim_height(f: &Furniture) -> f32 {
 }
 
 /// The viewpoints of `room`: the first from just inside the door (it defines the
-/// fused cloud's frame), then one from each corner looking at the room's centre, then
+/// fused cloud's frame), one looking back at the door and the floor beside it, then
+/// one from each corner looking at the room's centre, then
 /// one in front of each piece that holds objects (desks, tables, counters, sofas,
 /// armchairs, bookcases, TV stands, side tables; at most `settings.max_piece_views`),
 /// 1.0-2.4 m from its front, looking at its regions below eye height, then two raised
@@ -132,6 +133,27 @@ pub fn room_viewpoints(
                     target: [centre[0], centre[1], 0.5],
                 });
                 break;
+            }
+        }
+    }
+    // Back toward the door, so the floor by it (where shoes go) is seen, and along
+    // the door's wall.
+    if let Some(d) = room
+        .furniture
+        .iter()
+        .find(|f| f.kind == FurnitureKind::Door)
+    {
+        'door: for dist in [2.4f32, 2.0, 1.7, 1.4, 1.1] {
+            for lat in [0.0f32, 0.5, -0.5, 1.0, -1.0] {
+                let [x, y] = d.to_world([lat, dist]);
+                if eye_is_free(room, x, y) {
+                    let [tx, ty] = d.to_world([0.0, 0.3]);
+                    views.push(Viewpoint {
+                        eye: [x, y, eye_h(rng)],
+                        target: [tx, ty, 0.2],
+                    });
+                    break 'door;
+                }
             }
         }
     }

@@ -253,8 +253,10 @@ pub struct SynthRoom {
     pub frames: Vec<crate::bench_data::DepthFrame>,
     /// The perceived scene of the scan.
     pub perceived: Scene,
-    /// Where the time went.
+    /// Where the time went (the attempt that worked).
     pub timings: RoomTimings,
+    /// Layouts drawn until the labeller succeeded (1 = the first).
+    pub attempts: usize,
 }
 
 /// The record of a piece for `scene.json`.
@@ -275,13 +277,52 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Makes one room (nothing is written): layout, scan, perception, labels.
+/// Layouts tried per room before its labeller's failure is the benchmark's.
+pub const MAX_ATTEMPTS: u64 = 6;
+
+/// Makes one room (nothing is written): layout, scan, perception, labels. When the
+/// labeller cannot place the room's list (a perceived surface it needs is missing), the
+/// room is redrawn from the next seed of its own stream, up to [`MAX_ATTEMPTS`] times;
+/// `SceneFile::seed` is the seed that worked.
 pub fn synth_room(
     slot: &RoomSlot,
     settings: &SynthSettings,
     labeller: &Labeller,
 ) -> Result<SynthRoom> {
-    let seed = room_seed(settings.seed, slot.room_type, slot.index);
+    let mut last = None;
+    for attempt in 0..MAX_ATTEMPTS {
+        let seed = if attempt == 0 {
+            room_seed(settings.seed, slot.room_type, slot.index)
+        } else {
+            crate::rng::stream(
+                settings.seed,
+                &format!("synth-{}-retry", slot.room_type.name()),
+                slot.index as u64 * MAX_ATTEMPTS + attempt,
+            )
+            .random()
+        };
+        match synth_room_from_seed(slot, seed, settings, labeller) {
+            Ok(mut room) => {
+                room.attempts = attempt as usize + 1;
+                return Ok(room);
+            }
+            Err(e) => last = Some(e),
+        }
+    }
+    let e = last.expect("at least one attempt");
+    Err(Error::content(
+        format!("generated room {}", slot.name),
+        format!("{MAX_ATTEMPTS} layouts failed; the last: {e}"),
+    ))
+}
+
+/// [`synth_room`] for one room seed, no retries.
+pub fn synth_room_from_seed(
+    slot: &RoomSlot,
+    seed: u64,
+    settings: &SynthSettings,
+    labeller: &Labeller,
+) -> Result<SynthRoom> {
     let mut timings = RoomTimings::default();
     let t = Instant::now();
     let room = layout::generate_room(
@@ -370,6 +411,7 @@ pub fn synth_room(
         frames,
         perceived,
         timings,
+        attempts: 1,
     })
 }
 
@@ -456,6 +498,8 @@ pub struct RoomReport {
     pub timings: RoomTimings,
     /// Perceived support surfaces.
     pub surfaces: usize,
+    /// Layouts drawn (1 = the first worked).
+    pub attempts: usize,
 }
 
 /// Whether `dir` may be written: absent, empty, or a previous benchmark (it has an
@@ -547,6 +591,7 @@ pub fn write_benchmark(
                     },
                     timings: room.timings.clone(),
                     surfaces: room.perceived.surfaces.len(),
+                    attempts: room.attempts,
                 };
                 progress(&report);
                 Ok(report)

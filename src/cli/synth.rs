@@ -68,7 +68,7 @@ pub fn run(args: &RawSynth) -> anyhow::Result<ExitCode> {
     for r in &reports {
         let t = &r.timings;
         println!(
-            "{:16} {:7} points {:3} surfaces {:3} objects {} labellers  (scan {:.1} s, perception {:.1} s, labels {:.1} s)",
+            "{:16} {:7} points {:3} surfaces {:3} objects {} labellers  (scan {:.1} s, perception {:.1} s, labels {:.1} s; layout {})",
             r.entry.name,
             r.entry.points,
             r.surfaces,
@@ -76,7 +76,8 @@ pub fn run(args: &RawSynth) -> anyhow::Result<ExitCode> {
             r.entry.labellers,
             t.scan / 1e3,
             t.perception / 1e3,
-            t.labels / 1e3
+            t.labels / 1e3,
+            r.attempts
         );
     }
     println!(
