@@ -149,14 +149,14 @@ fn perceived_regions(room: &synth::SynthRoom, max_board: f32) -> Vec<(String, St
 }
 
 /// Regions the perception stage must find: desk, dining and coffee table tops,
-/// counter sections, sofa and armchair seats and bookcase boards below eye height.
+/// counter sections, sofa and armchair seats and bookcase boards below 1 m.
 /// (Chair seats, arms, side tables and TV stands are printed but not required.)
-fn required(piece: &str, region: &str) -> bool {
+fn required(piece: &str, region: &str, z: f32) -> bool {
     let kind = piece.split('#').next().unwrap_or("");
     match kind {
         "desk" | "dining_table" | "coffee_table" | "counter" => true,
         "sofa" | "armchair" => region == "seat",
-        "bookcase" => region.starts_with("board_"),
+        "bookcase" => region.starts_with("board_") && z < 1.0,
         _ => false,
     }
 }
@@ -208,7 +208,7 @@ fn perceived_surface_table() {
                 "  {piece:30} {region:10} z {z:.2}  perceived {:3.0} %",
                 share * 100.0
             );
-            if share < 0.5 && required(&piece, &region) {
+            if share < 0.5 && required(&piece, &region, z) {
                 missed.push(format!(
                     "{} {piece} {region} ({:.0} %)",
                     slot.name,

@@ -68,6 +68,12 @@ pub fn scanner_room(room: &BenchRoom) -> Room {
 /// Whether an eye at `(x, y)` stands 0.3 m inside the walls and 0.15 m clear of
 /// every piece's footprint (a person holding the sensor stands beside furniture).
 fn eye_is_free(room: &BenchRoom, x: f32, y: f32) -> bool {
+    eye_is_free_over(room, x, y, false)
+}
+
+/// [`eye_is_free`], ignoring pieces lower than 1 m when `over_low` (the sensor held
+/// over a coffee table or a sofa).
+fn eye_is_free_over(room: &BenchRoom, x: f32, y: f32, over_low: bool) -> bool {
     let m = 0.3;
     if x < m || y < m || x > room.size[0] - m || y > room.size[1] - m {
         return false;
@@ -75,7 +81,7 @@ fn eye_is_free(room: &BenchRoom, x: f32, y: f32) -> bool {
     let p = Point3::new(x, y, 0.5);
     room.furniture
         .iter()
-        .filter(|f| f.kind != FurnitureKind::Door)
+        .filter(|f| f.kind != FurnitureKind::Door && !(over_low && f.size.z < 1.0))
         .all(|f| {
             let mut b = f.footprint().inflated(0.15);
             b.bottom_center.z = 0.0;
@@ -202,16 +208,20 @@ pub fn room_viewpoints(
             }
             tries.extend(lat.iter().map(|l| (dist, l * f.size.x.max(1.0) * 0.5)));
         }
-        for (dist, lateral) in tries {
-            let [x, y] = f.to_world([lateral, f.size.y / 2.0 + dist]);
-            if eye_is_free(room, x, y) {
-                let [tx, ty] = f.to_world([0.0, 0.0]);
-                views.push(Viewpoint {
-                    eye: [x, y, eye_h(rng)],
-                    target: [tx, ty, aim],
-                });
-                piece_views += 1;
-                break;
+        // Strictly clear first; else held over low furniture (under 1 m).
+        let passes = [false, true];
+        'piece: for over_low in passes {
+            for &(dist, lateral) in &tries {
+                let [x, y] = f.to_world([lateral, f.size.y / 2.0 + dist]);
+                if eye_is_free_over(room, x, y, over_low) {
+                    let [tx, ty] = f.to_world([0.0, 0.0]);
+                    views.push(Viewpoint {
+                        eye: [x, y, eye_h(rng)],
+                        target: [tx, ty, aim],
+                    });
+                    piece_views += 1;
+                    break 'piece;
+                }
             }
         }
     }
