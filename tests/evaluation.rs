@@ -736,6 +736,26 @@ fn eval_is_the_same_for_one_and_two_threads() {
     )
     .unwrap();
     assert_ne!(evaluation::csv(&other), one.0);
+    // A scenario run alone gives the same rows as in a run of both.
+    let alone = evaluation::evaluate(
+        data,
+        &methods,
+        &EvalSettings {
+            scenarios: vec![Scenario::EmptyRoom],
+            ..settings(3)
+        },
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap();
+    let rows = |csv: &str| -> Vec<String> {
+        csv.lines()
+            .filter(|l| l.starts_with("empty-room,"))
+            .map(String::from)
+            .collect()
+    };
+    let alone = rows(&evaluation::csv(&alone));
+    assert_eq!(alone.len(), 2 * 2 * 5);
+    assert_eq!(alone, rows(&one.0));
 }
 
 // ---------------------------------------------------------------- command line

@@ -149,10 +149,12 @@ struct Task {
     index: u64,
 }
 
-/// Every task of `scenarios` over `dataset`, in the fixed enumeration order.
+/// Every task of `scenarios` over `dataset`, in the fixed enumeration order. Indices
+/// are positions in the enumeration of *both* scenarios, so a scenario's numbers do
+/// not change when it is run alone.
 fn tasks(dataset: &Dataset, scenarios: &[Scenario]) -> Vec<Task> {
     let mut out = Vec::new();
-    for &scenario in scenarios {
+    for scenario in Scenario::ALL {
         for (r, room) in dataset.rooms.iter().enumerate() {
             match scenario {
                 Scenario::NewObjects => {
@@ -174,6 +176,7 @@ fn tasks(dataset: &Dataset, scenarios: &[Scenario]) -> Vec<Task> {
             held_out,
             index: i as u64,
         })
+        .filter(|t| scenarios.contains(&t.scenario))
         .collect()
 }
 
