@@ -514,42 +514,47 @@ impl Placer for RandomCandidate {
 
 // ---------------------------------------------------------------- tiny benchmark
 
-/// Three generated offices, each scanned at 160 x 120 from five viewpoints, with the
-/// hand-written two-labeller scene.json; built once for every test that needs it.
+/// Writes the tiny benchmark into `dir`: three generated offices, each scanned at
+/// 160 x 120 from five viewpoints, with the hand-written two-labeller scene.json.
+fn write_tiny_benchmark(dir: &Path) {
+    for (k, seed) in [11u64, 12, 13].into_iter().enumerate() {
+        let name = format!("office_{k:02}");
+        let room_dir = dir.join(&name);
+        std::fs::create_dir_all(&room_dir).unwrap();
+        let room = office_room(seed);
+        let mut sensor = DepthSensor::kinect(160, 120);
+        sensor.noise_a /= 4.0;
+        sensor.noise_b /= 4.0;
+        let views = fused_viewpoints(&room, seed);
+        let cloud = fused_scan(&room, &sensor, &views, seed, 0.02);
+        write_ply(
+            &room_dir.join("scan.ply"),
+            &cloud,
+            PlyEncoding::BinaryLittleEndian,
+        )
+        .unwrap();
+        let world_from_scan =
+            place_cloud::math::row_major(&views[0].world_from_camera().to_homogeneous());
+        let scene = office_scene(
+            &name,
+            seed,
+            world_from_scan,
+            (room.facts.desk_center, room.facts.desk_height),
+        );
+        std::fs::write(
+            room_dir.join("scene.json"),
+            serde_json::to_string_pretty(&scene).unwrap(),
+        )
+        .unwrap();
+    }
+}
+
+/// The tiny benchmark, written and loaded once for every test that needs it.
 fn tiny_benchmark() -> &'static (tempfile::TempDir, Dataset, f64) {
     static BENCH: OnceLock<(tempfile::TempDir, Dataset, f64)> = OnceLock::new();
     BENCH.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        for (k, seed) in [11u64, 12, 13].into_iter().enumerate() {
-            let name = format!("office_{k:02}");
-            let room_dir = dir.path().join(&name);
-            std::fs::create_dir_all(&room_dir).unwrap();
-            let room = office_room(seed);
-            let mut sensor = DepthSensor::kinect(160, 120);
-            sensor.noise_a /= 4.0;
-            sensor.noise_b /= 4.0;
-            let views = fused_viewpoints(&room, seed);
-            let cloud = fused_scan(&room, &sensor, &views, seed, 0.02);
-            write_ply(
-                &room_dir.join("scan.ply"),
-                &cloud,
-                PlyEncoding::BinaryLittleEndian,
-            )
-            .unwrap();
-            let world_from_scan =
-                place_cloud::math::row_major(&views[0].world_from_camera().to_homogeneous());
-            let scene = office_scene(
-                &name,
-                seed,
-                world_from_scan,
-                (room.facts.desk_center, room.facts.desk_height),
-            );
-            std::fs::write(
-                room_dir.join("scene.json"),
-                serde_json::to_string_pretty(&scene).unwrap(),
-            )
-            .unwrap();
-        }
+        write_tiny_benchmark(dir.path());
         let clock = std::time::Instant::now();
         let dataset =
             evaluation::load_benchmark(dir.path(), &indicatif::ProgressBar::hidden()).unwrap();
@@ -859,4 +864,15 @@ fn benchmark_folder_follows_index_json_and_skips_a_bad_room() {
     std::fs::write(dir.path().join("index.json"), r#"{"roomz": []}"#).unwrap();
     let e = evaluation::scene_paths(dir.path()).unwrap_err().to_string();
     assert!(e.contains("index.json") && e.contains("rooms"), "{e}");
+}
+
+/// Not a test: writes the tiny benchmark to `$PLACE_CLOUD_TINY_BENCH` for trying the
+/// `eval` command by hand (`cargo test --test tests write_tiny -- --ignored`).
+#[test]
+#[ignore]
+fn write_tiny_benchmark_for_manual_runs() {
+    let dir =
+        PathBuf::from(std::env::var("PLACE_CLOUD_TINY_BENCH").expect("set PLACE_CLOUD_TINY_BENCH"));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_tiny_benchmark(&dir);
 }
