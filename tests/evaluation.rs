@@ -676,6 +676,21 @@ fn end_to_end_eval_ranks_the_better_method_first_and_writes_table1() {
         let (l, _) = cell(&csv, scenario, "test-height", "laptop", "location");
         assert!(l < 0.6, "learned method's laptop location error {l}");
     }
+    // The placer contract check: the test methods put every instance of a category at
+    // one candidate. New objects, floor method: only the 2 books of each of the 6 book
+    // tasks collide (the given objects are on the desk). Empty room, floor method: all
+    // 5 objects of each of the 3 rooms at the floor's centre.
+    let block = |s: Scenario, m: &str| {
+        results
+            .results
+            .iter()
+            .find(|r| r.scenario == s && r.method == m)
+            .unwrap()
+    };
+    let b = block(Scenario::NewObjects, "test-floor");
+    assert_eq!((b.invalid, b.placed), (12, 30));
+    let b = block(Scenario::EmptyRoom, "test-floor");
+    assert_eq!((b.invalid, b.placed), (15, 15));
     for r in &results.results {
         assert_eq!(r.unplaced, 0, "{} {}", r.scenario.name(), r.method);
         let expected = if r.scenario == Scenario::NewObjects {
@@ -693,6 +708,7 @@ fn end_to_end_eval_ranks_the_better_method_first_and_writes_table1() {
         "| **AVG** |",
         "±",
         "Unplaced instances",
+        "overlapping another object: test-height: ",
     ] {
         assert!(md.contains(s), "table1.md lacks '{s}':\n{md}");
     }
@@ -875,4 +891,38 @@ fn write_tiny_benchmark_for_manual_runs() {
         PathBuf::from(std::env::var("PLACE_CLOUD_TINY_BENCH").expect("set PLACE_CLOUD_TINY_BENCH"));
     std::fs::create_dir_all(&dir).unwrap();
     write_tiny_benchmark(&dir);
+}
+
+#[test]
+fn contract_check_flags_off_candidate_and_overlapping_placements() {
+    let (_, data, _) = tiny_benchmark();
+    let room = &data.rooms[0];
+    let c = candidates(&room.context, Category::Laptop)[0];
+    let at = |p: place_cloud::math::Point3| Placement {
+        category: Category::Laptop,
+        instance: 0,
+        outcome: Outcome::Placed {
+            position: p,
+            yaw: c.yaw,
+            surface: c.surface,
+            confidence: 1.0,
+        },
+    };
+    let check = |given: &[place_cloud::placement::PlacedObject], p: &[Placement]| {
+        evaluation::invalid_placements(&room.context, &room.candidate_index, given, p)
+    };
+    assert_eq!(check(&[], &[at(c.position)]), 0);
+    let shifted = c.position + nalgebra::Vector3::new(0.05, 0.0, 0.0);
+    assert_eq!(check(&[], &[at(shifted)]), 1);
+    let mut on_top = room.labellings[0][0];
+    on_top.position = c.position;
+    assert_eq!(check(&[on_top], &[at(c.position)]), 1);
+    let unplaced = Placement {
+        category: Category::Laptop,
+        instance: 0,
+        outcome: Outcome::Unplaced {
+            reason: "none".into(),
+        },
+    };
+    assert_eq!(check(&[on_top], &[unplaced]), 0);
 }

@@ -2,6 +2,7 @@
 //! perception pipeline on the scan, the candidate sets of the room's categories, and
 //! each labeller's arrangement converted into the perceived scene's canonical frame.
 
+use super::validity::CandidateIndex;
 use crate::benchmark::scene_file::rigid_from_row_major;
 use crate::benchmark::{ObjectEntry, RoomType, SceneFile};
 use crate::cloud::{read_scan, ScanSource};
@@ -37,6 +38,8 @@ pub struct EvalRoom {
     pub wall_height: f32,
     /// Maps the room's world frame (scene.json) into the canonical frame.
     pub canonical_from_world: Rigid,
+    /// The candidate positions, indexed to check methods' placements.
+    pub candidate_index: CandidateIndex,
     /// Time to read, perceive and compute candidates, milliseconds.
     pub load_ms: f64,
 }
@@ -198,15 +201,17 @@ pub fn load_room(scene_path: &Path) -> Result<EvalRoom> {
             out
         })
         .collect();
+    let context = RoomContext {
+        name: file.name.clone(),
+        scene,
+        candidate_sets,
+    };
     Ok(EvalRoom {
         name: file.name.clone(),
         room_type: file.room_type,
         scene_path: scene_path.to_path_buf(),
-        context: RoomContext {
-            name: file.name.clone(),
-            scene,
-            candidate_sets,
-        },
+        candidate_index: CandidateIndex::new(&context),
+        context,
         objects: file.objects.clone(),
         labellers: file.labellings.iter().map(|l| l.labeller).collect(),
         labellings,

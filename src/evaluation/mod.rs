@@ -7,7 +7,8 @@
 //! - [`matching`]: the Hungarian method and the per-category matching;
 //! - [`metrics`]: means, standard errors and the AVG row;
 //! - [`run`]: the cross-validated run of the methods on both scenarios;
-//! - [`table1`]: `table1.csv`, `table1.md` and `eval.json`.
+//! - [`table1`]: `table1.csv`, `table1.md` and `eval.json`;
+//! - [`validity`]: checks that placements keep the placer contract.
 
 pub mod dataset;
 pub mod folds;
@@ -15,6 +16,7 @@ pub mod matching;
 pub mod metrics;
 pub mod run;
 pub mod table1;
+pub mod validity;
 
 pub use dataset::{load_benchmark, load_room, scene_paths, Dataset, EvalRoom};
 pub use folds::assign_folds;
@@ -22,3 +24,4 @@ pub use matching::{hungarian, match_category, InstanceError};
 pub use metrics::Summary;
 pub use run::{evaluate, CategoryResult, EvalResults, EvalSettings, MethodResult, Scenario};
 pub use table1::{csv, markdown, text_summary, write_results, RunFacts, CSV_HEADER};
+pub use validity::{invalid_placements, CandidateIndex};

@@ -13,6 +13,7 @@ use super::dataset::{Dataset, EvalRoom};
 use super::folds::assign_folds;
 use super::matching::{match_category, InstanceError};
 use super::metrics::Summary;
+use super::validity::invalid_placements;
 use crate::objects::{Category, ObjectRequest};
 use crate::placement::{Example, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer};
 use crate::{Error, Result};
@@ -110,6 +111,11 @@ pub struct MethodResult {
     pub unplaced: usize,
     /// Scored labelled instances, all categories.
     pub instances: usize,
+    /// Instances the method placed (over all tasks).
+    pub placed: usize,
+    /// Placed instances that break the placer contract: not at a feasible candidate,
+    /// or overlapping a given object or another placement of the same task.
+    pub invalid: usize,
     /// Tasks run.
     pub tasks: usize,
     /// Time spent placing (summed over tasks and threads), milliseconds.
@@ -180,8 +186,13 @@ fn tasks(dataset: &Dataset, scenarios: &[Scenario]) -> Vec<Task> {
         .collect()
 }
 
-/// A task's errors: per category, one per scored labelled instance.
-type TaskErrors = Vec<(Category, Vec<InstanceError>)>;
+/// A task's result: per category, one error per scored labelled instance; and the
+/// placed and contract-breaking instance counts.
+struct TaskErrors {
+    errors: Vec<(Category, Vec<InstanceError>)>,
+    placed: usize,
+    invalid: usize,
+}
 
 /// Runs the cross-validated evaluation of `methods` over `dataset`. `progress`
 /// advances once per fit and once per task. Deterministic for `settings.seed`
@@ -258,6 +269,7 @@ pub fn evaluate(
             let mut by_cat: BTreeMap<Category, Vec<InstanceError>> = BTreeMap::new();
             let mut n_tasks = 0;
             let mut place_ms = 0.0;
+            let (mut placed, mut invalid) = (0, 0);
             for (t, task) in all_tasks.iter().enumerate() {
                 if task.scenario != scenario {
                     continue;
@@ -265,17 +277,16 @@ pub fn evaluate(
                 let (errors, ms) = &outcomes[m * all_tasks.len() + t];
                 n_tasks += 1;
                 place_ms += ms;
-                for (c, e) in errors {
+                placed += errors.placed;
+                invalid += errors.invalid;
+                for (c, e) in &errors.errors {
                     by_cat.entry(*c).or_default().extend_from_slice(e);
                 }
             }
-            results.push(summarise(
-                scenario,
-                method.name(),
-                &by_cat,
-                n_tasks,
-                place_ms,
-            ));
+            let mut r = summarise(scenario, method.name(), &by_cat, n_tasks, place_ms);
+            r.placed = placed;
+            r.invalid = invalid;
+            results.push(r);
         }
     }
     let fit_ms = methods
@@ -328,6 +339,8 @@ fn summarise(
         height_avg: Summary::average(&h),
         unplaced: categories.iter().map(|c| c.unplaced).sum(),
         instances: categories.iter().map(|c| c.location.n).sum(),
+        placed: 0,
+        invalid: 0,
         categories,
         tasks,
         place_ms,
@@ -373,10 +386,16 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     &mut rng,
                 )
                 .map_err(fail)?;
-            Ok(vec![(
-                category,
-                score(room, &placements, arrangement, category),
-            )])
+            Ok(TaskErrors {
+                errors: vec![(category, score(room, &placements, arrangement, category))],
+                placed: placed_count(&placements),
+                invalid: invalid_placements(
+                    &room.context,
+                    &room.candidate_index,
+                    &given,
+                    &placements,
+                ),
+            })
         }
         None => {
             let request: Vec<ObjectRequest> = room
@@ -398,7 +417,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     &mut rng,
                 )
                 .map_err(fail)?;
-            Ok(room
+            let errors = room
                 .objects
                 .iter()
                 .map(|o| {
@@ -409,9 +428,21 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                         .collect();
                     (o.category, errors)
                 })
-                .collect())
+                .collect();
+            Ok(TaskErrors {
+                errors,
+                placed: placed_count(&placements),
+                invalid: invalid_placements(&room.context, &room.candidate_index, &[], &placements),
+            })
         }
     }
+}
+
+fn placed_count(placements: &[Placement]) -> usize {
+    placements
+        .iter()
+        .filter(|p| matches!(p.outcome, Outcome::Placed { .. }))
+        .count()
 }
 
 /// The errors of `category`'s labelled instances in `arrangement` against the placed

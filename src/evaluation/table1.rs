@@ -134,7 +134,20 @@ pub fn markdown(results: &EvalResults) -> String {
             .iter()
             .map(|r| format!("{}: {} of {}", r.method, r.unplaced, r.instances))
             .collect();
-        let _ = writeln!(out, "Unplaced instances: {}.\n", unplaced.join("; "));
+        let _ = writeln!(
+            out,
+            "Unplaced instances (scored): {}.\n",
+            unplaced.join("; ")
+        );
+        let invalid: Vec<String> = blocks
+            .iter()
+            .map(|r| format!("{}: {} of {}", r.method, r.invalid, r.placed))
+            .collect();
+        let _ = writeln!(
+            out,
+            "Placements off the feasible candidates or overlapping another object: {}.\n",
+            invalid.join("; ")
+        );
     }
     out
 }
@@ -142,18 +155,19 @@ pub fn markdown(results: &EvalResults) -> String {
 /// A short text table for the terminal: AVG location / height per scenario and method.
 pub fn text_summary(results: &EvalResults) -> String {
     let mut out = format!(
-        "{:<12} {:<8} {:>16} {:>16} {:>10}\n",
-        "scenario", "method", "location (m)", "height (m)", "unplaced"
+        "{:<12} {:<8} {:>16} {:>16} {:>10} {:>10}\n",
+        "scenario", "method", "location (m)", "height (m)", "unplaced", "invalid"
     );
     for r in &results.results {
         let _ = writeln!(
             out,
-            "{:<12} {:<8} {:>16} {:>16} {:>10}",
+            "{:<12} {:<8} {:>16} {:>16} {:>10} {:>10}",
             r.scenario.name(),
             r.method,
             format!("{:.2} ± {:.2}", r.location_avg.mean, r.location_avg.stderr),
             format!("{:.2} ± {:.2}", r.height_avg.mean, r.height_avg.stderr),
-            format!("{}/{}", r.unplaced, r.instances)
+            format!("{}/{}", r.unplaced, r.instances),
+            format!("{}/{}", r.invalid, r.placed)
         );
     }
     out
@@ -194,6 +208,8 @@ pub fn write_results(dir: &Path, results: &EvalResults, facts: &RunFacts) -> Res
             "method": r.method,
             "unplaced": r.unplaced,
             "instances": r.instances,
+            "placed": r.placed,
+            "invalid": r.invalid,
             "by_category": r.categories.iter().filter(|c| c.unplaced > 0)
                 .map(|c| (c.category.name(), c.unplaced)).collect::<std::collections::BTreeMap<_, _>>(),
         })).collect::<Vec<_>>(),
