@@ -926,3 +926,72 @@ fn contract_check_flags_off_candidate_and_overlapping_placements() {
     };
     assert_eq!(check(&[on_top], &[unplaced]), 0);
 }
+
+/// Fails whenever a shoe is requested; otherwise as the learned height method.
+struct ShoeAllergic(HeightCentre);
+
+impl Method for ShoeAllergic {
+    fn name(&self) -> &'static str {
+        "test-noshoe"
+    }
+    fn fit(&self, examples: &[Example<'_>], seed: u64) -> place_cloud::Result<Box<dyn Placer>> {
+        Ok(Box::new(ShoeAllergicPlacer(self.0.fit(examples, seed)?)))
+    }
+}
+
+struct ShoeAllergicPlacer(Box<dyn Placer>);
+
+impl Placer for ShoeAllergicPlacer {
+    fn name(&self) -> &'static str {
+        "test-noshoe"
+    }
+    fn place(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut place_cloud::rng::Rng,
+    ) -> place_cloud::Result<Vec<Placement>> {
+        if task.request.iter().any(|r| r.category == Category::Shoe) {
+            return Err(place_cloud::Error::invalid("shoe", "no shoes here"));
+        }
+        self.0.place(task, rng)
+    }
+}
+
+#[test]
+fn a_method_failing_on_a_task_is_charged_and_reported() {
+    let (_, data, _) = tiny_benchmark();
+    let m = ShoeAllergic(HeightCentre { learned: true });
+    let methods: Vec<&dyn Method> = vec![&m];
+    let r = evaluation::evaluate(
+        data,
+        &methods,
+        &settings(3),
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap();
+    let new = &r.results[0];
+    assert_eq!((new.failed_tasks, new.tasks), (6, 24));
+    assert!(new
+        .first_failure
+        .as_deref()
+        .unwrap()
+        .contains("no shoes here"));
+    let shoe = new
+        .categories
+        .iter()
+        .find(|c| c.category == Category::Shoe)
+        .unwrap();
+    assert_eq!(shoe.unplaced, 6);
+    assert!((shoe.location.mean - 4.0f64.hypot(3.5)).abs() < 1e-5);
+    assert!((shoe.height.mean - 2.6).abs() < 1e-5);
+    let empty = &r.results[1];
+    assert_eq!(
+        (empty.failed_tasks, empty.unplaced, empty.instances),
+        (3, 30, 30)
+    );
+    let md = evaluation::markdown(&r);
+    assert!(
+        md.contains("**test-noshoe failed on 6 of 24 tasks**"),
+        "{md}"
+    );
+}

@@ -118,6 +118,16 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
     let working = bar(0, "placing");
     let results = evaluation::evaluate(&dataset, &refs, &settings, &working)?;
     working.finish_and_clear();
+    for r in results.results.iter().filter(|r| r.failed_tasks > 0) {
+        eprintln!(
+            "place-cloud: warning: {} failed on {} of {} {} tasks (charged as unplaced); first: {}",
+            r.method,
+            r.failed_tasks,
+            r.tasks,
+            r.scenario.name(),
+            r.first_failure.as_deref().unwrap_or("")
+        );
+    }
 
     let facts = RunFacts {
         benchmark: args.dir.clone(),

@@ -118,6 +118,10 @@ pub struct MethodResult {
     pub invalid: usize,
     /// Tasks run.
     pub tasks: usize,
+    /// Tasks where the method returned an error (its instances count as unplaced).
+    pub failed_tasks: usize,
+    /// The first of those errors, in task order.
+    pub first_failure: Option<String>,
     /// Time spent placing (summed over tasks and threads), milliseconds.
     pub place_ms: f64,
 }
@@ -192,12 +196,15 @@ struct TaskErrors {
     errors: Vec<(Category, Vec<InstanceError>)>,
     placed: usize,
     invalid: usize,
+    /// The method's error, if it failed (every instance then counts as unplaced).
+    failure: Option<String>,
 }
 
 /// Runs the cross-validated evaluation of `methods` over `dataset`. `progress`
 /// advances once per fit and once per task. Deterministic for `settings.seed`
-/// whatever the thread count. A method error stops the run with the method, room and
-/// task in the message.
+/// whatever the thread count. A method that fails to fit stops the run; one that
+/// fails on a task is charged every instance of it as unplaced, and the failure is
+/// counted in [`MethodResult::failed_tasks`].
 pub fn evaluate(
     dataset: &Dataset,
     methods: &[&dyn Method],
@@ -270,6 +277,7 @@ pub fn evaluate(
             let mut n_tasks = 0;
             let mut place_ms = 0.0;
             let (mut placed, mut invalid) = (0, 0);
+            let mut failures = Vec::new();
             for (t, task) in all_tasks.iter().enumerate() {
                 if task.scenario != scenario {
                     continue;
@@ -279,6 +287,7 @@ pub fn evaluate(
                 place_ms += ms;
                 placed += errors.placed;
                 invalid += errors.invalid;
+                failures.extend(errors.failure.clone());
                 for (c, e) in &errors.errors {
                     by_cat.entry(*c).or_default().extend_from_slice(e);
                 }
@@ -286,6 +295,8 @@ pub fn evaluate(
             let mut r = summarise(scenario, method.name(), &by_cat, n_tasks, place_ms);
             r.placed = placed;
             r.invalid = invalid;
+            r.failed_tasks = failures.len();
+            r.first_failure = failures.into_iter().next();
             results.push(r);
         }
     }
@@ -341,6 +352,8 @@ fn summarise(
         instances: categories.iter().map(|c| c.location.n).sum(),
         placed: 0,
         invalid: 0,
+        failed_tasks: 0,
+        first_failure: None,
         categories,
         tasks,
         place_ms,
@@ -351,17 +364,16 @@ fn summarise(
 fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> Result<TaskErrors> {
     let room = &dataset.rooms[task.room];
     let mut rng = crate::rng::stream(seed, "eval-task", task.index);
-    let fail = |e: Error| {
-        Error::invalid(
-            "method",
-            format!(
-                "{} failed in {} ({}, task {}): {e}",
-                placer.name(),
-                room.name,
-                task.scenario.name(),
-                task.index
-            ),
-        )
+    let mut failure = None;
+    let mut fail = |e: Error| {
+        failure = Some(format!(
+            "{} failed in {} ({}, task {}): {e}",
+            placer.name(),
+            room.name,
+            task.scenario.name(),
+            task.index
+        ));
+        Vec::new()
     };
     match task.held_out {
         Some((l, category)) => {
@@ -385,7 +397,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     },
                     &mut rng,
                 )
-                .map_err(fail)?;
+                .unwrap_or_else(&mut fail);
             Ok(TaskErrors {
                 errors: vec![(category, score(room, &placements, arrangement, category))],
                 placed: placed_count(&placements),
@@ -395,6 +407,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     &given,
                     &placements,
                 ),
+                failure,
             })
         }
         None => {
@@ -416,7 +429,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     },
                     &mut rng,
                 )
-                .map_err(fail)?;
+                .unwrap_or_else(&mut fail);
             let errors = room
                 .objects
                 .iter()
@@ -433,6 +446,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                 errors,
                 placed: placed_count(&placements),
                 invalid: invalid_placements(&room.context, &room.candidate_index, &[], &placements),
+                failure,
             })
         }
     }

@@ -148,6 +148,16 @@ pub fn markdown(results: &EvalResults) -> String {
             "Placements off the feasible candidates or overlapping another object: {}.\n",
             invalid.join("; ")
         );
+        for r in blocks.iter().filter(|r| r.failed_tasks > 0) {
+            let _ = writeln!(
+                out,
+                "**{} failed on {} of {} tasks** (charged as unplaced), first: {}\n",
+                r.method,
+                r.failed_tasks,
+                r.tasks,
+                r.first_failure.as_deref().unwrap_or("")
+            );
+        }
     }
     out
 }
@@ -210,6 +220,8 @@ pub fn write_results(dir: &Path, results: &EvalResults, facts: &RunFacts) -> Res
             "instances": r.instances,
             "placed": r.placed,
             "invalid": r.invalid,
+            "failed_tasks": r.failed_tasks,
+            "first_failure": r.first_failure,
             "by_category": r.categories.iter().filter(|c| c.unplaced > 0)
                 .map(|c| (c.category.name(), c.unplaced)).collect::<std::collections::BTreeMap<_, _>>(),
         })).collect::<Vec<_>>(),
