@@ -4,7 +4,10 @@
 mod cli;
 mod evaluation;
 mod objects;
+mod placement;
 mod preprocess;
 mod readers;
+mod render;
 mod scene;
+mod synth;
 mod util;
