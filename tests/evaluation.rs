@@ -995,3 +995,35 @@ fn a_method_failing_on_a_task_is_charged_and_reported() {
         "{md}"
     );
 }
+
+#[test]
+fn eval_command_runs_the_baselines_on_the_tiny_benchmark() {
+    let dir = tiny_dir();
+    let out = tempfile::tempdir().unwrap();
+    let res = out.path().join("results");
+    let run = Command::new(env!("CARGO_BIN_EXE_place-cloud"))
+        .args(["eval", s(&dir), "--folds", "3", "--methods", "open,height"])
+        .args(["--scenario", "new-objects", "--seed", "2", "--out", s(&res)])
+        .output()
+        .unwrap();
+    let (so, se) = (
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr),
+    );
+    assert!(run.status.success(), "eval failed:\n{se}\n{so}");
+    assert!(
+        so.contains("new-objects  height") && so.contains("3 rooms, 3 folds"),
+        "{so}"
+    );
+    let csv = std::fs::read_to_string(res.join("table1.csv")).unwrap();
+    assert!(csv.starts_with(&format!("{CSV_HEADER}\n")));
+    // 1 scenario x 2 methods x 2 metrics x (4 categories + AVG).
+    assert_eq!(csv.lines().count(), 1 + 20);
+    let open = cell(&csv, "new-objects", "open", "AVG", "height").0;
+    let height = cell(&csv, "new-objects", "height", "AVG", "height").0;
+    assert!(
+        height < open,
+        "height preference {height} vs open area {open}"
+    );
+    assert!(res.join("table1.md").is_file() && res.join("eval.json").is_file());
+}
