@@ -514,42 +514,47 @@ impl Placer for RandomCandidate {
 
 // ---------------------------------------------------------------- tiny benchmark
 
-/// Three generated offices, each scanned at 160 x 120 from five viewpoints, with the
-/// hand-written two-labeller scene.json; built once for every test that needs it.
+/// Writes the tiny benchmark into `dir`: three generated offices, each scanned at
+/// 160 x 120 from five viewpoints, with the hand-written two-labeller scene.json.
+fn write_tiny_benchmark(dir: &Path) {
+    for (k, seed) in [11u64, 12, 13].into_iter().enumerate() {
+        let name = format!("office_{k:02}");
+        let room_dir = dir.join(&name);
+        std::fs::create_dir_all(&room_dir).unwrap();
+        let room = office_room(seed);
+        let mut sensor = DepthSensor::kinect(160, 120);
+        sensor.noise_a /= 4.0;
+        sensor.noise_b /= 4.0;
+        let views = fused_viewpoints(&room, seed);
+        let cloud = fused_scan(&room, &sensor, &views, seed, 0.02);
+        write_ply(
+            &room_dir.join("scan.ply"),
+            &cloud,
+            PlyEncoding::BinaryLittleEndian,
+        )
+        .unwrap();
+        let world_from_scan =
+            place_cloud::math::row_major(&views[0].world_from_camera().to_homogeneous());
+        let scene = office_scene(
+            &name,
+            seed,
+            world_from_scan,
+            (room.facts.desk_center, room.facts.desk_height),
+        );
+        std::fs::write(
+            room_dir.join("scene.json"),
+            serde_json::to_string_pretty(&scene).unwrap(),
+        )
+        .unwrap();
+    }
+}
+
+/// The tiny benchmark, written and loaded once for every test that needs it.
 fn tiny_benchmark() -> &'static (tempfile::TempDir, Dataset, f64) {
     static BENCH: OnceLock<(tempfile::TempDir, Dataset, f64)> = OnceLock::new();
     BENCH.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        for (k, seed) in [11u64, 12, 13].into_iter().enumerate() {
-            let name = format!("office_{k:02}");
-            let room_dir = dir.path().join(&name);
-            std::fs::create_dir_all(&room_dir).unwrap();
-            let room = office_room(seed);
-            let mut sensor = DepthSensor::kinect(160, 120);
-            sensor.noise_a /= 4.0;
-            sensor.noise_b /= 4.0;
-            let views = fused_viewpoints(&room, seed);
-            let cloud = fused_scan(&room, &sensor, &views, seed, 0.02);
-            write_ply(
-                &room_dir.join("scan.ply"),
-                &cloud,
-                PlyEncoding::BinaryLittleEndian,
-            )
-            .unwrap();
-            let world_from_scan =
-                place_cloud::math::row_major(&views[0].world_from_camera().to_homogeneous());
-            let scene = office_scene(
-                &name,
-                seed,
-                world_from_scan,
-                (room.facts.desk_center, room.facts.desk_height),
-            );
-            std::fs::write(
-                room_dir.join("scene.json"),
-                serde_json::to_string_pretty(&scene).unwrap(),
-            )
-            .unwrap();
-        }
+        write_tiny_benchmark(dir.path());
         let clock = std::time::Instant::now();
         let dataset =
             evaluation::load_benchmark(dir.path(), &indicatif::ProgressBar::hidden()).unwrap();
@@ -671,6 +676,21 @@ fn end_to_end_eval_ranks_the_better_method_first_and_writes_table1() {
         let (l, _) = cell(&csv, scenario, "test-height", "laptop", "location");
         assert!(l < 0.6, "learned method's laptop location error {l}");
     }
+    // The placer contract check: the test methods put every instance of a category at
+    // one candidate. New objects, floor method: only the 2 books of each of the 6 book
+    // tasks collide (the given objects are on the desk). Empty room, floor method: all
+    // 5 objects of each of the 3 rooms at the floor's centre.
+    let block = |s: Scenario, m: &str| {
+        results
+            .results
+            .iter()
+            .find(|r| r.scenario == s && r.method == m)
+            .unwrap()
+    };
+    let b = block(Scenario::NewObjects, "test-floor");
+    assert_eq!((b.invalid, b.placed), (12, 30));
+    let b = block(Scenario::EmptyRoom, "test-floor");
+    assert_eq!((b.invalid, b.placed), (15, 15));
     for r in &results.results {
         assert_eq!(r.unplaced, 0, "{} {}", r.scenario.name(), r.method);
         let expected = if r.scenario == Scenario::NewObjects {
@@ -688,6 +708,7 @@ fn end_to_end_eval_ranks_the_better_method_first_and_writes_table1() {
         "| **AVG** |",
         "±",
         "Unplaced instances",
+        "overlapping another object: test-height: ",
     ] {
         assert!(md.contains(s), "table1.md lacks '{s}':\n{md}");
     }
@@ -736,6 +757,26 @@ fn eval_is_the_same_for_one_and_two_threads() {
     )
     .unwrap();
     assert_ne!(evaluation::csv(&other), one.0);
+    // A scenario run alone gives the same rows as in a run of both.
+    let alone = evaluation::evaluate(
+        data,
+        &methods,
+        &EvalSettings {
+            scenarios: vec![Scenario::EmptyRoom],
+            ..settings(3)
+        },
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap();
+    let rows = |csv: &str| -> Vec<String> {
+        csv.lines()
+            .filter(|l| l.starts_with("empty-room,"))
+            .map(String::from)
+            .collect()
+    };
+    let alone = rows(&evaluation::csv(&alone));
+    assert_eq!(alone.len(), 2 * 2 * 5);
+    assert_eq!(alone, rows(&one.0));
 }
 
 // ---------------------------------------------------------------- command line
@@ -839,4 +880,150 @@ fn benchmark_folder_follows_index_json_and_skips_a_bad_room() {
     std::fs::write(dir.path().join("index.json"), r#"{"roomz": []}"#).unwrap();
     let e = evaluation::scene_paths(dir.path()).unwrap_err().to_string();
     assert!(e.contains("index.json") && e.contains("rooms"), "{e}");
+}
+
+/// Not a test: writes the tiny benchmark to `$PLACE_CLOUD_TINY_BENCH` for trying the
+/// `eval` command by hand (`cargo test --test tests write_tiny -- --ignored`).
+#[test]
+#[ignore]
+fn write_tiny_benchmark_for_manual_runs() {
+    let dir =
+        PathBuf::from(std::env::var("PLACE_CLOUD_TINY_BENCH").expect("set PLACE_CLOUD_TINY_BENCH"));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_tiny_benchmark(&dir);
+}
+
+#[test]
+fn contract_check_flags_off_candidate_and_overlapping_placements() {
+    let (_, data, _) = tiny_benchmark();
+    let room = &data.rooms[0];
+    let c = candidates(&room.context, Category::Laptop)[0];
+    let at = |p: place_cloud::math::Point3| Placement {
+        category: Category::Laptop,
+        instance: 0,
+        outcome: Outcome::Placed {
+            position: p,
+            yaw: c.yaw,
+            surface: c.surface,
+            confidence: 1.0,
+        },
+    };
+    let check = |given: &[place_cloud::placement::PlacedObject], p: &[Placement]| {
+        evaluation::invalid_placements(&room.context, &room.candidate_index, given, p)
+    };
+    assert_eq!(check(&[], &[at(c.position)]), 0);
+    let shifted = c.position + nalgebra::Vector3::new(0.05, 0.0, 0.0);
+    assert_eq!(check(&[], &[at(shifted)]), 1);
+    let mut on_top = room.labellings[0][0];
+    on_top.position = c.position;
+    assert_eq!(check(&[on_top], &[at(c.position)]), 1);
+    let unplaced = Placement {
+        category: Category::Laptop,
+        instance: 0,
+        outcome: Outcome::Unplaced {
+            reason: "none".into(),
+        },
+    };
+    assert_eq!(check(&[on_top], &[unplaced]), 0);
+}
+
+/// Fails whenever a shoe is requested; otherwise as the learned height method.
+struct ShoeAllergic(HeightCentre);
+
+impl Method for ShoeAllergic {
+    fn name(&self) -> &'static str {
+        "test-noshoe"
+    }
+    fn fit(&self, examples: &[Example<'_>], seed: u64) -> place_cloud::Result<Box<dyn Placer>> {
+        Ok(Box::new(ShoeAllergicPlacer(self.0.fit(examples, seed)?)))
+    }
+}
+
+struct ShoeAllergicPlacer(Box<dyn Placer>);
+
+impl Placer for ShoeAllergicPlacer {
+    fn name(&self) -> &'static str {
+        "test-noshoe"
+    }
+    fn place(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut place_cloud::rng::Rng,
+    ) -> place_cloud::Result<Vec<Placement>> {
+        if task.request.iter().any(|r| r.category == Category::Shoe) {
+            return Err(place_cloud::Error::invalid("shoe", "no shoes here"));
+        }
+        self.0.place(task, rng)
+    }
+}
+
+#[test]
+fn a_method_failing_on_a_task_is_charged_and_reported() {
+    let (_, data, _) = tiny_benchmark();
+    let m = ShoeAllergic(HeightCentre { learned: true });
+    let methods: Vec<&dyn Method> = vec![&m];
+    let r = evaluation::evaluate(
+        data,
+        &methods,
+        &settings(3),
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap();
+    let new = &r.results[0];
+    assert_eq!((new.failed_tasks, new.tasks), (6, 24));
+    assert!(new
+        .first_failure
+        .as_deref()
+        .unwrap()
+        .contains("no shoes here"));
+    let shoe = new
+        .categories
+        .iter()
+        .find(|c| c.category == Category::Shoe)
+        .unwrap();
+    assert_eq!(shoe.unplaced, 6);
+    assert!((shoe.location.mean - 4.0f64.hypot(3.5)).abs() < 1e-5);
+    assert!((shoe.height.mean - 2.6).abs() < 1e-5);
+    let empty = &r.results[1];
+    assert_eq!(
+        (empty.failed_tasks, empty.unplaced, empty.instances),
+        (3, 30, 30)
+    );
+    let md = evaluation::markdown(&r);
+    assert!(
+        md.contains("**test-noshoe failed on 6 of 24 tasks**"),
+        "{md}"
+    );
+}
+
+#[test]
+fn eval_command_runs_the_baselines_on_the_tiny_benchmark() {
+    let dir = tiny_dir();
+    let out = tempfile::tempdir().unwrap();
+    let res = out.path().join("results");
+    let run = Command::new(env!("CARGO_BIN_EXE_place-cloud"))
+        .args(["eval", s(&dir), "--folds", "3", "--methods", "open,height"])
+        .args(["--scenario", "new-objects", "--seed", "2", "--out", s(&res)])
+        .output()
+        .unwrap();
+    let (so, se) = (
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr),
+    );
+    assert!(run.status.success(), "eval failed:\n{se}\n{so}");
+    assert!(
+        so.contains("new-objects  height") && so.contains("3 rooms, 3 folds"),
+        "{so}"
+    );
+    let csv = std::fs::read_to_string(res.join("table1.csv")).unwrap();
+    assert!(csv.starts_with(&format!("{CSV_HEADER}\n")));
+    // 1 scenario x 2 methods x 2 metrics x (4 categories + AVG).
+    assert_eq!(csv.lines().count(), 1 + 20);
+    let open = cell(&csv, "new-objects", "open", "AVG", "height").0;
+    let height = cell(&csv, "new-objects", "height", "AVG", "height").0;
+    assert!(
+        height < open,
+        "height preference {height} vs open area {open}"
+    );
+    assert!(res.join("table1.md").is_file() && res.join("eval.json").is_file());
 }

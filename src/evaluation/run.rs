@@ -13,6 +13,7 @@ use super::dataset::{Dataset, EvalRoom};
 use super::folds::assign_folds;
 use super::matching::{match_category, InstanceError};
 use super::metrics::Summary;
+use super::validity::invalid_placements;
 use crate::objects::{Category, ObjectRequest};
 use crate::placement::{Example, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer};
 use crate::{Error, Result};
@@ -110,8 +111,17 @@ pub struct MethodResult {
     pub unplaced: usize,
     /// Scored labelled instances, all categories.
     pub instances: usize,
+    /// Instances the method placed (over all tasks).
+    pub placed: usize,
+    /// Placed instances that break the placer contract: not at a feasible candidate,
+    /// or overlapping a given object or another placement of the same task.
+    pub invalid: usize,
     /// Tasks run.
     pub tasks: usize,
+    /// Tasks where the method returned an error (its instances count as unplaced).
+    pub failed_tasks: usize,
+    /// The first of those errors, in task order.
+    pub first_failure: Option<String>,
     /// Time spent placing (summed over tasks and threads), milliseconds.
     pub place_ms: f64,
 }
@@ -149,10 +159,12 @@ struct Task {
     index: u64,
 }
 
-/// Every task of `scenarios` over `dataset`, in the fixed enumeration order.
+/// Every task of `scenarios` over `dataset`, in the fixed enumeration order. Indices
+/// are positions in the enumeration of *both* scenarios, so a scenario's numbers do
+/// not change when it is run alone.
 fn tasks(dataset: &Dataset, scenarios: &[Scenario]) -> Vec<Task> {
     let mut out = Vec::new();
-    for &scenario in scenarios {
+    for scenario in Scenario::ALL {
         for (r, room) in dataset.rooms.iter().enumerate() {
             match scenario {
                 Scenario::NewObjects => {
@@ -174,16 +186,25 @@ fn tasks(dataset: &Dataset, scenarios: &[Scenario]) -> Vec<Task> {
             held_out,
             index: i as u64,
         })
+        .filter(|t| scenarios.contains(&t.scenario))
         .collect()
 }
 
-/// A task's errors: per category, one per scored labelled instance.
-type TaskErrors = Vec<(Category, Vec<InstanceError>)>;
+/// A task's result: per category, one error per scored labelled instance; and the
+/// placed and contract-breaking instance counts.
+struct TaskErrors {
+    errors: Vec<(Category, Vec<InstanceError>)>,
+    placed: usize,
+    invalid: usize,
+    /// The method's error, if it failed (every instance then counts as unplaced).
+    failure: Option<String>,
+}
 
 /// Runs the cross-validated evaluation of `methods` over `dataset`. `progress`
 /// advances once per fit and once per task. Deterministic for `settings.seed`
-/// whatever the thread count. A method error stops the run with the method, room and
-/// task in the message.
+/// whatever the thread count. A method that fails to fit stops the run; one that
+/// fails on a task is charged every instance of it as unplaced, and the failure is
+/// counted in [`MethodResult::failed_tasks`].
 pub fn evaluate(
     dataset: &Dataset,
     methods: &[&dyn Method],
@@ -255,6 +276,8 @@ pub fn evaluate(
             let mut by_cat: BTreeMap<Category, Vec<InstanceError>> = BTreeMap::new();
             let mut n_tasks = 0;
             let mut place_ms = 0.0;
+            let (mut placed, mut invalid) = (0, 0);
+            let mut failures = Vec::new();
             for (t, task) in all_tasks.iter().enumerate() {
                 if task.scenario != scenario {
                     continue;
@@ -262,17 +285,19 @@ pub fn evaluate(
                 let (errors, ms) = &outcomes[m * all_tasks.len() + t];
                 n_tasks += 1;
                 place_ms += ms;
-                for (c, e) in errors {
+                placed += errors.placed;
+                invalid += errors.invalid;
+                failures.extend(errors.failure.clone());
+                for (c, e) in &errors.errors {
                     by_cat.entry(*c).or_default().extend_from_slice(e);
                 }
             }
-            results.push(summarise(
-                scenario,
-                method.name(),
-                &by_cat,
-                n_tasks,
-                place_ms,
-            ));
+            let mut r = summarise(scenario, method.name(), &by_cat, n_tasks, place_ms);
+            r.placed = placed;
+            r.invalid = invalid;
+            r.failed_tasks = failures.len();
+            r.first_failure = failures.into_iter().next();
+            results.push(r);
         }
     }
     let fit_ms = methods
@@ -325,6 +350,10 @@ fn summarise(
         height_avg: Summary::average(&h),
         unplaced: categories.iter().map(|c| c.unplaced).sum(),
         instances: categories.iter().map(|c| c.location.n).sum(),
+        placed: 0,
+        invalid: 0,
+        failed_tasks: 0,
+        first_failure: None,
         categories,
         tasks,
         place_ms,
@@ -335,17 +364,16 @@ fn summarise(
 fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> Result<TaskErrors> {
     let room = &dataset.rooms[task.room];
     let mut rng = crate::rng::stream(seed, "eval-task", task.index);
-    let fail = |e: Error| {
-        Error::invalid(
-            "method",
-            format!(
-                "{} failed in {} ({}, task {}): {e}",
-                placer.name(),
-                room.name,
-                task.scenario.name(),
-                task.index
-            ),
-        )
+    let mut failure = None;
+    let mut fail = |e: Error| {
+        failure = Some(format!(
+            "{} failed in {} ({}, task {}): {e}",
+            placer.name(),
+            room.name,
+            task.scenario.name(),
+            task.index
+        ));
+        Vec::new()
     };
     match task.held_out {
         Some((l, category)) => {
@@ -369,11 +397,18 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     },
                     &mut rng,
                 )
-                .map_err(fail)?;
-            Ok(vec![(
-                category,
-                score(room, &placements, arrangement, category),
-            )])
+                .unwrap_or_else(&mut fail);
+            Ok(TaskErrors {
+                errors: vec![(category, score(room, &placements, arrangement, category))],
+                placed: placed_count(&placements),
+                invalid: invalid_placements(
+                    &room.context,
+                    &room.candidate_index,
+                    &given,
+                    &placements,
+                ),
+                failure,
+            })
         }
         None => {
             let request: Vec<ObjectRequest> = room
@@ -394,8 +429,8 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     },
                     &mut rng,
                 )
-                .map_err(fail)?;
-            Ok(room
+                .unwrap_or_else(&mut fail);
+            let errors = room
                 .objects
                 .iter()
                 .map(|o| {
@@ -406,9 +441,22 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                         .collect();
                     (o.category, errors)
                 })
-                .collect())
+                .collect();
+            Ok(TaskErrors {
+                errors,
+                placed: placed_count(&placements),
+                invalid: invalid_placements(&room.context, &room.candidate_index, &[], &placements),
+                failure,
+            })
         }
     }
+}
+
+fn placed_count(placements: &[Placement]) -> usize {
+    placements
+        .iter()
+        .filter(|p| matches!(p.outcome, Outcome::Placed { .. }))
+        .count()
 }
 
 /// The errors of `category`'s labelled instances in `arrangement` against the placed
