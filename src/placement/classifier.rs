@@ -14,10 +14,12 @@
 //! exact ties by the task's rng; a category without a model (never seen, or no
 //! usable candidates) falls back to the height preference ([`HeightModel`]).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer};
+use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
 use super::height_preference::HeightModel;
 use super::logistic::{sigmoid, Logistic, LogisticSettings};
-use super::placement_features::{placement_features, FEATURES};
+use super::placement_features::{
+    candidate_dependent, candidate_features, placement_features, position_features, FEATURES,
+};
 use super::room_info::RoomInfo;
 use super::yaw_model::YawModels;
 use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
@@ -131,9 +133,7 @@ impl Classifier {
                     .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
                 if let Some((d, _, c)) = nearest {
                     if d <= self.snap {
-                        let mut row = Vec::with_capacity(FEATURES);
-                        placement_features(ex.room, &info, category, c, &others, &mut row);
-                        x.push(row);
+                        x.push(placement_features(ex.room, &info, category, c, &others).to_vec());
                         y.push(true);
                         positives += 1;
                     }
@@ -153,9 +153,7 @@ impl Classifier {
             }
             for _ in 0..positives * self.negatives {
                 let c = far[rng.random_range(0..far.len())];
-                let mut row = Vec::with_capacity(FEATURES);
-                placement_features(ex.room, &info, category, c, &others, &mut row);
-                x.push(row);
+                x.push(placement_features(ex.room, &info, category, c, &others).to_vec());
                 y.push(false);
             }
         }
@@ -178,7 +176,7 @@ impl Scorer for ClassifierPlacer {
         free: &[&Candidate],
         others: &[PlacedObject],
         out: &mut Vec<Choice>,
-    ) -> f64 {
+    ) -> Ties {
         let Some(model) = &self.models[inst.category.index()] else {
             return self.heights.score(&self.yaws, ctx, inst, free, out);
         };
@@ -187,18 +185,41 @@ impl Scorer for ClassifierPlacer {
             .filter(|o| o.category != inst.category)
             .copied()
             .collect();
-        let mut row = Vec::with_capacity(FEATURES);
+        // logit = offset + a . x, with a = weights / std and the means folded into
+        // the offset; split into the (x, y) part, computed once per position (a
+        // position's yaws are consecutive), and the candidate's own part.
+        let a: Vec<f64> = model
+            .weights
+            .iter()
+            .zip(&model.inv_std)
+            .map(|(w, s)| w * s)
+            .collect();
+        let offset = model.bias - a.iter().zip(&model.mean).map(|(a, m)| a * m).sum::<f64>();
+        let (pos_idx, yaw_idx): (Vec<usize>, Vec<usize>) =
+            (0..FEATURES).partition(|&i| !candidate_dependent(i));
+        let mut row = [0.0; FEATURES];
+        let mut near = [None; 19];
+        let mut last: Option<(usize, f32, f32)> = None;
+        let mut pos_logit = 0.0;
         for c in free {
-            row.clear();
-            placement_features(ctx.task.room, ctx.info, inst.category, c, &others, &mut row);
-            let z = model.logit(&row);
+            let key = (c.surface, c.position.x, c.position.y);
+            if last != Some(key) {
+                position_features(ctx.task.room, ctx.info, c, &others, &mut row, &mut near);
+                pos_logit = offset + pos_idx.iter().map(|&i| a[i] * row[i]).sum::<f64>();
+                last = Some(key);
+            }
+            candidate_features(ctx.info, inst.category, c, &near, &mut row);
+            let z = pos_logit + yaw_idx.iter().map(|&i| a[i] * row[i]).sum::<f64>();
             out.push(Choice {
                 primary: z,
                 secondary: 0.0,
-                confidence: sigmoid(z) as f32,
+                aux: 0.0,
             });
         }
-        1e-9
+        Ties {
+            tolerance: 1e-9,
+            confidence: |c| sigmoid(c.primary) as f32,
+        }
     }
 }
 

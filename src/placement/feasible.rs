@@ -21,8 +21,18 @@ pub struct Choice {
     pub primary: f64,
     /// Breaks ties of `primary` (within the scorer's tolerance).
     pub secondary: f64,
-    /// Reported confidence, 0-1, if this candidate is chosen.
-    pub confidence: f32,
+    /// A raw value the scorer's [`Ties::confidence`] turns into the reported
+    /// confidence if this candidate is chosen (computed only for the chosen one).
+    pub aux: f32,
+}
+
+/// How a scorer's choices tie and turn into a confidence.
+#[derive(Debug, Clone, Copy)]
+pub struct Ties {
+    /// Primary scores within this of the best tie.
+    pub tolerance: f64,
+    /// The reported confidence (0-1) of a chosen candidate.
+    pub confidence: fn(&Choice) -> f32,
 }
 
 /// The instance being placed.
@@ -51,7 +61,7 @@ pub struct ScoreContext<'a> {
 pub trait Scorer {
     /// Scores each candidate of `free` (one [`Choice`] each, pushed to `out` in
     /// order) for `inst`, with `others` the objects standing now (given, then placed
-    /// in this task). Returns the tolerance within which primary scores tie.
+    /// in this task). Returns how they tie and map to a confidence.
     fn score(
         &self,
         ctx: &ScoreContext<'_>,
@@ -59,7 +69,7 @@ pub trait Scorer {
         free: &[&Candidate],
         others: &[PlacedObject],
         out: &mut Vec<Choice>,
-    ) -> f64;
+    ) -> Ties;
 }
 
 /// A box with its axis-aligned bounds, for fast rejection before the exact test.
@@ -179,7 +189,7 @@ pub fn place_greedy(
                 set,
             };
             scores.clear();
-            let tol = scorer.score(&ctx, &inst, &free, &others, &mut scores);
+            let ties = scorer.score(&ctx, &inst, &free, &others, &mut scores);
             if scores.len() != free.len() {
                 return Err(crate::Error::invalid(
                     "placement scores",
@@ -191,7 +201,7 @@ pub fn place_greedy(
                     ),
                 ));
             }
-            let k = choose(&scores, tol, rng);
+            let k = choose(&scores, ties.tolerance, rng);
             let c = free[k];
             out.push(Placement {
                 category: cat,
@@ -200,7 +210,7 @@ pub fn place_greedy(
                     position: c.position,
                     yaw: c.yaw,
                     surface: c.surface,
-                    confidence: scores[k].confidence.clamp(0.0, 1.0),
+                    confidence: (ties.confidence)(&scores[k]).clamp(0.0, 1.0),
                 },
             });
             let placed = PlacedObject {
@@ -253,7 +263,7 @@ mod tests {
         Choice {
             primary: p,
             secondary: s,
-            confidence: 0.5,
+            aux: 0.5,
         }
     }
 

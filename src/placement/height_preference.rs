@@ -9,7 +9,7 @@
 //! lands anywhere on the floor. A category never seen in training takes the mean
 //! height of all training objects (0.75 m, desk height, with no training at all).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer};
+use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
 use super::yaw_model::YawModels;
 use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
 use crate::objects::{Candidate, Category};
@@ -64,8 +64,7 @@ impl HeightModel {
         self.per[category.index()].0
     }
 
-    /// Height-preference choices for `free` (see the module doc); returns the tie
-    /// tolerance.
+    /// Height-preference choices for `free` (see the module doc).
     pub fn score(
         &self,
         yaw: &YawModels,
@@ -73,7 +72,7 @@ impl HeightModel {
         inst: &Instance<'_>,
         free: &[&Candidate],
         out: &mut Vec<Choice>,
-    ) -> f64 {
+    ) -> Ties {
         let target = self.height(inst.category) as f64;
         let frame = &ctx.info.frame;
         for c in free {
@@ -81,10 +80,13 @@ impl HeightModel {
             out.push(Choice {
                 primary: -dz,
                 secondary: yaw.score(inst.category, frame, c.position.x, c.position.y, c.yaw),
-                confidence: (-dz / CONFIDENCE_SCALE).exp() as f32,
+                aux: dz as f32,
             });
         }
-        HEIGHT_TIE
+        Ties {
+            tolerance: HEIGHT_TIE,
+            confidence: |c| (-(c.aux as f64) / CONFIDENCE_SCALE).exp() as f32,
+        }
     }
 }
 
@@ -122,7 +124,7 @@ impl Scorer for HeightPlacer {
         free: &[&Candidate],
         _others: &[PlacedObject],
         out: &mut Vec<Choice>,
-    ) -> f64 {
+    ) -> Ties {
         self.heights.score(&self.yaws, ctx, inst, free, out)
     }
 }

@@ -20,7 +20,7 @@
 //! first objects) or a category never seen, the height preference decides
 //! ([`HeightModel`]).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer};
+use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
 use super::height_preference::HeightModel;
 use super::yaw_model::{VonMises, YawModels};
 use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
@@ -215,7 +215,7 @@ impl Scorer for ObjectContextPlacer {
         free: &[&Candidate],
         others: &[PlacedObject],
         out: &mut Vec<Choice>,
-    ) -> f64 {
+    ) -> Ties {
         let chosen = self.references_of(inst.category).iter().find_map(|m| {
             let refs: Vec<&PlacedObject> = others
                 .iter()
@@ -240,10 +240,13 @@ impl Scorer for ObjectContextPlacer {
             out.push(Choice {
                 primary: best,
                 secondary: 0.0,
-                confidence: (-0.5 * m2).exp() as f32,
+                aux: m2 as f32,
             });
         }
-        1e-9
+        Ties {
+            tolerance: 1e-9,
+            confidence: |c| (-0.5 * c.aux as f64).exp() as f32,
+        }
     }
 }
 

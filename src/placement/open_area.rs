@@ -11,7 +11,7 @@
 //! uniform draw from the task's rng. Training only learns the yaws, so the height of
 //! the chosen surface is whatever is most open (often the floor).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer};
+use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
 use super::yaw_model::YawModels;
 use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
 use crate::objects::Candidate;
@@ -72,24 +72,33 @@ impl Scorer for OpenAreaPlacer {
         free: &[&Candidate],
         others: &[PlacedObject],
         out: &mut Vec<Choice>,
-    ) -> f64 {
+    ) -> Ties {
         let cap = self.settings.cap;
         let frame = &ctx.info.frame;
+        // A position's yaws are consecutive: its clearance is computed once.
+        let mut last: Option<(usize, f32, f32)> = None;
+        let mut clear = 0.0;
         for c in free {
             let (x, y) = (c.position.x, c.position.y);
-            let clear = ctx
-                .info
-                .field(c.surface)
-                .map(|f| f.clearance(x, y, others))
-                .unwrap_or(0.0)
-                .min(cap);
+            if last != Some((c.surface, x, y)) {
+                clear = ctx
+                    .info
+                    .field(c.surface)
+                    .map(|f| f.clearance(x, y, others))
+                    .unwrap_or(0.0)
+                    .min(cap);
+                last = Some((c.surface, x, y));
+            }
             out.push(Choice {
                 primary: clear as f64,
                 secondary: self.yaws.score(inst.category, frame, x, y, c.yaw),
-                confidence: clear / cap,
+                aux: clear / cap,
             });
         }
-        self.settings.tie as f64
+        Ties {
+            tolerance: self.settings.tie as f64,
+            confidence: |c| c.aux,
+        }
     }
 }
 

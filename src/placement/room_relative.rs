@@ -12,7 +12,7 @@
 //!
 //! [`RoomFrame::relative`]: super::room_frame::RoomFrame::relative
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer};
+use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
 use super::room_info::RoomInfo;
 use super::yaw_model::YawModels;
 use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
@@ -115,22 +115,31 @@ impl Scorer for RoomRelativePlacer {
         free: &[&Candidate],
         _others: &[PlacedObject],
         out: &mut Vec<Choice>,
-    ) -> f64 {
+    ) -> Ties {
         let frame = &ctx.info.frame;
         let g = self.per[inst.category.index()].or(self.overall);
+        // A position's yaws are consecutive: its density is computed once.
+        let mut last: Option<[f32; 3]> = None;
+        let (mut ld, mut m2) = (0.0, 0.0);
         for c in free {
             let (x, y) = (c.position.x, c.position.y);
-            let [fu, fv] = frame.relative(x, y);
-            let (ld, m2) = g
-                .map(|g| g.log_density([fu as f64, fv as f64, c.position.z as f64]))
-                .unwrap_or((0.0, 0.0));
+            if last != Some([x, y, c.position.z]) {
+                let [fu, fv] = frame.relative(x, y);
+                (ld, m2) = g
+                    .map(|g| g.log_density([fu as f64, fv as f64, c.position.z as f64]))
+                    .unwrap_or((0.0, 0.0));
+                last = Some([x, y, c.position.z]);
+            }
             out.push(Choice {
                 primary: ld + self.yaws.score(inst.category, frame, x, y, c.yaw),
                 secondary: 0.0,
-                confidence: (-0.5 * m2).exp() as f32,
+                aux: m2 as f32,
             });
         }
-        1e-9
+        Ties {
+            tolerance: 1e-9,
+            confidence: |c| (-0.5 * c.aux as f64).exp() as f32,
+        }
     }
 }
 

@@ -100,10 +100,25 @@ impl YawModels {
     }
 
     /// Log score (kappa cos) of yaw `yaw` at (x, y) for `category`; 0 without a model.
+    /// The same as `log_score(relative_yaw(..))`, by vectors (no atan2).
     pub fn score(&self, category: Category, frame: &RoomFrame, x: f32, y: f32, yaw: f32) -> f64 {
-        self.get(category)
-            .map(|m| m.log_score(relative_yaw(frame, x, y, yaw)))
-            .unwrap_or(0.0)
+        let Some(m) = self.get(category) else {
+            return 0.0;
+        };
+        if m.kappa == 0.0 {
+            return 0.0;
+        }
+        let [cx, cy] = frame.centre();
+        let (dx, dy) = ((cx - x) as f64, (cy - y) as f64);
+        let r = (dx * dx + dy * dy).sqrt();
+        let (ux, uy) = if r < 1e-3 {
+            (1.0, 0.0)
+        } else {
+            (dx / r, dy / r)
+        };
+        let (s, c) = (yaw as f64 - m.mu).sin_cos();
+        // cos(yaw - mu - bearing) with bearing = atan2(uy, ux).
+        m.kappa * (c * ux + s * uy)
     }
 }
 
@@ -127,6 +142,29 @@ mod tests {
         let seam = VonMises::fit(&[3.1, -3.1]).unwrap();
         assert!((seam.mu.abs() - std::f64::consts::PI).abs() < 1e-9);
         assert!(VonMises::fit(&[]).is_none());
+    }
+
+    #[test]
+    fn vector_score_matches_the_angle_form() {
+        let frame = RoomFrame {
+            theta: 0.3,
+            lo: [0.0, 0.0],
+            hi: [4.0, 3.0],
+            source: "none",
+        };
+        let mut m = YawModels::default();
+        m.per[Category::Monitor.index()] = Some(VonMises {
+            mu: 0.7,
+            kappa: 3.0,
+        });
+        for (x, y, yaw) in [(0.5f32, 0.4f32, 0.0f32), (3.0, 2.0, 2.5), (-1.0, 1.0, -2.0)] {
+            let a = m.score(Category::Monitor, &frame, x, y, yaw);
+            let b = m.per[Category::Monitor.index()]
+                .unwrap()
+                .log_score(relative_yaw(&frame, x, y, yaw));
+            assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+        }
+        assert_eq!(m.score(Category::Book, &frame, 1.0, 1.0, 0.0), 0.0);
     }
 
     #[test]
