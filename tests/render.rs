@@ -194,7 +194,7 @@ fn text_draws_inside_its_box() {
         for x in 0..200 {
             if c.pixel(x, y).unwrap() != Rgba::WHITE {
                 assert!(
-                    x >= 10 && (x as f32) <= 10.0 + w + 1.0 && y >= 10 && y <= 27,
+                    x >= 10 && (x as f32) <= 10.0 + w + 1.0 && (10..=27).contains(&y),
                     "({x},{y})"
                 );
                 ink += 1;
@@ -535,6 +535,36 @@ fn big_rooms_are_scaled_to_the_size_cap_and_empty_scans_are_fine() {
         c.height()
     );
     assert!(view.px_per_m < 150.0 && view.px_per_m > 20.0);
+
+    // nothing in the room at all
+    let mut empty = hand_scene();
+    empty.furniture.clear();
+    empty.labellings.clear();
+    empty.objects.clear();
+    empty.viewpoints.clear();
+    let empty_scan = PointCloud::from_points(vec![]);
+    let (c, view) = render_room_topdown(&empty, &empty_scan, &TopdownSettings::default()).unwrap();
+    assert_eq!(px(&c, view.to_pixel(2.5, 3.5)), FLOOR);
+
+    // placements far outside the room or at NaN draw nothing and do not panic
+    let (base, _) = render_room_topdown(&empty, &empty_scan, &TopdownSettings::default()).unwrap();
+    let mut wild = empty.clone();
+    wild.labellings = vec![Labelling {
+        labeller: 0,
+        traits: traits(true),
+        placements: vec![
+            placement(Category::Tv, 0, [f32::NAN, 1.0, 0.0], 0.0),
+            placement(Category::Tv, 1, [1e30, -1e30, 0.0], f32::INFINITY),
+            placement(Category::Tv, 2, [-50.0, 2.0, 0.0], 0.0),
+        ],
+    }];
+    let (c, _) = render_room_topdown(&wild, &empty_scan, &TopdownSettings::default()).unwrap();
+    // only the title and legend differ (one labeller listed), not the map
+    let differs_left_of_panel = (view.origin[1] as u32..c.height())
+        .flat_map(|y| (0..(view.to_pixel(5.3, 0.0)[0] as u32)).map(move |x| (x, y)))
+        .filter(|&(x, y)| c.pixel(x, y) != base.pixel(x, y))
+        .count();
+    assert_eq!(differs_left_of_panel, 0);
 }
 
 /// The bench office (bench_data), ray-cast from its five viewpoints, with two
@@ -564,24 +594,34 @@ fn example_picture_of_the_scanned_bench_office() {
             .collect();
         let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
         for p in &parts {
+            let (s, c) = p.yaw.sin_cos();
+            let r = [
+                0.5 * (c.abs() * p.size[0] + s.abs() * p.size[1]),
+                0.5 * (s.abs() * p.size[0] + c.abs() * p.size[1]),
+            ];
             for k in 0..2 {
-                let r = 0.5 * p.size[0].max(p.size[1]);
-                lo[k] = lo[k].min(p.bottom_center[k] - r);
-                hi[k] = hi[k].max(p.bottom_center[k] + r);
+                lo[k] = lo[k].min(p.bottom_center[k] - r[k]);
+                hi[k] = hi[k].max(p.bottom_center[k] + r[k]);
             }
             hi[2] = hi[2].max(p.bottom_center[2] + p.size[2]);
         }
-        let yaw = if fk == FurnitureKind::Desk {
-            std::f32::consts::PI
+        // fronts: the desk faces the room (-y), the bookcase opens to -x
+        let yaw = match fk {
+            FurnitureKind::Desk => std::f32::consts::PI,
+            FurnitureKind::Bookcase => std::f32::consts::FRAC_PI_2,
+            _ => 0.0,
+        };
+        let size = if fk == FurnitureKind::Bookcase {
+            [hi[1] - lo[1], hi[0] - lo[0], hi[2]]
         } else {
-            0.0
+            [hi[0] - lo[0], hi[1] - lo[1], hi[2]]
         };
         furniture.push(FurnitureRecord {
             id: furniture.len(),
             kind: fk,
             bottom_center: [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, 0.0],
             yaw,
-            size: [hi[0] - lo[0], hi[1] - lo[1], hi[2]],
+            size,
             serves: None,
             parts,
             supports: vec![],
@@ -660,6 +700,20 @@ fn example_picture_of_the_scanned_bench_office() {
         .unwrap_or_else(|| dir.path().join("office.png"));
     write_room_topdown(&scene, &cloud, &path).unwrap();
     let (c, view) = render_room_topdown(&scene, &cloud, &TopdownSettings::default()).unwrap();
+    if std::env::var_os("PLACE_CLOUD_RENDER_EXAMPLE").is_some() {
+        // a 2x close-up of the desk, for a person checking the small print
+        let [x0, y0] = view.to_pixel(dx - 0.9, dy + 0.6);
+        let close = c.crop(x0 as u32, y0 as u32, 400, 260, 2);
+        close.write_png(&path.with_extension("desk.png")).unwrap();
+        let by_colour = TopdownSettings {
+            points: place_cloud::render::PointColoring::Scan,
+            labellers: Some(vec![0]),
+            ..TopdownSettings::default()
+        };
+        let (c, _) = render_room_topdown(&scene, &cloud, &by_colour).unwrap();
+        c.write_png(&path.with_extension("scan_colours.png"))
+            .unwrap();
+    }
     // the scan fills the room: most floor pixels a metre from the walls got a point
     let (mut hit, mut all) = (0, 0);
     for i in 0..20 {
@@ -673,4 +727,84 @@ fn example_picture_of_the_scanned_bench_office() {
         hit * 10 >= all * 3,
         "{hit} of {all} floor pixels show scan points"
     );
+}
+
+/// Real benchmark rooms (the synth generator, scanner and rulebook labellers): every
+/// placement's pixel shows something drawn over the floor, and the picture fits the
+/// size cap. With `$PLACE_CLOUD_RENDER_ROOMS` set to a folder, the pictures of one
+/// kitchen, living room and office at full scan resolution are written there.
+#[test]
+fn synth_rooms_render_their_placements() {
+    use place_cloud::benchmark::scan_room::ScanSettings;
+    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
+    use place_cloud::benchmark::RoomType;
+    let out = std::env::var_os("PLACE_CLOUD_RENDER_ROOMS").map(std::path::PathBuf::from);
+    let mut settings = SynthSettings::default();
+    if out.is_none() {
+        settings.scan = ScanSettings {
+            resolution: [160, 120],
+            ..ScanSettings::default()
+        };
+    }
+    let mut rendered = 0;
+    for room_type in RoomType::ALL {
+        // the first of a few rooms of this type that the generator makes (its own
+        // failures are tests/synth.rs's business, not the picture's)
+        let Some((slot, room)) = (0..3).find_map(|index| {
+            let slot = RoomSlot {
+                room_type,
+                index,
+                name: format!("{}_{:02}", room_type.name(), index),
+            };
+            match synth::synth_room(&slot, &settings, &synth::rulebook_labeller) {
+                Ok(room) => Some((slot, room)),
+                Err(e) => {
+                    eprintln!("skipped {}: {e}", slot.name);
+                    None
+                }
+            }
+        }) else {
+            continue;
+        };
+        rendered += 1;
+        let t = std::time::Instant::now();
+        let (c, view) =
+            render_room_topdown(&room.scene, &room.scan, &TopdownSettings::default()).unwrap();
+        eprintln!(
+            "{}: {} points, {} placements, {} x {} px, rendered in {:.0} ms",
+            slot.name,
+            room.scan.len(),
+            room.scene
+                .labellings
+                .iter()
+                .map(|l| l.placements.len())
+                .sum::<usize>(),
+            c.width(),
+            c.height(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        assert!(c.width() <= 1400 && c.height() <= 1400);
+        let mut placed = 0;
+        for l in &room.scene.labellings {
+            for p in &l.placements {
+                let q = view.to_pixel(p.position[0], p.position[1]);
+                assert_ne!(
+                    px(&c, q),
+                    FLOOR,
+                    "{}: {:?} at {:?}",
+                    slot.name,
+                    p.category,
+                    p.position
+                );
+                placed += 1;
+            }
+        }
+        assert!(placed > 0, "{}: no placements", slot.name);
+        if let Some(dir) = &out {
+            std::fs::create_dir_all(dir).unwrap();
+            c.write_png(&dir.join(format!("{}.png", slot.name)))
+                .unwrap();
+        }
+    }
+    assert!(rendered >= 1, "no room could be generated");
 }

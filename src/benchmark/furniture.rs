@@ -63,8 +63,28 @@ pub struct SupportRegion {
     pub yaw: f32,
     /// (w, d) of the rectangle, metres.
     pub extent: [f32; 2],
-    /// Free height above the rectangle, metres (`f32::INFINITY` if open to the ceiling).
+    /// Free height above the rectangle, metres (`f32::INFINITY` if open to the ceiling;
+    /// `null` in JSON).
+    #[serde(with = "headroom_json")]
     pub headroom: f32,
+}
+
+/// Headroom in JSON: a number, or `null` for open to the ceiling (JSON has no
+/// infinity).
+mod headroom_json {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(h: &f32, s: S) -> Result<S::Ok, S::Error> {
+        if h.is_finite() {
+            s.serialize_f32(*h)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+        Ok(Option::<f32>::deserialize(d)?.unwrap_or(f32::INFINITY))
+    }
 }
 
 /// One furniture piece, world frame.
@@ -583,9 +603,13 @@ pub fn bookcase<R: Rng>(low: bool, rng: &mut R) -> Furniture {
     let inner = (w - 2.0 * side, d - back);
     let iy = back / 2.0;
     // Plinth, then boards every `pitch` while a full gap fits under the top.
-    b.part(PartKind::Bookcase, (0.0, iy, 0.0), (inner.0, inner.1, 0.06));
+    b.part(
+        PartKind::Bookcase,
+        (0.0, iy, 0.0),
+        (inner.0, inner.1, PLINTH),
+    );
     let mut tops = Vec::new();
-    let mut z = 0.06;
+    let mut z = PLINTH;
     while z + board + 0.25 < h - board {
         b.part(PartKind::Bookcase, (0.0, iy, z), (inner.0, inner.1, board));
         tops.push(z + board);
@@ -605,6 +629,10 @@ pub fn bookcase<R: Rng>(low: bool, rng: &mut R) -> Furniture {
     b.support("top", (0.0, 0.0), h, [w, d], f32::INFINITY);
     b.finish()
 }
+
+/// Height of a bookcase's plinth under its lowest board, metres: the board's top at
+/// 0.11 m stands clear of the floor for the perception stage.
+const PLINTH: f32 = 0.09;
 
 /// A door leaf, 0.9 x 2.05 (SPEC Appendix A), 4 cm proud of its wall; its front (local
 /// +y) faces into the room. No regions.

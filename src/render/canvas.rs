@@ -112,6 +112,25 @@ impl Canvas {
             .then(|| Rgba(self.pixels[(y * self.width + x) as usize]))
     }
 
+    /// The `w x h` window with top-left pixel `(x, y)`, clipped to the image, each
+    /// pixel repeated `zoom` times in x and y (nearest neighbour; `zoom` >= 1), for
+    /// close-ups.
+    pub fn crop(&self, x: u32, y: u32, w: u32, h: u32, zoom: u32) -> Canvas {
+        let zoom = zoom.max(1);
+        let x = x.min(self.width);
+        let y = y.min(self.height);
+        let w = w.min(self.width - x);
+        let h = h.min(self.height - y);
+        let mut out = Canvas::new(w * zoom, h * zoom, Rgba::TRANSPARENT);
+        for j in 0..h * zoom {
+            for i in 0..w * zoom {
+                let src = self.pixels[((y + j / zoom) * self.width + x + i / zoom) as usize];
+                out.pixels[(j * w * zoom + i) as usize] = src;
+            }
+        }
+        out
+    }
+
     /// All pixels, row-major RGBA bytes.
     pub fn rgba_bytes(&self) -> Vec<u8> {
         self.pixels.iter().flatten().copied().collect()
@@ -134,9 +153,9 @@ impl Canvas {
             *dst = [0; 4];
             return;
         }
-        for k in 0..3 {
-            let v = (color.0[k] as f32 * sa + dst[k] as f32 * da * (1.0 - sa)) / oa;
-            dst[k] = v.round().clamp(0.0, 255.0) as u8;
+        for (d, &s) in dst.iter_mut().zip(&color.0).take(3) {
+            let v = (s as f32 * sa + *d as f32 * da * (1.0 - sa)) / oa;
+            *d = v.round().clamp(0.0, 255.0) as u8;
         }
         dst[3] = (oa * 255.0).round() as u8;
     }
@@ -162,6 +181,33 @@ impl Canvas {
     pub fn stroke(&mut self, points: &[Pt], width: f32, closed: bool, color: Rgba) {
         let path = stroke_path(points, width, closed);
         self.fill_path(&path, color);
+    }
+
+    /// A dashed polyline: dashes `dash` px long with `gap` px between, `width` px
+    /// wide, continuing across vertices; closed when `closed`.
+    pub fn dashed(
+        &mut self,
+        points: &[Pt],
+        width: f32,
+        [dash, gap]: [f32; 2],
+        closed: bool,
+        color: Rgba,
+    ) {
+        let path = dash_path(points, width, [dash, gap], closed);
+        self.fill_path(&path, color);
+    }
+
+    /// Draws `other` with its top-left pixel at `(x, y)`, blended source-over.
+    pub fn blit(&mut self, other: &Canvas, x: i64, y: i64) {
+        for j in 0..other.height {
+            for i in 0..other.width {
+                let (px, py) = (x + i as i64, y + j as i64);
+                if px >= 0 && py >= 0 {
+                    let c = Rgba(other.pixels[(j * other.width + i) as usize]);
+                    self.blend(px as u32, py as u32, c, 1.0);
+                }
+            }
+        }
     }
 
     /// A line segment `a`-`b`, `width` px wide, round caps.
@@ -307,6 +353,48 @@ pub fn stroke_path(points: &[Pt], width: f32, closed: bool) -> Vec<Vec<Pt>> {
     path
 }
 
+/// The contours of a dashed polyline (see [`Canvas::dashed`]): one capless
+/// rectangle per dash. A non-positive dash or gap gives the solid stroke.
+pub fn dash_path(points: &[Pt], width: f32, [dash, gap]: [f32; 2], closed: bool) -> Vec<Vec<Pt>> {
+    if !(dash > 0.0 && gap > 0.0) {
+        return stroke_path(points, width, closed);
+    }
+    let mut path = Vec::new();
+    let n = points.len();
+    if n < 2 || width <= 0.0 {
+        return path;
+    }
+    let segs = if closed && n > 2 { n } else { n - 1 };
+    let period = dash + gap;
+    let mut phase = 0.0f32; // distance along the line at the segment's start
+    for k in 0..segs {
+        let (a, b) = (points[k], points[(k + 1) % n]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        if !(len > 1e-6 && len.is_finite()) {
+            continue;
+        }
+        let at = |t: f32| [a[0] + dx * t / len, a[1] + dy * t / len];
+        // dashes cover [m * period, m * period + dash) in line distance
+        let mut m = (phase / period).floor();
+        loop {
+            let d0 = (m * period - phase).max(0.0);
+            let d1 = (m * period + dash - phase).min(len);
+            if d0 >= len {
+                break;
+            }
+            if d1 > d0 {
+                if let Some(c) = raster::segment_contour(at(d0), at(d1), width) {
+                    path.push(c);
+                }
+            }
+            m += 1.0;
+        }
+        phase += len;
+    }
+    path
+}
+
 /// A rectangle `[x, y, w, h]` with corners rounded by `r` px, positively oriented.
 pub fn rounded_rect(rect: [f32; 4], r: f32) -> Vec<Pt> {
     let [x, y, w, h] = rect;
@@ -343,6 +431,58 @@ mod tests {
         let mut t = Canvas::new(1, 1, Rgba::TRANSPARENT);
         t.blend(0, 0, Rgba::rgb(10, 20, 30).with_alpha(0.5), 1.0);
         assert_eq!(t.pixel(0, 0).unwrap().0, [10, 20, 30, 128]);
+    }
+
+    #[test]
+    fn crop_zooms_and_clips() {
+        let mut c = Canvas::new(4, 3, Rgba::WHITE);
+        c.blend(2, 1, Rgba::BLACK, 1.0);
+        let z = c.crop(1, 1, 10, 10, 2);
+        assert_eq!((z.width(), z.height()), (6, 4));
+        assert_eq!(z.pixel(2, 0), Some(Rgba::BLACK));
+        assert_eq!(z.pixel(3, 1), Some(Rgba::BLACK));
+        assert_eq!(z.pixel(4, 0), Some(Rgba::WHITE));
+        assert_eq!(c.crop(9, 9, 2, 2, 1).width(), 0);
+    }
+
+    #[test]
+    fn dashes_cover_their_share_of_the_line() {
+        // a 100 px horizontal line, 4 on 6 off: dashes at 0-4, 10-14, ..., 90-94
+        let mut c = Canvas::new(120, 20, Rgba::WHITE);
+        c.dashed(
+            &[[10.0, 10.0], [110.0, 10.0]],
+            2.0,
+            [4.0, 6.0],
+            false,
+            Rgba::BLACK,
+        );
+        let ink: f32 = (0..120)
+            .flat_map(|x| (0..20).map(move |y| (x, y)))
+            .map(|(x, y)| 1.0 - c.pixel(x, y).unwrap().0[0] as f32 / 255.0)
+            .sum();
+        assert!((ink - 10.0 * 4.0 * 2.0).abs() < 1.5, "ink {ink}");
+        assert_eq!(c.pixel(12, 10), Some(Rgba::BLACK));
+        assert_eq!(c.pixel(17, 10), Some(Rgba::WHITE));
+        // the pattern runs on across a corner
+        let p = dash_path(
+            &[[0.0, 0.0], [7.0, 0.0], [7.0, 20.0]],
+            1.0,
+            [4.0, 6.0],
+            false,
+        );
+        assert_eq!(p.len(), 3); // 0-4, 10-14 (at the corner: 7+3), 20-24
+    }
+
+    #[test]
+    fn blit_composes() {
+        let mut a = Canvas::new(4, 4, Rgba::WHITE);
+        let mut b = Canvas::new(2, 2, Rgba::TRANSPARENT);
+        b.blend(1, 1, Rgba::BLACK, 1.0);
+        a.blit(&b, 2, 2);
+        a.blit(&b, -1, -1);
+        assert_eq!(a.pixel(3, 3), Some(Rgba::BLACK));
+        assert_eq!(a.pixel(0, 0), Some(Rgba::BLACK));
+        assert_eq!(a.pixel(2, 2), Some(Rgba::WHITE));
     }
 
     #[test]
