@@ -550,7 +550,16 @@ pub fn counter<R: Rng>(length: f32, with_appliances: bool, rng: &mut R) -> Furni
         sections.push(("counter", length));
     }
     let mut x = -length / 2.0;
+    let mut plain_sections = 0;
     for (name, w) in sections {
+        // Region names are unique within a piece: counter_0, counter_1, ...
+        let name = if name == "counter" {
+            plain_sections += 1;
+            format!("counter_{}", plain_sections - 1)
+        } else {
+            name.to_string()
+        };
+        let name = name.as_str();
         let kind = match name {
             "stove" => PartKind::Stove,
             "sink" => PartKind::Sink,
