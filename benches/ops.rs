@@ -76,9 +76,28 @@ fn read(path: &Path) -> place_cloud::Result<PointCloud> {
     }
 }
 
-/// CPU seconds (user + system, all threads) this process has used so far, from
-/// /proc/self/stat (Linux, 100 Hz ticks); NaN elsewhere.
+/// CPU seconds (all threads) this process has used so far: the sum of the per-thread
+/// run times in /proc/self/task/*/schedstat (nanoseconds; the rayon workers live as
+/// long as the process), else /proc/self/stat (user + system, 100 Hz ticks); NaN
+/// elsewhere.
 fn cpu_seconds() -> f64 {
+    if let Ok(tasks) = std::fs::read_dir("/proc/self/task") {
+        let mut ns = 0u64;
+        let mut ok = true;
+        for t in tasks.flatten() {
+            let v = std::fs::read_to_string(t.path().join("schedstat")).ok();
+            match v
+                .as_deref()
+                .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+            {
+                Some(x) => ns += x,
+                None => ok = false,
+            }
+        }
+        if ok && ns > 0 {
+            return ns as f64 * 1e-9;
+        }
+    }
     let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
         return f64::NAN;
     };

@@ -8,6 +8,8 @@ use crate::cloud::{Layout, PointCloud};
 use crate::math::{Point3, Vector3};
 use rayon::prelude::*;
 
+mod voxel_buckets;
+
 /// Integer voxel coordinates `(ix, iy, iz)` from the grid origin, each >= 0.
 pub type VoxelKey = [i64; 3];
 
@@ -37,7 +39,24 @@ pub fn voxel_downsample(cloud: &PointCloud, size: f32) -> PointCloud {
         sensor_origin: cloud.sensor_origin,
         provenance: cloud.provenance.clone(),
     };
-    let order = sorted_by_voxel(&cloud.points, &grid);
+    // The bucketed path (no sort) when the keys fit its layout; labels (a majority
+    // vote per voxel) take the sorting path.
+    if cloud.labels.is_none() && grid.is_finite() {
+        if let Some(layout) = voxel_buckets::KeyLayout::new(&grid, cloud.len()) {
+            let acc = voxel_buckets::reduce(cloud, &grid, &layout);
+            out.points = acc.points;
+            out.colors = cloud.colors.as_ref().map(|_| acc.colors);
+            out.normals = cloud.normals.as_ref().map(|_| acc.normals);
+            return out;
+        }
+    }
+    sorted_downsample(cloud, &grid, out)
+}
+
+/// The general path: points sorted by packed voxel key (radix or comparison sort),
+/// then each run of equal keys reduced.
+fn sorted_downsample(cloud: &PointCloud, grid: &Grid, mut out: PointCloud) -> PointCloud {
+    let order = sorted_by_voxel(&cloud.points, grid);
     let runs = run_starts(&order.keys);
 
     // Accumulate each voxel's run; tasks cover whole runs so they never share a voxel.
@@ -120,6 +139,11 @@ impl Grid {
         // floor is monotonic, so the key of the maximum corner bounds every key.
         g.max_key = g.key(&Point3::new(hi[0], hi[1], hi[2]));
         Some(g)
+    }
+
+    /// Whether the origin and the largest key come from finite coordinates.
+    fn is_finite(&self) -> bool {
+        self.origin.iter().all(|o| o.is_finite()) && self.max_key.iter().all(|&k| k >= 0)
     }
 
     /// The voxel of `p`. For points of the cloud `(p - origin) / size >= 0.5`, so
@@ -371,6 +395,140 @@ fn majority(values: &mut [u32]) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// The attribute-carrying cloud of `pts`: colours, normals (some cancelling) and,
+    /// optionally, labels, all derived from the index.
+    fn dressed(pts: Vec<Point3>, labels: bool) -> PointCloud {
+        let n = pts.len();
+        let mut c = PointCloud::from_points(pts);
+        c.colors = Some(
+            (0..n)
+                .map(|i| [(i * 37) as u8, (i * 11) as u8, (i / 3) as u8])
+                .collect(),
+        );
+        c.normals = Some(
+            (0..n)
+                .map(|i| match i % 4 {
+                    0 => Vector3::z(),
+                    1 => -Vector3::z(),
+                    2 => Vector3::x(),
+                    _ => Vector3::new(0.6, 0.0, 0.8),
+                })
+                .collect(),
+        );
+        if labels {
+            c.labels = Some((0..n).map(|i| (i % 3) as u32).collect());
+        }
+        c
+    }
+
+    fn sorted_reference(cloud: &PointCloud, size: f32) -> PointCloud {
+        let grid = Grid::new(&cloud.points, size).unwrap();
+        let out = PointCloud {
+            points: Vec::new(),
+            colors: None,
+            normals: None,
+            labels: None,
+            layout: Layout::Unorganised,
+            sensor_origin: cloud.sensor_origin,
+            provenance: cloud.provenance.clone(),
+        };
+        sorted_downsample(cloud, &grid, out)
+    }
+
+    fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+        /// The bucketed path gives exactly the sorting path's output (centroids, colours,
+        /// normals bit for bit, same order), for clustered and spread clouds, any
+        /// voxel size, and 1 or 3 threads.
+        #[test]
+        fn bucketed_equals_sorted(
+            raw in proptest::collection::vec((-3.0f32..3.0, -3.0f32..3.0, -1.0f32..1.0), 1..3000),
+            clustered in any::<bool>(),
+            mm in 3u32..600,
+        ) {
+            let pts: Vec<Point3> = raw.iter().enumerate().map(|(i, &(x, y, z))| {
+                if clustered {
+                    // Few distinct voxels, many points each, and exact duplicates.
+                    let s = (i % 7) as f32 * 0.01;
+                    Point3::new((x * 0.05).round() * 0.01 + s, (y * 0.05).round() * 0.01, z * 0.02)
+                } else {
+                    Point3::new(x, y, z)
+                }
+            }).collect();
+            let cloud = dressed(pts, false);
+            let size = mm as f32 / 1000.0;
+            let grid = Grid::new(&cloud.points, size).unwrap();
+            prop_assume!(voxel_buckets::KeyLayout::new(&grid, cloud.len()).is_some());
+            let want = sorted_reference(&cloud, size);
+            let one = in_pool(1, || voxel_downsample(&cloud, size));
+            let three = in_pool(3, || voxel_downsample(&cloud, size));
+            prop_assert_eq!(&one.points, &want.points);
+            prop_assert_eq!(&one.colors, &want.colors);
+            prop_assert_eq!(&one.normals, &want.normals);
+            prop_assert!(one.labels.is_none());
+            prop_assert_eq!(&three.points, &one.points);
+            prop_assert_eq!(&three.colors, &one.colors);
+            prop_assert_eq!(&three.normals, &one.normals);
+        }
+    }
+
+    /// Large enough for several chunks, tasks and buckets: both paths agree and the
+    /// thread count does not matter; labelled clouds take the sorting path.
+    #[test]
+    fn bucketed_equals_sorted_on_a_large_cloud() {
+        let pts: Vec<Point3> = (0..300_000u32)
+            .map(|i| {
+                let h = i.wrapping_mul(2_654_435_761);
+                Point3::new(
+                    (h % 4000) as f32 * 1e-3,
+                    ((h >> 12) % 3000) as f32 * 1e-3,
+                    (i % 997) as f32 * 2.5e-3,
+                )
+            })
+            .collect();
+        let cloud = dressed(pts, false);
+        let grid = Grid::new(&cloud.points, 0.02).unwrap();
+        assert!(voxel_buckets::KeyLayout::new(&grid, cloud.len()).is_some());
+        let want = sorted_reference(&cloud, 0.02);
+        let one = in_pool(1, || voxel_downsample(&cloud, 0.02));
+        let four = in_pool(4, || voxel_downsample(&cloud, 0.02));
+        assert!(want.len() > 50_000);
+        assert_eq!(one.points, want.points);
+        assert_eq!(one.colors, want.colors);
+        assert_eq!(one.normals, want.normals);
+        assert_eq!(four.points, one.points);
+        assert_eq!(four.colors, one.colors);
+        assert_eq!(four.normals, one.normals);
+        let labelled = dressed(cloud.points.clone(), true);
+        let l = voxel_downsample(&labelled, 0.02);
+        assert_eq!(l.points, want.points);
+        assert_eq!(l.labels.as_ref().map(Vec::len), Some(want.len()));
+    }
+
+    /// Keys too wide for the bucket layout (a stray point far away) use the sorting path.
+    #[test]
+    fn far_strays_take_the_sorting_path() {
+        let mut pts: Vec<Point3> = (0..1000)
+            .map(|i| Point3::new(i as f32 * 1e-3, 0.0, 0.0))
+            .collect();
+        pts.push(Point3::new(5000.0, -3000.0, 800.0));
+        let cloud = dressed(pts, false);
+        let grid = Grid::new(&cloud.points, 0.002).unwrap();
+        assert!(voxel_buckets::KeyLayout::new(&grid, cloud.len()).is_none());
+        let out = voxel_downsample(&cloud, 0.002);
+        assert_eq!(out.len(), 502);
+        assert_eq!(out.points, sorted_reference(&cloud, 0.002).points);
+    }
 
     #[test]
     fn two_voxels_with_attributes() {

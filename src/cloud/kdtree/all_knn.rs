@@ -111,7 +111,8 @@ impl AllKnn {
     }
 
     /// All rows at once: `k` original indices and squared distances per point, nearest
-    /// first (ties by tree position), in original point order. `k` must be in `1..=n`.
+    /// first (the set chosen by (distance, tree position), listed by (distance, index)), in
+    /// original point order. `k` must be in `1..=n`.
     pub(crate) fn rows(&self, k: usize) -> (Vec<u32>, Vec<f32>) {
         let per_leaf: Vec<(Vec<u32>, Vec<f32>)> = self
             .leaf_ranges()
@@ -213,48 +214,50 @@ impl AllKnn {
                 .extend(self.pts[w0..w1].iter().map(|p| dist2(p, q)));
             *s.window.select_nth_unstable_by(k - 1, f32::total_cmp).1
         };
-        s.cx.clear();
-        s.cy.clear();
-        s.cz.clear();
-        s.ci.clear();
+        s.leaf.clear();
         let mut off = [0f32; 3];
-        self.gather(0, 0, n, 0, &blo, &bhi, 0.0, &mut off, r2, s);
+        self.gather(0, 0, n, 0, &blo, &bhi, 0.0, &mut off, r2, &mut s.leaf);
         s.kth.clear();
 
         for (j, q) in (lo..hi).zip(&self.pts[lo..hi]) {
-            // Distances first (a loop the compiler vectorises), then the filter.
-            s.dist.clear();
-            s.dist
-                .extend(s.cx.iter().zip(&s.cy).zip(&s.cz).map(|((x, y), z)| {
-                    let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
-                    dx * dx + dy * dy + dz * dz
-                }));
-            // Keys `(distance bits, tree position)`: squared distances are >= +0, so the
-            // bit pattern orders like the value, and one u64 compare is (distance, index).
-            s.keys.clear();
-            for (&d, &i) in s.dist.iter().zip(&s.ci) {
-                if d <= r2 {
-                    s.keys.push(((d.to_bits() as u64) << 32) | i as u64);
-                }
-            }
+            s.leaf.distances(q, &mut s.dist);
+            // Keys `(distance bits, tree position)` of the candidates within r2: squared
+            // distances are >= +0, so the bit pattern orders like the value, and one u64
+            // compare is (distance, position). Branch-free: every key is written, the
+            // count only advances for the kept ones.
+            let m = filter_keys(&s.dist, &s.leaf.i, r2, &mut s.keys);
             s.out_idx.clear();
             s.out_d2.clear();
             s.out_tree.clear();
-            if s.keys.len() >= k {
+            if m >= k {
                 // k points within r2 of q: the true k-th distance is <= r2, and every
                 // point that close to q is within r2 of the leaf box, so a candidate.
-                if s.keys.len() > k {
-                    s.keys.select_nth_unstable(k - 1);
-                    s.keys.truncate(k);
-                }
-                let worst = s.keys.iter().fold(0u64, |m, &x| m.max(x));
-                s.kth.push(f32::from_bits((worst >> 32) as u32));
-                for &key in &s.keys {
-                    let t = key as u32;
-                    s.out_tree.push(t);
-                    s.out_idx.push(self.perm[t as usize]);
-                    s.out_d2.push(f32::from_bits((key >> 32) as u32));
-                }
+                s.kth.push(select_k(&mut s.keys[..m], k));
+                emit_keys(
+                    &self.perm,
+                    &s.keys[..k],
+                    &mut s.out_tree,
+                    &mut s.out_idx,
+                    &mut s.out_d2,
+                );
+            } else if s.leaf.len() >= k {
+                // The k-th smallest candidate distance bounds q's true k-th distance:
+                // every true neighbour is within that ball, so gather the ball and select.
+                let bound = *s.dist.select_nth_unstable_by(k - 1, f32::total_cmp).1;
+                s.ball.clear();
+                let mut off = [0f32; 3];
+                self.gather(0, 0, n, 0, q, q, 0.0, &mut off, bound, &mut s.ball);
+                s.ball.distances(q, &mut s.dist);
+                let m = filter_keys(&s.dist, &s.ball.i, bound, &mut s.keys);
+                debug_assert!(m >= k);
+                s.kth.push(select_k(&mut s.keys[..m], k));
+                emit_keys(
+                    &self.perm,
+                    &s.keys[..k],
+                    &mut s.out_tree,
+                    &mut s.out_idx,
+                    &mut s.out_d2,
+                );
             } else {
                 self.query(q, j, &mut s.best);
                 s.kth.push(s.best.worst);
@@ -286,19 +289,10 @@ impl AllKnn {
         rd: f32,
         off: &mut [f32; 3],
         r2: f32,
-        s: &mut Scratch,
+        s: &mut Cands,
     ) {
         if level == self.depth {
-            for (t, p) in (lo..hi).zip(&self.pts[lo..hi]) {
-                let g = |a: usize| (blo[a] - p[a]).max(p[a] - bhi[a]).max(0.0);
-                let (gx, gy, gz) = (g(0), g(1), g(2));
-                if gx * gx + gy * gy + gz * gz <= r2 {
-                    s.cx.push(p[0]);
-                    s.cy.push(p[1]);
-                    s.cz.push(p[2]);
-                    s.ci.push(t as u32);
-                }
-            }
+            s.push_within(&self.pts[lo..hi], lo, blo, bhi, r2);
             return;
         }
         let a = self.axis[node] as usize;
@@ -441,16 +435,164 @@ fn build_node(items: &mut [([f32; 3], u32)], node: usize, level: u32, depth: u32
     }
 }
 
+/// Candidate points (SoA): coordinates and tree positions.
+#[derive(Default)]
+struct Cands {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    i: Vec<u32>,
+}
+
+impl Cands {
+    fn clear(&mut self) {
+        self.x.clear();
+        self.y.clear();
+        self.z.clear();
+        self.i.clear();
+    }
+
+    fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    /// Appends the points of `pts` (tree positions from `first`) within squared
+    /// distance `r2` of the box `[blo, bhi]`. Branch-free: every point is written past
+    /// the end, and the length only advances over the kept ones.
+    fn push_within(
+        &mut self,
+        pts: &[[f32; 3]],
+        first: usize,
+        blo: &[f32; 3],
+        bhi: &[f32; 3],
+        r2: f32,
+    ) {
+        let m0 = self.len();
+        let cap = m0 + pts.len();
+        self.x.resize(cap, 0.0);
+        self.y.resize(cap, 0.0);
+        self.z.resize(cap, 0.0);
+        self.i.resize(cap, 0);
+        let (x, y, z, i) = (
+            &mut self.x[..cap],
+            &mut self.y[..cap],
+            &mut self.z[..cap],
+            &mut self.i[..cap],
+        );
+        let mut m = m0;
+        for (t, p) in (first..).zip(pts) {
+            let g = |a: usize| (blo[a] - p[a]).max(p[a] - bhi[a]).max(0.0);
+            let (gx, gy, gz) = (g(0), g(1), g(2));
+            x[m] = p[0];
+            y[m] = p[1];
+            z[m] = p[2];
+            i[m] = t as u32;
+            m += (gx * gx + gy * gy + gz * gz <= r2) as usize;
+        }
+        self.x.truncate(m);
+        self.y.truncate(m);
+        self.z.truncate(m);
+        self.i.truncate(m);
+    }
+
+    /// Squared distance from `q` to every candidate, into `out` (a loop the compiler
+    /// vectorises).
+    fn distances(&self, q: &[f32; 3], out: &mut Vec<f32>) {
+        out.clear();
+        out.extend(self.x.iter().zip(&self.y).zip(&self.z).map(|((x, y), z)| {
+            let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
+            dx * dx + dy * dy + dz * dz
+        }));
+    }
+}
+
+/// Keys `(distance bits << 32 | position)` of the entries with `dist <= r2`, written to
+/// the front of `keys`; returns their number.
+fn filter_keys(dist: &[f32], pos: &[u32], r2: f32, keys: &mut Vec<u64>) -> usize {
+    if keys.len() < dist.len() {
+        keys.resize(dist.len(), 0);
+    }
+    let out = &mut keys[..dist.len()];
+    let mut m = 0;
+    for (&d, &i) in dist.iter().zip(pos) {
+        out[m] = ((d.to_bits() as u64) << 32) | i as u64;
+        m += (d <= r2) as usize;
+    }
+    m
+}
+
+/// Appends the row of `keys` `(distance bits, tree position)`: tree positions, original
+/// indices (through `perm`) and squared distances.
+fn emit_keys(
+    perm: &[u32],
+    keys: &[u64],
+    tree: &mut Vec<u32>,
+    idx: &mut Vec<u32>,
+    d2: &mut Vec<f32>,
+) {
+    for &key in keys {
+        let t = key as u32;
+        tree.push(t);
+        idx.push(perm[t as usize]);
+        d2.push(f32::from_bits((key >> 32) as u32));
+    }
+}
+
+/// Moves the `k` smallest keys to the front of `keys` (`k <= keys.len()`) and returns
+/// the largest of them as a squared distance.
+/// The keys must be distinct (they are: each holds a tree position).
+fn select_k(keys: &mut [u64], k: usize) -> f32 {
+    debug_assert!(k >= 1 && k <= keys.len());
+    // Quickselect with median-of-3 pivots and a branch-free Lomuto partition; small
+    // ranges are finished by insertion sort.
+    let (mut lo, mut hi) = (0, keys.len());
+    while hi - lo > 16 {
+        let mid = lo + (hi - lo) / 2;
+        let (a, b, c) = (keys[lo], keys[mid], keys[hi - 1]);
+        let pivot = a.max(b).min(a.min(b).max(c));
+        // Distinct keys and a median of three: at least one key on each side.
+        let mut p = lo;
+        for j in lo..hi {
+            let x = keys[j];
+            keys[j] = keys[p];
+            keys[p] = x;
+            p += (x < pivot) as usize;
+        }
+        match p.cmp(&k) {
+            std::cmp::Ordering::Equal => {
+                lo = hi;
+                break;
+            }
+            std::cmp::Ordering::Greater => hi = p,
+            std::cmp::Ordering::Less => lo = p,
+        }
+    }
+    if lo < hi {
+        let r = &mut keys[lo..hi];
+        for j in 1..r.len() {
+            let x = r[j];
+            let mut p = j;
+            while p > 0 && r[p - 1] > x {
+                r[p] = r[p - 1];
+                p -= 1;
+            }
+            r[p] = x;
+        }
+    }
+    let worst = keys[..k].iter().fold(0u64, |m, &x| m.max(x));
+    f32::from_bits((worst >> 32) as u32)
+}
+
 /// Per-thread buffers of the leaf-batch kNN.
 struct Scratch {
     window: Vec<f32>,
     dist: Vec<f32>,
     kth: Vec<f32>,
     next_r2: f32,
-    cx: Vec<f32>,
-    cy: Vec<f32>,
-    cz: Vec<f32>,
-    ci: Vec<u32>,
+    /// The leaf's candidates.
+    leaf: Cands,
+    /// A fallback query's ball.
+    ball: Cands,
     keys: Vec<u64>,
     out_idx: Vec<u32>,
     out_d2: Vec<f32>,
@@ -465,10 +607,8 @@ impl Scratch {
             dist: Vec::new(),
             kth: Vec::new(),
             next_r2: f32::INFINITY,
-            cx: Vec::new(),
-            cy: Vec::new(),
-            cz: Vec::new(),
-            ci: Vec::new(),
+            leaf: Cands::default(),
+            ball: Cands::default(),
             keys: Vec::new(),
             out_idx: Vec::with_capacity(k),
             out_d2: Vec::with_capacity(k),
@@ -583,6 +723,98 @@ impl Best {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// Brute force: the k smallest (squared distance, tree position) per point, listed
+    /// by (distance, original index), in original point order.
+    fn brute_rows(t: &AllKnn, k: usize) -> (Vec<u32>, Vec<f32>) {
+        let n = t.pts.len();
+        let mut rows: Vec<(Vec<u32>, Vec<f32>)> = vec![(Vec::new(), Vec::new()); n];
+        for (j, q) in t.pts.iter().enumerate() {
+            let mut all: Vec<(f32, u32)> = t
+                .pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (dist2(p, q), i as u32))
+                .collect();
+            // Selected by (distance, tree position), listed by (distance, index).
+            all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut row: Vec<(f32, u32)> = all[..k]
+                .iter()
+                .map(|x| (x.0, t.perm[x.1 as usize]))
+                .collect();
+            row.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            rows[t.perm[j] as usize] = (
+                row.iter().map(|x| x.1).collect(),
+                row.iter().map(|x| x.0).collect(),
+            );
+        }
+        let idx = rows.iter().flat_map(|r| r.0.clone()).collect();
+        let d2 = rows.iter().flat_map(|r| r.1.clone()).collect();
+        (idx, d2)
+    }
+
+    fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+        /// Every row (leaf batch, ball fallback or tree-search fallback) is exactly the
+        /// brute-force k nearest by (distance, tree position), for 1 or 3 threads: dense
+        /// patches with duplicates, isolated strays and far clusters exercise all paths.
+        #[test]
+        fn rows_match_brute_force(
+            patch in proptest::collection::vec((0i32..40, 0i32..40, -2i32..3), 20..1500),
+            strays in proptest::collection::vec((-50.0f32..50.0, -50.0f32..50.0, -5.0f32..5.0), 0..40),
+            k in 1usize..33,
+        ) {
+            let mut pts: Vec<[f32; 3]> = patch.iter()
+                .map(|&(x, y, z)| [x as f32 * 0.01, y as f32 * 0.01, z as f32 * 0.002])
+                .collect();
+            pts.extend(strays.iter().map(|&(x, y, z)| [x, y, z]));
+            let k = k.min(pts.len());
+            let t = AllKnn::build(&pts);
+            let want = brute_rows(&t, k);
+            let one = in_pool(1, || t.rows(k));
+            let three = in_pool(3, || t.rows(k));
+            prop_assert!(one == want, "rows differ from brute force (k {})", k);
+            prop_assert!(three == one);
+            // map_tree hands the same neighbour sets (as tree positions).
+            let sets: Vec<[u64; 2]> = in_pool(3, || t.map_tree(k, |i, nb, tree| {
+                let mut s: Vec<u32> = nb.iter().map(|&j| t.perm[j as usize]).collect();
+                s.sort_unstable();
+                let h = s.iter().fold(0u64, |h, &x| h.wrapping_mul(1_000_003).wrapping_add(x as u64));
+                [i as u64, h ^ (tree.len() as u64) << 48]
+            }));
+            for (i, sv) in sets.iter().enumerate() {
+                let mut s: Vec<u32> = want.0[i * k..(i + 1) * k].to_vec();
+                s.sort_unstable();
+                let h = s.iter().fold(0u64, |h, &x| h.wrapping_mul(1_000_003).wrapping_add(x as u64));
+                prop_assert_eq!(*sv, [i as u64, h ^ (pts.len() as u64) << 48]);
+            }
+        }
+    }
+
+    #[test]
+    fn select_k_moves_the_k_smallest_to_the_front() {
+        for n in [1usize, 2, 5, 16, 17, 40, 300] {
+            for k in [1, n / 2, n].into_iter().filter(|&k| k >= 1) {
+                let mut v: Vec<u64> = (0..n as u64).map(|i| (i * 7919 % 10007) << 8 | i).collect();
+                let mut want = v.clone();
+                want.sort_unstable();
+                let worst = select_k(&mut v, k);
+                let mut front = v[..k].to_vec();
+                front.sort_unstable();
+                assert_eq!(front, want[..k]);
+                assert_eq!(worst, f32::from_bits((want[k - 1] >> 32) as u32));
+            }
+        }
+    }
 
     #[test]
     fn matches_brute_force_on_a_lattice_with_ties() {
