@@ -27,6 +27,8 @@ pub(crate) struct AllKnn {
     split: Vec<f32>,
     /// Number of internal levels; nodes at this depth are leaves.
     depth: u32,
+    /// Bounding box `[lo, hi]` of each leaf's points, leaves left to right.
+    leaf_box: Vec<[[f32; 3]; 2]>,
 }
 
 impl AllKnn {
@@ -51,15 +53,32 @@ impl AllKnn {
             };
             build_node(&mut items, 0, 0, depth, &nodes);
         }
-        let pts = items.iter().map(|x| x.0).collect();
+        let pts: Vec<[f32; 3]> = items.iter().map(|x| x.0).collect();
         let perm = items.iter().map(|x| x.1).collect();
-        AllKnn {
+        let mut t = AllKnn {
             pts,
             perm,
             axis,
             split,
             depth,
-        }
+            leaf_box: Vec::new(),
+        };
+        t.leaf_box = t
+            .leaf_ranges()
+            .par_iter()
+            .with_min_len(256)
+            .map(|&(lo, hi)| {
+                let mut b = [[f32::INFINITY; 3], [f32::NEG_INFINITY; 3]];
+                for p in &t.pts[lo..hi] {
+                    for a in 0..3 {
+                        b[0][a] = b[0][a].min(p[a]);
+                        b[1][a] = b[1][a].max(p[a]);
+                    }
+                }
+                b
+            })
+            .collect();
+        t
     }
 
     /// `f(original index, neighbour original indices, squared distances)` for every point,
@@ -70,7 +89,7 @@ impl AllKnn {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[f32]) -> T + Sync,
     {
-        self.map_leaves(k, |j, idx, d2, _| f(self.perm[j] as usize, idx, d2))
+        self.map_leaves(k, true, |j, idx, d2, _| f(self.perm[j] as usize, idx, d2))
     }
 
     /// Like [`AllKnn::map`], but `f(original index, neighbour tree positions, points in
@@ -81,13 +100,14 @@ impl AllKnn {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[[f32; 3]]) -> T + Sync,
     {
-        self.map_leaves(k, |j, _, _, tree| f(self.perm[j] as usize, tree, &self.pts))
+        self.map_leaves(k, false, |j, _, _, tree| f(self.perm[j] as usize, tree, &self.pts))
     }
 
     /// Runs the leaf-batched search and maps every query's row with
     /// `g(tree position, neighbour indices, squared distances, neighbour tree positions)`,
-    /// results in original point order.
-    fn map_leaves<T, G>(&self, k: usize, g: G) -> Vec<T>
+    /// results in original point order. With `full` false, the indices and distances
+    /// are left empty (only tree positions are wanted).
+    fn map_leaves<T, G>(&self, k: usize, full: bool, g: G) -> Vec<T>
     where
         T: Copy + Send + Sync,
         G: Fn(usize, &[u32], &[f32], &[u32]) -> T + Sync,
@@ -99,7 +119,7 @@ impl AllKnn {
                 || Scratch::new(k),
                 |s, &(lo, hi)| {
                     let mut out = Vec::with_capacity(hi - lo);
-                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2, tree| {
+                    self.leaf_knn(lo, hi, k, full, s, &mut |j, idx, d2, tree| {
                         out.push(g(j, idx, d2, tree))
                     });
                     out
@@ -124,7 +144,7 @@ impl AllKnn {
                         Vec::with_capacity((hi - lo) * k),
                         Vec::with_capacity((hi - lo) * k),
                     );
-                    self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2, _| {
+                    self.leaf_knn(lo, hi, k, true, s, &mut |_, idx, d2, _| {
                         pairs.clear();
                         pairs.extend(d2.iter().copied().zip(idx.iter().copied()));
                         pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -188,6 +208,7 @@ impl AllKnn {
         lo: usize,
         hi: usize,
         k: usize,
+        full: bool,
         s: &mut Scratch,
         emit: &mut impl FnMut(usize, &[u32], &[f32], &[u32]),
     ) {
@@ -236,6 +257,7 @@ impl AllKnn {
                 emit_keys(
                     &self.perm,
                     &s.keys[..k],
+                    full,
                     &mut s.out_tree,
                     &mut s.out_idx,
                     &mut s.out_d2,
@@ -254,6 +276,7 @@ impl AllKnn {
                 emit_keys(
                     &self.perm,
                     &s.keys[..k],
+                    full,
                     &mut s.out_tree,
                     &mut s.out_idx,
                     &mut s.out_d2,
@@ -292,7 +315,14 @@ impl AllKnn {
         s: &mut Cands,
     ) {
         if level == self.depth {
-            s.push_within(&self.pts[lo..hi], lo, blo, bhi, r2);
+            // The leaf's own bounding box is far tighter than its cell (points lie on
+            // surfaces): skip the leaf when even that is out of reach.
+            let [llo, lhi] = &self.leaf_box[node + 1 - (1usize << self.depth)];
+            let g = |a: usize| (llo[a] - bhi[a]).max(blo[a] - lhi[a]).max(0.0);
+            let (gx, gy, gz) = (g(0), g(1), g(2));
+            if gx * gx + gy * gy + gz * gz <= r2 {
+                s.push_within(&self.pts[lo..hi], lo, blo, bhi, r2);
+            }
             return;
         }
         let a = self.axis[node] as usize;
@@ -521,20 +551,20 @@ fn filter_keys(dist: &[f32], pos: &[u32], r2: f32, keys: &mut Vec<u64>) -> usize
     m
 }
 
-/// Appends the row of `keys` `(distance bits, tree position)`: tree positions, original
-/// indices (through `perm`) and squared distances.
+/// Appends the row of `keys` `(distance bits, tree position)`: tree positions and, if
+/// `full`, original indices (through `perm`) and squared distances.
 fn emit_keys(
     perm: &[u32],
     keys: &[u64],
+    full: bool,
     tree: &mut Vec<u32>,
     idx: &mut Vec<u32>,
     d2: &mut Vec<f32>,
 ) {
-    for &key in keys {
-        let t = key as u32;
-        tree.push(t);
-        idx.push(perm[t as usize]);
-        d2.push(f32::from_bits((key >> 32) as u32));
+    tree.extend(keys.iter().map(|&key| key as u32));
+    if full {
+        idx.extend(keys.iter().map(|&key| perm[key as u32 as usize]));
+        d2.extend(keys.iter().map(|&key| f32::from_bits((key >> 32) as u32)));
     }
 }
 
@@ -543,41 +573,32 @@ fn emit_keys(
 /// The keys must be distinct (they are: each holds a tree position).
 fn select_k(keys: &mut [u64], k: usize) -> f32 {
     debug_assert!(k >= 1 && k <= keys.len());
-    // Quickselect with median-of-3 pivots and a branch-free Lomuto partition; small
-    // ranges are finished by insertion sort.
+    // Quickselect with median-of-3 pivots and a branch-free Lomuto partition, down to
+    // ranges of two.
     let (mut lo, mut hi) = (0, keys.len());
-    while hi - lo > 16 {
+    while lo < k && k < hi && hi - lo > 2 {
         let mid = lo + (hi - lo) / 2;
         let (a, b, c) = (keys[lo], keys[mid], keys[hi - 1]);
         let pivot = a.max(b).min(a.min(b).max(c));
-        // Distinct keys and a median of three: at least one key on each side.
-        let mut p = lo;
-        for j in lo..hi {
-            let x = keys[j];
-            keys[j] = keys[p];
-            keys[p] = x;
+        // Distinct keys and a median of three: at least one key on each side, so the
+        // range shrinks.
+        let r = &mut keys[lo..hi];
+        let mut p = 0;
+        for j in 0..r.len() {
+            let x = r[j];
+            r[j] = r[p];
+            r[p] = x;
             p += (x < pivot) as usize;
         }
-        match p.cmp(&k) {
-            std::cmp::Ordering::Equal => {
-                lo = hi;
-                break;
-            }
-            std::cmp::Ordering::Greater => hi = p,
-            std::cmp::Ordering::Less => lo = p,
+        let p = lo + p;
+        if p > k {
+            hi = p;
+        } else {
+            lo = p;
         }
     }
-    if lo < hi {
-        let r = &mut keys[lo..hi];
-        for j in 1..r.len() {
-            let x = r[j];
-            let mut p = j;
-            while p > 0 && r[p - 1] > x {
-                r[p] = r[p - 1];
-                p -= 1;
-            }
-            r[p] = x;
-        }
+    if lo < k && k < hi && hi - lo == 2 && keys[lo] > keys[lo + 1] {
+        keys.swap(lo, lo + 1);
     }
     let worst = keys[..k].iter().fold(0u64, |m, &x| m.max(x));
     f32::from_bits((worst >> 32) as u32)
