@@ -100,7 +100,9 @@ impl AllKnn {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[[f32; 3]]) -> T + Sync,
     {
-        self.map_leaves(k, false, |j, _, _, tree| f(self.perm[j] as usize, tree, &self.pts))
+        self.map_leaves(k, false, |j, _, _, tree| {
+            f(self.perm[j] as usize, tree, &self.pts)
+        })
     }
 
     /// Runs the leaf-batched search and maps every query's row with
@@ -246,14 +248,14 @@ impl AllKnn {
             // distances are >= +0, so the bit pattern orders like the value, and one u64
             // compare is (distance, position). Branch-free: every key is written, the
             // count only advances for the kept ones.
-            let m = filter_keys(&s.dist, &s.leaf.i, r2, &mut s.keys);
+            let m = filter_keys(&s.dist, s.leaf.positions(), r2, &mut s.keys);
             s.out_idx.clear();
             s.out_d2.clear();
             s.out_tree.clear();
             if m >= k {
                 // k points within r2 of q: the true k-th distance is <= r2, and every
                 // point that close to q is within r2 of the leaf box, so a candidate.
-                s.kth.push(select_k(&mut s.keys[..m], k));
+                s.kth.push(select_k(&mut s.keys[..m], k, &mut s.tmp));
                 emit_keys(
                     &self.perm,
                     &s.keys[..k],
@@ -270,9 +272,9 @@ impl AllKnn {
                 let mut off = [0f32; 3];
                 self.gather(0, 0, n, 0, q, q, 0.0, &mut off, bound, &mut s.ball);
                 s.ball.distances(q, &mut s.dist);
-                let m = filter_keys(&s.dist, &s.ball.i, bound, &mut s.keys);
+                let m = filter_keys(&s.dist, s.ball.positions(), bound, &mut s.keys);
                 debug_assert!(m >= k);
-                s.kth.push(select_k(&mut s.keys[..m], k));
+                s.kth.push(select_k(&mut s.keys[..m], k, &mut s.tmp));
                 emit_keys(
                     &self.perm,
                     &s.keys[..k],
@@ -468,22 +470,26 @@ fn build_node(items: &mut [([f32; 3], u32)], node: usize, level: u32, depth: u32
 /// Candidate points (SoA): coordinates and tree positions.
 #[derive(Default)]
 struct Cands {
+    /// Buffers, valid up to `n` (their length is the capacity in use).
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
     i: Vec<u32>,
+    n: usize,
 }
 
 impl Cands {
     fn clear(&mut self) {
-        self.x.clear();
-        self.y.clear();
-        self.z.clear();
-        self.i.clear();
+        self.n = 0;
     }
 
     fn len(&self) -> usize {
-        self.i.len()
+        self.n
+    }
+
+    /// Tree positions of the candidates.
+    fn positions(&self) -> &[u32] {
+        &self.i[..self.n]
     }
 
     /// Appends the points of `pts` (tree positions from `first`) within squared
@@ -497,19 +503,21 @@ impl Cands {
         bhi: &[f32; 3],
         r2: f32,
     ) {
-        let m0 = self.len();
-        let cap = m0 + pts.len();
-        self.x.resize(cap, 0.0);
-        self.y.resize(cap, 0.0);
-        self.z.resize(cap, 0.0);
-        self.i.resize(cap, 0);
+        let cap = self.n + pts.len();
+        if cap > self.i.len() {
+            let grow = cap.max(2 * self.i.len()).max(256);
+            self.x.resize(grow, 0.0);
+            self.y.resize(grow, 0.0);
+            self.z.resize(grow, 0.0);
+            self.i.resize(grow, 0);
+        }
         let (x, y, z, i) = (
             &mut self.x[..cap],
             &mut self.y[..cap],
             &mut self.z[..cap],
             &mut self.i[..cap],
         );
-        let mut m = m0;
+        let mut m = self.n;
         for (t, p) in (first..).zip(pts) {
             let g = |a: usize| (blo[a] - p[a]).max(p[a] - bhi[a]).max(0.0);
             let (gx, gy, gz) = (g(0), g(1), g(2));
@@ -519,20 +527,24 @@ impl Cands {
             i[m] = t as u32;
             m += (gx * gx + gy * gy + gz * gz <= r2) as usize;
         }
-        self.x.truncate(m);
-        self.y.truncate(m);
-        self.z.truncate(m);
-        self.i.truncate(m);
+        self.n = m;
     }
 
     /// Squared distance from `q` to every candidate, into `out` (a loop the compiler
     /// vectorises).
     fn distances(&self, q: &[f32; 3], out: &mut Vec<f32>) {
+        let n = self.n;
         out.clear();
-        out.extend(self.x.iter().zip(&self.y).zip(&self.z).map(|((x, y), z)| {
-            let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
-            dx * dx + dy * dy + dz * dz
-        }));
+        out.extend(
+            self.x[..n]
+                .iter()
+                .zip(&self.y[..n])
+                .zip(&self.z[..n])
+                .map(|((x, y), z)| {
+                    let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
+                    dx * dx + dy * dy + dz * dz
+                }),
+        );
     }
 }
 
@@ -569,12 +581,17 @@ fn emit_keys(
 }
 
 /// Moves the `k` smallest keys to the front of `keys` (`k <= keys.len()`) and returns
-/// the largest of them as a squared distance.
+/// the largest of them as a squared distance. `tmp` is scratch space.
 /// The keys must be distinct (they are: each holds a tree position).
-fn select_k(keys: &mut [u64], k: usize) -> f32 {
+fn select_k(keys: &mut [u64], k: usize, tmp: &mut Vec<u64>) -> f32 {
     debug_assert!(k >= 1 && k <= keys.len());
-    // Quickselect with median-of-3 pivots and a branch-free Lomuto partition, down to
-    // ranges of two.
+    if tmp.len() < keys.len() {
+        tmp.resize(keys.len(), 0);
+    }
+    // Quickselect with median-of-3 pivots, down to ranges of two. The partition is
+    // branch-free and out of place: smaller keys are compacted at the front of the
+    // range (behind the read cursor), the others go to `tmp`, so no load waits on a
+    // store of the previous step.
     let (mut lo, mut hi) = (0, keys.len());
     while lo < k && k < hi && hi - lo > 2 {
         let mid = lo + (hi - lo) / 2;
@@ -583,17 +600,22 @@ fn select_k(keys: &mut [u64], k: usize) -> f32 {
         // Distinct keys and a median of three: at least one key on each side, so the
         // range shrinks.
         let r = &mut keys[lo..hi];
-        let mut p = 0;
+        let t = &mut tmp[..r.len()];
+        let (mut ns, mut nl) = (0, 0);
         for j in 0..r.len() {
             let x = r[j];
-            r[j] = r[p];
-            r[p] = x;
-            p += (x < pivot) as usize;
+            let small = x < pivot;
+            r[ns] = x;
+            t[nl] = x;
+            ns += small as usize;
+            nl += (!small) as usize;
         }
-        let p = lo + p;
+        let p = lo + ns;
         if p > k {
             hi = p;
         } else {
+            // Continue among the larger keys: put them back after the smaller ones.
+            keys[p..hi].copy_from_slice(&tmp[..nl]);
             lo = p;
         }
     }
@@ -615,6 +637,7 @@ struct Scratch {
     /// A fallback query's ball.
     ball: Cands,
     keys: Vec<u64>,
+    tmp: Vec<u64>,
     out_idx: Vec<u32>,
     out_d2: Vec<f32>,
     out_tree: Vec<u32>,
@@ -631,6 +654,7 @@ impl Scratch {
             leaf: Cands::default(),
             ball: Cands::default(),
             keys: Vec::new(),
+            tmp: Vec::new(),
             out_idx: Vec::with_capacity(k),
             out_d2: Vec::with_capacity(k),
             out_tree: Vec::with_capacity(k),
@@ -828,7 +852,7 @@ mod tests {
                 let mut v: Vec<u64> = (0..n as u64).map(|i| (i * 7919 % 10007) << 8 | i).collect();
                 let mut want = v.clone();
                 want.sort_unstable();
-                let worst = select_k(&mut v, k);
+                let worst = select_k(&mut v, k, &mut Vec::new());
                 let mut front = v[..k].to_vec();
                 front.sort_unstable();
                 assert_eq!(front, want[..k]);
