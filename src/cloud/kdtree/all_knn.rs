@@ -239,16 +239,17 @@ impl AllKnn {
         };
         s.leaf.clear();
         let mut off = [0f32; 3];
-        self.gather(0, 0, n, 0, &blo, &bhi, 0.0, &mut off, r2, &mut s.leaf);
+        // Gathered a little wider than r2 (1e-5, against rounding in the pruning
+        // sums), so no point within r2 of a query is lost.
+        let reach = r2 * (1.0 + 1e-5);
+        self.gather(0, 0, n, 0, &blo, &bhi, 0.0, &mut off, reach, &mut s.leaf);
         s.kth.clear();
 
         for (j, q) in (lo..hi).zip(&self.pts[lo..hi]) {
-            s.leaf.distances(q, &mut s.dist);
             // Keys `(distance bits, tree position)` of the candidates within r2: squared
             // distances are >= +0, so the bit pattern orders like the value, and one u64
-            // compare is (distance, position). Branch-free: every key is written, the
-            // count only advances for the kept ones.
-            let m = filter_keys(&s.dist, s.leaf.positions(), r2, &mut s.keys);
+            // compare is (distance, position).
+            let m = s.leaf.keys_within(q, r2, &mut s.dist, &mut s.keys);
             s.out_idx.clear();
             s.out_d2.clear();
             s.out_tree.clear();
@@ -264,16 +265,7 @@ impl AllKnn {
                     &mut s.out_idx,
                     &mut s.out_d2,
                 );
-            } else if s.leaf.len() >= k {
-                // The k-th smallest candidate distance bounds q's true k-th distance:
-                // every true neighbour is within that ball, so gather the ball and select.
-                let bound = *s.dist.select_nth_unstable_by(k - 1, f32::total_cmp).1;
-                s.ball.clear();
-                let mut off = [0f32; 3];
-                self.gather(0, 0, n, 0, q, q, 0.0, &mut off, bound, &mut s.ball);
-                s.ball.distances(q, &mut s.dist);
-                let m = filter_keys(&s.dist, s.ball.positions(), bound, &mut s.keys);
-                debug_assert!(m >= k);
+            } else if let Some(m) = self.ball_keys(q, k, s) {
                 s.kth.push(select_k(&mut s.keys[..m], k, &mut s.tmp));
                 emit_keys(
                     &self.perm,
@@ -299,6 +291,29 @@ impl AllKnn {
         // Next radius: covers 80 % of this leaf's queries, with a margin.
         s.kth.sort_unstable_by(f32::total_cmp);
         s.next_r2 = s.kth[(s.kth.len() * 4) / 5] * 1.2;
+    }
+
+    /// The fallback for a query `q` of the current leaf with fewer than `k` candidates
+    /// within the leaf radius: the k-th smallest candidate distance bounds q's true
+    /// k-th distance, so every true neighbour lies in that ball. Gathers the ball
+    /// (radius inflated by 1e-5 against rounding in the gather's pruning sums) and
+    /// writes the keys within the bound to `s.keys`; returns their number, or `None`
+    /// when the leaf has fewer than `k` candidates (or, defensively, the ball fewer
+    /// than `k` keys), for the plain tree search.
+    fn ball_keys(&self, q: &[f32; 3], k: usize, s: &mut Scratch) -> Option<usize> {
+        if s.leaf.len() < k {
+            return None;
+        }
+        s.leaf.distances(q, &mut s.dist);
+        let bound = *s.dist.select_nth_unstable_by(k - 1, f32::total_cmp).1;
+        s.ball.clear();
+        let mut off = [0f32; 3];
+        let n = self.pts.len();
+        let reach = bound * (1.0 + 1e-5);
+        self.gather(0, 0, n, 0, q, q, 0.0, &mut off, reach, &mut s.ball);
+        s.ball.distances(q, &mut s.dist);
+        let m = filter_keys(&s.dist, s.ball.positions(), bound, &mut s.keys);
+        (m >= k).then_some(m)
     }
 
     /// Collects (SoA) every point within squared distance `r2` of the box `[blo, bhi]`.
@@ -546,6 +561,114 @@ impl Cands {
                 }),
         );
     }
+}
+
+impl Cands {
+    /// Keys `(distance bits << 32 | position)` of the candidates within squared
+    /// distance `r2` of `q`, in candidate order, at the front of `keys`; returns their
+    /// number. `dist` is scratch space. Uses AVX-512 when the CPU has it (the same
+    /// IEEE operations, no FMA: the same keys).
+    fn keys_within(
+        &self,
+        q: &[f32; 3],
+        r2: f32,
+        dist: &mut Vec<f32>,
+        keys: &mut Vec<u64>,
+    ) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            let n = self.n;
+            if keys.len() < n + 16 {
+                keys.resize(n + 16, 0);
+            }
+            // SAFETY: the CPU supports AVX-512F (checked just above); `keys` has room
+            // for a full vector past any count.
+            return unsafe {
+                keys_within_avx512(
+                    &self.x[..n],
+                    &self.y[..n],
+                    &self.z[..n],
+                    &self.i[..n],
+                    q,
+                    r2,
+                    keys,
+                )
+            };
+        }
+        self.distances(q, dist);
+        filter_keys(dist, self.positions(), r2, keys)
+    }
+}
+
+/// [`Cands::keys_within`] with AVX-512F: 16 distances per step, the kept keys packed
+/// with a register compress (fast on every AVX-512 CPU, unlike a compress to memory).
+/// `keys.len()` must be at least `x.len() + 16`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn keys_within_avx512(
+    x: &[f32],
+    y: &[f32],
+    z: &[f32],
+    pos: &[u32],
+    q: &[f32; 3],
+    r2: f32,
+    keys: &mut [u64],
+) -> usize {
+    use std::arch::x86_64::*;
+    let n = x.len();
+    debug_assert!(y.len() == n && z.len() == n && pos.len() == n && keys.len() >= n + 16);
+    let (qx, qy, qz, rv) = (
+        _mm512_set1_ps(q[0]),
+        _mm512_set1_ps(q[1]),
+        _mm512_set1_ps(q[2]),
+        _mm512_set1_ps(r2),
+    );
+    let out = keys.as_mut_ptr();
+    let (mut m, mut j) = (0usize, 0usize);
+    while j + 16 <= n {
+        // SAFETY (loads): j + 16 <= n for all four slices; (stores): m <= j, and
+        // keys.len() >= n + 16 >= m + 8.
+        let dx = _mm512_sub_ps(_mm512_loadu_ps(x.as_ptr().add(j)), qx);
+        let dy = _mm512_sub_ps(_mm512_loadu_ps(y.as_ptr().add(j)), qy);
+        let dz = _mm512_sub_ps(_mm512_loadu_ps(z.as_ptr().add(j)), qz);
+        let d = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
+            _mm512_mul_ps(dz, dz),
+        );
+        let mask = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(d, rv);
+        let db = _mm512_castps_si512(d);
+        let p = _mm512_loadu_si512(pos.as_ptr().add(j) as *const __m512i);
+        let key = |dh: __m256i, ph: __m256i| {
+            _mm512_or_si512(
+                _mm512_slli_epi64::<32>(_mm512_cvtepu32_epi64(dh)),
+                _mm512_cvtepu32_epi64(ph),
+            )
+        };
+        let lo = key(_mm512_castsi512_si256(db), _mm512_castsi512_si256(p));
+        let hi = key(
+            _mm512_extracti64x4_epi64::<1>(db),
+            _mm512_extracti64x4_epi64::<1>(p),
+        );
+        let (mlo, mhi) = ((mask & 0xff) as u8, (mask >> 8) as u8);
+        _mm512_storeu_si512(
+            out.add(m) as *mut __m512i,
+            _mm512_maskz_compress_epi64(mlo, lo),
+        );
+        m += mlo.count_ones() as usize;
+        _mm512_storeu_si512(
+            out.add(m) as *mut __m512i,
+            _mm512_maskz_compress_epi64(mhi, hi),
+        );
+        m += mhi.count_ones() as usize;
+        j += 16;
+    }
+    for t in j..n {
+        let (dx, dy, dz) = (x[t] - q[0], y[t] - q[1], z[t] - q[2]);
+        let d = dx * dx + dy * dy + dz * dz;
+        keys[m] = ((d.to_bits() as u64) << 32) | pos[t] as u64;
+        m += (d <= r2) as usize;
+    }
+    m
 }
 
 /// Keys `(distance bits << 32 | position)` of the entries with `dist <= r2`, written to
@@ -841,6 +964,40 @@ mod tests {
                 s.sort_unstable();
                 let h = s.iter().fold(0u64, |h, &x| h.wrapping_mul(1_000_003).wrapping_add(x as u64));
                 prop_assert_eq!(*sv, [i as u64, h ^ (pts.len() as u64) << 48]);
+            }
+        }
+    }
+
+    /// The AVX-512 filter writes exactly the scalar filter's keys, in the same order
+    /// (skipped on CPUs without AVX-512F).
+    #[test]
+    fn vector_filter_equals_scalar_filter() {
+        let mut c = Cands::default();
+        let pts: Vec<[f32; 3]> = (0..1000u32)
+            .map(|i| {
+                let h = i.wrapping_mul(2_654_435_761);
+                [
+                    (h % 1000) as f32 * 1e-3,
+                    ((h >> 10) % 1000) as f32 * 1e-3,
+                    (i % 7) as f32 * 0.01,
+                ]
+            })
+            .collect();
+        for len in [0usize, 1, 15, 16, 17, 33, 500, 1000] {
+            c.clear();
+            c.push_within(&pts[..len], 5, &[0.0; 3], &[0.0; 3], f32::INFINITY);
+            for (q, r2) in [
+                ([0.5, 0.5, 0.0], 0.05f32),
+                ([0.1, 0.9, 0.03], 0.3),
+                ([2.0, 2.0, 2.0], 0.0),
+            ] {
+                let (mut d, mut want) = (Vec::new(), Vec::new());
+                c.distances(&q, &mut d);
+                let m = filter_keys(&d, c.positions(), r2, &mut want);
+                let mut got = Vec::new();
+                let mg = c.keys_within(&q, r2, &mut d, &mut got);
+                assert_eq!(mg, m);
+                assert_eq!(got[..mg], want[..m]);
             }
         }
     }
