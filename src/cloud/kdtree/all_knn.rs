@@ -311,8 +311,7 @@ impl AllKnn {
         let n = self.pts.len();
         let reach = bound * (1.0 + 1e-5);
         self.gather(0, 0, n, 0, q, q, 0.0, &mut off, reach, &mut s.ball);
-        s.ball.distances(q, &mut s.dist);
-        let m = filter_keys(&s.dist, s.ball.positions(), bound, &mut s.keys);
+        let m = s.ball.keys_within(q, bound, &mut s.dist, &mut s.keys);
         (m >= k).then_some(m)
     }
 
