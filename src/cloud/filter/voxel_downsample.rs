@@ -22,7 +22,10 @@ const TASK: usize = 1 << 16;
 /// The output is ordered by voxel key `(ix, iy, iz)` ascending, its layout is
 /// `Unorganised`, and the sensor origin and provenance are kept. Label ties go to the
 /// smallest label. A non-positive or non-finite `size` returns an unorganised copy.
-/// Cost: O(n) key computation, an O(n) radix sort, O(n) accumulation (parallel).
+/// Cost: O(n), parallel: packed keys, one counting + scatter pass into buckets by the
+/// high key bits, and a per-bucket dense-table reduction (`voxel_buckets`); clouds with
+/// labels, or whose keys need more than 28 bits, take an O(n) radix-sort path with the
+/// same output.
 pub fn voxel_downsample(cloud: &PointCloud, size: f32) -> PointCloud {
     let Some(grid) = Grid::new(&cloud.points, size) else {
         let mut out = cloud.clone();

@@ -2,7 +2,15 @@
 //! implicitly laid-out KD-tree whose points are stored in tree order. Each leaf gathers
 //! one candidate set (every point within an adaptive radius of the leaf's box) and
 //! answers all its queries from it; a query with fewer than k candidates within the
-//! radius falls back to an exact tree search.
+//! radius falls back to the ball bounded by its k-th nearest candidate (gathered from
+//! the tree), and a leaf with fewer than k candidates to an exact tree search.
+//!
+//! The inner loops are branch-free: the gather and the distance filter write every
+//! point and advance a count (AVX-512 compress when the CPU has it, the same keys
+//! either way), and the k nearest are picked by a quickselect with an out-of-place
+//! branch-free partition. Leaf bounding boxes prune the gather. Neighbours are chosen
+//! by (squared distance, tree position), so the result is unique whatever the thread
+//! count or instruction set.
 //!
 //! The single-query API ([`super::KdTree`]) uses kiddo; this is the batch path behind
 //! [`super::KdTree::knn_all`] and [`super::KdTree::map_knn`]: on a 1M-point room,
