@@ -2,8 +2,13 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod cli;
+mod evaluation;
+mod labels;
 mod objects;
+mod placement;
 mod preprocess;
 mod readers;
+mod render;
 mod scene;
+mod synth;
 mod util;
