@@ -2,7 +2,15 @@
 //! implicitly laid-out KD-tree whose points are stored in tree order. Each leaf gathers
 //! one candidate set (every point within an adaptive radius of the leaf's box) and
 //! answers all its queries from it; a query with fewer than k candidates within the
-//! radius falls back to an exact tree search.
+//! radius falls back to the ball bounded by its k-th nearest candidate (gathered from
+//! the tree), and a leaf with fewer than k candidates to an exact tree search.
+//!
+//! The inner loops are branch-free: the gather and the distance filter write every
+//! point and advance a count (AVX-512 compress when the CPU has it, the same keys
+//! either way), and the k nearest are picked by a quickselect with an out-of-place
+//! branch-free partition. Leaf bounding boxes prune the gather. Neighbours are chosen
+//! by (squared distance, tree position), so the result is unique whatever the thread
+//! count or instruction set.
 //!
 //! The single-query API ([`super::KdTree`]) uses kiddo; this is the batch path behind
 //! [`super::KdTree::knn_all`] and [`super::KdTree::map_knn`]: on a 1M-point room,
@@ -27,6 +35,8 @@ pub(crate) struct AllKnn {
     split: Vec<f32>,
     /// Number of internal levels; nodes at this depth are leaves.
     depth: u32,
+    /// Bounding box `[lo, hi]` of each leaf's points, leaves left to right.
+    leaf_box: Vec<[[f32; 3]; 2]>,
 }
 
 impl AllKnn {
@@ -51,15 +61,32 @@ impl AllKnn {
             };
             build_node(&mut items, 0, 0, depth, &nodes);
         }
-        let pts = items.iter().map(|x| x.0).collect();
+        let pts: Vec<[f32; 3]> = items.iter().map(|x| x.0).collect();
         let perm = items.iter().map(|x| x.1).collect();
-        AllKnn {
+        let mut t = AllKnn {
             pts,
             perm,
             axis,
             split,
             depth,
-        }
+            leaf_box: Vec::new(),
+        };
+        t.leaf_box = t
+            .leaf_ranges()
+            .par_iter()
+            .with_min_len(256)
+            .map(|&(lo, hi)| {
+                let mut b = [[f32::INFINITY; 3], [f32::NEG_INFINITY; 3]];
+                for p in &t.pts[lo..hi] {
+                    for a in 0..3 {
+                        b[0][a] = b[0][a].min(p[a]);
+                        b[1][a] = b[1][a].max(p[a]);
+                    }
+                }
+                b
+            })
+            .collect();
+        t
     }
 
     /// `f(original index, neighbour original indices, squared distances)` for every point,
@@ -70,7 +97,7 @@ impl AllKnn {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[f32]) -> T + Sync,
     {
-        self.map_leaves(k, |j, idx, d2, _| f(self.perm[j] as usize, idx, d2))
+        self.map_leaves(k, true, |j, idx, d2, _| f(self.perm[j] as usize, idx, d2))
     }
 
     /// Like [`AllKnn::map`], but `f(original index, neighbour tree positions, points in
@@ -81,13 +108,16 @@ impl AllKnn {
         T: Copy + Send + Sync,
         F: Fn(usize, &[u32], &[[f32; 3]]) -> T + Sync,
     {
-        self.map_leaves(k, |j, _, _, tree| f(self.perm[j] as usize, tree, &self.pts))
+        self.map_leaves(k, false, |j, _, _, tree| {
+            f(self.perm[j] as usize, tree, &self.pts)
+        })
     }
 
     /// Runs the leaf-batched search and maps every query's row with
     /// `g(tree position, neighbour indices, squared distances, neighbour tree positions)`,
-    /// results in original point order.
-    fn map_leaves<T, G>(&self, k: usize, g: G) -> Vec<T>
+    /// results in original point order. With `full` false, the indices and distances
+    /// are left empty (only tree positions are wanted).
+    fn map_leaves<T, G>(&self, k: usize, full: bool, g: G) -> Vec<T>
     where
         T: Copy + Send + Sync,
         G: Fn(usize, &[u32], &[f32], &[u32]) -> T + Sync,
@@ -99,7 +129,7 @@ impl AllKnn {
                 || Scratch::new(k),
                 |s, &(lo, hi)| {
                     let mut out = Vec::with_capacity(hi - lo);
-                    self.leaf_knn(lo, hi, k, s, &mut |j, idx, d2, tree| {
+                    self.leaf_knn(lo, hi, k, full, s, &mut |j, idx, d2, tree| {
                         out.push(g(j, idx, d2, tree))
                     });
                     out
@@ -111,7 +141,8 @@ impl AllKnn {
     }
 
     /// All rows at once: `k` original indices and squared distances per point, nearest
-    /// first (ties by tree position), in original point order. `k` must be in `1..=n`.
+    /// first (the set chosen by (distance, tree position), listed by (distance, index)), in
+    /// original point order. `k` must be in `1..=n`.
     pub(crate) fn rows(&self, k: usize) -> (Vec<u32>, Vec<f32>) {
         let per_leaf: Vec<(Vec<u32>, Vec<f32>)> = self
             .leaf_ranges()
@@ -123,7 +154,7 @@ impl AllKnn {
                         Vec::with_capacity((hi - lo) * k),
                         Vec::with_capacity((hi - lo) * k),
                     );
-                    self.leaf_knn(lo, hi, k, s, &mut |_, idx, d2, _| {
+                    self.leaf_knn(lo, hi, k, true, s, &mut |_, idx, d2, _| {
                         pairs.clear();
                         pairs.extend(d2.iter().copied().zip(idx.iter().copied()));
                         pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -187,6 +218,7 @@ impl AllKnn {
         lo: usize,
         hi: usize,
         k: usize,
+        full: bool,
         s: &mut Scratch,
         emit: &mut impl FnMut(usize, &[u32], &[f32], &[u32]),
     ) {
@@ -213,48 +245,44 @@ impl AllKnn {
                 .extend(self.pts[w0..w1].iter().map(|p| dist2(p, q)));
             *s.window.select_nth_unstable_by(k - 1, f32::total_cmp).1
         };
-        s.cx.clear();
-        s.cy.clear();
-        s.cz.clear();
-        s.ci.clear();
+        s.leaf.clear();
         let mut off = [0f32; 3];
-        self.gather(0, 0, n, 0, &blo, &bhi, 0.0, &mut off, r2, s);
+        // Gathered a little wider than r2 (1e-5, against rounding in the pruning
+        // sums), so no point within r2 of a query is lost.
+        let reach = r2 * (1.0 + 1e-5);
+        self.gather(0, 0, n, 0, &blo, &bhi, 0.0, &mut off, reach, &mut s.leaf);
         s.kth.clear();
 
         for (j, q) in (lo..hi).zip(&self.pts[lo..hi]) {
-            // Distances first (a loop the compiler vectorises), then the filter.
-            s.dist.clear();
-            s.dist
-                .extend(s.cx.iter().zip(&s.cy).zip(&s.cz).map(|((x, y), z)| {
-                    let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
-                    dx * dx + dy * dy + dz * dz
-                }));
-            // Keys `(distance bits, tree position)`: squared distances are >= +0, so the
-            // bit pattern orders like the value, and one u64 compare is (distance, index).
-            s.keys.clear();
-            for (&d, &i) in s.dist.iter().zip(&s.ci) {
-                if d <= r2 {
-                    s.keys.push(((d.to_bits() as u64) << 32) | i as u64);
-                }
-            }
+            // Keys `(distance bits, tree position)` of the candidates within r2: squared
+            // distances are >= +0, so the bit pattern orders like the value, and one u64
+            // compare is (distance, position).
+            let m = s.leaf.keys_within(q, r2, &mut s.dist, &mut s.keys);
             s.out_idx.clear();
             s.out_d2.clear();
             s.out_tree.clear();
-            if s.keys.len() >= k {
+            if m >= k {
                 // k points within r2 of q: the true k-th distance is <= r2, and every
                 // point that close to q is within r2 of the leaf box, so a candidate.
-                if s.keys.len() > k {
-                    s.keys.select_nth_unstable(k - 1);
-                    s.keys.truncate(k);
-                }
-                let worst = s.keys.iter().fold(0u64, |m, &x| m.max(x));
-                s.kth.push(f32::from_bits((worst >> 32) as u32));
-                for &key in &s.keys {
-                    let t = key as u32;
-                    s.out_tree.push(t);
-                    s.out_idx.push(self.perm[t as usize]);
-                    s.out_d2.push(f32::from_bits((key >> 32) as u32));
-                }
+                s.kth.push(select_k(&mut s.keys[..m], k, &mut s.tmp));
+                emit_keys(
+                    &self.perm,
+                    &s.keys[..k],
+                    full,
+                    &mut s.out_tree,
+                    &mut s.out_idx,
+                    &mut s.out_d2,
+                );
+            } else if let Some(m) = self.ball_keys(q, k, s) {
+                s.kth.push(select_k(&mut s.keys[..m], k, &mut s.tmp));
+                emit_keys(
+                    &self.perm,
+                    &s.keys[..k],
+                    full,
+                    &mut s.out_tree,
+                    &mut s.out_idx,
+                    &mut s.out_d2,
+                );
             } else {
                 self.query(q, j, &mut s.best);
                 s.kth.push(s.best.worst);
@@ -273,6 +301,28 @@ impl AllKnn {
         s.next_r2 = s.kth[(s.kth.len() * 4) / 5] * 1.2;
     }
 
+    /// The fallback for a query `q` of the current leaf with fewer than `k` candidates
+    /// within the leaf radius: the k-th smallest candidate distance bounds q's true
+    /// k-th distance, so every true neighbour lies in that ball. Gathers the ball
+    /// (radius inflated by 1e-5 against rounding in the gather's pruning sums) and
+    /// writes the keys within the bound to `s.keys`; returns their number, or `None`
+    /// when the leaf has fewer than `k` candidates (or, defensively, the ball fewer
+    /// than `k` keys), for the plain tree search.
+    fn ball_keys(&self, q: &[f32; 3], k: usize, s: &mut Scratch) -> Option<usize> {
+        if s.leaf.len() < k {
+            return None;
+        }
+        s.leaf.distances(q, &mut s.dist);
+        let bound = *s.dist.select_nth_unstable_by(k - 1, f32::total_cmp).1;
+        s.ball.clear();
+        let mut off = [0f32; 3];
+        let n = self.pts.len();
+        let reach = bound * (1.0 + 1e-5);
+        self.gather(0, 0, n, 0, q, q, 0.0, &mut off, reach, &mut s.ball);
+        let m = s.ball.keys_within(q, bound, &mut s.dist, &mut s.keys);
+        (m >= k).then_some(m)
+    }
+
     /// Collects (SoA) every point within squared distance `r2` of the box `[blo, bhi]`.
     #[allow(clippy::too_many_arguments)]
     fn gather(
@@ -286,18 +336,16 @@ impl AllKnn {
         rd: f32,
         off: &mut [f32; 3],
         r2: f32,
-        s: &mut Scratch,
+        s: &mut Cands,
     ) {
         if level == self.depth {
-            for (t, p) in (lo..hi).zip(&self.pts[lo..hi]) {
-                let g = |a: usize| (blo[a] - p[a]).max(p[a] - bhi[a]).max(0.0);
-                let (gx, gy, gz) = (g(0), g(1), g(2));
-                if gx * gx + gy * gy + gz * gz <= r2 {
-                    s.cx.push(p[0]);
-                    s.cy.push(p[1]);
-                    s.cz.push(p[2]);
-                    s.ci.push(t as u32);
-                }
+            // The leaf's own bounding box is far tighter than its cell (points lie on
+            // surfaces): skip the leaf when even that is out of reach.
+            let [llo, lhi] = &self.leaf_box[node + 1 - (1usize << self.depth)];
+            let g = |a: usize| (llo[a] - bhi[a]).max(blo[a] - lhi[a]).max(0.0);
+            let (gx, gy, gz) = (g(0), g(1), g(2));
+            if gx * gx + gy * gy + gz * gz <= r2 {
+                s.push_within(&self.pts[lo..hi], lo, blo, bhi, r2);
             }
             return;
         }
@@ -441,17 +489,285 @@ fn build_node(items: &mut [([f32; 3], u32)], node: usize, level: u32, depth: u32
     }
 }
 
+/// Candidate points (SoA): coordinates and tree positions.
+#[derive(Default)]
+struct Cands {
+    /// Buffers, valid up to `n` (their length is the capacity in use).
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    i: Vec<u32>,
+    n: usize,
+}
+
+impl Cands {
+    fn clear(&mut self) {
+        self.n = 0;
+    }
+
+    fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Tree positions of the candidates.
+    fn positions(&self) -> &[u32] {
+        &self.i[..self.n]
+    }
+
+    /// Appends the points of `pts` (tree positions from `first`) within squared
+    /// distance `r2` of the box `[blo, bhi]`. Branch-free: every point is written past
+    /// the end, and the length only advances over the kept ones.
+    fn push_within(
+        &mut self,
+        pts: &[[f32; 3]],
+        first: usize,
+        blo: &[f32; 3],
+        bhi: &[f32; 3],
+        r2: f32,
+    ) {
+        let cap = self.n + pts.len();
+        if cap > self.i.len() {
+            let grow = cap.max(2 * self.i.len()).max(256);
+            self.x.resize(grow, 0.0);
+            self.y.resize(grow, 0.0);
+            self.z.resize(grow, 0.0);
+            self.i.resize(grow, 0);
+        }
+        let (x, y, z, i) = (
+            &mut self.x[..cap],
+            &mut self.y[..cap],
+            &mut self.z[..cap],
+            &mut self.i[..cap],
+        );
+        let mut m = self.n;
+        for (t, p) in (first..).zip(pts) {
+            let g = |a: usize| (blo[a] - p[a]).max(p[a] - bhi[a]).max(0.0);
+            let (gx, gy, gz) = (g(0), g(1), g(2));
+            x[m] = p[0];
+            y[m] = p[1];
+            z[m] = p[2];
+            i[m] = t as u32;
+            m += (gx * gx + gy * gy + gz * gz <= r2) as usize;
+        }
+        self.n = m;
+    }
+
+    /// Squared distance from `q` to every candidate, into `out` (a loop the compiler
+    /// vectorises).
+    fn distances(&self, q: &[f32; 3], out: &mut Vec<f32>) {
+        let n = self.n;
+        out.clear();
+        out.extend(
+            self.x[..n]
+                .iter()
+                .zip(&self.y[..n])
+                .zip(&self.z[..n])
+                .map(|((x, y), z)| {
+                    let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
+                    dx * dx + dy * dy + dz * dz
+                }),
+        );
+    }
+}
+
+impl Cands {
+    /// Keys `(distance bits << 32 | position)` of the candidates within squared
+    /// distance `r2` of `q`, in candidate order, at the front of `keys`; returns their
+    /// number. `dist` is scratch space. Uses AVX-512 when the CPU has it (the same
+    /// IEEE operations, no FMA: the same keys).
+    fn keys_within(
+        &self,
+        q: &[f32; 3],
+        r2: f32,
+        dist: &mut Vec<f32>,
+        keys: &mut Vec<u64>,
+    ) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            let n = self.n;
+            if keys.len() < n + 16 {
+                keys.resize(n + 16, 0);
+            }
+            // SAFETY: the CPU supports AVX-512F (checked just above); `keys` has room
+            // for a full vector past any count.
+            return unsafe {
+                keys_within_avx512(
+                    &self.x[..n],
+                    &self.y[..n],
+                    &self.z[..n],
+                    &self.i[..n],
+                    q,
+                    r2,
+                    keys,
+                )
+            };
+        }
+        self.distances(q, dist);
+        filter_keys(dist, self.positions(), r2, keys)
+    }
+}
+
+/// [`Cands::keys_within`] with AVX-512F: 16 distances per step, the kept keys packed
+/// with a register compress (fast on every AVX-512 CPU, unlike a compress to memory).
+/// `keys.len()` must be at least `x.len() + 16`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn keys_within_avx512(
+    x: &[f32],
+    y: &[f32],
+    z: &[f32],
+    pos: &[u32],
+    q: &[f32; 3],
+    r2: f32,
+    keys: &mut [u64],
+) -> usize {
+    use std::arch::x86_64::*;
+    let n = x.len();
+    debug_assert!(y.len() == n && z.len() == n && pos.len() == n && keys.len() >= n + 16);
+    let (qx, qy, qz, rv) = (
+        _mm512_set1_ps(q[0]),
+        _mm512_set1_ps(q[1]),
+        _mm512_set1_ps(q[2]),
+        _mm512_set1_ps(r2),
+    );
+    let out = keys.as_mut_ptr();
+    let (mut m, mut j) = (0usize, 0usize);
+    while j + 16 <= n {
+        // SAFETY (loads): j + 16 <= n for all four slices; (stores): m <= j, and
+        // keys.len() >= n + 16 >= m + 8.
+        let dx = _mm512_sub_ps(_mm512_loadu_ps(x.as_ptr().add(j)), qx);
+        let dy = _mm512_sub_ps(_mm512_loadu_ps(y.as_ptr().add(j)), qy);
+        let dz = _mm512_sub_ps(_mm512_loadu_ps(z.as_ptr().add(j)), qz);
+        let d = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
+            _mm512_mul_ps(dz, dz),
+        );
+        let mask = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(d, rv);
+        let db = _mm512_castps_si512(d);
+        let p = _mm512_loadu_si512(pos.as_ptr().add(j) as *const __m512i);
+        let key = |dh: __m256i, ph: __m256i| {
+            _mm512_or_si512(
+                _mm512_slli_epi64::<32>(_mm512_cvtepu32_epi64(dh)),
+                _mm512_cvtepu32_epi64(ph),
+            )
+        };
+        let lo = key(_mm512_castsi512_si256(db), _mm512_castsi512_si256(p));
+        let hi = key(
+            _mm512_extracti64x4_epi64::<1>(db),
+            _mm512_extracti64x4_epi64::<1>(p),
+        );
+        let (mlo, mhi) = ((mask & 0xff) as u8, (mask >> 8) as u8);
+        _mm512_storeu_si512(
+            out.add(m) as *mut __m512i,
+            _mm512_maskz_compress_epi64(mlo, lo),
+        );
+        m += mlo.count_ones() as usize;
+        _mm512_storeu_si512(
+            out.add(m) as *mut __m512i,
+            _mm512_maskz_compress_epi64(mhi, hi),
+        );
+        m += mhi.count_ones() as usize;
+        j += 16;
+    }
+    for t in j..n {
+        let (dx, dy, dz) = (x[t] - q[0], y[t] - q[1], z[t] - q[2]);
+        let d = dx * dx + dy * dy + dz * dz;
+        keys[m] = ((d.to_bits() as u64) << 32) | pos[t] as u64;
+        m += (d <= r2) as usize;
+    }
+    m
+}
+
+/// Keys `(distance bits << 32 | position)` of the entries with `dist <= r2`, written to
+/// the front of `keys`; returns their number.
+fn filter_keys(dist: &[f32], pos: &[u32], r2: f32, keys: &mut Vec<u64>) -> usize {
+    if keys.len() < dist.len() {
+        keys.resize(dist.len(), 0);
+    }
+    let out = &mut keys[..dist.len()];
+    let mut m = 0;
+    for (&d, &i) in dist.iter().zip(pos) {
+        out[m] = ((d.to_bits() as u64) << 32) | i as u64;
+        m += (d <= r2) as usize;
+    }
+    m
+}
+
+/// Appends the row of `keys` `(distance bits, tree position)`: tree positions and, if
+/// `full`, original indices (through `perm`) and squared distances.
+fn emit_keys(
+    perm: &[u32],
+    keys: &[u64],
+    full: bool,
+    tree: &mut Vec<u32>,
+    idx: &mut Vec<u32>,
+    d2: &mut Vec<f32>,
+) {
+    tree.extend(keys.iter().map(|&key| key as u32));
+    if full {
+        idx.extend(keys.iter().map(|&key| perm[key as u32 as usize]));
+        d2.extend(keys.iter().map(|&key| f32::from_bits((key >> 32) as u32)));
+    }
+}
+
+/// Moves the `k` smallest keys to the front of `keys` (`k <= keys.len()`) and returns
+/// the largest of them as a squared distance. `tmp` is scratch space.
+/// The keys must be distinct (they are: each holds a tree position).
+fn select_k(keys: &mut [u64], k: usize, tmp: &mut Vec<u64>) -> f32 {
+    debug_assert!(k >= 1 && k <= keys.len());
+    if tmp.len() < keys.len() {
+        tmp.resize(keys.len(), 0);
+    }
+    // Quickselect with median-of-3 pivots, down to ranges of two. The partition is
+    // branch-free and out of place: smaller keys are compacted at the front of the
+    // range (behind the read cursor), the others go to `tmp`, so no load waits on a
+    // store of the previous step.
+    let (mut lo, mut hi) = (0, keys.len());
+    while lo < k && k < hi && hi - lo > 2 {
+        let mid = lo + (hi - lo) / 2;
+        let (a, b, c) = (keys[lo], keys[mid], keys[hi - 1]);
+        let pivot = a.max(b).min(a.min(b).max(c));
+        // Distinct keys and a median of three: at least one key on each side, so the
+        // range shrinks.
+        let r = &mut keys[lo..hi];
+        let t = &mut tmp[..r.len()];
+        let (mut ns, mut nl) = (0, 0);
+        for j in 0..r.len() {
+            let x = r[j];
+            let small = x < pivot;
+            r[ns] = x;
+            t[nl] = x;
+            ns += small as usize;
+            nl += (!small) as usize;
+        }
+        let p = lo + ns;
+        if p > k {
+            hi = p;
+        } else {
+            // Continue among the larger keys: put them back after the smaller ones.
+            keys[p..hi].copy_from_slice(&tmp[..nl]);
+            lo = p;
+        }
+    }
+    if lo < k && k < hi && hi - lo == 2 && keys[lo] > keys[lo + 1] {
+        keys.swap(lo, lo + 1);
+    }
+    let worst = keys[..k].iter().fold(0u64, |m, &x| m.max(x));
+    f32::from_bits((worst >> 32) as u32)
+}
+
 /// Per-thread buffers of the leaf-batch kNN.
 struct Scratch {
     window: Vec<f32>,
     dist: Vec<f32>,
     kth: Vec<f32>,
     next_r2: f32,
-    cx: Vec<f32>,
-    cy: Vec<f32>,
-    cz: Vec<f32>,
-    ci: Vec<u32>,
+    /// The leaf's candidates.
+    leaf: Cands,
+    /// A fallback query's ball.
+    ball: Cands,
     keys: Vec<u64>,
+    tmp: Vec<u64>,
     out_idx: Vec<u32>,
     out_d2: Vec<f32>,
     out_tree: Vec<u32>,
@@ -465,11 +781,10 @@ impl Scratch {
             dist: Vec::new(),
             kth: Vec::new(),
             next_r2: f32::INFINITY,
-            cx: Vec::new(),
-            cy: Vec::new(),
-            cz: Vec::new(),
-            ci: Vec::new(),
+            leaf: Cands::default(),
+            ball: Cands::default(),
             keys: Vec::new(),
+            tmp: Vec::new(),
             out_idx: Vec::with_capacity(k),
             out_d2: Vec::with_capacity(k),
             out_tree: Vec::with_capacity(k),
@@ -583,6 +898,132 @@ impl Best {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// Brute force: the k smallest (squared distance, tree position) per point, listed
+    /// by (distance, original index), in original point order.
+    fn brute_rows(t: &AllKnn, k: usize) -> (Vec<u32>, Vec<f32>) {
+        let n = t.pts.len();
+        let mut rows: Vec<(Vec<u32>, Vec<f32>)> = vec![(Vec::new(), Vec::new()); n];
+        for (j, q) in t.pts.iter().enumerate() {
+            let mut all: Vec<(f32, u32)> = t
+                .pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (dist2(p, q), i as u32))
+                .collect();
+            // Selected by (distance, tree position), listed by (distance, index).
+            all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut row: Vec<(f32, u32)> = all[..k]
+                .iter()
+                .map(|x| (x.0, t.perm[x.1 as usize]))
+                .collect();
+            row.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            rows[t.perm[j] as usize] = (
+                row.iter().map(|x| x.1).collect(),
+                row.iter().map(|x| x.0).collect(),
+            );
+        }
+        let idx = rows.iter().flat_map(|r| r.0.clone()).collect();
+        let d2 = rows.iter().flat_map(|r| r.1.clone()).collect();
+        (idx, d2)
+    }
+
+    fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+        /// Every row (leaf batch, ball fallback or tree-search fallback) is exactly the
+        /// brute-force k nearest by (distance, tree position), for 1 or 3 threads: dense
+        /// patches with duplicates, isolated strays and far clusters exercise all paths.
+        #[test]
+        fn rows_match_brute_force(
+            patch in proptest::collection::vec((0i32..40, 0i32..40, -2i32..3), 20..1500),
+            strays in proptest::collection::vec((-50.0f32..50.0, -50.0f32..50.0, -5.0f32..5.0), 0..40),
+            k in 1usize..33,
+        ) {
+            let mut pts: Vec<[f32; 3]> = patch.iter()
+                .map(|&(x, y, z)| [x as f32 * 0.01, y as f32 * 0.01, z as f32 * 0.002])
+                .collect();
+            pts.extend(strays.iter().map(|&(x, y, z)| [x, y, z]));
+            let k = k.min(pts.len());
+            let t = AllKnn::build(&pts);
+            let want = brute_rows(&t, k);
+            let one = in_pool(1, || t.rows(k));
+            let three = in_pool(3, || t.rows(k));
+            prop_assert!(one == want, "rows differ from brute force (k {})", k);
+            prop_assert!(three == one);
+            // map_tree hands the same neighbour sets (as tree positions).
+            let sets: Vec<[u64; 2]> = in_pool(3, || t.map_tree(k, |i, nb, tree| {
+                let mut s: Vec<u32> = nb.iter().map(|&j| t.perm[j as usize]).collect();
+                s.sort_unstable();
+                let h = s.iter().fold(0u64, |h, &x| h.wrapping_mul(1_000_003).wrapping_add(x as u64));
+                [i as u64, h ^ (tree.len() as u64) << 48]
+            }));
+            for (i, sv) in sets.iter().enumerate() {
+                let mut s: Vec<u32> = want.0[i * k..(i + 1) * k].to_vec();
+                s.sort_unstable();
+                let h = s.iter().fold(0u64, |h, &x| h.wrapping_mul(1_000_003).wrapping_add(x as u64));
+                prop_assert_eq!(*sv, [i as u64, h ^ (pts.len() as u64) << 48]);
+            }
+        }
+    }
+
+    /// The AVX-512 filter writes exactly the scalar filter's keys, in the same order
+    /// (skipped on CPUs without AVX-512F).
+    #[test]
+    fn vector_filter_equals_scalar_filter() {
+        let mut c = Cands::default();
+        let pts: Vec<[f32; 3]> = (0..1000u32)
+            .map(|i| {
+                let h = i.wrapping_mul(2_654_435_761);
+                [
+                    (h % 1000) as f32 * 1e-3,
+                    ((h >> 10) % 1000) as f32 * 1e-3,
+                    (i % 7) as f32 * 0.01,
+                ]
+            })
+            .collect();
+        for len in [0usize, 1, 15, 16, 17, 33, 500, 1000] {
+            c.clear();
+            c.push_within(&pts[..len], 5, &[0.0; 3], &[0.0; 3], f32::INFINITY);
+            for (q, r2) in [
+                ([0.5, 0.5, 0.0], 0.05f32),
+                ([0.1, 0.9, 0.03], 0.3),
+                ([2.0, 2.0, 2.0], 0.0),
+            ] {
+                let (mut d, mut want) = (Vec::new(), Vec::new());
+                c.distances(&q, &mut d);
+                let m = filter_keys(&d, c.positions(), r2, &mut want);
+                let mut got = Vec::new();
+                let mg = c.keys_within(&q, r2, &mut d, &mut got);
+                assert_eq!(mg, m);
+                assert_eq!(got[..mg], want[..m]);
+            }
+        }
+    }
+
+    #[test]
+    fn select_k_moves_the_k_smallest_to_the_front() {
+        for n in [1usize, 2, 5, 16, 17, 40, 300] {
+            for k in [1, n / 2, n].into_iter().filter(|&k| k >= 1) {
+                let mut v: Vec<u64> = (0..n as u64).map(|i| (i * 7919 % 10007) << 8 | i).collect();
+                let mut want = v.clone();
+                want.sort_unstable();
+                let worst = select_k(&mut v, k, &mut Vec::new());
+                let mut front = v[..k].to_vec();
+                front.sort_unstable();
+                assert_eq!(front, want[..k]);
+                assert_eq!(worst, f32::from_bits((want[k - 1] >> 32) as u32));
+            }
+        }
+    }
 
     #[test]
     fn matches_brute_force_on_a_lattice_with_ties() {
