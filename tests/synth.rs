@@ -699,3 +699,58 @@ fn benchmark_folder_is_complete_and_guarded() {
     assert!(!fresh.exists());
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 2);
 }
+
+/// Issue 3's check that the benchmark matches what the pipeline sees: rooms written to
+/// disk, read back, and perceived afresh with the default settings (as `eval` does);
+/// every labelled placement of every labeller rests on a perceived surface, supported,
+/// with its box free of the scan (`check_placement`, 3 cm height tolerance).
+#[test]
+fn labels_on_disk_pass_the_perception_check_of_their_scan() {
+    use place_cloud::benchmark::scene_file::rigid_from_row_major;
+    use place_cloud::benchmark::SceneFile;
+    use place_cloud::cloud::{read_scan, ScanSource};
+    use place_cloud::objects::{CandidateSettings, Catalogue};
+    use place_cloud::{Perception, PerceptionConfig};
+
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bench");
+    let settings = small_settings();
+    synth::write_benchmark(&dir, &settings, &synth::rulebook_labeller, &|_| {}).unwrap();
+    let catalogue = Catalogue::default();
+    let mut checked = 0;
+    for slot in synth::room_plan(settings.rooms) {
+        let scene = SceneFile::load(&dir.join(&slot.name).join("scene.json")).unwrap();
+        let cloud = read_scan(&ScanSource::File(dir.join(&slot.name).join(&scene.scan))).unwrap();
+        let perceived = Perception::new(&PerceptionConfig::default())
+            .run(&cloud)
+            .unwrap();
+        let world_from_scan = rigid_from_row_major(&scene.world_from_scan);
+        let validity = PerceivedValidity::new(
+            &perceived,
+            &world_from_scan,
+            &CandidateSettings::default(),
+            0.03,
+        );
+        let mut failed = Vec::new();
+        for l in &scene.labellings {
+            for p in &l.placements {
+                let b =
+                    OrientedBox::new(Point3::from(p.position), p.yaw, catalogue.size(p.category));
+                checked += 1;
+                if !validity.check(&b) {
+                    failed.push(format!(
+                        "L{} {} {} ({})",
+                        l.labeller, p.category, p.instance, p.rule
+                    ));
+                }
+            }
+        }
+        assert!(
+            failed.is_empty(),
+            "{}: {} placements fail: {failed:?}",
+            slot.name,
+            failed.len()
+        );
+    }
+    assert!(checked > 100, "only {checked} placements checked");
+}
