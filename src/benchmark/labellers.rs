@@ -438,10 +438,11 @@ impl Labeller<'_> {
             }
             weighted.remove(k);
         }
-        let fallbacks = opts
-            .iter()
-            .filter(|o| o.weight <= 0.0)
-            .chain(rulebook::FALLBACKS.iter());
+        let fallbacks = opts.iter().filter(|o| o.weight <= 0.0).chain(
+            rulebook::FALLBACKS
+                .iter()
+                .filter(|f| rulebook::fallback_allows(f, cat)),
+        );
         for opt in fallbacks {
             if let Some(p) = self.try_option(cat, instance, size, opt, rng) {
                 return Ok(p);

@@ -368,6 +368,18 @@ pub const FALLBACKS: [RuleOption; 2] = [
     opt("floor_by_wall", 0.0, Floor, S::AgainstWall(0.01, 0.05), Fc::Room),
 ];
 
+/// Whether the general fallback `fallback` may hold `category`: only objects that
+/// belong on the floor (shoes, floor lights) skip "any free top", and only they and
+/// the things people also stand on the floor (cleaning tools, decorations) may end
+/// up against a wall. An instance no option holds is dropped from the room's list.
+pub fn fallback_allows(fallback: &RuleOption, category: C) -> bool {
+    let floor_only = matches!(category, C::Shoe | C::FloorLight);
+    match fallback.rest {
+        Rest::Floor => floor_only || matches!(category, C::CleanTool | C::Deco),
+        _ => !floor_only,
+    }
+}
+
 /// The book options a labeller may prefer (`LabellerTraits::books`).
 pub const BOOK_PREFERENCES: [&str; 4] = ["bookcase", "desk", "coffee_table", "side_table"];
 
