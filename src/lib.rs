@@ -42,6 +42,7 @@ pub mod cloud;
 pub mod error;
 pub mod evaluation;
 pub mod math;
+pub mod model;
 pub mod objects;
 pub mod pipeline;
 pub mod placement;
