@@ -14,7 +14,7 @@
 //! exact ties by the task's rng; a category without a model (never seen, or no
 //! usable candidates) falls back to the height preference ([`HeightModel`]).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
+use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::height_preference::HeightModel;
 use super::logistic::{sigmoid, Logistic, LogisticSettings};
 use super::placement_features::{
@@ -22,7 +22,7 @@ use super::placement_features::{
 };
 use super::room_info::RoomInfo;
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
+use super::{Example, Method, PlacedObject, Placer};
 use crate::objects::{Candidate, Category};
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -223,16 +223,4 @@ impl Scorer for ClassifierPlacer {
     }
 }
 
-impl Placer for ClassifierPlacer {
-    fn name(&self) -> &'static str {
-        "class"
-    }
-
-    fn place(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Vec<Placement>> {
-        place_greedy(task, rng, self)
-    }
-}
+super::feasible::greedy_placer!(ClassifierPlacer, "class");

@@ -255,6 +255,27 @@ pub fn choose(scores: &[Choice], tol: f64, rng: &mut crate::rng::Rng) -> usize {
     }
 }
 
+/// `impl Placer for $ty`: named `$name`, placing greedily by its [`Scorer`]
+/// ([`place_greedy`]); every baseline is such a placer.
+macro_rules! greedy_placer {
+    ($ty:ty, $name:literal) => {
+        impl $crate::placement::Placer for $ty {
+            fn name(&self) -> &'static str {
+                $name
+            }
+
+            fn place(
+                &self,
+                task: &$crate::placement::PlacementTask<'_>,
+                rng: &mut $crate::rng::Rng,
+            ) -> $crate::Result<Vec<$crate::placement::Placement>> {
+                $crate::placement::feasible::place_greedy(task, rng, self)
+            }
+        }
+    };
+}
+pub(crate) use greedy_placer;
+
 #[cfg(test)]
 mod tests {
     use super::*;

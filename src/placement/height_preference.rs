@@ -9,9 +9,9 @@
 //! lands anywhere on the floor. A category never seen in training takes the mean
 //! height of all training objects (0.75 m, desk height, with no training at all).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
+use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
+use super::{Example, Method, PlacedObject, Placer};
 use crate::objects::{Candidate, Category};
 
 /// Primary scores within this of the best tie, metres.
@@ -129,16 +129,4 @@ impl Scorer for HeightPlacer {
     }
 }
 
-impl Placer for HeightPlacer {
-    fn name(&self) -> &'static str {
-        "height"
-    }
-
-    fn place(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Vec<Placement>> {
-        place_greedy(task, rng, self)
-    }
-}
+super::feasible::greedy_placer!(HeightPlacer, "height");

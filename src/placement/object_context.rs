@@ -20,10 +20,10 @@
 //! first objects) or a category never seen, the height preference decides
 //! ([`HeightModel`]).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
+use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::height_preference::HeightModel;
 use super::yaw_model::{VonMises, YawModels};
-use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
+use super::{Example, Method, PlacedObject, Placer};
 use crate::math::{wrap_angle, Point3};
 use crate::objects::{Candidate, Category};
 
@@ -250,16 +250,4 @@ impl Scorer for ObjectContextPlacer {
     }
 }
 
-impl Placer for ObjectContextPlacer {
-    fn name(&self) -> &'static str {
-        "obj"
-    }
-
-    fn place(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Vec<Placement>> {
-        place_greedy(task, rng, self)
-    }
-}
+super::feasible::greedy_placer!(ObjectContextPlacer, "obj");

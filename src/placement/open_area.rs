@@ -11,9 +11,9 @@
 //! uniform draw from the task's rng. Training only learns the yaws, so the height of
 //! the chosen surface is whatever is most open (often the floor).
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
+use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
+use super::{Example, Method, PlacedObject, Placer};
 use crate::objects::Candidate;
 
 /// The `open` method's settings.
@@ -102,16 +102,4 @@ impl Scorer for OpenAreaPlacer {
     }
 }
 
-impl Placer for OpenAreaPlacer {
-    fn name(&self) -> &'static str {
-        "open"
-    }
-
-    fn place(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Vec<Placement>> {
-        place_greedy(task, rng, self)
-    }
-}
+super::feasible::greedy_placer!(OpenAreaPlacer, "open");

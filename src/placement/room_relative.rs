@@ -12,10 +12,10 @@
 //!
 //! [`RoomFrame::relative`]: super::room_frame::RoomFrame::relative
 
-use super::feasible::{place_greedy, Choice, Instance, ScoreContext, Scorer, Ties};
+use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::room_info::RoomInfo;
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placement, PlacementTask, Placer};
+use super::{Example, Method, PlacedObject, Placer};
 use crate::objects::Candidate;
 
 /// Smallest standard deviation of a folded coordinate.
@@ -143,16 +143,4 @@ impl Scorer for RoomRelativePlacer {
     }
 }
 
-impl Placer for RoomRelativePlacer {
-    fn name(&self) -> &'static str {
-        "room"
-    }
-
-    fn place(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Vec<Placement>> {
-        place_greedy(task, rng, self)
-    }
-}
+super::feasible::greedy_placer!(RoomRelativePlacer, "room");
