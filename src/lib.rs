@@ -41,6 +41,8 @@ pub mod benchmark;
 pub mod cloud;
 pub mod error;
 pub mod evaluation;
+pub mod humans;
+pub mod inference;
 pub mod math;
 pub mod model;
 pub mod objects;
