@@ -2,7 +2,11 @@
 //! the assignments c (the equation under paper section 4.2), the poses H (Eq. 2) and
 //! the placements O (Eq. 3), over several seeded chains in parallel.
 
+use super::categorical::PoseTable;
+use super::dp_chain::{Chain, ChainOutput, Shared};
+use super::psi_rows::fixed_row;
 use super::Posterior;
+use rayon::prelude::*;
 
 /// Sampler settings, validated by [`GibbsSettings::validate`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -40,7 +44,28 @@ impl Default for GibbsSettings {
 impl GibbsSettings {
     /// An error naming the bad field, or Ok.
     pub fn validate(&self) -> crate::Result<()> {
-        unimplemented!("inference helper")
+        use crate::Error;
+        if !(self.alpha.is_finite() && self.alpha > 0.0) {
+            return Err(Error::invalid(
+                "alpha",
+                format!(
+                    "the DP concentration must be finite and > 0, got {}",
+                    self.alpha
+                ),
+            ));
+        }
+        let positive = [
+            ("auxiliary", self.auxiliary),
+            ("samples", self.samples),
+            ("thin", self.thin),
+            ("chains", self.chains),
+        ];
+        for (name, v) in positive {
+            if v == 0 {
+                return Err(Error::invalid(name, "must be at least 1, got 0"));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -72,6 +97,9 @@ pub struct Samples {
     pub components: Vec<u32>,
     /// Every kept state, chain by chain, when `keep_states` is set.
     pub states: Vec<ChainState>,
+    /// Psi evaluations made, burn-in included (rows of the pose step count
+    /// `n_poses` each; the given objects' rows are computed once per run).
+    pub psi_evaluations: u64,
 }
 
 /// Runs `settings.chains` chains on `post`, chain `k` drawing from
@@ -82,6 +110,88 @@ pub fn sample_posterior<P: Posterior>(
     settings: &GibbsSettings,
     seed: u64,
 ) -> crate::Result<Samples> {
-    let _ = (post, settings, seed);
-    unimplemented!("inference helper")
+    settings.validate()?;
+    let n = post.n_objects();
+    let kept = settings.chains * settings.samples;
+    if n == 0 {
+        return Ok(Samples {
+            sweeps: kept,
+            components: vec![kept as u32],
+            ..Samples::default()
+        });
+    }
+    let p0 = PoseTable::new(post)?;
+    let given: Vec<usize> = (0..n).filter(|&i| post.is_given(i)).collect();
+    let rows: Vec<(usize, Vec<f32>)> = given
+        .par_iter()
+        .map(|&i| fixed_row(post, i).map(|r| (i, r)))
+        .collect::<crate::Result<_>>()?;
+    let mut fixed_rows = vec![Vec::new(); n];
+    for (i, r) in rows {
+        fixed_rows[i] = r;
+    }
+    let fixed_evals = (given.len() * post.n_poses()) as u64;
+    let shared = Shared {
+        post,
+        settings: *settings,
+        p0,
+        fixed_rows,
+    };
+    let outputs: Vec<ChainOutput> = (0..settings.chains)
+        .into_par_iter()
+        .map(|k| {
+            let rng = crate::rng::stream(seed, "gibbs", k as u64);
+            Chain::new(&shared, rng)?.run()
+        })
+        .collect::<crate::Result<_>>()?;
+    Ok(merge(outputs, kept, fixed_evals))
+}
+
+/// Sums the chains' outputs in chain order.
+fn merge(outputs: Vec<ChainOutput>, sweeps: usize, fixed_evals: u64) -> Samples {
+    let mut it = outputs.into_iter();
+    let first = it.next().expect("chains >= 1");
+    let mut placement_counts = first.placement_counts;
+    let mut pose_counts = first.pose_counts;
+    let mut joint_counts = first.joint_counts;
+    let mut components = first.components;
+    let mut states = first.states;
+    let mut psi_evaluations = fixed_evals + first.psi_evals;
+    for out in it {
+        for (a, b) in placement_counts.iter_mut().zip(out.placement_counts) {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += y;
+            }
+        }
+        for (a, b) in pose_counts.iter_mut().zip(out.pose_counts) {
+            for (h, c) in b {
+                *a.entry(h).or_insert(0) += c;
+            }
+        }
+        for (a, b) in joint_counts.iter_mut().zip(out.joint_counts) {
+            for (k, c) in b {
+                *a.entry(k).or_insert(0) += c;
+            }
+        }
+        for (x, y) in components.iter_mut().zip(out.components) {
+            *x += y;
+        }
+        states.extend(out.states);
+        psi_evaluations += out.psi_evals;
+    }
+    Samples {
+        sweeps,
+        placement_counts,
+        pose_counts: pose_counts
+            .into_iter()
+            .map(|m| m.into_iter().collect())
+            .collect(),
+        joint_counts: joint_counts
+            .into_iter()
+            .map(|m| m.into_iter().map(|((o, h), c)| (o, h, c)).collect())
+            .collect(),
+        components,
+        states,
+        psi_evaluations,
+    }
 }

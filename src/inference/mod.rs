@@ -4,8 +4,11 @@
 //! potential Psi between them. Nothing here knows about scans, so a tiny posterior
 //! can be checked against brute-force enumeration.
 
+mod categorical;
+mod dp_chain;
 pub mod dp_gibbs;
 pub mod fmm;
+mod psi_rows;
 
 pub use dp_gibbs::{sample_posterior, ChainState, GibbsSettings, Samples};
 pub use fmm::{fit_fmm, FmmResult, FmmSettings};
@@ -32,4 +35,14 @@ pub trait Posterior: Sync {
     /// True when object `i` at placement `a` and object `j` at placement `b` overlap
     /// (they may not both be chosen; Eq. 3 is restricted to feasible placements).
     fn conflicts(&self, i: usize, a: usize, j: usize, b: usize) -> bool;
+
+    /// Fills `out[h] = ln_psi(i, placement, h)` for every pose `h` (`out.len() ==
+    /// n_poses()`). The samplers call this for the pose step (Eq. 2), which dominates
+    /// their cost; override it when a row can be computed faster than pose by pose
+    /// (e.g. the geometry shared by the activities of one skeleton).
+    fn ln_psi_row(&self, i: usize, placement: usize, out: &mut [f64]) {
+        for (h, v) in out.iter_mut().enumerate() {
+            *v = self.ln_psi(i, placement, h);
+        }
+    }
 }

@@ -1,0 +1,413 @@
+//! One chain of the DP Gibbs sampler (Neal 2000, algorithm 8): its state, its
+//! initialisation, the three steps of a sweep (c, H by Eq. 2, O by Eq. 3) and what it
+//! records of every kept sweep.
+//!
+//! Components live in slots: `pose[s]` and `count[s]` for slot `s`, active while
+//! `count[s] > 0`; emptied slots are reused last-in first-out. Kept states are
+//! relabelled by first appearance, so the labels do not depend on slot history.
+
+use super::categorical::{cumulate_linear, cumulate_log, draw_cumulative, sample_log, PoseTable};
+use super::dp_gibbs::{ChainState, GibbsSettings};
+use super::psi_rows::{bad_psi, compute_row, RowCache};
+use super::Posterior;
+use std::collections::BTreeMap;
+
+/// Rejection draws tried in the placement step before checking every candidate.
+const REJECTION_TRIES: usize = 16;
+/// Prior draws tried when initialising a free object before scanning its candidates.
+const INIT_TRIES: usize = 32;
+
+/// What the chains share: the posterior, the settings, P0 and the given objects' rows.
+pub(crate) struct Shared<'a, P: Posterior> {
+    pub post: &'a P,
+    pub settings: GibbsSettings,
+    pub p0: PoseTable,
+    /// Row of each given object (empty for free objects).
+    pub fixed_rows: Vec<Vec<f32>>,
+}
+
+/// What one chain saw over its kept sweeps.
+#[derive(Debug, Default)]
+pub(crate) struct ChainOutput {
+    pub placement_counts: Vec<Vec<u32>>,
+    pub pose_counts: Vec<BTreeMap<usize, u32>>,
+    pub joint_counts: Vec<BTreeMap<(usize, usize), u32>>,
+    pub components: Vec<u32>,
+    pub states: Vec<ChainState>,
+    /// Psi evaluations made by this chain (rows and placement steps).
+    pub psi_evals: u64,
+}
+
+/// A chain's state and scratch buffers.
+pub(crate) struct Chain<'s, 'a, P: Posterior> {
+    sh: &'s Shared<'a, P>,
+    rng: crate::rng::Rng,
+    /// c: slot of each object.
+    c: Vec<usize>,
+    /// O: placement of each object.
+    o: Vec<usize>,
+    pose: Vec<usize>,
+    count: Vec<usize>,
+    empty: Vec<usize>,
+    cache: RowCache,
+    /// Pose-sized scratch (Eq. 2 weights).
+    w: Vec<f64>,
+    /// Placement-sized scratch (Eq. 3 weights).
+    wo: Vec<f64>,
+    /// Assignment-step scratch: weights and what each stands for.
+    cw: Vec<f64>,
+    cwho: Vec<Choice>,
+    aux: Vec<usize>,
+    psi_evals: u64,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Choice {
+    Slot(usize),
+    Aux(usize),
+}
+
+/// The row of object `i` at placement `o`: shared for given objects, cached otherwise.
+fn row<'r, P: Posterior>(
+    sh: &'r Shared<'_, P>,
+    cache: &'r mut RowCache,
+    i: usize,
+    o: usize,
+) -> crate::Result<&'r [f32]> {
+    if sh.post.is_given(i) {
+        Ok(&sh.fixed_rows[i])
+    } else {
+        cache.get(sh.post, i, o)
+    }
+}
+
+impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
+    /// A chain drawing from `rng`, initialised as documented on [`Chain::initialise`].
+    pub fn new(sh: &'s Shared<'a, P>, rng: crate::rng::Rng) -> crate::Result<Self> {
+        let post = sh.post;
+        let n = post.n_objects();
+        let max_pl = (0..n).map(|i| post.n_placements(i)).max().unwrap_or(0);
+        let mut chain = Chain {
+            sh,
+            rng,
+            c: vec![0; n],
+            o: vec![0; n],
+            pose: Vec::with_capacity(n + sh.settings.auxiliary),
+            count: Vec::with_capacity(n + sh.settings.auxiliary),
+            empty: Vec::new(),
+            cache: RowCache::new(post.n_poses(), 2 * n + 2),
+            w: vec![0.0; post.n_poses()],
+            wo: vec![0.0; max_pl],
+            cw: Vec::with_capacity(n + sh.settings.auxiliary),
+            cwho: Vec::with_capacity(n + sh.settings.auxiliary),
+            aux: vec![0; sh.settings.auxiliary],
+            psi_evals: 0,
+        };
+        chain.initialise()?;
+        Ok(chain)
+    }
+
+    /// Every object in its own component. Given objects first: H drawn from
+    /// P0(h) Psi(G_i, h). Then each free object in index order, generatively: a pose
+    /// h' from P0, O_i from Psi(O_i, h') among the placements free of conflict with
+    /// the objects placed so far, then H from P0(h) Psi(O_i, h). After
+    /// `INIT_TRIES` prior draws that allow no placement, the candidates are scanned
+    /// for one with a possible pose, conflict-free if any is. An object with no
+    /// possible (placement, pose) at all is an error: the posterior is zero.
+    fn initialise(&mut self) -> crate::Result<()> {
+        let post = self.sh.post;
+        let n = post.n_objects();
+        let order: Vec<usize> = (0..n)
+            .filter(|&i| post.is_given(i))
+            .chain((0..n).filter(|&i| !post.is_given(i)))
+            .collect();
+        let mut placed: Vec<usize> = Vec::with_capacity(n);
+        for &i in &order {
+            let o = if post.is_given(i) {
+                0
+            } else {
+                self.initial_placement(i, &placed)?
+            };
+            self.o[i] = o;
+            let h = self.draw_pose_for(&[i])?.ok_or_else(|| {
+                crate::Error::invalid(
+                    "posterior",
+                    format!("object {i}: P0(h) Psi(O_i, h) is zero for every pose"),
+                )
+            })?;
+            self.c[i] = self.pose.len();
+            self.pose.push(h);
+            self.count.push(1);
+            placed.push(i);
+        }
+        Ok(())
+    }
+
+    /// A placement for free object `i` at initialisation (see [`Chain::initialise`]).
+    fn initial_placement(&mut self, i: usize, placed: &[usize]) -> crate::Result<usize> {
+        let post = self.sh.post;
+        let np = post.n_placements(i);
+        if np == 0 {
+            return Err(crate::Error::invalid(
+                "posterior",
+                format!("free object {i} has no candidate placements"),
+            ));
+        }
+        for _ in 0..INIT_TRIES {
+            let h = self.sh.p0.draw(&mut self.rng);
+            if let Some(o) = self.draw_placement(i, h, placed)? {
+                return Ok(o);
+            }
+        }
+        // Scan: the first candidate (conflict-free first) with some possible pose.
+        let mut fallback = None;
+        for o in 0..np {
+            let feasible = placed.iter().all(|&j| !post.conflicts(i, o, j, self.o[j]));
+            if !feasible && fallback.is_some() {
+                continue;
+            }
+            let mut r = std::mem::take(&mut self.w);
+            compute_row(post, i, o, &mut r)?;
+            self.psi_evals += r.len() as u64;
+            let possible = r
+                .iter()
+                .zip(&self.sh.p0.ln_p0)
+                .any(|(a, b)| (a + b) > f64::NEG_INFINITY);
+            self.w = r;
+            if possible {
+                if feasible {
+                    return Ok(o);
+                }
+                fallback = Some(o);
+            }
+        }
+        fallback.ok_or_else(|| {
+            crate::Error::invalid(
+                "posterior",
+                format!("free object {i}: Psi is zero for every placement and pose"),
+            )
+        })
+    }
+
+    /// Draws a placement of free object `i` from Psi(o, h) over the candidates free of
+    /// conflict with the objects `others` at their current placements (Eq. 3).
+    /// `None` when none is both possible and free.
+    fn draw_placement(
+        &mut self,
+        i: usize,
+        h: usize,
+        others: &[usize],
+    ) -> crate::Result<Option<usize>> {
+        let post = self.sh.post;
+        let np = post.n_placements(i);
+        let wo = &mut self.wo[..np];
+        for (o, v) in wo.iter_mut().enumerate() {
+            let x = post.ln_psi(i, o, h);
+            if x.is_nan() || x == f64::INFINITY {
+                return Err(bad_psi(i, o, h, x));
+            }
+            *v = x;
+        }
+        self.psi_evals += np as u64;
+        let Some(total) = cumulate_log(wo) else {
+            return Ok(None);
+        };
+        let cur = &self.o;
+        let feasible = |o: usize| {
+            others
+                .iter()
+                .all(|&j| j == i || !post.conflicts(i, o, j, cur[j]))
+        };
+        // Rejection from the unrestricted draw is exact for the restricted one.
+        for _ in 0..REJECTION_TRIES {
+            let o = draw_cumulative(wo, total, &mut self.rng);
+            if feasible(o) {
+                return Ok(Some(o));
+            }
+        }
+        // Otherwise weigh every candidate, zero for the conflicting ones.
+        let mut prev = 0.0;
+        for o in 0..np {
+            let c = wo[o];
+            let weight = c - prev;
+            prev = c;
+            wo[o] = if weight > 0.0 && feasible(o) {
+                weight
+            } else {
+                0.0
+            };
+        }
+        Ok(cumulate_linear(wo).map(|t| draw_cumulative(wo, t, &mut self.rng)))
+    }
+
+    /// Draws a pose from P0(h) prod_{i in members} Psi(O_i, h) (Eq. 2), exactly by
+    /// enumeration; `None` when it is zero everywhere.
+    fn draw_pose_for(&mut self, members: &[usize]) -> crate::Result<Option<usize>> {
+        let sh = self.sh;
+        let w = &mut self.w;
+        w.copy_from_slice(&sh.p0.ln_p0);
+        for &i in members {
+            let r = row(sh, &mut self.cache, i, self.o[i])?;
+            for (a, &b) in w.iter_mut().zip(r) {
+                *a += b as f64;
+            }
+        }
+        Ok(sample_log(w, &mut self.rng))
+    }
+
+    /// One sweep: every c_i, then every H_k, then every free O_j.
+    pub fn sweep(&mut self) -> crate::Result<()> {
+        let n = self.sh.post.n_objects();
+        for i in 0..n {
+            self.update_assignment(i)?;
+        }
+        let mut members = Vec::with_capacity(n);
+        for s in 0..self.pose.len() {
+            if self.count[s] == 0 {
+                continue;
+            }
+            members.clear();
+            members.extend((0..n).filter(|&i| self.c[i] == s));
+            if let Some(h) = self.draw_pose_for(&members)? {
+                self.pose[s] = h;
+            }
+        }
+        let all: Vec<usize> = (0..n).collect();
+        for j in 0..n {
+            if self.sh.post.is_given(j) {
+                continue;
+            }
+            let h = self.pose[self.c[j]];
+            if let Some(o) = self.draw_placement(j, h, &all)? {
+                self.o[j] = o;
+            }
+        }
+        Ok(())
+    }
+
+    /// Algorithm 8's update of c_i with z auxiliary poses: existing component k with
+    /// weight n_{-i,k} Psi(O_i, H_k), each auxiliary with (alpha / z) Psi(O_i, H_aux).
+    /// When every weight is zero (only possible from an impossible state) c_i stays.
+    fn update_assignment(&mut self, i: usize) -> crate::Result<()> {
+        let sh = self.sh;
+        let z = sh.settings.auxiliary;
+        let k = self.c[i];
+        self.count[k] -= 1;
+        let singleton = self.count[k] == 0;
+        for a in 0..z {
+            self.aux[a] = if a == 0 && singleton {
+                self.pose[k]
+            } else {
+                sh.p0.draw(&mut self.rng)
+            };
+        }
+        if singleton {
+            self.empty.push(k);
+        }
+        let r = row(sh, &mut self.cache, i, self.o[i])?;
+        self.cw.clear();
+        self.cwho.clear();
+        for s in 0..self.pose.len() {
+            if self.count[s] > 0 {
+                self.cw
+                    .push((self.count[s] as f64).ln() + r[self.pose[s]] as f64);
+                self.cwho.push(Choice::Slot(s));
+            }
+        }
+        let ln_aux = (sh.settings.alpha / z as f64).ln();
+        for a in 0..z {
+            self.cw.push(ln_aux + r[self.aux[a]] as f64);
+            self.cwho.push(Choice::Aux(a));
+        }
+        match sample_log(&mut self.cw, &mut self.rng).map(|x| self.cwho[x]) {
+            Some(Choice::Slot(s)) => {
+                self.c[i] = s;
+                self.count[s] += 1;
+            }
+            Some(Choice::Aux(a)) => {
+                let s = match self.empty.pop() {
+                    Some(s) => s,
+                    None => {
+                        self.pose.push(0);
+                        self.count.push(0);
+                        self.pose.len() - 1
+                    }
+                };
+                self.pose[s] = self.aux[a];
+                self.count[s] = 1;
+                self.c[i] = s;
+            }
+            None => {
+                if singleton {
+                    self.empty.pop();
+                }
+                self.count[k] += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// The current state, components relabelled by first appearance.
+    pub fn state(&self) -> ChainState {
+        let mut label = vec![usize::MAX; self.pose.len()];
+        let mut poses = Vec::new();
+        let assignment = self
+            .c
+            .iter()
+            .map(|&s| {
+                if label[s] == usize::MAX {
+                    label[s] = poses.len();
+                    poses.push(self.pose[s]);
+                }
+                label[s]
+            })
+            .collect();
+        ChainState {
+            assignment,
+            poses,
+            placements: self.o.clone(),
+        }
+    }
+
+    /// Runs burn-in and the kept sweeps, recording every `thin`-th one.
+    pub fn run(mut self) -> crate::Result<ChainOutput> {
+        let post = self.sh.post;
+        let set = self.sh.settings;
+        let n = post.n_objects();
+        let mut out = ChainOutput {
+            placement_counts: (0..n).map(|i| vec![0; post.n_placements(i)]).collect(),
+            pose_counts: vec![BTreeMap::new(); n],
+            joint_counts: vec![BTreeMap::new(); n],
+            components: vec![0; n + 1],
+            states: Vec::new(),
+            psi_evals: 0,
+        };
+        for _ in 0..set.burn_in {
+            self.sweep()?;
+        }
+        for _ in 0..set.samples {
+            for _ in 0..set.thin {
+                self.sweep()?;
+            }
+            self.record(&mut out);
+        }
+        out.psi_evals = self.psi_evals + self.cache.misses * post.n_poses() as u64;
+        Ok(out)
+    }
+
+    fn record(&self, out: &mut ChainOutput) {
+        let n = self.c.len();
+        for i in 0..n {
+            let o = self.o[i];
+            let h = self.pose[self.c[i]];
+            out.placement_counts[i][o] += 1;
+            *out.pose_counts[i].entry(h).or_insert(0) += 1;
+            *out.joint_counts[i].entry((o, h)).or_insert(0) += 1;
+        }
+        let k = self.count.iter().filter(|&&c| c > 0).count();
+        out.components[k] += 1;
+        if self.sh.settings.keep_states {
+            out.states.push(self.state());
+        }
+    }
+}
