@@ -85,7 +85,9 @@ fn exact(post: &TablePosterior, alpha: f64) -> Exact {
     let max_p0 = post.ln_p0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let z0: f64 = post.ln_p0.iter().map(|v| (v - max_p0).exp()).sum();
     let ln_p0n: Vec<f64> = post.ln_p0.iter().map(|v| v - max_p0 - z0.ln()).collect();
-    let mut terms: Vec<(Vec<usize>, Vec<usize>, Vec<usize>, f64)> = Vec::new();
+    // (partition, H per block, O per object, log weight)
+    type Term = (Vec<usize>, Vec<usize>, Vec<usize>, f64);
+    let mut terms: Vec<Term> = Vec::new();
     for part in partitions(n) {
         let k = part.iter().max().unwrap() + 1;
         let sizes: Vec<usize> = (0..k)
@@ -256,5 +258,261 @@ fn gibbs_matches_brute_force_on_a_tiny_scene() {
     eprintln!("brute force TV: {tvs:?}");
     for (what, d) in tvs {
         assert!(d < 0.02, "{what}: total variation {d} >= 0.02");
+    }
+}
+
+#[test]
+fn gibbs_matches_brute_force_when_the_best_placements_conflict() {
+    // Object 1's favourite placement 2 collides with the given object, so the
+    // placement step mostly rejects and falls back to weighing every candidate.
+    let mut post = tiny();
+    for h in 0..post.n_poses {
+        post.ln_psi[1][2][h] = 6.0;
+    }
+    post.conflicts.push((1, 2, 0, 0));
+    let alpha = 0.7;
+    let settings = GibbsSettings {
+        alpha,
+        auxiliary: 2,
+        burn_in: 100,
+        samples: 15_000,
+        thin: 1,
+        chains: 4,
+        keep_states: true,
+    };
+    let tvs = compare(&post, alpha, &settings, 9);
+    eprintln!("brute force TV (conflicting favourites): {tvs:?}");
+    for (what, d) in tvs {
+        assert!(d < 0.02, "{what}: total variation {d} >= 0.02");
+    }
+}
+
+/// Unsigned Stirling numbers of the first kind |s(n, k)|, k = 0..=n.
+fn stirling1(n: usize) -> Vec<f64> {
+    let mut s = vec![1.0];
+    for m in 0..n {
+        let mut next = vec![0.0; s.len() + 1];
+        for (k, &v) in s.iter().enumerate() {
+            next[k] += m as f64 * v;
+            next[k + 1] += v;
+        }
+        s = next;
+    }
+    s
+}
+
+/// P(K = k) = alpha^k |s(n,k)| / (alpha)_(n).
+fn ewens(n: usize, alpha: f64) -> Vec<f64> {
+    let rising: f64 = (0..n).map(|m| alpha + m as f64).product();
+    stirling1(n)
+        .iter()
+        .enumerate()
+        .map(|(k, s)| alpha.powi(k as i32) * s / rising)
+        .collect()
+}
+
+#[test]
+fn ewens_numbers_are_right() {
+    assert_eq!(stirling1(4), vec![0.0, 6.0, 11.0, 6.0, 1.0]);
+    let p = ewens(6, 2.0);
+    assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn with_constant_psi_the_number_of_components_is_ewens() {
+    // Six given objects, Psi = 1: c is a CRP whatever the poses are.
+    let n = 6;
+    let post = TablePosterior {
+        given: vec![true; n],
+        n_poses: 3,
+        ln_p0: vec![0.0, -1.0, 0.5],
+        ln_psi: vec![vec![vec![0.0; 3]]; n],
+        conflicts: vec![],
+    };
+    for alpha in [0.5, 2.0] {
+        let settings = GibbsSettings {
+            alpha,
+            auxiliary: 3,
+            burn_in: 50,
+            samples: 10_000,
+            thin: 1,
+            chains: 4,
+            keep_states: false,
+        };
+        let s = sample_posterior(&post, &settings, 21).unwrap();
+        let got: Vec<f64> = s
+            .components
+            .iter()
+            .map(|&c| c as f64 / s.sweeps as f64)
+            .collect();
+        let want = ewens(n, alpha);
+        assert_eq!(got.len(), want.len());
+        let d = tv(&got, &want);
+        eprintln!("Ewens alpha {alpha}: TV {d}; got {got:?}, want {want:?}");
+        assert!(d < 0.02, "alpha {alpha}: TV {d} >= 0.02");
+    }
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+#[test]
+fn same_seed_same_samples_for_any_thread_count() {
+    let post = tiny();
+    let settings = GibbsSettings {
+        samples: 500,
+        chains: 3,
+        keep_states: true,
+        ..GibbsSettings::default()
+    };
+    let one = in_pool(1, || sample_posterior(&post, &settings, 77).unwrap());
+    let two = in_pool(2, || sample_posterior(&post, &settings, 77).unwrap());
+    assert_eq!(one.states, two.states);
+    assert_eq!(one.placement_counts, two.placement_counts);
+    assert_eq!(one.pose_counts, two.pose_counts);
+    assert_eq!(one.joint_counts, two.joint_counts);
+    assert_eq!(one.components, two.components);
+    assert_eq!(one.psi_evaluations, two.psi_evaluations);
+    let other = sample_posterior(&post, &settings, 78).unwrap();
+    assert_ne!(one.states, other.states);
+}
+
+#[test]
+fn samples_are_consistent() {
+    let post = tiny();
+    let settings = GibbsSettings {
+        samples: 300,
+        thin: 2,
+        chains: 2,
+        keep_states: true,
+        ..GibbsSettings::default()
+    };
+    let s = sample_posterior(&post, &settings, 1).unwrap();
+    assert_eq!(s.sweeps, 600);
+    assert_eq!(s.states.len(), 600);
+    assert_eq!(s.components.len(), 4);
+    assert_eq!(s.components.iter().sum::<u32>(), 600);
+    for i in 0..3 {
+        assert_eq!(s.placement_counts[i].iter().sum::<u32>(), 600);
+        assert_eq!(s.pose_counts[i].iter().map(|p| p.1).sum::<u32>(), 600);
+        assert_eq!(s.joint_counts[i].iter().map(|p| p.2).sum::<u32>(), 600);
+        assert!(s.pose_counts[i].windows(2).all(|w| w[0].0 < w[1].0));
+        assert!(s.joint_counts[i]
+            .windows(2)
+            .all(|w| (w[0].0, w[0].1) < (w[1].0, w[1].1)));
+    }
+    for st in &s.states {
+        // Labels by first appearance, one pose per label, given object at 0.
+        assert_eq!(st.assignment[0], 0);
+        let k = st.assignment.iter().max().unwrap() + 1;
+        assert_eq!(st.poses.len(), k);
+        assert_eq!(st.placements[0], 0);
+    }
+    assert!(s.psi_evaluations > 0);
+}
+
+#[test]
+fn bad_settings_are_named() {
+    let ok = GibbsSettings::default();
+    assert!(ok.validate().is_ok());
+    let cases: Vec<(GibbsSettings, &str)> = vec![
+        (GibbsSettings { alpha: 0.0, ..ok }, "alpha"),
+        (GibbsSettings { alpha: -1.0, ..ok }, "alpha"),
+        (
+            GibbsSettings {
+                alpha: f64::NAN,
+                ..ok
+            },
+            "alpha",
+        ),
+        (
+            GibbsSettings {
+                alpha: f64::INFINITY,
+                ..ok
+            },
+            "alpha",
+        ),
+        (GibbsSettings { auxiliary: 0, ..ok }, "auxiliary"),
+        (GibbsSettings { samples: 0, ..ok }, "samples"),
+        (GibbsSettings { thin: 0, ..ok }, "thin"),
+        (GibbsSettings { chains: 0, ..ok }, "chains"),
+    ];
+    let post = tiny();
+    for (s, name) in cases {
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains(name), "{e} does not name {name}");
+        let e = sample_posterior(&post, &s, 0).unwrap_err().to_string();
+        assert!(e.contains(name), "{e} does not name {name}");
+    }
+    // burn-in 0 is fine.
+    assert!(GibbsSettings { burn_in: 0, ..ok }.validate().is_ok());
+}
+
+#[test]
+fn bad_posteriors_are_errors_not_panics() {
+    let s = GibbsSettings {
+        samples: 5,
+        burn_in: 0,
+        ..GibbsSettings::default()
+    };
+    let err = |p: &TablePosterior| sample_posterior(p, &s, 0).unwrap_err().to_string();
+    let mut p = tiny();
+    p.ln_psi[1][1][2] = f64::NAN;
+    let e = err(&p);
+    assert!(e.contains("ln_psi") && e.contains("NaN"), "{e}");
+    let mut p = tiny();
+    p.ln_p0 = vec![f64::NEG_INFINITY; 4];
+    assert!(err(&p).contains("ln_p0"));
+    let mut p = tiny();
+    p.ln_p0[1] = f64::NAN;
+    assert!(err(&p).contains("ln_p0"));
+    let mut p = tiny();
+    p.ln_psi[2] = vec![];
+    assert!(err(&p).contains("no candidate placements"));
+    let mut p = tiny();
+    p.n_poses = 0;
+    p.ln_p0.clear();
+    assert!(err(&p).contains("no candidate poses"));
+    // A given object that no pose can explain makes the posterior zero.
+    let mut p = tiny();
+    p.ln_psi[0][0] = vec![f64::NEG_INFINITY; 4];
+    assert!(err(&p).contains("object 0"));
+    // A free object impossible everywhere likewise.
+    let mut p = tiny();
+    p.ln_psi[1] = vec![vec![f64::NEG_INFINITY; 4]; 3];
+    assert!(err(&p).contains("object 1"));
+    // No objects: nothing to sample, but the sweeps are counted.
+    let p = TablePosterior {
+        given: vec![],
+        n_poses: 0,
+        ln_p0: vec![],
+        ln_psi: vec![],
+        conflicts: vec![],
+    };
+    let out = sample_posterior(&p, &s, 0).unwrap();
+    assert_eq!(out.sweeps, 10);
+    assert_eq!(out.components, vec![10]);
+}
+
+#[test]
+fn impossible_poses_of_p0_are_never_used() {
+    let mut p = tiny();
+    p.ln_p0[2] = f64::NEG_INFINITY;
+    let s = sample_posterior(
+        &p,
+        &GibbsSettings {
+            samples: 2000,
+            ..GibbsSettings::default()
+        },
+        3,
+    )
+    .unwrap();
+    for i in 0..3 {
+        assert!(s.pose_counts[i].iter().all(|&(h, _)| h != 2));
     }
 }

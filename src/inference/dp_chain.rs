@@ -227,11 +227,10 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         }
         // Otherwise weigh every candidate, zero for the conflicting ones.
         let mut prev = 0.0;
-        for o in 0..np {
-            let c = wo[o];
-            let weight = c - prev;
-            prev = c;
-            wo[o] = if weight > 0.0 && feasible(o) {
+        for (o, v) in wo.iter_mut().enumerate() {
+            let weight = *v - prev;
+            prev = *v;
+            *v = if weight > 0.0 && feasible(o) {
                 weight
             } else {
                 0.0
