@@ -516,3 +516,179 @@ fn impossible_poses_of_p0_are_never_used() {
         assert!(s.pose_counts[i].iter().all(|&(h, _)| h != 2));
     }
 }
+
+// ---------------------------------------------------------------------------------
+// The finite mixture (Eq. 5).
+
+use place_cloud::inference::{fit_fmm, FmmSettings};
+
+/// Poses on a 0.25 m grid over [-2, 12] x [-2, 2]; Psi a ring of radius 0.5 m around
+/// the pose. Objects 0-2 (given) sit on the ring around (0, 0), objects 3-5 (given) on
+/// the ring around (10, 0); object 6 is free with candidates (10.5, 0) (taken by
+/// object 3), (10, 0.5) (on B's ring), (5, 0) and (0, -1.5).
+fn two_groups() -> (TablePosterior, Vec<[f64; 2]>) {
+    let mut grid = Vec::new();
+    for ix in 0..=56 {
+        for iy in 0..=16 {
+            grid.push([-2.0 + 0.25 * ix as f64, -2.0 + 0.25 * iy as f64]);
+        }
+    }
+    let objects: Vec<Vec<[f64; 2]>> = vec![
+        vec![[0.5, 0.0]],
+        vec![[0.0, 0.5]],
+        vec![[-0.5, 0.0]],
+        vec![[10.5, 0.0]],
+        vec![[10.0, -0.5]],
+        vec![[9.5, 0.0]],
+        vec![[10.5, 0.0], [10.0, 0.5], [5.0, 0.0], [0.0, -1.5]],
+    ];
+    let ring = |p: [f64; 2], q: [f64; 2]| {
+        let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() - 0.5;
+        -d * d / (2.0 * 0.2 * 0.2)
+    };
+    let post = TablePosterior {
+        given: vec![true, true, true, true, true, true, false],
+        n_poses: grid.len(),
+        ln_p0: vec![0.0; grid.len()],
+        ln_psi: objects
+            .iter()
+            .map(|pl| {
+                pl.iter()
+                    .map(|&p| grid.iter().map(|&q| ring(p, q)).collect())
+                    .collect()
+            })
+            .collect(),
+        conflicts: vec![(6, 0, 3, 0)],
+    };
+    (post, grid)
+}
+
+#[test]
+fn fmm_finds_two_separated_pose_groups() {
+    let (post, grid) = two_groups();
+    let s = FmmSettings {
+        components: 2,
+        iterations: 100,
+        restarts: 6,
+    };
+    let fit = fit_fmm(&post, &s, 3).unwrap();
+    let mut centres: Vec<[f64; 2]> = fit.poses.iter().map(|&h| grid[h]).collect();
+    centres.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    eprintln!(
+        "fmm two groups: poses {centres:?} weights {:?} ll {}",
+        fit.weights, fit.log_likelihood
+    );
+    let near = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9;
+    assert!(near(centres[0], [0.0, 0.0]), "{centres:?}");
+    assert!(near(centres[1], [10.0, 0.0]), "{centres:?}");
+    // The free object goes on B's ring, not onto object 3.
+    assert_eq!(fit.placements[6], 1);
+    let b = if near(grid[fit.poses[0]], [10.0, 0.0]) {
+        0
+    } else {
+        1
+    };
+    assert!(
+        (fit.weights[b] - 4.0 / 7.0).abs() < 1e-6,
+        "{:?}",
+        fit.weights
+    );
+    assert!((fit.weights.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    for r in &fit.responsibilities {
+        assert!((r.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    }
+    for (i, p) in fit.placement_probs.iter().enumerate() {
+        assert_eq!(p.len(), post.n_placements(i));
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    }
+    // Candidates 0 and 1 are both on B's ring: equal mixture probability.
+    let p6 = &fit.placement_probs[6];
+    assert!((p6[0] - p6[1]).abs() < 1e-9 && p6[1] > 0.49, "{p6:?}");
+}
+
+fn random_table(seed: u64, objects: usize, placements: usize, poses: usize) -> TablePosterior {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let given: Vec<bool> = (0..objects).map(|i| i % 3 == 0).collect();
+    TablePosterior {
+        ln_psi: given
+            .iter()
+            .map(|&g| {
+                let m = if g { 1 } else { placements };
+                (0..m)
+                    .map(|_| (0..poses).map(|_| rng.random_range(-6.0..0.0)).collect())
+                    .collect()
+            })
+            .collect(),
+        given,
+        n_poses: poses,
+        ln_p0: vec![0.0; poses],
+        conflicts: vec![(1, 0, 2, 0), (1, 1, 2, 1), (4, 2, 5, 2)],
+    }
+}
+
+#[test]
+fn fmm_log_likelihood_never_decreases() {
+    for seed in 0..8 {
+        let post = random_table(seed, 7, 12, 40);
+        let s = FmmSettings {
+            components: 3,
+            iterations: 200,
+            restarts: 2,
+        };
+        let fit = fit_fmm(&post, &s, seed).unwrap();
+        assert!(fit.trace.len() >= 2);
+        for w in fit.trace.windows(2) {
+            assert!(
+                w[1] >= w[0] - 1e-9 * w[0].abs(),
+                "seed {seed}: {:?}",
+                fit.trace
+            );
+        }
+        assert_eq!(fit.log_likelihood, *fit.trace.last().unwrap());
+        // The reported log-likelihood is Eq. 5 at the fitted state.
+        let mut ll = 0.0;
+        for i in 0..post.n_objects() {
+            let terms: f64 = fit
+                .poses
+                .iter()
+                .zip(&fit.weights)
+                .map(|(&h, &w)| w * post.ln_psi(i, fit.placements[i], h).exp())
+                .sum();
+            ll += terms.ln();
+        }
+        assert!((ll - fit.log_likelihood).abs() < 1e-9 * ll.abs().max(1.0));
+        // Fitted placements are conflict-free.
+        for &(i, a, j, b) in &post.conflicts {
+            assert!(!(fit.placements[i] == a && fit.placements[j] == b));
+        }
+    }
+}
+
+#[test]
+fn fmm_is_deterministic_and_validates() {
+    let post = random_table(5, 7, 12, 40);
+    let s = FmmSettings::default();
+    let one = in_pool(1, || fit_fmm(&post, &s, 4).unwrap());
+    let two = in_pool(2, || fit_fmm(&post, &s, 4).unwrap());
+    assert_eq!(one.poses, two.poses);
+    assert_eq!(one.weights, two.weights);
+    assert_eq!(one.placements, two.placements);
+    assert_eq!(one.trace, two.trace);
+    assert_eq!(one.placement_probs, two.placement_probs);
+    for (bad, name) in [
+        (FmmSettings { components: 0, ..s }, "components"),
+        (FmmSettings { iterations: 0, ..s }, "iterations"),
+        (FmmSettings { restarts: 0, ..s }, "restarts"),
+    ] {
+        let e = fit_fmm(&post, &bad, 0).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+    }
+    let mut p = post.clone();
+    p.ln_psi[1][3][7] = f64::NAN;
+    let s1 = FmmSettings { restarts: 1, ..s };
+    // NaN is an error wherever the fit meets it (it reads every placement of object 1).
+    assert!(fit_fmm(&p, &s1, 0)
+        .unwrap_err()
+        .to_string()
+        .contains("ln_psi"));
+}
