@@ -241,6 +241,19 @@ fn compare(
     out
 }
 
+/// Jumps taken by a short run of `settings` (to check the move is exercised).
+fn s_jumps(post: &TablePosterior, settings: &GibbsSettings) -> u64 {
+    let s = GibbsSettings {
+        samples: 2000,
+        ..*settings
+    };
+    let out = sample_posterior(post, &s, 1).unwrap();
+    assert!(out.jumps_taken <= out.jumps_tried);
+    out.jumps_taken
+}
+
+/// The tiny scene's Gibbs marginals match enumeration, with the placement jumps on
+/// (the other brute-force test runs without them).
 #[test]
 fn gibbs_matches_brute_force_on_a_tiny_scene() {
     let post = tiny();
@@ -253,8 +266,13 @@ fn gibbs_matches_brute_force_on_a_tiny_scene() {
         thin: 1,
         chains: 4,
         keep_states: true,
+        jumps: true,
     };
     let tvs = compare(&post, alpha, &settings, 5);
+    assert!(
+        s_jumps(&post, &settings) > 1000,
+        "the jumps were not exercised"
+    );
     eprintln!("brute force TV: {tvs:?}");
     for (what, d) in tvs {
         assert!(d < 0.02, "{what}: total variation {d} >= 0.02");
@@ -279,6 +297,7 @@ fn gibbs_matches_brute_force_when_the_best_placements_conflict() {
         thin: 1,
         chains: 4,
         keep_states: true,
+        jumps: false,
     };
     let tvs = compare(&post, alpha, &settings, 9);
     eprintln!("brute force TV (conflicting favourites): {tvs:?}");
@@ -338,6 +357,7 @@ fn with_constant_psi_the_number_of_components_is_ewens() {
             thin: 1,
             chains: 4,
             keep_states: false,
+            jumps: true,
         };
         let s = sample_posterior(&post, &settings, 21).unwrap();
         let got: Vec<f64> = s
@@ -691,4 +711,80 @@ fn fmm_is_deterministic_and_validates() {
         .unwrap_err()
         .to_string()
         .contains("ln_psi"));
+}
+
+/// One free object, placements in two clusters 3 m apart, poses around both, the
+/// poses near cluster B ten times likelier under P0: P(O = o) is exactly
+/// Z(o) = sum_h P0(h) Psi(o, h), normalised. Psi is sharp (a ring of radius 0.5 m,
+/// sd 0.1 m), so plain Gibbs moves O and H by small steps and rarely crosses between
+/// the clusters; the placement jumps must.
+fn two_clusters() -> TablePosterior {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let mut pt = |cx: f64| {
+        [
+            cx + rng.random_range(-0.6..0.6),
+            rng.random_range(-0.6..0.6),
+        ]
+    };
+    let placements: Vec<[f64; 2]> = (0..60)
+        .map(|k| pt(if k % 2 == 0 { 0.0 } else { 3.0 }))
+        .collect();
+    let poses: Vec<[f64; 2]> = (0..200)
+        .map(|k| pt(if k % 2 == 0 { 0.0 } else { 3.0 }))
+        .collect();
+    let ring = |p: [f64; 2], q: [f64; 2]| {
+        let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() - 0.5;
+        -d * d / (2.0 * 0.1 * 0.1)
+    };
+    TablePosterior {
+        given: vec![false],
+        n_poses: poses.len(),
+        ln_p0: (0..poses.len())
+            .map(|k| if k % 2 == 0 { 0.0 } else { 10f64.ln() })
+            .collect(),
+        ln_psi: vec![placements
+            .iter()
+            .map(|&p| poses.iter().map(|&q| ring(p, q)).collect())
+            .collect()],
+        conflicts: vec![],
+    }
+}
+
+#[test]
+fn placement_jumps_cross_between_modes() {
+    let post = two_clusters();
+    let z: Vec<f64> = (0..60)
+        .map(|o| {
+            (0..post.n_poses)
+                .map(|h| (post.ln_p0[h] + post.ln_psi[0][o][h]).exp())
+                .sum()
+        })
+        .collect();
+    let total: f64 = z.iter().sum();
+    let exact: Vec<f64> = z.iter().map(|v| v / total).collect();
+    let cluster_b = |p: &[f64]| p.iter().skip(1).step_by(2).sum::<f64>();
+    let run = |jumps: bool| {
+        let settings = GibbsSettings {
+            burn_in: 20,
+            samples: 20_000,
+            chains: 4,
+            jumps,
+            ..GibbsSettings::default()
+        };
+        let s = sample_posterior(&post, &settings, 2).unwrap();
+        let p: Vec<f64> = s.placement_counts[0]
+            .iter()
+            .map(|&c| c as f64 / s.sweeps as f64)
+            .collect();
+        (tv(&p, &exact), cluster_b(&p), s.jumps_taken, s.jumps_tried)
+    };
+    let (with, b_with, taken, tried) = run(true);
+    let (without, b_without, _, _) = run(false);
+    eprintln!(
+        "two clusters: exact P(B) {:.3}; with jumps TV {with:.4} P(B) {b_with:.3} \
+         ({taken}/{tried} jumps taken); without TV {without:.4} P(B) {b_without:.3}",
+        cluster_b(&exact)
+    );
+    assert!(with < 0.02, "TV {with} with jumps");
+    assert!((b_with - cluster_b(&exact)).abs() < 0.01, "P(B) {b_with}");
 }

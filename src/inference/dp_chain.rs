@@ -8,8 +8,10 @@
 
 use super::categorical::{cumulate_linear, cumulate_log, draw_cumulative, sample_log, PoseTable};
 use super::dp_gibbs::{ChainState, GibbsSettings};
+use super::jump_proposal::JumpProposal;
 use super::psi_rows::{bad_psi, compute_row, RowCache};
 use super::Posterior;
+use rand::Rng;
 use std::collections::BTreeMap;
 
 /// Rejection draws tried in the placement step before checking every candidate.
@@ -24,6 +26,8 @@ pub(crate) struct Shared<'a, P: Posterior> {
     pub p0: PoseTable,
     /// Row of each given object (empty for free objects).
     pub fixed_rows: Vec<Vec<f32>>,
+    /// Jump proposal of each free object (`None` for given objects or without jumps).
+    pub jumps: Vec<Option<JumpProposal>>,
 }
 
 /// What one chain saw over its kept sweeps.
@@ -36,6 +40,9 @@ pub(crate) struct ChainOutput {
     pub states: Vec<ChainState>,
     /// Psi evaluations made by this chain (rows and placement steps).
     pub psi_evals: u64,
+    /// Placement jumps tried (a proposal other than the current placement) and taken.
+    pub jumps_tried: u64,
+    pub jumps_taken: u64,
 }
 
 /// A chain's state and scratch buffers.
@@ -59,6 +66,8 @@ pub(crate) struct Chain<'s, 'a, P: Posterior> {
     cwho: Vec<Choice>,
     aux: Vec<usize>,
     psi_evals: u64,
+    jumps_tried: u64,
+    jumps_taken: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -102,6 +111,8 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             cwho: Vec::with_capacity(n + sh.settings.auxiliary),
             aux: vec![0; sh.settings.auxiliary],
             psi_evals: 0,
+            jumps_tried: 0,
+            jumps_taken: 0,
         };
         chain.initialise()?;
         Ok(chain)
@@ -254,7 +265,47 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         Ok(sample_log(w, &mut self.rng))
     }
 
-    /// One sweep: every c_i, then every H_k, then every free O_j.
+    /// The placement jump of free object `j` when it is alone in its component:
+    /// o' from the fixed proposal q, and with it H from P0(h) Psi(o', h), accepted
+    /// with probability min(1, Z(o') q(o) / (Z(o) q(o'))), Z(o) = sum_h P0(h) Psi(o, h)
+    /// (the pose-marginal Metropolis-Hastings ratio). A conflicting o' is rejected.
+    fn jump(&mut self, j: usize) -> crate::Result<()> {
+        let sh = self.sh;
+        let Some(q) = sh.jumps[j].as_ref() else {
+            return Ok(());
+        };
+        if self.count[self.c[j]] != 1 {
+            return Ok(());
+        }
+        let o = self.o[j];
+        let o2 = q.draw(&mut self.rng);
+        if o2 == o {
+            return Ok(());
+        }
+        self.jumps_tried += 1;
+        let post = sh.post;
+        let n = post.n_objects();
+        if (0..n).any(|i| i != j && post.conflicts(j, o2, i, self.o[i])) {
+            return Ok(());
+        }
+        let z2 = self.cache.ln_evidence(post, j, o2, &sh.p0.ln_p0)?;
+        if z2 == f64::NEG_INFINITY {
+            return Ok(());
+        }
+        let z = self.cache.ln_evidence(post, j, o, &sh.p0.ln_p0)?;
+        let log_a = z2 - z + q.ln_q[o] - q.ln_q[o2];
+        if log_a < 0.0 && self.rng.random::<f64>().ln() >= log_a {
+            return Ok(());
+        }
+        self.o[j] = o2;
+        if let Some(h) = self.draw_pose_for(&[j])? {
+            self.pose[self.c[j]] = h;
+        }
+        self.jumps_taken += 1;
+        Ok(())
+    }
+
+    /// One sweep: every c_i, then every H_k, then every free O_j, then the jumps.
     pub fn sweep(&mut self) -> crate::Result<()> {
         let n = self.sh.post.n_objects();
         for i in 0..n {
@@ -280,6 +331,9 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             if let Some(o) = self.draw_placement(j, h, &all)? {
                 self.o[j] = o;
             }
+        }
+        for j in 0..n {
+            self.jump(j)?;
         }
         Ok(())
     }
@@ -380,6 +434,8 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             components: vec![0; n + 1],
             states: Vec::new(),
             psi_evals: 0,
+            jumps_tried: 0,
+            jumps_taken: 0,
         };
         for _ in 0..set.burn_in {
             self.sweep()?;
@@ -391,6 +447,8 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             self.record(&mut out);
         }
         out.psi_evals = self.psi_evals + self.cache.misses * post.n_poses() as u64;
+        out.jumps_tried = self.jumps_tried;
+        out.jumps_taken = self.jumps_taken;
         Ok(out)
     }
 

@@ -4,12 +4,14 @@
 
 use super::categorical::PoseTable;
 use super::dp_chain::{Chain, ChainOutput, Shared};
+use super::jump_proposal::JumpProposal;
 use super::psi_rows::fixed_row;
 use super::Posterior;
 use rayon::prelude::*;
 
 /// Sampler settings, validated by [`GibbsSettings::validate`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct GibbsSettings {
     /// DP concentration alpha (default 1.0).
     pub alpha: f64,
@@ -25,6 +27,11 @@ pub struct GibbsSettings {
     pub chains: usize,
     /// Keep every kept state in [`Samples::states`] (tests; default false).
     pub keep_states: bool,
+    /// After each sweep, try a Metropolis jump of every free object alone in its
+    /// component to a placement drawn from a fixed proposal, its pose marginalised
+    /// (see [`crate::inference`]); lets a chain cross between surfaces. Keeps the same
+    /// posterior (default true).
+    pub jumps: bool,
 }
 
 impl Default for GibbsSettings {
@@ -37,6 +44,7 @@ impl Default for GibbsSettings {
             thin: 1,
             chains: 2,
             keep_states: false,
+            jumps: true,
         }
     }
 }
@@ -98,8 +106,13 @@ pub struct Samples {
     /// Every kept state, chain by chain, when `keep_states` is set.
     pub states: Vec<ChainState>,
     /// Psi evaluations made, burn-in included (rows of the pose step count
-    /// `n_poses` each; the given objects' rows are computed once per run).
+    /// `n_poses` each; the given objects' rows and the jump proposals are computed
+    /// once per run).
     pub psi_evaluations: u64,
+    /// Placement jumps proposed (to another placement) and accepted, burn-in included.
+    pub jumps_tried: u64,
+    /// See `jumps_tried`.
+    pub jumps_taken: u64,
 }
 
 /// Runs `settings.chains` chains on `post`, chain `k` drawing from
@@ -130,12 +143,28 @@ pub fn sample_posterior<P: Posterior>(
     for (i, r) in rows {
         fixed_rows[i] = r;
     }
-    let fixed_evals = (given.len() * post.n_poses()) as u64;
+    let mut fixed_evals = (given.len() * post.n_poses()) as u64;
+    let jumps: Vec<Option<JumpProposal>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            if !settings.jumps || post.is_given(i) || post.n_placements(i) < 2 {
+                return Ok(None);
+            }
+            let mut rng = crate::rng::stream(seed, "gibbs-jumps", i as u64);
+            JumpProposal::new(post, &p0, i, &mut rng).map(Some)
+        })
+        .collect::<crate::Result<_>>()?;
+    for (i, q) in jumps.iter().enumerate() {
+        if q.is_some() {
+            fixed_evals += JumpProposal::evaluations(post.n_placements(i));
+        }
+    }
     let shared = Shared {
         post,
         settings: *settings,
         p0,
         fixed_rows,
+        jumps,
     };
     let outputs: Vec<ChainOutput> = (0..settings.chains)
         .into_par_iter()
@@ -157,6 +186,8 @@ fn merge(outputs: Vec<ChainOutput>, sweeps: usize, fixed_evals: u64) -> Samples 
     let mut components = first.components;
     let mut states = first.states;
     let mut psi_evaluations = fixed_evals + first.psi_evals;
+    let mut jumps_tried = first.jumps_tried;
+    let mut jumps_taken = first.jumps_taken;
     for out in it {
         for (a, b) in placement_counts.iter_mut().zip(out.placement_counts) {
             for (x, y) in a.iter_mut().zip(b) {
@@ -178,6 +209,8 @@ fn merge(outputs: Vec<ChainOutput>, sweeps: usize, fixed_evals: u64) -> Samples 
         }
         states.extend(out.states);
         psi_evaluations += out.psi_evals;
+        jumps_tried += out.jumps_tried;
+        jumps_taken += out.jumps_taken;
     }
     Samples {
         sweeps,
@@ -193,5 +226,7 @@ fn merge(outputs: Vec<ChainOutput>, sweeps: usize, fixed_evals: u64) -> Samples 
         components,
         states,
         psi_evaluations,
+        jumps_tried,
+        jumps_taken,
     }
 }

@@ -8,6 +8,7 @@ mod categorical;
 mod dp_chain;
 pub mod dp_gibbs;
 pub mod fmm;
+mod jump_proposal;
 mod psi_rows;
 
 pub use dp_gibbs::{sample_posterior, ChainState, GibbsSettings, Samples};

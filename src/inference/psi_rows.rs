@@ -27,6 +27,8 @@ struct Row {
     key: (usize, usize),
     last: u64,
     data: Vec<f32>,
+    /// ln sum_h P0(h) Psi(o, h), once asked for.
+    ln_evidence: Option<f64>,
 }
 
 impl RowCache {
@@ -65,6 +67,7 @@ impl RowCache {
                 key,
                 last: 0,
                 data: vec![0.0; self.n_poses],
+                ln_evidence: None,
             });
             self.rows.len() - 1
         } else {
@@ -77,11 +80,52 @@ impl RowCache {
         let row = &mut self.rows[slot];
         row.key = key;
         row.last = self.tick;
+        row.ln_evidence = None;
         for (d, &s) in row.data.iter_mut().zip(&self.scratch) {
             *d = s as f32;
         }
         self.index.insert(key, slot);
         Ok(&self.rows[slot].data)
+    }
+}
+
+impl RowCache {
+    /// ln Z(o) = ln sum_h P0(h) Psi(O_i = o, h), the evidence of a placement with its
+    /// pose marginalised, from the cached row (computed once per row).
+    pub fn ln_evidence<P: Posterior>(
+        &mut self,
+        post: &P,
+        i: usize,
+        placement: usize,
+        ln_p0: &[f64],
+    ) -> crate::Result<f64> {
+        self.get(post, i, placement)?;
+        let slot = self.index[&(i, placement)];
+        let row = &mut self.rows[slot];
+        if let Some(z) = row.ln_evidence {
+            return Ok(z);
+        }
+        let max = row
+            .data
+            .iter()
+            .zip(ln_p0)
+            .map(|(&a, &b)| a as f64 + b)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let z = if max == f64::NEG_INFINITY {
+            max
+        } else {
+            let s: f64 = row
+                .data
+                .iter()
+                .zip(ln_p0)
+                .map(|(&a, &b)| a as f64 + b - max)
+                .filter(|&v| v > -super::categorical::LOG_CUTOFF)
+                .map(f64::exp)
+                .sum();
+            max + s.ln()
+        };
+        row.ln_evidence = Some(z);
+        Ok(z)
     }
 }
 
