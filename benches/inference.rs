@@ -80,12 +80,15 @@ fn gibbs(c: &mut Criterion) {
         ..GibbsSettings::default()
     };
     let sweeps = (per_sweep.burn_in + per_sweep.samples) as u64;
-    let evals = sample_posterior(&room, &per_sweep, 7)
-        .unwrap()
-        .psi_evaluations;
+    let probe = sample_posterior(&room, &per_sweep, 7).unwrap();
+    let evals = probe.psi_evaluations;
     eprintln!(
-        "gibbs_room: {sweeps} sweeps make {evals} Psi evaluations ({} per sweep)",
-        evals / sweeps
+        "gibbs_room: {sweeps} sweeps make {evals} Psi evaluations ({} per sweep); \
+         {} of {} placement jumps taken; {:?} components",
+        evals / sweeps,
+        probe.jumps_taken,
+        probe.jumps_tried,
+        probe.components
     );
     let mut g = c.benchmark_group("gibbs_room_10x3000x20000");
     g.sample_size(10)
@@ -94,6 +97,13 @@ fn gibbs(c: &mut Criterion) {
     g.throughput(Throughput::Elements(sweeps));
     g.bench_function("sweeps_1_chain", |b| {
         b.iter(|| sample_posterior(black_box(&room), &per_sweep, 7).unwrap())
+    });
+    let no_jumps = GibbsSettings {
+        jumps: false,
+        ..per_sweep
+    };
+    g.bench_function("sweeps_1_chain_no_jumps", |b| {
+        b.iter(|| sample_posterior(black_box(&room), &no_jumps, 7).unwrap())
     });
     g.throughput(Throughput::Elements(evals));
     g.bench_function("psi_evaluations_1_chain", |b| {

@@ -788,3 +788,33 @@ fn placement_jumps_cross_between_modes() {
     assert!(with < 0.02, "TV {with} with jumps");
     assert!((b_with - cluster_b(&exact)).abs() < 0.01, "P(B) {b_with}");
 }
+
+#[test]
+fn frequencies_and_explaining_poses_follow_the_counts() {
+    let post = tiny();
+    let s = sample_posterior(
+        &post,
+        &GibbsSettings {
+            samples: 1000,
+            ..GibbsSettings::default()
+        },
+        8,
+    )
+    .unwrap();
+    for i in 0..3 {
+        let f = s.placement_frequencies(i);
+        assert!((f.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        for (o, &p) in f.iter().enumerate() {
+            match s.explaining_pose(i, o) {
+                None => assert_eq!(p, 0.0),
+                Some((h, share)) => {
+                    let there: Vec<_> = s.joint_counts[i].iter().filter(|t| t.0 == o).collect();
+                    let max = there.iter().map(|t| t.2).max().unwrap();
+                    let sum: u32 = there.iter().map(|t| t.2).sum();
+                    assert!(there.iter().any(|t| t.1 == h && t.2 == max));
+                    assert!((share - max as f64 / sum as f64).abs() < 1e-12);
+                }
+            }
+        }
+    }
+}

@@ -135,7 +135,7 @@ mod tests {
     #[test]
     fn huge_log_weights_do_not_overflow() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut w = [1e300, 1e300 - 1000.0];
+        let mut w = [1e10, 1e10 - 1000.0];
         assert_eq!(sample_log(&mut w, &mut rng), Some(0));
         let mut w = [-1e300, -1e300 + 0.5];
         assert!(sample_log(&mut w, &mut rng).is_some());

@@ -115,6 +115,36 @@ pub struct Samples {
     pub jumps_taken: u64,
 }
 
+impl Samples {
+    /// Object `i`'s placement distribution by counting (the paper's Omega estimate
+    /// with a neighbourhood of one candidate): counts / sweeps.
+    pub fn placement_frequencies(&self, i: usize) -> Vec<f64> {
+        let n = self.sweeps.max(1) as f64;
+        self.placement_counts[i]
+            .iter()
+            .map(|&c| c as f64 / n)
+            .collect()
+    }
+
+    /// The pose that most often explained object `i` at `placement`, with the
+    /// fraction of those sweeps it did (the lowest pose index on a tie); `None` when
+    /// the object was never there.
+    pub fn explaining_pose(&self, i: usize, placement: usize) -> Option<(usize, f64)> {
+        let mut total = 0u32;
+        let mut best: Option<(usize, u32)> = None;
+        for &(o, h, c) in &self.joint_counts[i] {
+            if o != placement {
+                continue;
+            }
+            total += c;
+            if best.is_none_or(|(_, b)| c > b) {
+                best = Some((h, c));
+            }
+        }
+        best.map(|(h, c)| (h, c as f64 / total as f64))
+    }
+}
+
 /// Runs `settings.chains` chains on `post`, chain `k` drawing from
 /// `crate::rng::stream(seed, "gibbs", k)`, and sums their samples. Identical for a
 /// seed whatever the thread count.

@@ -3,6 +3,33 @@
 //! candidate placements, a discrete set of candidate poses with prior P0, and the
 //! potential Psi between them. Nothing here knows about scans, so a tiny posterior
 //! can be checked against brute-force enumeration.
+//!
+//! **DP Gibbs** ([`sample_posterior`], Neal 2000 algorithm 8). A chain starts with
+//! every object in its own component: given objects take H from P0(h) Psi(G_i, h);
+//! then each free object, in index order, draws h' from P0, O_i from Psi(O_i, h')
+//! among the placements free of conflict with the objects placed so far, and H from
+//! P0(h) Psi(O_i, h). A sweep then updates
+//! - every c_i (given and free): existing component k with weight
+//!   n_{-i,k} Psi(O_i, H_k), each of z auxiliary poses with (alpha/z) Psi(O_i, H_aux);
+//!   a lone object's own pose is the first auxiliary, the others are drawn from P0;
+//! - every H_k from P0(h) prod_{i:c_i=k} Psi(O_i, h) (Eq. 2), exactly, by enumerating
+//!   every pose over cached rows ln Psi(O_i, ·) ([`Posterior::ln_psi_row`]);
+//! - every free O_j from Psi(O_j, H_{c_j}) over its placements free of conflict with
+//!   the others' current ones (Eq. 3), exactly (rejection from the unrestricted
+//!   draw, then weighing every candidate after 16 rejections);
+//! - with `jumps`, a Metropolis move of each free object alone in its component: a
+//!   placement o' from a fixed proposal and H from P0(h) Psi(o', h), accepted with
+//!   min(1, Z(o') q(o) / (Z(o) q(o'))), Z(o) = sum_h P0(h) Psi(o, h). Gibbs alone
+//!   moves O and H in small steps and does not cross between distant surfaces.
+//!
+//! Weights are handled in logs (max subtracted). `-inf` is impossible: a step whose
+//! weights are all `-inf` (only reachable from an impossible start) keeps the
+//! current value; NaN or `+inf` from the posterior is an error naming the object,
+//! placement and pose. Cost per sweep: about (objects) x (poses) Psi evaluations for
+//! the rows of changed placements, plus (free objects) x (placements) for Eq. 3, plus
+//! (components) x (poses) exponentials.
+//!
+//! **FMM** ([`fit_fmm`], Eq. 5): generalised EM over K poses, see [`fmm`].
 
 mod categorical;
 mod dp_chain;

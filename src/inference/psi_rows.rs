@@ -160,3 +160,63 @@ pub(crate) fn fixed_row<P: Posterior>(post: &P, i: usize) -> crate::Result<Vec<f
     compute_row(post, i, 0, &mut out)?;
     Ok(out.iter().map(|&v| v as f32).collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ln Psi(i, o, h) = -(i + 2o + 3h) / 10, P0 uniform.
+    struct Lin;
+    impl Posterior for Lin {
+        fn n_objects(&self) -> usize {
+            3
+        }
+        fn is_given(&self, _: usize) -> bool {
+            false
+        }
+        fn n_placements(&self, _: usize) -> usize {
+            5
+        }
+        fn n_poses(&self) -> usize {
+            4
+        }
+        fn ln_p0(&self, _: usize) -> f64 {
+            0.0
+        }
+        fn ln_psi(&self, i: usize, o: usize, h: usize) -> f64 {
+            -((i + 2 * o + 3 * h) as f64) / 10.0
+        }
+        fn conflicts(&self, _: usize, _: usize, _: usize, _: usize) -> bool {
+            false
+        }
+    }
+
+    #[test]
+    fn rows_are_right_through_evictions() {
+        let mut cache = RowCache::new(4, 1);
+        cache.capacity = 2;
+        let keys = [
+            (0, 0),
+            (1, 2),
+            (0, 0),
+            (2, 4),
+            (1, 2),
+            (0, 0),
+            (2, 4),
+            (1, 1),
+        ];
+        for &(i, o) in &keys {
+            let row = cache.get(&Lin, i, o).unwrap().to_vec();
+            for (h, &v) in row.iter().enumerate() {
+                assert!((v as f64 - Lin.ln_psi(i, o, h)).abs() < 1e-6);
+            }
+            let z = cache.ln_evidence(&Lin, i, o, &[0.0; 4]).unwrap();
+            let want = (0..4).map(|h| Lin.ln_psi(i, o, h).exp()).sum::<f64>().ln();
+            assert!((z - want).abs() < 1e-6, "{z} vs {want}");
+            assert!(cache.rows.len() <= 2);
+        }
+        // (0,0) miss, (1,2) miss, (0,0) hit, (2,4) miss evicts (1,2), (1,2) miss
+        // evicts (0,0), (0,0) miss, (2,4) miss, (1,1) miss.
+        assert_eq!(cache.misses, 7);
+    }
+}
