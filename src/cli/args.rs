@@ -14,6 +14,9 @@ arrangement, Jiang, Lim & Saxena, ICML 2012).";
 
 const EXAMPLES: &str = "\
 Examples:
+  place-cloud clouds/office_small.ply --objects laptop,mouse,book:3,shoe
+  place-cloud scan.pcd --objects @objects.txt --out result/ --seed 7
+  place-cloud scan.ply --objects monitor,keyboard --method fmm
   place-cloud inspect clouds/office_small.ply
   place-cloud inspect clouds/office_small.ply --objects laptop,mouse,book:3,shoe
   place-cloud inspect scan.pcd --json > inspect.json
@@ -34,19 +37,72 @@ Exit status: 0 on success, 2 for a usage or input error, 1 for an internal failu
     subcommand_negates_reqs = true,
     disable_help_subcommand = true,
     arg_required_else_help = true,
-    override_usage = "place-cloud <COMMAND> [OPTIONS]",
+    override_usage = "place-cloud SCAN --objects LIST [OPTIONS]\n       place-cloud <COMMAND> [OPTIONS]",
     max_term_width = 100
 )]
 pub struct RawCli {
     /// The command.
     #[command(subcommand)]
     pub command: Option<RawCommand>,
-    /// The main job's scan (`place-cloud SCAN --objects LIST`; arrives with issue 4).
-    #[arg(hide = true, value_name = "SCAN")]
+    /// The main job: `place-cloud SCAN --objects LIST`.
+    #[command(flatten)]
+    pub arrange: RawArrange,
+}
+
+/// Raw flags of the main job (validated in `cli/arrange.rs`).
+#[derive(Debug, Args)]
+pub struct RawArrange {
+    /// The scan: a .ply or .pcd file, or a 16-bit depth PNG when --intrinsics is given.
+    #[arg(value_name = "SCAN")]
     pub scan: Option<PathBuf>,
-    /// The main job's object list.
-    #[arg(long, hide = true, value_name = "LIST")]
+    /// Objects to place: `name[:count]` comma-separated (e.g. laptop,mouse,book:3), or
+    /// @FILE with one `name [count] [w d h]` per line.
+    #[arg(long, value_name = "LIST")]
     pub objects: Option<String>,
+    /// Output folder: arrangement.json and arrangement.ply (the scan with the boxes and
+    /// the explaining skeletons); nothing is written if any step fails.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Method: dp (default), dp+obj, fmm, or a baseline (open, height, room, obj,
+    /// class; baselines and dp+obj's object context learn from --train DIR).
+    #[arg(long, value_name = "METHOD", default_value = "dp")]
+    pub method: String,
+    /// A model file from `place-cloud train` instead of the embedded default model.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// A labelled benchmark (from `place-cloud synth`) to fit baselines and dp+obj's
+    /// object context on.
+    #[arg(long, value_name = "DIR")]
+    pub train: Option<PathBuf>,
+    /// Objects already in the scene: an arrangement.json from an earlier run, or JSON
+    /// {"frame": "scan"|"canonical", "objects": [{"category", "position", "yaw",
+    /// "size"?}]} (positions are bottom centres, metres).
+    #[arg(long, value_name = "FILE")]
+    pub existing: Option<PathBuf>,
+    /// Seed of every random choice.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Print arrangement.json on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Object sizes overriding the defaults: JSON {"laptop": [0.36, 0.25, 0.02], ...}.
+    #[arg(long, value_name = "FILE")]
+    pub sizes: Option<PathBuf>,
+    /// Up in the scan's own frame, overriding gravity detection (e.g. 0,-1,0).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub up: Option<String>,
+    /// Intrinsics of a depth PNG: JSON {fx, fy, cx, cy, depth_scale} or PCL grabber XML.
+    #[arg(long, value_name = "FILE")]
+    pub intrinsics: Option<PathBuf>,
+    /// Colour PNG of a depth frame (needs --intrinsics).
+    #[arg(long, value_name = "FILE", requires = "intrinsics")]
+    pub color: Option<PathBuf>,
+    /// Units of the scan's coordinates [default: m].
+    #[arg(long, value_enum, value_name = "UNITS")]
+    pub units: Option<Units>,
+    /// Voxel size of the down-sampling, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.02)]
+    pub voxel: f32,
 }
 
 /// The raw subcommands.
@@ -176,6 +232,8 @@ pub struct RawEval {
 /// A validated command.
 #[derive(Debug)]
 pub enum Command {
+    /// The main job (validated by `cli/arrange.rs`).
+    Arrange(Box<RawArrange>),
     /// `inspect`.
     Inspect(Box<InspectArgs>),
     /// `synth` (validated by `cli/synth.rs`).
@@ -221,18 +279,11 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
             dir: r.dir,
             seed: r.seed,
         }),
-        None => match raw.scan {
-            Some(scan) => {
-                Err(Usage(format!(
-                "the main job (`place-cloud SCAN --objects LIST`) arrives with the human-context \
-                 model (issue 4); try `place-cloud inspect {}{}`",
-                scan.display(),
-                raw.objects.map(|o| format!(" --objects {o}")).unwrap_or_default()
-            ))
-                .into())
-            }
+        None => match raw.arrange.scan {
+            Some(_) => Ok(Command::Arrange(Box::new(raw.arrange))),
             None => Err(Usage(
-                "no command given; try `place-cloud inspect SCAN` or `place-cloud --help`".into(),
+                "no scan or command given; try `place-cloud SCAN --objects LIST` or `place-cloud --help`"
+                    .into(),
             )
             .into()),
         },

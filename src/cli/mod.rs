@@ -5,6 +5,8 @@
 //! exit status 2 for usage and input errors and 1 for internal failures.
 
 mod args;
+mod arrange;
+mod arrange_text;
 mod eval;
 mod inspect;
 mod inspect_text;
@@ -114,6 +116,7 @@ fn parse() -> anyhow::Result<Parsed> {
 fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
     match parsed {
         Parsed::Done(code) => Ok(code),
+        Parsed::Run(args::Command::Arrange(a)) => arrange::run(&a),
         Parsed::Run(args::Command::Inspect(a)) => inspect::run(&a),
         Parsed::Run(args::Command::Synth(a)) => synth::run(&a),
         Parsed::Run(args::Command::Eval(a)) => eval::run(&a),

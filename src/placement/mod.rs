@@ -9,9 +9,11 @@
 //! Everything here is in the canonical frame of the room's perceived scene (z up,
 //! floor z = 0); a placer sees the scan only through [`RoomContext`].
 
+pub mod arrangement_choice;
 pub mod classifier;
 pub mod feasible;
 pub mod height_preference;
+pub mod human_context;
 pub mod logistic;
 pub mod object_context;
 pub mod open_area;
@@ -24,6 +26,7 @@ pub mod yaw_model;
 
 pub use classifier::Classifier;
 pub use height_preference::HeightPreference;
+pub use human_context::{HumanContext, HumanPlacer, HumanSettings, Variant};
 pub use object_context::ObjectContext;
 pub use open_area::OpenArea;
 pub use room_relative::RoomRelative;
@@ -155,8 +158,15 @@ pub trait Placer: Send + Sync {
 /// The baselines' names (SPEC 4), in the paper's Table 1 order.
 pub const BASELINES: [&str; 5] = ["open", "height", "room", "obj", "class"];
 
-/// The method called `name` (one of [`BASELINES`]) with its default settings.
-/// Unknown names are an error listing the known ones.
+/// Every method's name, in the paper's Table 1 order: the baselines, then the
+/// human-context methods.
+pub const METHODS: [&str; 8] = [
+    "open", "height", "room", "obj", "class", "fmm", "dp", "dp+obj",
+];
+
+/// The method called `name` (one of [`METHODS`]) with its default settings; the
+/// human-context methods learn their model in `fit`. Unknown names are an error
+/// listing the known ones.
 pub fn method(name: &str) -> crate::Result<Box<dyn Method>> {
     Ok(match name {
         "open" => Box::new(OpenArea::default()),
@@ -164,12 +174,15 @@ pub fn method(name: &str) -> crate::Result<Box<dyn Method>> {
         "room" => Box::new(RoomRelative),
         "obj" => Box::new(ObjectContext),
         "class" => Box::new(Classifier::default()),
+        "fmm" => Box::new(HumanContext::new(Variant::Fmm)),
+        "dp" => Box::new(HumanContext::new(Variant::Dp)),
+        "dp+obj" => Box::new(HumanContext::new(Variant::DpObj)),
         _ => {
             return Err(crate::Error::invalid(
                 "method",
                 format!(
                     "unknown method '{name}'; known methods: {}",
-                    BASELINES.join(", ")
+                    METHODS.join(", ")
                 ),
             ))
         }

@@ -5,6 +5,7 @@
 use super::open_space::OpenField;
 use super::room_frame::RoomFrame;
 use super::RoomContext;
+use crate::humans::{find_pose_candidates, PoseSet, PoseSettings};
 use std::sync::{Arc, Mutex};
 
 /// Derived facts of one room.
@@ -14,6 +15,8 @@ pub struct RoomInfo {
     pub frame: RoomFrame,
     /// One open-space field per surface, in the scene's surface order.
     pub open: Vec<OpenField>,
+    /// Candidate human poses with the default settings, computed on first use.
+    poses: std::sync::OnceLock<PoseSet>,
 }
 
 impl RoomInfo {
@@ -27,7 +30,15 @@ impl RoomInfo {
                 .iter()
                 .map(|s| OpenField::new(s, &scene.voxels))
                 .collect(),
+            poses: std::sync::OnceLock::new(),
         }
+    }
+
+    /// The room's candidate human poses (SPEC 3.7) with the default
+    /// [`PoseSettings`], computed once; `room` must be the room these facts are of.
+    pub fn poses(&self, room: &RoomContext) -> &PoseSet {
+        self.poses
+            .get_or_init(|| find_pose_candidates(&room.scene, &PoseSettings::default()))
     }
 
     /// The facts of `room`, from the cache when this room was seen before. Rooms are

@@ -1,10 +1,18 @@
-//! Outputs for people and programs: the JSON fields shared with `arrangement.json`
-//! (SPEC 6), the `inspect` report, and the coloured-surfaces PLY export.
+//! Outputs for people and programs: `arrangement.json` and its PLY (SPEC 6), the JSON
+//! fields it shares with the `inspect` report, and the coloured-surfaces PLY export.
 
+mod arrangement_json;
+mod arrangement_ply;
 mod inspect_json;
 mod scene_json;
 mod surfaces_ply;
 
+pub use arrangement_json::{
+    p3, pose_sensor, r4, ArrangementReport, HumanJson, ObjectJson, PoseJson, ARRANGEMENT_FORMAT,
+};
+pub use arrangement_ply::{
+    arrangement_cloud, box_edge_points, skeleton_points, write_arrangement_ply, OBJECT_COLORS,
+};
 pub use inspect_json::{
     CandidateCount, FrameJson, InspectReport, ScanJson, SurfaceCount, Timings, INSPECT_FORMAT,
 };

@@ -1,0 +1,92 @@
+//! The human form of `arrangement.json`: one row per object with its surface,
+//! position, yaw, the imagined person who explains it, and the confidence.
+
+use place_cloud::report::ArrangementReport;
+use std::fmt::Write;
+use std::path::Path;
+
+fn kind_name<T: serde::Serialize>(kind: &T) -> String {
+    serde_json::to_value(kind)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// Renders the report for a terminal. `out` is the `--out` folder, when given.
+pub fn render(r: &ArrangementReport, out: Option<&Path>) -> String {
+    let mut s = String::new();
+    let placed = r.objects.iter().filter(|o| o.placed).count();
+    let _ = writeln!(
+        s,
+        "{}: {placed} of {} objects placed by {} (seed {}, model {}); {} surfaces, {} candidate poses",
+        r.scan.path,
+        r.objects.len(),
+        r.method,
+        r.seed,
+        r.model,
+        r.scene.surfaces.len(),
+        r.pose_candidates
+    );
+    let _ = writeln!(
+        s,
+        "  {:<14} {:<17} {:>21} {:>5}  {:<38} {:>5}",
+        "object", "surface", "position x, y, z (m)", "yaw°", "explained by", "conf"
+    );
+    for o in &r.objects {
+        let name = format!("{} {}", o.category, o.instance);
+        if !o.placed {
+            let _ = writeln!(
+                s,
+                "  {:<14} unplaced: {}",
+                name,
+                o.reason.as_deref().unwrap_or("no reason given")
+            );
+            continue;
+        }
+        let surface = o
+            .surface
+            .and_then(|id| r.scene.surfaces.iter().find(|x| x.id == id))
+            .map(|x| format!("{} {} {:.2} m", x.id, kind_name(&x.kind), x.height))
+            .unwrap_or_default();
+        let p = o.position.unwrap_or_default();
+        let yaw = o.yaw.unwrap_or(0.0).to_degrees().rem_euclid(360.0);
+        let human = o
+            .human
+            .as_ref()
+            .map(|h| {
+                let d = ((p[0] - h.root[0]).powi(2) + (p[1] - h.root[1]).powi(2)).sqrt();
+                format!(
+                    "{} {}, {:.1} m away",
+                    h.kind.replace('_', " "),
+                    h.activity,
+                    d
+                )
+            })
+            .unwrap_or_else(|| "-".into());
+        let _ = writeln!(
+            s,
+            "  {:<14} {:<17} {:>6.2} {:>6.2} {:>6.2} {:>5.0}  {:<38} {:>5.2}",
+            name,
+            surface,
+            p[0] + 0.0,
+            p[1] + 0.0,
+            p[2] + 0.0,
+            yaw,
+            human,
+            o.confidence.unwrap_or(0.0)
+        );
+    }
+    let total: f64 = r.timings_ms.total();
+    let _ = writeln!(s, "  took {:.2} s", total / 1e3);
+    if let Some(dir) = out {
+        let _ = writeln!(
+            s,
+            "  wrote {0}/arrangement.json and {0}/arrangement.ply",
+            dir.display()
+        );
+    }
+    for w in &r.warnings {
+        let _ = writeln!(s, "  warning: {w}");
+    }
+    s
+}

@@ -1,0 +1,800 @@
+//! The human-context methods (paper sections 4-5; SPEC 4): `dp`, the DP mixture of
+//! imagined people (Eqs. 1-4); `dp+obj`, its mixture with object context; `fmm`, the
+//! finite mixture of K poses (Eq. 5).
+//!
+//! Placing one task: the room's candidate poses (P0's support, [`crate::humans`]) and
+//! each requested instance's feasible candidates, minus those overlapping a given
+//! object, become a [`ScenePosterior`]; the DP's Gibbs chains (or the FMM's EM) give
+//! each instance a distribution over its candidates; [`choose_arrangement`] then picks
+//! the conflict-free arrangement (SPEC 3.9).
+
+use super::arrangement_choice::{choose_arrangement, Choice, Distribution};
+use super::feasible::{is_free, Instance, ScoreContext, Scorer};
+use super::object_context::{ObjectContext, ObjectContextPlacer};
+use super::room_info::RoomInfo;
+use super::{Example, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer};
+use crate::humans::{Activity, PoseCandidate, PoseSet, PoseSettings, PoseType};
+use crate::inference::{fit_fmm, sample_posterior, FmmSettings, GibbsSettings, Posterior, Samples};
+use crate::math::Point3;
+use crate::model::{
+    fit_theta, learn, HumanModel, LearnSettings, ObjectSlot, Observation, ScenePosterior,
+    SlotPlacement, TrainingScene,
+};
+use crate::objects::{Candidate, Category};
+use rand::Rng as _;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Which human-context method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Variant {
+    /// `dp`: the DP mixture (paper section 4).
+    Dp,
+    /// `dp+obj`: omega Psi_human + (1 - omega) Psi_obj (paper section 5).
+    DpObj,
+    /// `fmm`: K fixed poses fitted by EM (Eq. 5).
+    Fmm,
+}
+
+impl Variant {
+    /// The method name in results and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Dp => "dp",
+            Variant::DpObj => "dp+obj",
+            Variant::Fmm => "fmm",
+        }
+    }
+}
+
+/// Every setting of the human-context methods, with defaults.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HumanSettings {
+    /// Candidate poses (P0's support). Only the default settings are cached per room.
+    pub poses: PoseSettings,
+    /// The DP sampler when placing.
+    pub gibbs: GibbsSettings,
+    /// Learning (Eq. 4), with its own, lighter sampler.
+    pub learn: LearnSettings,
+    /// The finite mixture.
+    pub fmm: FmmSettings,
+    /// Radius of the neighbourhood Omega over which sample counts are pooled, metres
+    /// (default 0.10).
+    pub neighbourhood: f32,
+    /// Candidates kept per instance, spread evenly over the feasible ones
+    /// (default 3000).
+    pub max_placements: usize,
+}
+
+impl Default for HumanSettings {
+    fn default() -> Self {
+        HumanSettings {
+            poses: PoseSettings::default(),
+            gibbs: GibbsSettings::default(),
+            learn: LearnSettings {
+                gibbs: GibbsSettings {
+                    burn_in: 20,
+                    samples: 40,
+                    chains: 1,
+                    ..GibbsSettings::default()
+                },
+                iterations: 6,
+                ..LearnSettings::default()
+            },
+            fmm: FmmSettings::default(),
+            neighbourhood: 0.10,
+            max_placements: 3000,
+        }
+    }
+}
+
+/// The values of omega tried for `dp+obj` on the training rooms.
+pub const OMEGAS: [f64; 5] = [0.1, 0.3, 0.5, 0.7, 0.9];
+
+/// A human-context method: its variant, settings and, optionally, a model already
+/// trained (then `fit` learns nothing and only `dp+obj` fits its object context).
+#[derive(Debug, Clone)]
+pub struct HumanContext {
+    /// Which method.
+    pub variant: Variant,
+    /// Its settings.
+    pub settings: HumanSettings,
+    /// A trained model to use instead of learning one.
+    pub model: Option<Arc<HumanModel>>,
+}
+
+impl HumanContext {
+    /// The method with default settings, learning its model in `fit`.
+    pub fn new(variant: Variant) -> Self {
+        HumanContext {
+            variant,
+            settings: HumanSettings::default(),
+            model: None,
+        }
+    }
+
+    /// The method using `model` as it is.
+    pub fn with_model(variant: Variant, model: Arc<HumanModel>) -> Self {
+        HumanContext {
+            model: Some(model),
+            ..HumanContext::new(variant)
+        }
+    }
+
+    /// Fits the concrete placer.
+    pub fn fit_placer(&self, examples: &[Example<'_>], seed: u64) -> crate::Result<HumanPlacer> {
+        let model = match &self.model {
+            Some(m) => m.clone(),
+            None => Arc::new(match self.variant {
+                Variant::Fmm => train_fmm(examples, &self.settings, seed)?,
+                _ => train_dp(examples, &self.settings, seed)?,
+            }),
+        };
+        let mut placer = HumanPlacer {
+            variant: self.variant,
+            settings: self.settings,
+            model,
+            object_context: None,
+            omega: 1.0,
+        };
+        if self.variant == Variant::DpObj {
+            placer.object_context = Some(ObjectContext.fit_placer(examples));
+            placer.omega = choose_omega(&placer, examples, seed)?;
+        }
+        Ok(placer)
+    }
+}
+
+impl Method for HumanContext {
+    fn name(&self) -> &'static str {
+        self.variant.name()
+    }
+
+    fn fit(&self, examples: &[Example<'_>], seed: u64) -> crate::Result<Box<dyn Placer>> {
+        Ok(Box::new(self.fit_placer(examples, seed)?))
+    }
+}
+
+/// The model a method uses when none is given: the one embedded in the binary,
+/// trained on the default benchmark (`scripts/train_default_model.sh`).
+pub fn default_model(variant: Variant) -> HumanModel {
+    let _ = variant;
+    HumanModel::embedded()
+}
+
+/// The labelled objects of `examples` as training scenes (every object given).
+pub fn training_scenes(examples: &[Example<'_>]) -> Vec<TrainingScene> {
+    examples
+        .iter()
+        .map(|ex| TrainingScene {
+            poses: RoomInfo::of(ex.room).poses(ex.room).clone(),
+            objects: ex.arrangement.iter().map(given_slot).collect(),
+        })
+        .collect()
+}
+
+fn given_slot(o: &PlacedObject) -> ObjectSlot {
+    ObjectSlot {
+        category: o.category,
+        size: o.size,
+        given: true,
+        placements: vec![SlotPlacement {
+            position: o.position,
+            yaw: o.yaw,
+            surface: usize::MAX,
+        }],
+    }
+}
+
+/// Learns the DP's model on `examples` (Eq. 4) from [`HumanModel::prior`].
+pub fn train_dp(
+    examples: &[Example<'_>],
+    settings: &HumanSettings,
+    seed: u64,
+) -> crate::Result<HumanModel> {
+    let scenes = training_scenes(examples);
+    let mut model = learn(&scenes, &HumanModel::prior(), &settings.learn, seed)?;
+    model.training.rooms = distinct_rooms(examples);
+    Ok(model)
+}
+
+fn distinct_rooms(examples: &[Example<'_>]) -> usize {
+    let mut names: Vec<&str> = examples.iter().map(|e| e.room.name.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    names.len()
+}
+
+/// Learns the FMM's model (paper section 5, the EM of Eq. 5's training): alternate
+/// fitting K poses per scene by EM with Theta fixed, and Theta by maximum likelihood
+/// on the responsibilities.
+pub fn train_fmm(
+    examples: &[Example<'_>],
+    settings: &HumanSettings,
+    seed: u64,
+) -> crate::Result<HumanModel> {
+    use rayon::prelude::*;
+    let scenes = training_scenes(examples);
+    let prior = HumanModel::prior();
+    let mut model = prior.clone();
+    let mut last = f64::NEG_INFINITY;
+    let mut iterations = 0;
+    for it in 0..settings.learn.iterations {
+        iterations = it + 1;
+        let per_scene: Vec<(Vec<Observation>, f64, usize)> = scenes
+            .par_iter()
+            .enumerate()
+            .map(|(s, scene)| {
+                let post = ScenePosterior::new(&model, &scene.poses, scene.objects.clone());
+                let fit_seed = seed ^ ((it as u64) << 32) ^ s as u64;
+                let fit = fit_fmm(&post, &settings.fmm, fit_seed)?;
+                let mut obs = Vec::new();
+                for (i, slot) in scene.objects.iter().enumerate() {
+                    let p = slot.placements[0];
+                    for (k, &h) in fit.poses.iter().enumerate() {
+                        let r = fit.responsibilities.get(i).and_then(|r| r.get(k)).copied();
+                        let r = r.unwrap_or(0.0);
+                        if r > 1e-6 {
+                            let (g, activity) = post.pose_of(h);
+                            obs.push(Observation {
+                                category: slot.category,
+                                position: p.position,
+                                yaw: p.yaw,
+                                pose: scene.poses.candidates[g],
+                                activity,
+                                weight: r,
+                            });
+                        }
+                    }
+                }
+                Ok((obs, fit.log_likelihood, scene.objects.len()))
+            })
+            .collect::<crate::Result<_>>()?;
+        let n: usize = per_scene.iter().map(|s| s.2).sum();
+        let ll = per_scene.iter().map(|s| s.1).sum::<f64>() / n.max(1) as f64;
+        let obs: Vec<Observation> = per_scene.into_iter().flat_map(|s| s.0).collect();
+        model = fit_theta(&obs, &prior, &settings.learn);
+        if ll - last < settings.learn.tolerance {
+            last = last.max(ll);
+            break;
+        }
+        last = ll;
+    }
+    model.training.iterations = iterations;
+    model.training.log_likelihood = last;
+    model.training.examples = examples.len();
+    model.training.rooms = distinct_rooms(examples);
+    model.training.seed = seed;
+    model.training.source = "fmm (Eq. 5 EM)".into();
+    Ok(model)
+}
+
+/// The pose that explains a placement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Explanation {
+    /// The imagined person's skeleton type.
+    pub kind: PoseType,
+    /// What they are doing.
+    pub activity: Activity,
+    /// Pelvis, canonical frame, metres.
+    pub root: Point3,
+    /// Facing yaw, radians.
+    pub yaw: f32,
+    /// Share of the samples at this placement that this pose explained, 0-1.
+    pub share: f32,
+    /// The pose candidate.
+    pub pose: PoseCandidate,
+}
+
+/// A pose the chains used, with how often.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UsedPose {
+    /// The pose candidate.
+    pub pose: PoseCandidate,
+    /// Its activity.
+    pub activity: Activity,
+    /// Object-samples assigned to it, over all kept sweeps.
+    pub count: u64,
+}
+
+/// A rich result of [`HumanPlacer::arrange`].
+#[derive(Debug, Clone)]
+pub struct Arrangement {
+    /// One placement per requested instance, in request order.
+    pub placements: Vec<Placement>,
+    /// Per placement, the pose that explains it (None when unplaced).
+    pub explanations: Vec<Option<Explanation>>,
+    /// The most used poses, most used first (at most 8).
+    pub poses: Vec<UsedPose>,
+    /// Candidate poses in the room.
+    pub pose_candidates: usize,
+    /// Kept sweeps (DP) or EM restarts (FMM).
+    pub sweeps: usize,
+    /// Milliseconds per stage.
+    pub timings_ms: Vec<(&'static str, f64)>,
+}
+
+/// A fitted human-context placer.
+#[derive(Debug, Clone)]
+pub struct HumanPlacer {
+    /// Which method.
+    pub variant: Variant,
+    /// Its settings.
+    pub settings: HumanSettings,
+    /// The model.
+    pub model: Arc<HumanModel>,
+    /// `dp+obj`'s object context.
+    pub object_context: Option<ObjectContextPlacer>,
+    /// `dp+obj`'s weight of the human part (1 for `dp`).
+    pub omega: f64,
+}
+
+/// One requested instance with its kept candidates.
+struct Slot<'a> {
+    category: Category,
+    instance: usize,
+    size: crate::math::Vector3,
+    candidates: Vec<&'a Candidate>,
+    reason: Option<String>,
+}
+
+impl HumanPlacer {
+    /// Places `task` and explains each placement.
+    pub fn arrange(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut crate::rng::Rng,
+    ) -> crate::Result<Arrangement> {
+        let mut v = self.arrange_with(task, rng, &[self.omega])?;
+        Ok(v.remove(0))
+    }
+
+    /// [`HumanPlacer::arrange`] once per omega (`dp+obj`'s weight of the human part),
+    /// sharing one run of the sampler.
+    pub fn arrange_with(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut crate::rng::Rng,
+        omegas: &[f64],
+    ) -> crate::Result<Vec<Arrangement>> {
+        let seed: u64 = rng.random();
+        let mut timings = Vec::new();
+        let mut clock = Instant::now();
+        let mut lap = |name: &'static str, t: &mut Vec<(&'static str, f64)>| {
+            t.push((name, clock.elapsed().as_secs_f64() * 1e3));
+            clock = Instant::now();
+        };
+        let info = RoomInfo::of(task.room);
+        let owned_poses;
+        let poses: &PoseSet = if self.settings.poses == PoseSettings::default() {
+            info.poses(task.room)
+        } else {
+            owned_poses =
+                crate::humans::find_pose_candidates(&task.room.scene, &self.settings.poses);
+            &owned_poses
+        };
+        lap("poses", &mut timings);
+
+        let slots = self.slots(task);
+        // The posterior: given objects first, then the instances that can be placed.
+        let mut objects: Vec<ObjectSlot> = task.given.iter().map(given_slot).collect();
+        let n_given = objects.len();
+        let mut free_index = Vec::new(); // slot -> object index
+        for s in &slots {
+            if s.reason.is_some() {
+                free_index.push(None);
+                continue;
+            }
+            free_index.push(Some(objects.len()));
+            objects.push(ObjectSlot {
+                category: s.category,
+                size: s.size,
+                given: false,
+                placements: s
+                    .candidates
+                    .iter()
+                    .map(|c| SlotPlacement {
+                        position: c.position,
+                        yaw: c.yaw,
+                        surface: c.surface,
+                    })
+                    .collect(),
+            });
+        }
+        let post = ScenePosterior::new(&self.model, poses, objects);
+        let mut used = Vec::new();
+        let (dists, sweeps) = if post.n_objects() == n_given || poses.candidates.is_empty() {
+            (Vec::new(), 0)
+        } else if self.variant == Variant::Fmm {
+            let fit = fit_fmm(&post, &self.settings.fmm, seed)?;
+            lap("fmm", &mut timings);
+            let d = fmm_distributions(&post, &fit, n_given);
+            for (k, &h) in fit.poses.iter().enumerate() {
+                let (g, activity) = post.pose_of(h);
+                used.push(UsedPose {
+                    pose: poses.candidates[g],
+                    activity,
+                    count: (fit.weights[k] * 1000.0).round() as u64,
+                });
+            }
+            (d, self.settings.fmm.restarts)
+        } else {
+            let samples = sample_posterior(&post, &self.settings.gibbs, seed)?;
+            lap("gibbs", &mut timings);
+            used = used_poses(&post, &samples);
+            (dp_distributions(&post, &samples, n_given), samples.sweeps)
+        };
+
+        // dp+obj: the object context where a reference object stands.
+        let mut obj_probs: Vec<Option<Vec<f64>>> = vec![None; dists.len()];
+        if let (Some(obj), Variant::DpObj) = (&self.object_context, self.variant) {
+            let ctx = ScoreContext { task, info: &info };
+            for (s, slot) in slots.iter().enumerate() {
+                if free_index[s].is_some() {
+                    if let Some(p) = obj_probs.get_mut(free_pos(&free_index, s)) {
+                        *p = object_context_probs(obj, &ctx, slot, task.given);
+                    }
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(omegas.len());
+        for &omega in omegas {
+            let mut dists = dists.clone();
+            for (d, p) in dists.iter_mut().zip(&obj_probs) {
+                d.mix = p.clone().map(|p| (omega, p));
+            }
+            let chosen = choose_arrangement(&post, n_given, &dists, self.settings.neighbourhood);
+            let mut timings = timings.clone();
+            lap("arrangement", &mut timings);
+            out.push(self.finish(
+                task,
+                &slots,
+                &free_index,
+                &chosen,
+                &post,
+                poses,
+                &used,
+                sweeps,
+                timings,
+            ));
+        }
+        Ok(out)
+    }
+
+    /// The arrangement of `chosen`, with explanations.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        task: &PlacementTask<'_>,
+        slots: &[Slot<'_>],
+        free_index: &[Option<usize>],
+        chosen: &[Choice],
+        post: &ScenePosterior<'_>,
+        poses: &PoseSet,
+        used: &[UsedPose],
+        sweeps: usize,
+        timings: Vec<(&'static str, f64)>,
+    ) -> Arrangement {
+        let mut placements = Vec::with_capacity(slots.len());
+        let mut explanations = Vec::with_capacity(slots.len());
+        for (s, slot) in slots.iter().enumerate() {
+            let outcome = match (&slot.reason, free_index[s]) {
+                (Some(r), _) => Outcome::Unplaced { reason: r.clone() },
+                (None, Some(_)) => match &chosen[free_pos(free_index, s)] {
+                    Choice::Placed {
+                        placement,
+                        confidence,
+                        pose,
+                    } => {
+                        let c = slot.candidates[*placement];
+                        explanations.push(pose.map(|(h, share)| {
+                            let (g, activity) = post.pose_of(h);
+                            let pc = poses.candidates[g];
+                            Explanation {
+                                kind: pc.kind,
+                                activity,
+                                root: pc.root,
+                                yaw: pc.yaw,
+                                share,
+                                pose: pc,
+                            }
+                        }));
+                        placements.push(Placement {
+                            category: slot.category,
+                            instance: slot.instance,
+                            outcome: Outcome::Placed {
+                                position: c.position,
+                                yaw: c.yaw,
+                                surface: c.surface,
+                                confidence: *confidence,
+                            },
+                        });
+                        continue;
+                    }
+                    Choice::Unplaced(reason) => Outcome::Unplaced {
+                        reason: format!("{reason} in {}", task.room.name),
+                    },
+                },
+                (None, None) => Outcome::Unplaced {
+                    reason: "internal: no slot".into(),
+                },
+            };
+            explanations.push(None);
+            placements.push(Placement {
+                category: slot.category,
+                instance: slot.instance,
+                outcome,
+            });
+        }
+        Arrangement {
+            placements,
+            explanations,
+            poses: used.to_vec(),
+            pose_candidates: poses.candidates.len(),
+            sweeps,
+            timings_ms: timings,
+        }
+    }
+
+    /// Each requested instance with its candidates (feasible, free of the given
+    /// objects, at most `max_placements` spread evenly), or why it has none.
+    fn slots<'a>(&self, task: &PlacementTask<'a>) -> Vec<Slot<'a>> {
+        let mut next_instance = [0usize; 19];
+        let mut out = Vec::new();
+        for req in task.request {
+            let cat = req.category;
+            let set = task.room.candidates(cat);
+            for _ in 0..req.count {
+                let instance = next_instance[cat.index()];
+                next_instance[cat.index()] += 1;
+                let mut slot = Slot {
+                    category: cat,
+                    instance,
+                    size: set.map(|s| req.size.unwrap_or(s.size)).unwrap_or_default(),
+                    candidates: Vec::new(),
+                    reason: None,
+                };
+                match set {
+                    None => {
+                        slot.reason = Some(format!(
+                            "no candidates were computed for {} in {}",
+                            cat.name(),
+                            task.room.name
+                        ))
+                    }
+                    Some(set) if set.candidates.is_empty() => {
+                        slot.reason = Some(format!(
+                            "no feasible place for a {} ({:.2} x {:.2} x {:.2} m) in {}: no \
+                             surface supports it with its box free of scan points",
+                            cat.name(),
+                            slot.size.x,
+                            slot.size.y,
+                            slot.size.z,
+                            task.room.name
+                        ))
+                    }
+                    Some(set) => {
+                        let free: Vec<&Candidate> = set
+                            .candidates
+                            .iter()
+                            .filter(|c| is_free(c, slot.size, task.given))
+                            .collect();
+                        if free.is_empty() {
+                            slot.reason = Some(format!(
+                                "all {} feasible places for {} in {} overlap given objects",
+                                set.candidates.len(),
+                                cat.name(),
+                                task.room.name
+                            ));
+                        }
+                        slot.candidates = spread(free, self.settings.max_placements);
+                    }
+                }
+                out.push(slot);
+            }
+        }
+        out
+    }
+}
+
+/// Position of slot `s` among the placeable slots.
+fn free_pos(free_index: &[Option<usize>], s: usize) -> usize {
+    free_index[..s].iter().filter(|f| f.is_some()).count()
+}
+
+/// At most `max` of `items`, evenly spread (every k-th by a fixed stride pattern
+/// that does not align with the 8 yaws of a cell).
+fn spread<T: Copy>(items: Vec<T>, max: usize) -> Vec<T> {
+    if items.len() <= max || max == 0 {
+        return items;
+    }
+    let n = items.len();
+    (0..max)
+        .map(|k| items[((k as u128 * n as u128) / max as u128) as usize])
+        .collect()
+}
+
+/// The DP's per-instance distributions: sample counts per candidate.
+fn dp_distributions(post: &ScenePosterior<'_>, s: &Samples, n_given: usize) -> Vec<Distribution> {
+    (n_given..post.n_objects())
+        .map(|i| {
+            let total = s.sweeps.max(1) as f64;
+            Distribution {
+                weights: s.placement_counts[i]
+                    .iter()
+                    .map(|&c| c as f64 / total)
+                    .collect(),
+                poses: s.joint_counts[i].clone(),
+                mix: None,
+            }
+        })
+        .collect()
+}
+
+/// The FMM's per-instance distributions, with the best component as explanation.
+fn fmm_distributions(
+    post: &ScenePosterior<'_>,
+    fit: &crate::inference::FmmResult,
+    n_given: usize,
+) -> Vec<Distribution> {
+    (n_given..post.n_objects())
+        .map(|i| {
+            let weights = fit.placement_probs[i].clone();
+            let mut poses = Vec::new();
+            // The explaining component of each placement with non-negligible weight.
+            for (o, &w) in weights.iter().enumerate() {
+                if w < 1e-4 {
+                    continue;
+                }
+                let best = fit
+                    .poses
+                    .iter()
+                    .zip(&fit.weights)
+                    .map(|(&h, &wk)| (h, wk.ln() + post.ln_psi(i, o, h)))
+                    .max_by(|a, b| a.1.total_cmp(&b.1));
+                if let Some((h, _)) = best {
+                    poses.push((o, h, (w * 1e6).round().max(1.0) as u32));
+                }
+            }
+            Distribution {
+                weights,
+                poses,
+                mix: None,
+            }
+        })
+        .collect()
+}
+
+/// Most used poses over every object and kept sweep (at most 8).
+fn used_poses(post: &ScenePosterior<'_>, s: &Samples) -> Vec<UsedPose> {
+    let mut counts: std::collections::BTreeMap<usize, u64> = Default::default();
+    for per in &s.pose_counts {
+        for &(h, c) in per {
+            *counts.entry(h).or_default() += c as u64;
+        }
+    }
+    let mut v: Vec<(usize, u64)> = counts.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    v.into_iter()
+        .take(8)
+        .map(|(h, count)| {
+            let (g, activity) = post.pose_of(h);
+            UsedPose {
+                pose: post.poses.candidates[g],
+                activity,
+                count,
+            }
+        })
+        .collect()
+}
+
+/// The object context's distribution over `slot`'s candidates, or None when no
+/// reference object stands in the task (then `dp+obj` is `dp`).
+fn object_context_probs(
+    obj: &ObjectContextPlacer,
+    ctx: &ScoreContext<'_>,
+    slot: &Slot<'_>,
+    given: &[PlacedObject],
+) -> Option<Vec<f64>> {
+    let has_reference = obj
+        .references_of(slot.category)
+        .iter()
+        .any(|m| given.iter().any(|g| g.category == m.reference));
+    if !has_reference || slot.candidates.is_empty() {
+        return None;
+    }
+    let set = ctx.task.room.candidates(slot.category)?;
+    let inst = Instance {
+        category: slot.category,
+        instance: slot.instance,
+        size: slot.size,
+        set,
+    };
+    let mut scores = Vec::new();
+    obj.score(ctx, &inst, &slot.candidates, given, &mut scores);
+    let best = scores
+        .iter()
+        .map(|c| c.primary)
+        .filter(|v| v.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !best.is_finite() {
+        return None;
+    }
+    let mut p: Vec<f64> = scores
+        .iter()
+        .map(|c| {
+            if c.primary.is_finite() {
+                (c.primary - best).exp()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let sum: f64 = p.iter().sum();
+    p.iter_mut().for_each(|v| *v /= sum);
+    Some(p)
+}
+
+/// `dp+obj`'s omega, chosen on the training rooms: for up to 8 training
+/// arrangements, each object in turn is placed with the others given; the omega of
+/// [`OMEGAS`] with the smallest mean location error wins (ties: the larger omega).
+/// The model was trained on these same rooms, which favours the human part a little.
+fn choose_omega(placer: &HumanPlacer, examples: &[Example<'_>], seed: u64) -> crate::Result<f64> {
+    let mut errors = [0.0f64; OMEGAS.len()];
+    let mut n = 0usize;
+    let step = (examples.len() / 8).max(1);
+    for (e, ex) in examples.iter().enumerate().step_by(step).take(8) {
+        let objs = ex.arrangement;
+        for (k, target) in objs.iter().enumerate().step_by(2) {
+            let given: Vec<PlacedObject> = objs
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != k)
+                .map(|(_, o)| *o)
+                .collect();
+            let request = [crate::objects::ObjectRequest {
+                category: target.category,
+                count: 1,
+                size: None,
+            }];
+            let task = PlacementTask {
+                room: ex.room,
+                given: &given,
+                request: &request,
+            };
+            let mut rng = crate::rng::stream(seed, "omega", (e * 1000 + k) as u64);
+            let outs = placer.arrange_with(&task, &mut rng, &OMEGAS)?;
+            for (w, out) in outs.iter().enumerate() {
+                errors[w] += match &out.placements[0].outcome {
+                    Outcome::Placed { position, .. } => (position - target.position).norm() as f64,
+                    Outcome::Unplaced { .. } => 5.0,
+                };
+            }
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return Ok(0.5);
+    }
+    let mut best = 0;
+    for w in 0..OMEGAS.len() {
+        if errors[w] <= errors[best] + 1e-9 {
+            best = w;
+        }
+    }
+    Ok(OMEGAS[best])
+}
+
+impl Placer for HumanPlacer {
+    fn name(&self) -> &'static str {
+        self.variant.name()
+    }
+
+    fn place(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut crate::rng::Rng,
+    ) -> crate::Result<Vec<Placement>> {
+        Ok(self.arrange(task, rng)?.placements)
+    }
+}

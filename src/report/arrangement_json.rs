@@ -1,0 +1,124 @@
+//! `arrangement.json` (SPEC 6): where each object went, which way it faces, the
+//! imagined person who explains it, and the scene it was placed in. Field names are
+//! fixed by SPEC 6; more fields are welcome.
+
+use super::inspect_json::{ScanJson, Timings};
+use super::scene_json::SceneFields;
+use crate::math::{row_major, Matrix4, Point3, Rigid};
+
+/// The `format` field of an arrangement.
+pub const ARRANGEMENT_FORMAT: &str = "place-cloud/arrangement@1";
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ArrangementReport {
+    /// [`ARRANGEMENT_FORMAT`].
+    pub format: String,
+    /// What was read.
+    pub scan: ScanJson,
+    /// The method (`dp`, `dp+obj`, `fmm`, or a baseline).
+    pub method: String,
+    /// The seed.
+    pub seed: u64,
+    /// Which model: `embedded` or the model file's path.
+    pub model: String,
+    /// `canonical_from_sensor`, `floor`, `surfaces`.
+    #[serde(flatten)]
+    pub scene: SceneFields,
+    /// One entry per requested instance, in request order.
+    pub objects: Vec<ObjectJson>,
+    /// The most used hallucinated poses, most used first.
+    pub poses: Vec<PoseJson>,
+    /// Candidate poses considered (P0's support).
+    pub pose_candidates: usize,
+    /// Things a user should know.
+    pub warnings: Vec<String>,
+    /// Milliseconds per stage, in order.
+    pub timings_ms: Timings,
+}
+
+/// One requested instance.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ObjectJson {
+    /// Category name.
+    pub category: String,
+    /// Instance index within the category.
+    pub instance: usize,
+    /// Whether it was placed.
+    pub placed: bool,
+    /// Bottom centre, canonical frame, metres (placed only).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub position: Option<[f64; 3]>,
+    /// Yaw about +z, radians; local +y is the front (placed only).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub yaw: Option<f64>,
+    /// Box (w, d, h), metres.
+    pub size: [f64; 3],
+    /// The box frame (origin at the bottom centre) in the scan's own coordinates,
+    /// 4x4 row-major (placed only).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub pose_sensor: Option<[f64; 16]>,
+    /// Supporting surface id (placed only).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub surface: Option<usize>,
+    /// Share of samples in the chosen neighbourhood (or the method's confidence), 0-1.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub confidence: Option<f64>,
+    /// The imagined person who explains it.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub human: Option<HumanJson>,
+    /// Why it was not placed.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub reason: Option<String>,
+}
+
+/// A human pose: `type`, `activity`, `root`, `yaw` (SPEC 6).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HumanJson {
+    /// Skeleton type (`sitting_upright`, ...).
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Activity (`working`, ...).
+    pub activity: String,
+    /// Pelvis, canonical frame, metres.
+    pub root: [f64; 3],
+    /// Facing yaw, radians.
+    pub yaw: f64,
+    /// Share of this object's samples near its placement that this pose explained.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub share: Option<f64>,
+}
+
+/// One of the most used poses.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PoseJson {
+    /// The pose.
+    #[serde(flatten)]
+    pub human: HumanJson,
+    /// Share of all object-samples assigned to it, 0-1.
+    pub usage: f64,
+    /// Its 15 joints, canonical frame, metres (Kinect order).
+    pub joints: Vec<[f64; 3]>,
+}
+
+/// Rounds to 0.1 mm / 1e-4 rad so files stay readable and diff well.
+pub fn r4(x: f64) -> f64 {
+    (x * 1e4).round() / 1e4
+}
+
+/// A point, rounded.
+pub fn p3(p: &Point3) -> [f64; 3] {
+    [p.x as f64, p.y as f64, p.z as f64].map(r4)
+}
+
+/// The box frame of an object at `position` (bottom centre, canonical) with `yaw`,
+/// in the scan's coordinates: `sensor_from_canonical * T(position) * Rz(yaw)`, 4x4
+/// row-major.
+pub fn pose_sensor(canonical_from_sensor: &Rigid, position: &Point3, yaw: f32) -> [f64; 16] {
+    let local = Rigid::from_parts(
+        nalgebra::Translation3::new(position.x as f64, position.y as f64, position.z as f64),
+        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), yaw as f64),
+    );
+    let m: Matrix4 = (canonical_from_sensor.inverse() * local).to_homogeneous();
+    row_major(&m).map(|v| (v * 1e6).round() / 1e6)
+}
