@@ -1,6 +1,7 @@
 //! The one integration-test binary. Topic modules; tests that read real clouds from
 //! `../shared/clouds` skip with a message when that folder is absent.
 
+mod arrange;
 mod cli;
 mod evaluation;
 mod labels;

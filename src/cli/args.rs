@@ -115,6 +115,8 @@ pub enum RawCommand {
     Synth(RawSynth),
     /// Evaluate placement methods on a benchmark by cross-validation (Table 1).
     Eval(RawEval),
+    /// Learn the human-context model (Eq. 4) from a labelled benchmark.
+    Train(RawTrain),
     /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
     #[command(hide = true)]
     MakeClouds(RawMakeClouds),
@@ -206,6 +208,26 @@ pub struct RawSynth {
     pub resolution: String,
 }
 
+/// Raw flags of `train` (validated in `cli/train.rs`).
+#[derive(Debug, Args)]
+pub struct RawTrain {
+    /// A benchmark folder written by `place-cloud synth`.
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// The model file to write (JSON, `place-cloud/model@1`).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Which model: dp (Eq. 4, the default) or fmm (Eq. 5's EM).
+    #[arg(long, value_name = "METHOD", default_value = "dp")]
+    pub method: String,
+    /// Learning alternations at most.
+    #[arg(long, value_name = "N", default_value_t = place_cloud::placement::HumanSettings::default().learn.iterations)]
+    pub iterations: usize,
+    /// Seed of the samplers.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+}
+
 /// Raw flags of `eval` (validated in `cli/eval.rs`).
 #[derive(Debug, Args)]
 pub struct RawEval {
@@ -218,7 +240,7 @@ pub struct RawEval {
     /// Which scenario: new-objects, empty-room or both.
     #[arg(long, value_name = "SCENARIO", default_value = "both")]
     pub scenario: String,
-    /// Methods, comma-separated (open,height,room,obj,class), or `all`.
+    /// Methods, comma-separated (open,height,room,obj,class,fmm,dp,dp+obj), or `all`.
     #[arg(long, value_name = "LIST", default_value = "all")]
     pub methods: String,
     /// Results folder: table1.csv and table1.md.
@@ -240,6 +262,8 @@ pub enum Command {
     Synth(RawSynth),
     /// `eval` (validated by `cli/eval.rs`).
     Eval(RawEval),
+    /// `train` (validated by `cli/train.rs`).
+    Train(RawTrain),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -275,6 +299,7 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
         Some(RawCommand::Inspect(r)) => Ok(Command::Inspect(Box::new(validate_inspect(r)?))),
         Some(RawCommand::Synth(r)) => Ok(Command::Synth(r)),
         Some(RawCommand::Eval(r)) => Ok(Command::Eval(r)),
+        Some(RawCommand::Train(r)) => Ok(Command::Train(r)),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
             seed: r.seed,

@@ -9,10 +9,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 /// The method names `--methods all` stands for, in Table 1 order.
-const ALL_METHODS: [&str; 5] = place_cloud::placement::BASELINES;
+const ALL_METHODS: [&str; 8] = place_cloud::placement::METHODS;
 
 /// The one place that turns a method name into a method: the registry of
-/// `place_cloud::placement` (baselines helper).
+/// `place_cloud::placement` (baselines and the human-context methods).
 fn lookup(name: &str) -> Option<Box<dyn Method>> {
     place_cloud::placement::method(name).ok()
 }

@@ -12,6 +12,7 @@ mod inspect;
 mod inspect_text;
 mod progress;
 mod synth;
+mod train;
 
 use std::process::ExitCode;
 
@@ -120,6 +121,7 @@ fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
         Parsed::Run(args::Command::Inspect(a)) => inspect::run(&a),
         Parsed::Run(args::Command::Synth(a)) => synth::run(&a),
         Parsed::Run(args::Command::Eval(a)) => eval::run(&a),
+        Parsed::Run(args::Command::Train(a)) => train::run(&a),
         Parsed::Run(args::Command::MakeClouds { dir, seed }) => {
             let settings = place_cloud::bench_data::CloudSettings {
                 seed,

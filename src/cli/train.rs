@@ -1,0 +1,117 @@
+//! `place-cloud train DIR --out model.json`: learns the human-context model from every
+//! labelled arrangement of a benchmark (Eq. 4 for `dp`, Eq. 5's EM for `fmm`) and
+//! writes it as a versioned JSON file (SPEC 6), atomically.
+
+use super::args::RawTrain;
+use super::{Internal, Usage};
+use anyhow::Context;
+use indicatif::ProgressBar;
+use place_cloud::evaluation::load_benchmark;
+use place_cloud::humans::Joint;
+use place_cloud::objects::Category;
+use place_cloud::placement::human_context::{train_dp, train_fmm};
+use place_cloud::placement::{Example, HumanSettings};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Runs `train`.
+pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
+    if !matches!(a.method.as_str(), "dp" | "fmm") {
+        return Err(Usage(format!(
+            "--method {}: train learns dp or fmm models",
+            a.method
+        ))
+        .into());
+    }
+    if a.iterations == 0 || a.iterations > 100 {
+        return Err(Usage(format!("--iterations {}: must be 1-100", a.iterations)).into());
+    }
+    if a.out.is_dir() {
+        return Err(Usage(format!(
+            "--out {}: is a folder; give a file name such as model.json",
+            a.out.display()
+        ))
+        .into());
+    }
+    let clock = Instant::now();
+    let dataset = load_benchmark(&a.dir, &ProgressBar::hidden())
+        .with_context(|| format!("reading the benchmark {}", a.dir.display()))?;
+    let examples: Vec<Example<'_>> = dataset
+        .rooms
+        .iter()
+        .flat_map(|room| {
+            room.labellings.iter().map(move |l| Example {
+                room: &room.context,
+                arrangement: l,
+            })
+        })
+        .collect();
+    if examples.is_empty() {
+        return Err(Usage(format!(
+            "{}: no labelled arrangement to learn from",
+            a.dir.display()
+        ))
+        .into());
+    }
+    eprintln!(
+        "training {} on {} arrangements of {} rooms ({} skipped)",
+        a.method,
+        examples.len(),
+        dataset.rooms.len(),
+        dataset.skipped.len()
+    );
+    let mut settings = HumanSettings::default();
+    settings.learn.iterations = a.iterations;
+    let mut model = match a.method.as_str() {
+        "fmm" => train_fmm(&examples, &settings, a.seed)?,
+        _ => train_dp(&examples, &settings, a.seed)?,
+    };
+    model.training.source = format!(
+        "{} trained on {} ({} rooms, {} arrangements) with seed {}",
+        a.method,
+        a.dir.display(),
+        dataset.rooms.len(),
+        examples.len(),
+        a.seed
+    );
+    let json = model.to_json();
+    place_cloud::atomic::write_atomic(&a.out, |w| w.write_all(json.as_bytes())).map_err(
+        |source| Internal {
+            what: format!("writing {}", a.out.display()),
+            source,
+        },
+    )?;
+    println!(
+        "{}: {} iterations, mean log-likelihood {:.3} per object, {:.1} s",
+        a.out.display(),
+        model.training.iterations,
+        model.training.log_likelihood,
+        clock.elapsed().as_secs_f64()
+    );
+    println!(
+        "  {:<12} {:<15} {:>7} {:>7} {:>6} {:>7} {:>6} {:>6}",
+        "category", "joint", "dist m", "rel°", "κ_rel", "ori°", "κ_ori", "dz m"
+    );
+    for c in Category::ALL {
+        let t = model.theta(c);
+        println!(
+            "  {:<12} {:<15} {:>7.2} {:>7.0} {:>6.1} {:>7.0} {:>6.1} {:>6.2}",
+            c.name(),
+            joint_name(t.joint),
+            t.dist.median(),
+            t.rel.mu().to_degrees(),
+            t.rel.kappa(),
+            t.ori.mu().to_degrees(),
+            t.ori.kappa(),
+            t.height.mu()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn joint_name(j: Joint) -> String {
+    serde_json::to_value(j)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
