@@ -10,10 +10,16 @@
 //! 3. **gravity** ([`scene`]): up and floor, `canonical_from_sensor`;
 //! 4. **surfaces** ([`scene`]): support surfaces with kind, height, area, headroom;
 //! 5. **voxels** ([`scene`]): occupancy with free/unknown space for physical checks;
-//! 6. **candidates** ([`objects`]): feasible placements per category, 8 yaws.
+//! 6. **candidates** ([`objects`]): feasible placements per category, 8 yaws;
+//! 7. **human poses** ([`humans`]): six skeleton types on real floors and seats, P0;
+//! 8. **model** ([`model`]): the potential Psi of Eq. 1, the model file, learning (Eq. 4);
+//! 9. **inference** ([`inference`]): DP Gibbs sampling (Neal's algorithm 8) and the
+//!    finite mixture's EM (Eq. 5), over an abstract posterior;
+//! 10. **placement** ([`placement`]): every method behind one interface, and the final
+//!     conflict-free arrangement.
 //!
-//! Later stages (human poses, the potential of Eq. 1, DP Gibbs inference, the final
-//! arrangement) build on the [`Scene`] these stages produce.
+//! Around them: [`benchmark`] (labelled rooms), [`evaluation`] (Table 1), [`report`]
+//! (arrangement.json and PLY) and [`render`] (pictures).
 //!
 //! ```
 //! use place_cloud::cloud::{read_scan, ScanSource};
