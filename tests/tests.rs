@@ -4,6 +4,7 @@
 mod arrange;
 mod cli;
 mod evaluation;
+mod inference;
 mod labels;
 mod objects;
 mod placement;
