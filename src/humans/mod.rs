@@ -11,4 +11,4 @@ pub mod skeleton;
 
 pub use activity::Activity;
 pub use pose_candidates::{find_pose_candidates, PoseCandidate, PoseSet, PoseSettings};
-pub use skeleton::{Body, Joint, PoseType, Skeleton};
+pub use skeleton::{bones, Body, Joint, PoseType, Skeleton};
