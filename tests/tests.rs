@@ -3,6 +3,7 @@
 
 mod cli;
 mod evaluation;
+mod humans;
 mod labels;
 mod objects;
 mod placement;

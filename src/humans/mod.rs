@@ -6,7 +6,9 @@
 //! (local +y is the front), so yaw 0 faces +y.
 
 pub mod activity;
+pub mod body_capsules;
 pub mod pose_candidates;
+pub mod pose_context;
 pub mod skeleton;
 
 pub use activity::Activity;

@@ -515,7 +515,11 @@ mod tests {
         ));
         for (i, w) in want.iter().enumerate() {
             if w.is_finite() {
-                assert!((reference[i] - w).abs() < 1e-3, "bone {i}: {} vs {w}", reference[i]);
+                assert!(
+                    (reference[i] - w).abs() < 1e-3,
+                    "bone {i}: {} vs {w}",
+                    reference[i]
+                );
             }
         }
         for kind in PoseType::ALL {
@@ -527,7 +531,10 @@ mod tests {
                 };
                 let s = Skeleton::build(kind, Point3::new(1.0, 2.0, z), yaw, &body);
                 for (i, (a, b)) in bone_lengths(&s).iter().zip(&reference).enumerate() {
-                    assert!((a - b).abs() < 1e-3, "{kind:?} seat {seat} bone {i}: {a} vs {b}");
+                    assert!(
+                        (a - b).abs() < 1e-3,
+                        "{kind:?} seat {seat} bone {i}: {a} vs {b}"
+                    );
                 }
                 assert!((s.pelvis() - Point3::new(1.0, 2.0, z)).norm() < 1e-4);
             }
@@ -572,12 +579,18 @@ mod tests {
                 let s = Skeleton::build(kind, root, 0.3, &body);
                 for f in [Joint::LeftFoot, Joint::RightFoot] {
                     let z = s.joint(f).z;
-                    assert!((z - body.ankle()).abs() < 0.01, "{kind:?} seat {seat}: foot {z}");
+                    assert!(
+                        (z - body.ankle()).abs() < 0.01,
+                        "{kind:?} seat {seat}: foot {z}"
+                    );
                 }
                 for kn in [Joint::LeftKnee, Joint::RightKnee] {
                     // The knee stays between the feet and just above the pelvis.
                     let z = s.joint(kn).z;
-                    assert!(z < root.z + 0.2 && z > body.ankle() + 0.2, "{kind:?} seat {seat}");
+                    assert!(
+                        z < root.z + 0.2 && z > body.ankle() + 0.2,
+                        "{kind:?} seat {seat}"
+                    );
                 }
             }
         }
@@ -607,7 +620,10 @@ mod tests {
         let l = Skeleton::build(PoseType::LeaningForward, root, 0.0, &body);
         for j in [Joint::LeftHand, Joint::RightHand] {
             let p = l.joint(j);
-            assert!((p.z - 0.95).abs() < 0.02 && (p.y - 0.45).abs() < 0.02, "{p:?}");
+            assert!(
+                (p.z - 0.95).abs() < 0.02 && (p.y - 0.45).abs() < 0.02,
+                "{p:?}"
+            );
         }
         let pts = l.points_along_bones(0.02);
         assert!(pts.len() > 100);

@@ -1,0 +1,158 @@
+//! The body of a pose as capsules, and their collision check against the voxel grid
+//! with the contacts a pose legitimately makes (SPEC 3.5 and 3.7).
+//!
+//! Contact rule (documented in [`crate::humans::find_pose_candidates`]):
+//! - the floor: every capsule is clipped to stay [`FLOOR_CONTACT`] plus its radius
+//!   above z = 0, so the feet (the lowest 5 cm: shoes, floor noise) never count;
+//! - a contact surface (the seat of a sitting pose, the table its forearms rest on,
+//!   the counter or shelf it leans on or reaches to): voxels in its top slab, from
+//!   [`SLAB_BELOW`] under to [`SLAB_ABOVE`] over its height and over its mask (grown
+//!   by [`SLAB_GROW`]), are ignored, occupied or unknown. Its edges and supports below the
+//!   slab still block.
+//!
+//! Everything else blocks: occupied voxels, unknown voxels and space outside the grid.
+
+use super::{Joint, Skeleton};
+use crate::math::{Point3, Vector3};
+use crate::scene::{segment_box_distance, segment_point_distance, Surface, VoxelGrid, VoxelState};
+
+/// Height above the floor below which nothing of a pose is checked, metres.
+pub const FLOOR_CONTACT: f32 = 0.05;
+/// A contact surface's slab reaches this far below its height, metres.
+pub const SLAB_BELOW: f32 = 0.10;
+/// A contact surface's slab reaches this far above its height, metres (depth noise).
+pub const SLAB_ABOVE: f32 = 0.03;
+
+/// One body part: a segment and a radius, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Capsule {
+    /// One end.
+    pub a: Point3,
+    /// The other end.
+    pub b: Point3,
+    /// Radius.
+    pub r: f32,
+}
+
+/// Capsule radii, metres: head 0.09, trunk 0.11, shoulder girdle 0.06, pelvis 0.08,
+/// upper arm 0.045, forearm 0.04, thigh 0.065, shank 0.05.
+pub fn body_capsules(s: &Skeleton) -> Vec<Capsule> {
+    use Joint::*;
+    let j = |k: Joint| s.joint(k);
+    let head_base = j(Neck) + (j(Head) - j(Neck)) * 0.4;
+    let pelvis = s.pelvis();
+    let raw = [
+        (j(Neck), pelvis, 0.11),
+        (head_base, j(Head), 0.09),
+        (j(LeftShoulder), j(RightShoulder), 0.06),
+        (j(LeftHip), j(RightHip), 0.08),
+        (j(LeftShoulder), j(LeftElbow), 0.045),
+        (j(LeftElbow), j(LeftHand), 0.04),
+        (j(RightShoulder), j(RightElbow), 0.045),
+        (j(RightElbow), j(RightHand), 0.04),
+        (j(LeftHip), j(LeftKnee), 0.065),
+        (j(LeftKnee), j(LeftFoot), 0.05),
+        (j(RightHip), j(RightKnee), 0.065),
+        (j(RightKnee), j(RightFoot), 0.05),
+    ];
+    raw.iter()
+        .filter_map(|&(a, b, r)| clip_above_floor(Capsule { a, b, r }))
+        .collect()
+}
+
+/// The part of `c` whose lowest point stays [`FLOOR_CONTACT`] above z = 0 (`None`
+/// when nothing is left).
+fn clip_above_floor(c: Capsule) -> Option<Capsule> {
+    let zmin = FLOOR_CONTACT + c.r;
+    let (mut a, mut b) = (c.a, c.b);
+    if a.z < zmin && b.z < zmin {
+        return None;
+    }
+    if b.z < zmin {
+        std::mem::swap(&mut a, &mut b);
+    }
+    if a.z < zmin {
+        let t = (zmin - a.z) / (b.z - a.z);
+        a += (b - a) * t;
+    }
+    Some(Capsule { a, b, r: c.r })
+}
+
+/// How far beyond a contact surface's mask its slab reaches, metres: the mask is
+/// eroded at the edges (a seat's rounded front edge is not in it).
+pub const SLAB_GROW: f32 = 0.07;
+
+/// True when (x, y) lies on `s`'s mask or within [`SLAB_GROW`] of it (tested on the
+/// surface's cell pattern).
+fn near_mask(s: &Surface, x: f32, y: f32) -> bool {
+    if s.grid.contains(x, y) {
+        return true;
+    }
+    let c = s.grid.cell;
+    let n = (SLAB_GROW / c).ceil() as i32;
+    (-n..=n).any(|j| {
+        (-n..=n).any(|i| {
+            let (dx, dy) = (i as f32 * c, j as f32 * c);
+            dx * dx + dy * dy <= SLAB_GROW * SLAB_GROW && s.grid.contains(x + dx, y + dy)
+        })
+    })
+}
+
+/// Voxel index range `[lo, hi)` along axis `k` covering `[v0, v1]`, clamped.
+fn range(g: &VoxelGrid, k: usize, v0: f32, v1: f32) -> (usize, usize) {
+    let o = g.origin[k];
+    let n = g.dims[k] as f32;
+    let i0 = ((v0 - o) / g.size).floor().clamp(0.0, n) as usize;
+    let i1 = ((v1 - o) / g.size).floor().clamp(-1.0, n - 1.0) as isize + 1;
+    (i0, i1.max(0) as usize)
+}
+
+/// True when capsule `c` touches no occupied or unknown voxel and stays inside the
+/// grid, ignoring the top slabs of `contacts` (see the module doc). Same geometry as
+/// [`VoxelGrid::capsule_is_free`] with `unknown_blocks = true`.
+pub fn capsule_clear(g: &VoxelGrid, c: &Capsule, contacts: &[&Surface]) -> bool {
+    let r = c.r.max(0.0);
+    let lo = c.a.inf(&c.b) - Vector3::repeat(r);
+    let hi = c.a.sup(&c.b) + Vector3::repeat(r);
+    let (glo, ghi) = g.bounds();
+    if (0..3).any(|k| lo[k] < glo[k] || hi[k] > ghi[k]) {
+        return false;
+    }
+    let (x0, x1) = range(g, 0, lo.x, hi.x);
+    let (y0, y1) = range(g, 1, lo.y, hi.y);
+    let (k0, k1) = range(g, 2, lo.z, hi.z);
+    let s = g.size;
+    for iz in k0..k1 {
+        for iy in y0..y1 {
+            for ix in x0..x1 {
+                let st = g.states[g.index(ix, iy, iz)];
+                let m = g.voxel_min(ix, iy, iz);
+                let (m0, m1) = match st {
+                    VoxelState::Free => continue,
+                    VoxelState::Occupied => {
+                        let (za, zb) = g.occupied_z_range(ix, iy, iz).unwrap_or((m.z, m.z + s));
+                        (Point3::new(m.x, m.y, za), Point3::new(m.x + s, m.y + s, zb))
+                    }
+                    VoxelState::Unknown => (m, m + Vector3::repeat(s)),
+                };
+                let centre = Point3::from((m0.coords + m1.coords) * 0.5);
+                let dc = segment_point_distance(&c.a, &c.b, &centre);
+                if dc >= r + 0.5 * (m1 - m0).norm() {
+                    continue;
+                }
+                if dc >= r && segment_box_distance(&c.a, &c.b, &m0, &m1) >= r {
+                    continue;
+                }
+                let in_contact = contacts.iter().any(|sf| {
+                    m0.z >= sf.height - SLAB_BELOW
+                        && m1.z <= sf.height + SLAB_ABOVE
+                        && near_mask(sf, centre.x, centre.y)
+                });
+                if !in_contact {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}

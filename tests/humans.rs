@@ -1,0 +1,370 @@
+//! Skeletons and candidate poses (SPEC 3.7) on real scans and benchmark rooms, and the
+//! standing proportions against real motion capture.
+
+use crate::shared_or_skip;
+use place_cloud::cloud::{read_scan, ScanSource};
+use place_cloud::humans::body_capsules::{body_capsules, SLAB_ABOVE, SLAB_BELOW};
+use place_cloud::humans::{find_pose_candidates, Joint, PoseSet, PoseSettings, PoseType};
+use place_cloud::math::Point3;
+use place_cloud::scene::{SurfaceKind, VoxelState};
+use place_cloud::{Perception, PerceptionConfig, Scene};
+use std::time::Instant;
+
+fn perceive(path: &std::path::Path) -> Scene {
+    let raw = read_scan(&ScanSource::File(path.to_path_buf())).unwrap();
+    Perception::new(&PerceptionConfig::default())
+        .run(&raw)
+        .unwrap()
+}
+
+fn candidates(name: &str, scene: &Scene) -> PoseSet {
+    let t = Instant::now();
+    let set = find_pose_candidates(scene, &PoseSettings::default());
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    let counts = set.type_counts();
+    eprintln!(
+        "{name}: {} candidates in {ms:.0} ms: {}",
+        set.candidates.len(),
+        PoseType::ALL
+            .iter()
+            .map(|k| format!("{} {}", k.name(), counts[k.index()]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    for s in &scene.surfaces {
+        eprintln!(
+            "  surface {} {:?} h {:.3} area {:.2}",
+            s.id, s.kind, s.height, s.area
+        );
+    }
+    set
+}
+
+/// Independent check: points 1 cm apart along every capsule axis lie in free voxels,
+/// except a sitting pose's seat slab (its documented contact).
+fn assert_axes_free(scene: &Scene, set: &PoseSet) {
+    for c in &set.candidates {
+        let seat = &scene.surfaces[c.surface];
+        for cap in body_capsules(&c.skeleton) {
+            let n = ((cap.b - cap.a).norm() / 0.01).ceil() as usize + 1;
+            for i in 0..=n {
+                let p = cap.a + (cap.b - cap.a) * (i as f32 / n as f32);
+                if c.kind.is_sitting()
+                    && p.z >= seat.height - SLAB_BELOW - 0.03
+                    && p.z <= seat.height + SLAB_ABOVE + 0.03
+                {
+                    continue;
+                }
+                let st = scene.voxels.state_at(&p);
+                assert_eq!(
+                    st,
+                    VoxelState::Free,
+                    "{:?} at {:?} yaw {}: capsule axis point {p:?} is {st:?}",
+                    c.kind,
+                    c.root,
+                    c.yaw
+                );
+            }
+        }
+    }
+}
+
+fn facing(yaw: f32) -> (f32, f32) {
+    (-yaw.sin(), yaw.cos())
+}
+
+#[test]
+fn office1_has_a_seated_pose_at_the_desk_chair_facing_the_desk() {
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let scene = perceive(&path);
+    let set = candidates("office1", &scene);
+    let n = set.type_counts();
+    assert!(n[PoseType::Standing.index()] > 0);
+    assert!(set.candidates.len() < 3000);
+    assert_axes_free(&scene, &set);
+    let chair = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
+        .expect("the desk chair seat");
+    let desk = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Table && (s.height - 0.806).abs() < 0.04)
+        .expect("the desk");
+    // The desk's centre; in office1 the perceived desk top is ~2 m from the chair
+    // (the 0.806 m table on the left of the view), so "facing the desk" is the
+    // bearing to it within 45 degrees.
+    let cells: Vec<_> = (0..desk.grid.ny)
+        .flat_map(|iy| (0..desk.grid.nx).map(move |ix| (ix, iy)))
+        .filter(|&(ix, iy)| desk.grid.mask[iy * desk.grid.nx + ix])
+        .map(|(ix, iy)| desk.grid.center_of(ix, iy))
+        .collect();
+    let dc = cells.iter().fold((0.0, 0.0), |a, c| (a.0 + c.x, a.1 + c.y));
+    let dc = (dc.0 / cells.len() as f32, dc.1 / cells.len() as f32);
+    let seated: Vec<_> = set
+        .candidates
+        .iter()
+        .filter(|c| c.kind.is_sitting() && c.surface == chair.id)
+        .collect();
+    let at_desk: Vec<_> = seated
+        .iter()
+        .filter(|c| {
+            let (fx, fy) = facing(c.yaw);
+            let (dx, dy) = (dc.0 - c.root.x, dc.1 - c.root.y);
+            (fx * dx + fy * dy) / (dx * dx + dy * dy).sqrt() > 45f32.to_radians().cos()
+        })
+        .collect();
+    eprintln!(
+        "office1: desk centre {dc:?}; {} seated poses on the chair, {} facing the desk: {:?}",
+        seated.len(),
+        at_desk.len(),
+        seated
+            .iter()
+            .map(|c| (c.kind.name(), c.root, c.yaw.to_degrees().round()))
+            .collect::<Vec<_>>()
+    );
+    assert!(!at_desk.is_empty());
+    // Every pose stands on or sits on the surface it names.
+    for c in &set.candidates {
+        let s = &scene.surfaces[c.surface];
+        assert!(s.grid.contains(c.root.x, c.root.y));
+        if c.kind.is_sitting() {
+            assert!(matches!(s.kind, SurfaceKind::Seat | SurfaceKind::LowTable));
+        } else {
+            assert_eq!(s.kind, SurfaceKind::Floor);
+        }
+        let head = c.skeleton.joint(Joint::Head);
+        assert!(head.z > 1.0 && head.z < 1.7);
+    }
+}
+
+#[test]
+fn other_real_clouds_have_floor_poses() {
+    for name in [
+        "pcl-data/region_growing_rgb_tutorial.pcd",
+        "pcl-data/pairwise/capture0001.pcd",
+        "pcl-data/room_scan1.pcd",
+    ] {
+        let path = shared_or_skip!(name);
+        let scene = perceive(&path);
+        let set = candidates(name, &scene);
+        let floor: f32 = scene
+            .surfaces
+            .iter()
+            .filter(|s| s.kind == SurfaceKind::Floor)
+            .map(|s| s.area)
+            .sum();
+        if floor > 1.0 {
+            assert!(set.type_counts()[PoseType::Standing.index()] > 0, "{name}");
+        }
+        assert!(set.candidates.len() < 6000, "{name}");
+        assert_axes_free(&scene, &set);
+    }
+}
+
+#[test]
+fn pose_candidates_are_deterministic() {
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let scene = perceive(&path);
+    let a = find_pose_candidates(&scene, &PoseSettings::default());
+    let b = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| find_pose_candidates(&scene, &PoseSettings::default()));
+    assert_eq!(a.candidates, b.candidates);
+    let _ = Point3::origin();
+}
+
+#[test]
+#[ignore]
+fn debug_office1_chair() {
+    use place_cloud::humans::body_capsules::capsule_clear;
+    use place_cloud::humans::pose_context::{seat_context, use_context};
+    use place_cloud::humans::{Body, Skeleton};
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let scene = perceive(&path);
+    let chair = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
+        .unwrap();
+    let desk = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Table)
+        .unwrap();
+    eprintln!("chair poly {:?}", chair.polygon);
+    eprintln!("desk poly {:?}", desk.polygon);
+    eprintln!(
+        "sensor {:?} grid {:?} {:?}",
+        scene.sensor, scene.voxels.origin, scene.voxels.dims
+    );
+    let body = Body::default();
+    let g = &chair.grid;
+    for iy in (0..g.ny).step_by(3) {
+        for ix in (0..g.nx).step_by(3) {
+            if !g.mask[iy * g.nx + ix] {
+                continue;
+            }
+            let c = g.center_of(ix, iy);
+            let root = Point3::new(c.x, c.y, Skeleton::sitting_pelvis_height(chair.height));
+            for k in 0..8 {
+                let yaw =
+                    place_cloud::math::wrap_angle(k as f64 * std::f64::consts::TAU / 8.0) as f32;
+                let s = Skeleton::build(PoseType::SittingUpright, root, yaw, &body);
+                let sc = seat_context(&scene, chair, &s, yaw, &body);
+                let caps = body_capsules(&s);
+                let fails: Vec<usize> = caps
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| !capsule_clear(&scene.voxels, c, &[chair]))
+                    .map(|(i, _)| i)
+                    .collect();
+                let unk: Vec<usize> = caps
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| !scene.voxels.capsule_is_free(&c.a, &c.b, c.r, false))
+                    .map(|(i, _)| i)
+                    .collect();
+                let _ = use_context(&scene, PoseType::SittingForward, &s);
+                eprintln!(
+                    "({:.2},{:.2}) yaw {:4.0}: {:?} fail {:?} occ-fail {:?}",
+                    c.x,
+                    c.y,
+                    yaw.to_degrees(),
+                    sc,
+                    fails,
+                    unk
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_office1_map() {
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let scene = perceive(&path);
+    let (lo, hi) = scene.cloud.bounds().unwrap();
+    eprintln!("bounds {lo:?} {hi:?}");
+    let c = 0.1;
+    let nx = ((hi.x - lo.x) / c) as usize + 1;
+    let ny = ((hi.y - lo.y) / c) as usize + 1;
+    let mut top = vec![f32::NEG_INFINITY; nx * ny];
+    for p in &scene.cloud.points {
+        if p.z > 1.6 {
+            continue;
+        }
+        let i = ((p.x - lo.x) / c) as usize + nx * (((p.y - lo.y) / c) as usize);
+        top[i] = top[i].max(p.z);
+    }
+    for iy in (0..ny).rev() {
+        let mut line = format!("{:5.1} ", lo.y + iy as f32 * c);
+        for ix in 0..nx {
+            let (x, y) = (lo.x + (ix as f32 + 0.5) * c, lo.y + (iy as f32 + 0.5) * c);
+            let s = scene
+                .surfaces
+                .iter()
+                .find(|s| s.grid.contains(x, y) && s.kind != SurfaceKind::Floor);
+            let t = top[ix + nx * iy];
+            let ch = match s {
+                Some(s) => char::from(b'A' + s.id as u8),
+                None if t == f32::NEG_INFINITY => ' ',
+                None => char::from(b'0' + ((t / 0.2).clamp(0.0, 9.0)) as u8),
+            };
+            line.push(ch);
+        }
+        eprintln!("{line}");
+    }
+    eprintln!("x from {:.1} step 0.1", lo.x);
+}
+
+#[test]
+#[ignore]
+fn debug_office1_profile() {
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let scene = perceive(&path);
+    for (name, x0, x1, y0, y1) in [
+        ("chairB", 0.8, 1.2, 2.2, 2.9),
+        ("right of B", 1.2, 1.5, 2.2, 2.9),
+        ("front of B", 0.4, 0.8, 2.2, 2.9),
+        ("desk D", -1.8, -1.2, 2.4, 3.4),
+        ("C", 0.9, 1.2, 3.0, 3.3),
+    ] {
+        let mut hist = [0usize; 25];
+        for p in &scene.cloud.points {
+            if p.x >= x0 && p.x < x1 && p.y >= y0 && p.y < y1 {
+                hist[((p.z / 0.1).clamp(0.0, 24.0)) as usize] += 1;
+            }
+        }
+        eprintln!("{name}: {:?}", hist);
+    }
+    // Colour of B's points.
+    if let Some(cols) = &scene.cloud.colors {
+        let mut n = 0;
+        let mut s = [0f32; 3];
+        for (p, c) in scene.cloud.points.iter().zip(cols) {
+            if p.x >= 0.8 && p.x < 1.2 && p.y >= 2.2 && p.y < 2.9 && (p.z - 0.55).abs() < 0.03 {
+                n += 1;
+                for k in 0..3 {
+                    s[k] += c[k] as f32;
+                }
+            }
+        }
+        eprintln!("B colour {:?}", s.map(|v| v / n as f32));
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_office1_thigh() {
+    use place_cloud::humans::{Body, Skeleton};
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let scene = perceive(&path);
+    let chair = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
+        .unwrap();
+    let root = Point3::new(1.01, 2.36, Skeleton::sitting_pelvis_height(chair.height));
+    let s = Skeleton::build(
+        PoseType::SittingUpright,
+        root,
+        std::f32::consts::FRAC_PI_2,
+        &Body::default(),
+    );
+    for j in Joint::ALL {
+        eprintln!("{j:?} {:?}", s.joint(j));
+    }
+    let caps = body_capsules(&s);
+    let g = &scene.voxels;
+    for ci in [8usize, 9] {
+        let c = caps[ci];
+        eprintln!("capsule {ci}: {:?} {:?} r {}", c.a, c.b, c.r);
+        for iz in 0..g.dims[2] {
+            for iy in 0..g.dims[1] {
+                for ix in 0..g.dims[0] {
+                    let st = g.state(ix, iy, iz);
+                    if st == VoxelState::Free {
+                        continue;
+                    }
+                    let m = g.voxel_min(ix, iy, iz);
+                    let hi = m + place_cloud::math::Vector3::repeat(g.size);
+                    let d = place_cloud::scene::segment_box_distance(&c.a, &c.b, &m, &hi);
+                    if d < c.r {
+                        eprintln!(
+                            "  {st:?} {:?} zr {:?} on seat {} in_view {}",
+                            m,
+                            g.occupied_z_range(ix, iy, iz),
+                            chair.grid.contains(m.x + 0.015, m.y + 0.015),
+                            g.in_view(ix, iy, iz)
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
