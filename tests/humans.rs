@@ -49,20 +49,55 @@ fn assert_axes_free(scene: &Scene, set: &PoseSet) {
             let n = ((cap.b - cap.a).norm() / 0.01).ceil() as usize + 1;
             for i in 0..=n {
                 let p = cap.a + (cap.b - cap.a) * (i as f32 / n as f32);
-                if c.kind.is_sitting()
-                    && p.z >= seat.height - SLAB_BELOW - 0.03
-                    && p.z <= seat.height + SLAB_ABOVE + 0.03
+                let in_slab = |s: &place_cloud::scene::Surface| {
+                    p.z >= s.height - SLAB_BELOW - 0.03
+                        && p.z <= s.height + SLAB_ABOVE + 0.03
+                        && [
+                            (0.0, 0.0),
+                            (0.07, 0.0),
+                            (-0.07, 0.0),
+                            (0.0, 0.07),
+                            (0.0, -0.07),
+                        ]
+                        .iter()
+                        .any(|(dx, dy)| s.grid.contains(p.x + dx, p.y + dy))
+                };
+                let uses_furniture = matches!(
+                    c.kind,
+                    PoseType::Reaching
+                        | PoseType::LeaningForward
+                        | PoseType::SittingForward
+                        | PoseType::SittingUpright
+                );
+                if (c.kind.is_sitting() && cap.part.sits() && in_slab(seat))
+                    || (uses_furniture
+                        && cap.part.handles()
+                        && scene.surfaces.iter().any(|s| {
+                            matches!(
+                                s.kind,
+                                SurfaceKind::Table | SurfaceKind::Shelf | SurfaceKind::HighShelf
+                            ) && in_slab(s)
+                        }))
                 {
                     continue;
                 }
-                let st = scene.voxels.state_at(&p);
-                assert_eq!(
-                    st,
-                    VoxelState::Free,
-                    "{:?} at {:?} yaw {}: capsule axis point {p:?} is {st:?}",
-                    c.kind,
-                    c.root,
-                    c.yaw
+                let g = &scene.voxels;
+                let st = g.state_at(&p);
+                // Occupied voxels block where their points are (their z range), as
+                // in `VoxelGrid::capsule_is_free`.
+                let blocked = match st {
+                    VoxelState::Free => false,
+                    VoxelState::Unknown => true,
+                    VoxelState::Occupied => {
+                        let [x, y, z] = g.voxel_of(&p).unwrap();
+                        let (lo, hi) = g.occupied_z_range(x, y, z).unwrap();
+                        p.z >= lo && p.z <= hi
+                    }
+                };
+                assert!(
+                    !blocked,
+                    "{:?} at {:?} yaw {}: capsule axis point {p:?} is in a {st:?} voxel",
+                    c.kind, c.root, c.yaw
                 );
             }
         }
@@ -367,4 +402,229 @@ fn debug_office1_thigh() {
             }
         }
     }
+}
+
+/// Benchmark rooms of every type: standing poses on the floor, seated ones on the
+/// chairs and sofas (checked against the generator's furniture), every capsule axis in
+/// free space.
+#[test]
+fn benchmark_rooms_have_standing_and_seated_poses() {
+    use place_cloud::benchmark::synth::{self, PerceivedValidity, RoomSlot, SynthSettings};
+    use place_cloud::benchmark::{FurnitureKind, RoomType};
+    let settings = SynthSettings {
+        rooms: 3,
+        pictures: false,
+        ..SynthSettings::default()
+    };
+    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
+                     _: place_cloud::benchmark::labellers::Validity<'_>,
+                     _: u64| Ok((Vec::new(), Vec::new()));
+    for room_type in RoomType::ALL {
+        for index in 0..2 {
+            let slot = RoomSlot {
+                room_type,
+                index,
+                name: format!("{}_{index:02}", room_type.name()),
+            };
+            let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+            let scene = &room.perceived;
+            let set = candidates(&slot.name, scene);
+            let n = set.type_counts();
+            assert!(n[PoseType::Standing.index()] > 20, "{}", slot.name);
+            assert!(set.candidates.len() < 4000, "{}", slot.name);
+            assert_axes_free(scene, &set);
+            let wfs = room.scene.viewpoints[0].world_from_camera();
+            let v = PerceivedValidity::new(scene, &wfs, &Default::default(), 0.03);
+            let world_from_canonical = v.canonical_from_world().inverse();
+            let mut on_piece = std::collections::BTreeMap::<&str, usize>::new();
+            for c in set.candidates.iter().filter(|c| c.kind.is_sitting()) {
+                let q = world_from_canonical
+                    * nalgebra::Point3::new(c.root.x as f64, c.root.y as f64, c.root.z as f64);
+                let under = |f: &&place_cloud::benchmark::Furniture| {
+                    let (s, co) = f.yaw.sin_cos();
+                    let (dx, dy) = (
+                        q.x as f32 - f.bottom_center.x,
+                        q.y as f32 - f.bottom_center.y,
+                    );
+                    let (lx, ly) = (co * dx + s * dy, -s * dx + co * dy);
+                    lx.abs() <= 0.5 * f.size.x + 0.05 && ly.abs() <= 0.5 * f.size.y + 0.05
+                };
+                let is_seat = |f: &&place_cloud::benchmark::Furniture| {
+                    matches!(
+                        f.kind,
+                        FurnitureKind::OfficeChair
+                            | FurnitureKind::DiningChair
+                            | FurnitureKind::Sofa
+                            | FurnitureKind::Armchair
+                    )
+                };
+                // A chair pushed under a table: the seat piece wins.
+                let pieces: Vec<_> = room.room.furniture.iter().filter(under).collect();
+                let piece = pieces
+                    .iter()
+                    .find(|f| is_seat(f))
+                    .or(pieces.first())
+                    .copied();
+                let name = piece.map(|f| f.kind.name()).unwrap_or("nothing");
+                *on_piece.entry(name).or_default() += 1;
+                assert!(
+                    piece.as_ref().is_some_and(is_seat),
+                    "{}: a {:?} sits on {name} ({:?}), surface {:?} {:.3} m, root {:?} yaw {}",
+                    slot.name,
+                    c.kind,
+                    piece.map(|f| f.size),
+                    scene.surfaces[c.surface].kind,
+                    scene.surfaces[c.surface].height,
+                    c.root,
+                    c.yaw
+                );
+            }
+            eprintln!("{}: seated poses on {on_piece:?}", slot.name);
+            let seated: usize = on_piece.values().sum();
+            assert!(seated > 0, "{}: nobody can sit", slot.name);
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_tv_stand() {
+    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
+    use place_cloud::benchmark::RoomType;
+    let settings = SynthSettings {
+        rooms: 3,
+        pictures: false,
+        ..SynthSettings::default()
+    };
+    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
+                     _: place_cloud::benchmark::labellers::Validity<'_>,
+                     _: u64| Ok((Vec::new(), Vec::new()));
+    let slot = RoomSlot {
+        room_type: RoomType::LivingRoom,
+        index: 1,
+        name: "living_room_01".into(),
+    };
+    let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    let g = &room.perceived.voxels;
+    let (x, y) = (-1.9f32, 2.9f32);
+    // facing yaw -90: (1, 0); behind is -x.
+    for k in 0..30 {
+        let z = 0.42 + 0.03 * k as f32;
+        let line: String = (0..20)
+            .map(|i| {
+                let q = Point3::new(x - 0.03 * i as f32, y, z);
+                match g.state_at(&q) {
+                    VoxelState::Free => '.',
+                    VoxelState::Occupied => '#',
+                    VoxelState::Unknown => '?',
+                }
+            })
+            .collect();
+        eprintln!("{z:.2} {line}");
+    }
+    for f in &room.room.furniture {
+        eprintln!("{:?} {:?} {:?} {}", f.kind, f.bottom_center, f.size, f.yaw);
+    }
+}
+
+/// Why seated poses fail on each seat of `scene`: counts per reason.
+fn seat_failures(scene: &Scene) {
+    use place_cloud::humans::body_capsules::capsule_clear;
+    use place_cloud::humans::pose_context::{seat_context, use_context, SeatCheck};
+    use place_cloud::humans::{Body, Skeleton};
+    let body = Body::default();
+    for seat in scene
+        .surfaces
+        .iter()
+        .filter(|s| matches!(s.kind, SurfaceKind::Seat | SurfaceKind::LowTable))
+    {
+        let mut reasons = std::collections::BTreeMap::<String, usize>::new();
+        let g = &seat.grid;
+        for iy in (0..g.ny).step_by(3) {
+            for ix in (0..g.nx).step_by(3) {
+                if !g.mask[iy * g.nx + ix] {
+                    continue;
+                }
+                let c = g.center_of(ix, iy);
+                let root = Point3::new(c.x, c.y, Skeleton::sitting_pelvis_height(seat.height));
+                for kind in [
+                    PoseType::SittingUpright,
+                    PoseType::SittingReclined,
+                    PoseType::SittingForward,
+                ] {
+                    for k in 0..8 {
+                        let yaw =
+                            place_cloud::math::wrap_angle(k as f64 * std::f64::consts::TAU / 8.0)
+                                as f32;
+                        let s = Skeleton::build(kind, root, yaw, &body);
+                        let sc = seat_context(scene, seat, &s, yaw, &body);
+                        let key = if sc != SeatCheck::Ok {
+                            format!("{sc:?}")
+                        } else {
+                            match use_context(scene, kind, &s) {
+                                None => format!("{}: no table", kind.name()),
+                                Some(ctx) => {
+                                    let fails: Vec<String> = body_capsules(&s)
+                                        .iter()
+                                        .filter(|c| {
+                                            let mut contacts = Vec::new();
+                                            if c.part.sits() {
+                                                contacts.push(seat);
+                                            }
+                                            if let Some(i) = ctx.filter(|_| c.part.handles()) {
+                                                contacts.push(&scene.surfaces[i]);
+                                            }
+                                            !capsule_clear(&scene.voxels, c, &contacts)
+                                        })
+                                        .map(|c| format!("{:?}", c.part))
+                                        .collect();
+                                    format!("{}: {:?}", kind.name(), fails)
+                                }
+                            }
+                        };
+                        *reasons.entry(key).or_default() += 1;
+                    }
+                }
+            }
+        }
+        let mut top: Vec<_> = reasons.into_iter().collect();
+        top.sort_by_key(|(_, n)| std::cmp::Reverse(*n));
+        top.truncate(10);
+        eprintln!(
+            "seat {} {:?} {:.3}: {top:#?}",
+            seat.id, seat.kind, seat.height
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_office_seats() {
+    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
+    use place_cloud::benchmark::RoomType;
+    let settings = SynthSettings {
+        rooms: 3,
+        pictures: false,
+        ..SynthSettings::default()
+    };
+    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
+                     _: place_cloud::benchmark::labellers::Validity<'_>,
+                     _: u64| Ok((Vec::new(), Vec::new()));
+    let slot = RoomSlot {
+        room_type: RoomType::Office,
+        index: 0,
+        name: "office_00".into(),
+    };
+    let room0 = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    for f in &room0.room.furniture {
+        eprintln!("{:?} {:?} {:?} {}", f.kind, f.bottom_center, f.size, f.yaw);
+    }
+    let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    for s in &room.perceived.surfaces {
+        eprintln!(
+            "  surface {} {:?} h {:.3} area {:.2}",
+            s.id, s.kind, s.height, s.area
+        );
+    }
+    seat_failures(&room.perceived);
 }

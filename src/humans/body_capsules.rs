@@ -4,8 +4,9 @@
 //! Contact rule (documented in [`crate::humans::find_pose_candidates`]):
 //! - the floor: every capsule is clipped to stay [`FLOOR_CONTACT`] plus its radius
 //!   above z = 0, so the feet (the lowest 5 cm: shoes, floor noise) never count;
-//! - a contact surface (the seat of a sitting pose, the table its forearms rest on,
-//!   the counter or shelf it leans on or reaches to): voxels in its top slab, from
+//! - a contact surface (the seat of a sitting pose, for its trunk, pelvis and
+//!   thighs; the table its forearms rest on, the counter or shelf it leans on or
+//!   reaches to, for its arms): voxels in its top slab, from
 //!   [`SLAB_BELOW`] under to [`SLAB_ABOVE`] over its height and over its mask (grown
 //!   by [`SLAB_GROW`]), are ignored, occupied or unknown. Its edges and supports below the
 //!   slab still block.
@@ -23,6 +24,39 @@ pub const SLAB_BELOW: f32 = 0.10;
 /// A contact surface's slab reaches this far above its height, metres (depth noise).
 pub const SLAB_ABOVE: f32 = 0.03;
 
+/// Which part of the body a capsule is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Part {
+    /// Neck to pelvis.
+    Trunk,
+    /// The head.
+    Head,
+    /// Shoulder to shoulder.
+    Shoulders,
+    /// Hip to hip.
+    Pelvis,
+    /// Shoulder to elbow.
+    UpperArm,
+    /// Elbow to wrist.
+    Forearm,
+    /// Hip to knee.
+    Thigh,
+    /// Knee to ankle.
+    Shank,
+}
+
+impl Part {
+    /// True for the parts resting on a seat: trunk (its bottom), pelvis, thighs.
+    pub fn sits(self) -> bool {
+        matches!(self, Part::Trunk | Part::Pelvis | Part::Thigh)
+    }
+
+    /// True for the parts that touch furniture in use: the arms.
+    pub fn handles(self) -> bool {
+        matches!(self, Part::UpperArm | Part::Forearm)
+    }
+}
+
 /// One body part: a segment and a radius, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Capsule {
@@ -32,9 +66,11 @@ pub struct Capsule {
     pub b: Point3,
     /// Radius.
     pub r: f32,
+    /// What it is.
+    pub part: Part,
 }
 
-/// Capsule radii, metres: head 0.09, trunk 0.11, shoulder girdle 0.06, pelvis 0.08,
+/// Capsule radii, metres: head 0.09, trunk 0.09 (its back touches a backrest), shoulder girdle 0.06, pelvis 0.08,
 /// upper arm 0.045, forearm 0.04, thigh 0.065, shank 0.05.
 pub fn body_capsules(s: &Skeleton) -> Vec<Capsule> {
     use Joint::*;
@@ -42,21 +78,21 @@ pub fn body_capsules(s: &Skeleton) -> Vec<Capsule> {
     let head_base = j(Neck) + (j(Head) - j(Neck)) * 0.4;
     let pelvis = s.pelvis();
     let raw = [
-        (j(Neck), pelvis, 0.11),
-        (head_base, j(Head), 0.09),
-        (j(LeftShoulder), j(RightShoulder), 0.06),
-        (j(LeftHip), j(RightHip), 0.08),
-        (j(LeftShoulder), j(LeftElbow), 0.045),
-        (j(LeftElbow), j(LeftHand), 0.04),
-        (j(RightShoulder), j(RightElbow), 0.045),
-        (j(RightElbow), j(RightHand), 0.04),
-        (j(LeftHip), j(LeftKnee), 0.065),
-        (j(LeftKnee), j(LeftFoot), 0.05),
-        (j(RightHip), j(RightKnee), 0.065),
-        (j(RightKnee), j(RightFoot), 0.05),
+        (j(Neck), pelvis, 0.09, Part::Trunk),
+        (head_base, j(Head), 0.09, Part::Head),
+        (j(LeftShoulder), j(RightShoulder), 0.06, Part::Shoulders),
+        (j(LeftHip), j(RightHip), 0.08, Part::Pelvis),
+        (j(LeftShoulder), j(LeftElbow), 0.045, Part::UpperArm),
+        (j(LeftElbow), j(LeftHand), 0.04, Part::Forearm),
+        (j(RightShoulder), j(RightElbow), 0.045, Part::UpperArm),
+        (j(RightElbow), j(RightHand), 0.04, Part::Forearm),
+        (j(LeftHip), j(LeftKnee), 0.065, Part::Thigh),
+        (j(LeftKnee), j(LeftFoot), 0.05, Part::Shank),
+        (j(RightHip), j(RightKnee), 0.065, Part::Thigh),
+        (j(RightKnee), j(RightFoot), 0.05, Part::Shank),
     ];
     raw.iter()
-        .filter_map(|&(a, b, r)| clip_above_floor(Capsule { a, b, r }))
+        .filter_map(|&(a, b, r, part)| clip_above_floor(Capsule { a, b, r, part }))
         .collect()
 }
 
@@ -75,7 +111,7 @@ fn clip_above_floor(c: Capsule) -> Option<Capsule> {
         let t = (zmin - a.z) / (b.z - a.z);
         a += (b - a) * t;
     }
-    Some(Capsule { a, b, r: c.r })
+    Some(Capsule { a, b, ..c })
 }
 
 /// How far beyond a contact surface's mask its slab reaches, metres: the mask is

@@ -8,7 +8,7 @@
 //! where its context is there ([`super::pose_context`]) and where every body capsule
 //! is clear of the voxel grid ([`super::body_capsules`], contacts excepted).
 
-use super::body_capsules::{body_capsules, capsule_clear, Capsule};
+use super::body_capsules::{body_capsules, capsule_clear};
 use super::pose_context::{seat_context, use_context, SeatCheck};
 use super::{Body, PoseType, Skeleton};
 use crate::math::Point3;
@@ -183,22 +183,24 @@ fn poses_at(
     {
         for &yaw in yaws {
             let skeleton = Skeleton::build(kind, root, yaw, body);
-            let mut contacts: Vec<&Surface> = Vec::with_capacity(2);
-            if sitting {
-                if seat_context(scene, surface, &skeleton, yaw, body) != SeatCheck::Ok {
-                    continue;
-                }
-                contacts.push(surface);
+            if sitting && seat_context(scene, surface, &skeleton, yaw, body) != SeatCheck::Ok {
+                continue;
             }
-            match use_context(scene, kind, &skeleton) {
-                Some(Some(ctx)) => contacts.push(&scene.surfaces[ctx]),
-                Some(None) => {}
+            let furniture = match use_context(scene, kind, &skeleton) {
+                Some(ctx) => ctx.map(|i| &scene.surfaces[i]),
                 None => continue,
-            }
-            let key_of = |c: &Capsule| {
+            };
+            let clear = body_capsules(&skeleton).iter().all(|c| {
+                let mut contacts: Vec<&Surface> = Vec::with_capacity(2);
+                if sitting && c.part.sits() {
+                    contacts.push(surface);
+                }
+                if let Some(f) = furniture.filter(|_| c.part.handles()) {
+                    contacts.push(f);
+                }
                 let f = |v: f32| v.to_bits();
                 let ids = contacts.iter().fold(0usize, |h, s| h * 131 + s.id + 1);
-                (
+                let key = (
                     [
                         f(c.a.x),
                         f(c.a.y),
@@ -209,11 +211,9 @@ fn poses_at(
                         f(c.r),
                     ],
                     ids,
-                )
-            };
-            let clear = body_capsules(&skeleton).iter().all(|c| {
+                );
                 *memo
-                    .entry(key_of(c))
+                    .entry(key)
                     .or_insert_with(|| capsule_clear(&scene.voxels, c, &contacts))
             });
             if clear {

@@ -18,7 +18,7 @@ pub enum SeatCheck {
     NoBackrest,
     /// A foot does not reach the floor (more than 5 cm above ankle height).
     FeetHang,
-    /// The sensor saw through the floor under a foot.
+    /// No floor under a foot (see `floor_seen_missing`).
     NoFloor,
 }
 
@@ -80,11 +80,19 @@ pub fn seat_context(
     SeatCheck::Ok
 }
 
-/// True when the sensor saw through the floor under `q` (a hole, a stairwell): the
-/// voxels at z = -1.5 and +1.5 cm under it are free and in view. Floor hidden by the
-/// seat or a desk (unknown), or outside the view, counts as there.
+/// True when there is evidently no floor under `q`. A single view: the sensor saw
+/// through the floor there (a hole, a stairwell), i.e. the voxels at z = -1.5 and
+/// +1.5 cm are free and in view; floor hidden by the seat or a desk (unknown), or
+/// outside the view, counts as there. A fused scan (empty means unscanned as much as
+/// free): no Floor surface within 0.5 m.
 fn floor_seen_missing(scene: &Scene, q: &Point3) -> bool {
     let g = &scene.voxels;
+    if g.sensor().is_none() {
+        return !scene
+            .surfaces
+            .iter()
+            .any(|s| s.kind == SurfaceKind::Floor && near_surface(s, q.x, q.y, 0.5));
+    }
     [-0.015f32, 0.015]
         .iter()
         .all(|&z| match g.voxel_of(&Point3::new(q.x, q.y, z)) {
@@ -93,22 +101,36 @@ fn floor_seen_missing(scene: &Scene, q: &Point3) -> bool {
         })
 }
 
-/// Occupied space 0.12-0.45 m behind the pelvis, 0.15-0.40 m above the seat.
+/// A backrest behind the pelvis: among the columns 0.12-0.45 m behind it, one
+/// solidly occupied 0.15-0.40 m above the seat (4 of 9 samples) and empty 0.55-0.80 m
+/// above it (a sofa's back ends there), and none occupied over most of that upper band
+/// (a wall or a TV right behind: a TV stand or a sideboard, not a sofa).
 fn has_backrest(scene: &Scene, seat_h: f32, pelvis: &Point3, fwd: &Vector3) -> bool {
-    (0..12).any(|i| {
-        let d = 0.12 + 0.03 * i as f32;
-        (0..6).any(|k| {
-            let z = seat_h + 0.15 + 0.05 * k as f32;
-            let q = Point3::new(pelvis.x - fwd.x * d, pelvis.y - fwd.y * d, z);
-            scene.voxels.state_at(&q) == VoxelState::Occupied
+    let occupied = |d: f32, z0: f32| {
+        (0..9)
+            .filter(|&k| {
+                let z = seat_h + z0 + 0.03 * k as f32;
+                let q = Point3::new(pelvis.x - fwd.x * d, pelvis.y - fwd.y * d, z);
+                scene.voxels.state_at(&q) == VoxelState::Occupied
+            })
+            .count()
+    };
+    let columns: Vec<(usize, usize)> = (0..12)
+        .map(|i| {
+            let d = 0.12 + 0.03 * i as f32;
+            (occupied(d, 0.15), occupied(d, 0.55))
         })
-    })
+        .collect();
+    columns.iter().any(|&(band, above)| band >= 4 && above == 0)
+        && !columns.iter().any(|&(_, above)| above >= 6)
 }
 
 /// The furniture a pose of `kind` uses: `None` when it needs some and there is none,
 /// `Some(None)` when it needs none, `Some(Some(i))` with the first fitting surface:
 /// - reaching: a Shelf or HighShelf, or a Table-kind top at least 0.85 m high,
 ///   between 0.85 m and 0.4 m above the raised hand, within 0.3 m of it horizontally;
+/// - sitting_upright (optional, for the contact rule): a Table-kind top from 0.10 m
+///   below to 0.06 m above the hands, under a hand (within 0.1 m): a desk it types on;
 /// - leaning_forward: a Table-kind top 0.02-0.30 m below the hands, under a hand
 ///   (within 0.1 m);
 /// - sitting_forward: a Table-kind top up to 0.15 m below the elbows, under both
@@ -117,7 +139,18 @@ pub fn use_context(scene: &Scene, kind: PoseType, skeleton: &Skeleton) -> Option
     let j = |k: Joint| skeleton.joint(k);
     let find = |ok: &dyn Fn(&Surface) -> bool| scene.surfaces.iter().position(ok);
     match kind {
-        PoseType::Standing | PoseType::SittingUpright | PoseType::SittingReclined => Some(None),
+        PoseType::Standing | PoseType::SittingReclined => Some(None),
+        PoseType::SittingUpright => {
+            // Optional: a desk at elbow height under the hands (typing) is touched.
+            let hands = [j(Joint::LeftHand), j(Joint::RightHand)];
+            Some(find(&|s: &Surface| {
+                s.kind == SurfaceKind::Table
+                    && hands
+                        .iter()
+                        .all(|h| s.height >= h.z - 0.10 && s.height <= h.z + 0.06)
+                    && hands.iter().any(|h| near_surface(s, h.x, h.y, 0.1))
+            }))
+        }
         PoseType::Reaching => {
             let h = j(Joint::RightHand);
             find(&|s: &Surface| {
