@@ -4,6 +4,7 @@
 mod arrange;
 mod cli;
 mod evaluation;
+mod humans;
 mod inference;
 mod labels;
 mod objects;
