@@ -1,11 +1,66 @@
 //! The learned human-context model as a versioned JSON file (SPEC 6): Theta per
 //! category, the pose-activity table, P0's type prior, alpha and training facts.
 
-use super::CategoryTheta;
-use crate::humans::{Activity, PoseCandidate, PoseType};
+use super::{features, CategoryTheta, LogNormal, Normal, VonMises};
+use crate::humans::{Activity, Joint, PoseCandidate, PoseType};
 use crate::math::Point3;
 use crate::objects::Category;
+use std::f64::consts::PI;
 use std::path::Path;
+use std::sync::OnceLock;
+
+/// One row of the hand-set prior: joint, distance median (m) and log-sigma, rel
+/// (mu, kappa), ori (mu, kappa), height (mu, sigma, m), P(activity) in
+/// [`Activity::ALL`] order (reading, working, talking, writing, resting).
+type PriorRow = (
+    Category,
+    Joint,
+    f64,
+    f64,
+    (f64, f64),
+    (f64, f64),
+    (f64, f64),
+    [f64; 5],
+);
+
+/// The hand-set Theta (SPEC Appendix A ergonomics, H = 1.75 m): desk objects near
+/// the hands of a sitting pose at desk height (~0.05 m above the hands), screens
+/// ahead of the head facing back (ori ~ pi), a tv ~2.5 m from the head, shoes at the
+/// feet, lights and cushions beside the torso. Loose on purpose: it is learning's
+/// starting point and the fallback for a category absent from training.
+#[rustfmt::skip]
+const PRIOR: [PriorRow; 19] = [
+    (Category::Book,       Joint::RightHand, 0.40, 0.60, (0.0, 0.5),  (0.0, 0.0), (0.00, 0.30), [0.40, 0.15, 0.10, 0.20, 0.15]),
+    (Category::CleanTool,  Joint::RightHand, 0.50, 0.60, (0.0, 0.5),  (0.0, 0.0), (0.10, 0.30), [0.10, 0.50, 0.15, 0.10, 0.15]),
+    (Category::Laptop,     Joint::RightHand, 0.30, 0.50, (0.0, 2.0),  (PI, 2.0),  (0.00, 0.15), [0.20, 0.45, 0.10, 0.15, 0.10]),
+    (Category::Monitor,    Joint::Head,      0.70, 0.40, (0.0, 2.0),  (PI, 2.0),  (-0.45, 0.20), [0.15, 0.50, 0.10, 0.10, 0.15]),
+    (Category::Keyboard,   Joint::RightHand, 0.25, 0.50, (0.0, 2.0),  (PI, 2.0),  (0.00, 0.10), [0.10, 0.55, 0.10, 0.15, 0.10]),
+    (Category::Mouse,      Joint::RightHand, 0.15, 0.60, (-0.5, 1.5), (PI, 1.5),  (0.00, 0.10), [0.10, 0.55, 0.10, 0.15, 0.10]),
+    (Category::Pen,        Joint::RightHand, 0.30, 0.60, (0.0, 1.0),  (0.0, 0.0), (0.00, 0.15), [0.15, 0.20, 0.10, 0.45, 0.10]),
+    (Category::Deco,       Joint::Head,      1.50, 0.60, (0.0, 0.5),  (0.0, 0.0), (-0.50, 0.50), [0.15, 0.10, 0.30, 0.10, 0.35]),
+    (Category::Dishware,   Joint::RightHand, 0.30, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.00, 0.15), [0.10, 0.15, 0.20, 0.40, 0.15]),
+    (Category::Pan,        Joint::RightHand, 0.35, 0.50, (0.0, 1.5),  (PI, 1.0),  (0.05, 0.15), [0.05, 0.60, 0.10, 0.15, 0.10]),
+    (Category::Cushion,    Joint::Torso,     0.50, 0.50, (0.0, 0.0),  (0.0, 0.0), (-0.10, 0.20), [0.20, 0.05, 0.20, 0.05, 0.50]),
+    (Category::Tv,         Joint::Head,      2.50, 0.35, (0.0, 2.0),  (PI, 2.0),  (-0.40, 0.40), [0.10, 0.05, 0.20, 0.05, 0.60]),
+    (Category::DeskLight,  Joint::Head,      0.80, 0.40, (0.0, 1.0),  (PI, 1.0),  (-0.45, 0.25), [0.35, 0.35, 0.05, 0.20, 0.05]),
+    (Category::FloorLight, Joint::Torso,     0.90, 0.40, (0.0, 0.3),  (0.0, 0.0), (-0.60, 0.30), [0.40, 0.05, 0.15, 0.05, 0.35]),
+    (Category::Utensil,    Joint::RightHand, 0.30, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.00, 0.15), [0.05, 0.20, 0.15, 0.50, 0.10]),
+    (Category::Food,       Joint::RightHand, 0.35, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.00, 0.15), [0.05, 0.15, 0.20, 0.45, 0.15]),
+    (Category::Shoe,       Joint::RightFoot, 0.40, 0.60, (0.0, 0.3),  (0.0, 0.5), (-0.07, 0.10), [0.10, 0.10, 0.35, 0.05, 0.40]),
+    (Category::Remote,     Joint::RightHand, 0.50, 0.50, (0.0, 1.0),  (0.0, 0.0), (-0.10, 0.20), [0.10, 0.05, 0.15, 0.05, 0.65]),
+    (Category::Phone,      Joint::RightHand, 0.40, 0.60, (0.0, 0.5),  (0.0, 0.0), (0.00, 0.25), [0.15, 0.20, 0.45, 0.05, 0.15]),
+];
+
+/// The hand-set P(activity | type), rows in [`PoseType::ALL`] order.
+#[rustfmt::skip]
+const PRIOR_POSE_ACTIVITY: [[f64; 5]; 6] = [
+    [0.10, 0.50, 0.20, 0.10, 0.10], // reaching
+    [0.15, 0.30, 0.35, 0.05, 0.15], // standing
+    [0.15, 0.40, 0.15, 0.20, 0.10], // leaning_forward
+    [0.20, 0.40, 0.10, 0.20, 0.10], // sitting_upright
+    [0.25, 0.05, 0.20, 0.05, 0.45], // sitting_reclined
+    [0.20, 0.20, 0.10, 0.40, 0.10], // sitting_forward
+];
 
 /// What a model was trained on.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -45,13 +100,51 @@ impl HumanModel {
 
     /// A hand-set starting model (learning's initial Theta): designated joints and
     /// loose densities from Appendix A's ergonomics, uniform tables.
+    ///
+    /// Alpha 1, a uniform type prior, mildly informative activity rows.
     pub fn prior() -> HumanModel {
-        unimplemented!("model helper")
+        let categories = PRIOR
+            .iter()
+            .enumerate()
+            .map(
+                |(k, &(c, joint, median, log_sigma, rel, ori, height, activity))| {
+                    debug_assert_eq!(c.index(), k);
+                    CategoryTheta {
+                        joint,
+                        dist: LogNormal::new(median.ln(), log_sigma).expect("prior distance"),
+                        rel: VonMises::new(rel.0, rel.1).expect("prior rel"),
+                        ori: VonMises::new(ori.0, ori.1).expect("prior ori"),
+                        height: Normal::new(height.0, height.1).expect("prior height"),
+                        activity,
+                    }
+                },
+            )
+            .collect();
+        HumanModel {
+            alpha: 1.0,
+            categories,
+            pose_activity: PRIOR_POSE_ACTIVITY,
+            type_prior: [1.0 / 6.0; 6],
+            training: TrainingFacts {
+                source: "hand-set prior (SPEC Appendix A ergonomics), not trained".into(),
+                ..TrainingFacts::default()
+            },
+        }
     }
 
-    /// The default model, trained on the default benchmark, embedded in the binary.
+    /// The default model, trained on the default benchmark, embedded in the binary
+    /// (`src/model/default_model.json`), parsed once.
     pub fn embedded() -> HumanModel {
-        unimplemented!("model helper")
+        static MODEL: OnceLock<HumanModel> = OnceLock::new();
+        MODEL
+            .get_or_init(|| {
+                HumanModel::from_json(
+                    include_str!("default_model.json"),
+                    Path::new("<embedded default_model.json>"),
+                )
+                .expect("the embedded model is valid (checked by a unit test)")
+            })
+            .clone()
     }
 
     /// Theta of `c`.
@@ -69,8 +162,11 @@ impl HumanModel {
         pose: &PoseCandidate,
         activity: Activity,
     ) -> f64 {
-        let _ = (c, position, yaw, pose, activity);
-        unimplemented!("model helper")
+        let theta = self.theta(c);
+        let f = features(position, yaw, theta.joint, pose);
+        theta.ln_geometric(&f)
+            + theta.ln_activity(activity)
+            + self.ln_pose_activity(pose.kind, activity)
     }
 
     /// ln P(activity | type) (Psi_PA).
@@ -80,18 +176,24 @@ impl HumanModel {
 
     /// Reads and validates a model file; errors name the file and the problem.
     pub fn load(path: &Path) -> crate::Result<HumanModel> {
-        let _ = path;
-        unimplemented!("model helper")
+        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io(path, e))?;
+        HumanModel::from_json(&text, path)
     }
 
     /// [`HumanModel::load`] on text already read.
+    ///
+    /// Strict: the format string, every field, every one of the 19 categories exactly
+    /// once (no defaults are filled in: a trained model already falls back to the
+    /// prior for a category it never saw), no unknown or duplicate keys, finite
+    /// parameters, sigma > 0, kappa >= 0, alpha > 0, probabilities in [0, 1] summing
+    /// to 1 within 1e-6 (see `model_file`).
     pub fn from_json(text: &str, path: &Path) -> crate::Result<HumanModel> {
-        let _ = (text, path);
-        unimplemented!("model helper")
+        super::model_file::parse(text, path)
     }
 
-    /// The JSON text, with `format` first.
+    /// The JSON text, with `format` first: pretty, deterministic (categories, types
+    /// and activities in index order; floats round-trip exactly).
     pub fn to_json(&self) -> String {
-        unimplemented!("model helper")
+        super::model_file::write(self)
     }
 }

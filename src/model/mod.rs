@@ -8,13 +8,15 @@
 //!   A(kappa);
 //! - [`normal`]: the normal (height term) and log-normal (distance term);
 //! - [`potential`]: Theta per category and ln Psi's geometric terms;
-//! - [`human_model`]: the whole model and its JSON file;
+//! - [`human_model`]: the whole model and its hand-set prior;
+//! - [`model_file`]: the model's JSON file, strictly validated;
 //! - [`scene_posterior`]: one scene as an [`crate::inference::Posterior`];
 //! - [`learning`]: Eq. 4.
 
 pub mod bessel;
 pub mod human_model;
 pub mod learning;
+pub mod model_file;
 pub mod normal;
 pub mod potential;
 pub mod scene_posterior;
