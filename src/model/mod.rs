@@ -23,7 +23,9 @@ pub mod scene_posterior;
 pub mod von_mises;
 
 pub use human_model::{HumanModel, TrainingFacts};
-pub use learning::{fit_theta, learn, LearnSettings, Observation, TrainingScene};
+pub use learning::{
+    fit_theta, learn, mean_log_likelihood, LearnSettings, Observation, TrainingScene,
+};
 pub use normal::{LogNormal, Normal};
 pub use potential::{features, CategoryTheta, Features};
 pub use scene_posterior::{ObjectSlot, ScenePosterior, SlotPlacement};
