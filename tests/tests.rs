@@ -4,6 +4,7 @@
 mod cli;
 mod evaluation;
 mod labels;
+mod model;
 mod objects;
 mod placement;
 mod preprocess;

@@ -1,0 +1,1 @@
+//! The model file: round trip, and malformed files rejected naming the field.

@@ -1,0 +1,1 @@
+//! ScenePosterior against the direct potential.
