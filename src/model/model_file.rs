@@ -116,6 +116,7 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn err(&self, field: &str, problem: impl fmt::Display) -> crate::Error {
+        let field = if field.is_empty() { "top level" } else { field };
         crate::Error::format(self.path, format!("{field}: {problem}"))
     }
 
