@@ -7,6 +7,7 @@ mod evaluation;
 mod humans;
 mod inference;
 mod labels;
+mod model;
 mod objects;
 mod placement;
 mod preprocess;
