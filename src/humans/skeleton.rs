@@ -631,23 +631,3 @@ mod tests {
     }
 }
 
-/// The 14 bones (joint pairs), for drawing and limb capsules.
-pub fn bones() -> &'static [(Joint, Joint)] {
-    use Joint::*;
-    &[
-        (Head, Neck),
-        (Neck, Torso),
-        (Neck, LeftShoulder),
-        (LeftShoulder, LeftElbow),
-        (LeftElbow, LeftHand),
-        (Neck, RightShoulder),
-        (RightShoulder, RightElbow),
-        (RightElbow, RightHand),
-        (Torso, LeftHip),
-        (LeftHip, LeftKnee),
-        (LeftKnee, LeftFoot),
-        (Torso, RightHip),
-        (RightHip, RightKnee),
-        (RightKnee, RightFoot),
-    ]
-}
