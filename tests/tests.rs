@@ -1,10 +1,13 @@
 //! The one integration-test binary. Topic modules; tests that read real clouds from
 //! `../shared/clouds` skip with a message when that folder is absent.
 
+mod arrange;
 mod cli;
 mod evaluation;
+mod humans;
 mod inference;
 mod labels;
+mod model;
 mod objects;
 mod placement;
 mod preprocess;

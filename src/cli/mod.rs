@@ -5,11 +5,14 @@
 //! exit status 2 for usage and input errors and 1 for internal failures.
 
 mod args;
+mod arrange;
+mod arrange_text;
 mod eval;
 mod inspect;
 mod inspect_text;
 mod progress;
 mod synth;
+mod train;
 
 use std::process::ExitCode;
 
@@ -114,9 +117,11 @@ fn parse() -> anyhow::Result<Parsed> {
 fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
     match parsed {
         Parsed::Done(code) => Ok(code),
+        Parsed::Run(args::Command::Arrange(a)) => arrange::run(&a),
         Parsed::Run(args::Command::Inspect(a)) => inspect::run(&a),
         Parsed::Run(args::Command::Synth(a)) => synth::run(&a),
         Parsed::Run(args::Command::Eval(a)) => eval::run(&a),
+        Parsed::Run(args::Command::Train(a)) => train::run(&a),
         Parsed::Run(args::Command::MakeClouds { dir, seed }) => {
             let settings = place_cloud::bench_data::CloudSettings {
                 seed,
