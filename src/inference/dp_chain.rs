@@ -12,10 +12,13 @@ use super::jump_proposal::JumpProposal;
 use super::psi_rows::{bad_psi, compute_row, RowCache};
 use super::Posterior;
 use rand::Rng;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// Rejection draws tried in the placement step before checking every candidate.
 const REJECTION_TRIES: usize = 16;
+/// Conflict lists a chain keeps before starting afresh (each at most one
+/// object's placements, as u32).
+const BLOCK_ENTRIES: usize = 4096;
 /// Prior draws tried when initialising a free object before scanning its candidates.
 const INIT_TRIES: usize = 32;
 
@@ -65,6 +68,8 @@ pub(crate) struct Chain<'s, 'a, P: Posterior> {
     cw: Vec<f64>,
     cwho: Vec<Choice>,
     aux: Vec<usize>,
+    /// (i, j, b) -> the placements of object i that conflict with object j at b.
+    blocks: HashMap<(usize, usize, usize), Vec<u32>>,
     psi_evals: u64,
     jumps_tried: u64,
     jumps_taken: u64,
@@ -110,6 +115,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             cw: Vec::with_capacity(n + sh.settings.auxiliary),
             cwho: Vec::with_capacity(n + sh.settings.auxiliary),
             aux: vec![0; sh.settings.auxiliary],
+            blocks: HashMap::new(),
             psi_evals: 0,
             jumps_tried: 0,
             jumps_taken: 0,
@@ -238,14 +244,27 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         }
         // Otherwise weigh every candidate, zero for the conflicting ones.
         let mut prev = 0.0;
-        for (o, v) in wo.iter_mut().enumerate() {
+        for v in wo.iter_mut() {
             let weight = *v - prev;
             prev = *v;
-            *v = if weight > 0.0 && feasible(o) {
-                weight
-            } else {
-                0.0
-            };
+            *v = weight;
+        }
+        if self.blocks.len() > BLOCK_ENTRIES {
+            self.blocks.clear();
+        }
+        for &j in others {
+            if j == i {
+                continue;
+            }
+            let b = cur[j];
+            let list = self.blocks.entry((i, j, b)).or_insert_with(|| {
+                (0..np as u32)
+                    .filter(|&o| post.conflicts(i, o as usize, j, b))
+                    .collect()
+            });
+            for &o in list.iter() {
+                wo[o as usize] = 0.0;
+            }
         }
         Ok(cumulate_linear(wo).map(|t| draw_cumulative(wo, t, &mut self.rng)))
     }
