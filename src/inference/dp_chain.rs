@@ -14,8 +14,9 @@ use super::Posterior;
 use rand::Rng;
 use std::collections::{BTreeMap, HashMap};
 
-/// Rejection draws tried in the placement step before checking every candidate.
-const REJECTION_TRIES: usize = 16;
+/// Infeasible candidates the placement step removes one by one (sampling without
+/// replacement) before zeroing every conflicting candidate at once.
+const REMOVALS: usize = 64;
 /// Conflict lists a chain keeps before starting afresh (each at most one
 /// object's placements, as u32).
 const BLOCK_ENTRIES: usize = 4096;
@@ -62,8 +63,9 @@ pub(crate) struct Chain<'s, 'a, P: Posterior> {
     cache: RowCache,
     /// Pose-sized scratch (Eq. 2 weights).
     w: Vec<f64>,
-    /// Placement-sized scratch (Eq. 3 weights).
+    /// Placement-sized scratch (Eq. 3 weights: running sums, and linear).
     wo: Vec<f64>,
+    wl: Vec<f64>,
     /// Assignment-step scratch: weights and what each stands for.
     cw: Vec<f64>,
     cwho: Vec<Choice>,
@@ -112,6 +114,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             cache: RowCache::new(post.n_poses(), 2 * n + 2),
             w: vec![0.0; post.n_poses()],
             wo: vec![0.0; max_pl],
+            wl: vec![0.0; max_pl],
             cw: Vec::with_capacity(n + sh.settings.auxiliary),
             cwho: Vec::with_capacity(n + sh.settings.auxiliary),
             aux: vec![0; sh.settings.auxiliary],
@@ -235,20 +238,33 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
                 .iter()
                 .all(|&j| j == i || !post.conflicts(i, o, j, cur[j]))
         };
-        // Rejection from the unrestricted draw is exact for the restricted one.
-        for _ in 0..REJECTION_TRIES {
-            let o = draw_cumulative(wo, total, &mut self.rng);
+        // Sampling without replacement until a feasible draw is exact for the
+        // restricted distribution: removing infeasible candidates keeps the odds
+        // among the feasible ones.
+        let o = draw_cumulative(wo, total, &mut self.rng);
+        if feasible(o) {
+            return Ok(Some(o));
+        }
+        let wl = &mut self.wl[..np];
+        let mut prev = 0.0;
+        for (l, &c) in wl.iter_mut().zip(wo.iter()) {
+            *l = c - prev;
+            prev = c;
+        }
+        wl[o] = 0.0;
+        for _ in 0..REMOVALS {
+            wo.copy_from_slice(wl);
+            let Some(t) = cumulate_linear(wo) else {
+                return Ok(None);
+            };
+            let o = draw_cumulative(wo, t, &mut self.rng);
             if feasible(o) {
                 return Ok(Some(o));
             }
+            wl[o] = 0.0;
         }
-        // Otherwise weigh every candidate, zero for the conflicting ones.
-        let mut prev = 0.0;
-        for v in wo.iter_mut() {
-            let weight = *v - prev;
-            prev = *v;
-            *v = weight;
-        }
+        // Many conflicting favourites: zero every candidate in conflict, from cached
+        // conflict lists.
         if self.blocks.len() > BLOCK_ENTRIES {
             self.blocks.clear();
         }
@@ -263,9 +279,10 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
                     .collect()
             });
             for &o in list.iter() {
-                wo[o as usize] = 0.0;
+                wl[o as usize] = 0.0;
             }
         }
+        wo.copy_from_slice(wl);
         Ok(cumulate_linear(wo).map(|t| draw_cumulative(wo, t, &mut self.rng)))
     }
 

@@ -15,8 +15,9 @@
 //! - every H_k from P0(h) prod_{i:c_i=k} Psi(O_i, h) (Eq. 2), exactly, by enumerating
 //!   every pose over cached rows ln Psi(O_i, ·) ([`Posterior::ln_psi_row`]);
 //! - every free O_j from Psi(O_j, H_{c_j}) over its placements free of conflict with
-//!   the others' current ones (Eq. 3), exactly (rejection from the unrestricted
-//!   draw, then weighing every candidate after 16 rejections);
+//!   the others' current ones (Eq. 3), exactly: draws without replacement from the
+//!   unrestricted distribution until one is feasible, and after 64 infeasible ones
+//!   zeroes every conflicting candidate (cached conflict lists);
 //! - with `jumps`, a Metropolis move of each free object alone in its component: a
 //!   placement o' from a fixed proposal and H from P0(h) Psi(o', h), accepted with
 //!   min(1, Z(o') q(o) / (Z(o) q(o'))), Z(o) = sum_h P0(h) Psi(o, h). Gibbs alone
