@@ -9,7 +9,7 @@
 use super::categorical::{cumulate_linear, cumulate_log, draw_cumulative, sample_log, PoseTable};
 use super::dp_gibbs::{ChainState, GibbsSettings};
 use super::jump_proposal::JumpProposal;
-use super::psi_rows::{bad_psi, compute_row, RowCache};
+use super::psi_rows::{compute_row, ColumnCache, RowCache};
 use super::Posterior;
 use rand::Rng;
 use std::collections::{BTreeMap, HashMap};
@@ -61,6 +61,7 @@ pub(crate) struct Chain<'s, 'a, P: Posterior> {
     count: Vec<usize>,
     empty: Vec<usize>,
     cache: RowCache,
+    cols: ColumnCache,
     /// Pose-sized scratch (Eq. 2 weights).
     w: Vec<f64>,
     /// Placement-sized scratch (Eq. 3 weights: running sums, and linear).
@@ -112,6 +113,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             count: Vec::with_capacity(n + sh.settings.auxiliary),
             empty: Vec::new(),
             cache: RowCache::new(post.n_poses(), 2 * n + 2),
+            cols: ColumnCache::default(),
             w: vec![0.0; post.n_poses()],
             wo: vec![0.0; max_pl],
             wl: vec![0.0; max_pl],
@@ -220,15 +222,11 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
     ) -> crate::Result<Option<usize>> {
         let post = self.sh.post;
         let np = post.n_placements(i);
+        let col = self.cols.get(post, i, h)?;
         let wo = &mut self.wo[..np];
-        for (o, v) in wo.iter_mut().enumerate() {
-            let x = post.ln_psi(i, o, h);
-            if x.is_nan() || x == f64::INFINITY {
-                return Err(bad_psi(i, o, h, x));
-            }
-            *v = x;
+        for (v, &c) in wo.iter_mut().zip(col) {
+            *v = c as f64;
         }
-        self.psi_evals += np as u64;
         let Some(total) = cumulate_log(wo) else {
             return Ok(None);
         };
@@ -482,7 +480,8 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             }
             self.record(&mut out);
         }
-        out.psi_evals = self.psi_evals + self.cache.misses * post.n_poses() as u64;
+        out.psi_evals =
+            self.psi_evals + self.cache.misses * post.n_poses() as u64 + self.cols.evals;
         out.jumps_tried = self.jumps_tried;
         out.jumps_taken = self.jumps_taken;
         Ok(out)

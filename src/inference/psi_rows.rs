@@ -220,3 +220,55 @@ mod tests {
         assert_eq!(cache.misses, 7);
     }
 }
+
+/// Bytes of columns each chain may keep (default 8 MiB).
+pub(crate) const COLUMN_BYTES: usize = 8 << 20;
+
+/// Columns ln Psi(O_i = o, h) over every placement o of object `i`, for the placement
+/// step (Eq. 3), keyed by (object, pose) and kept least-recently-used within
+/// `COLUMN_BYTES` (a chain's poses concentrate, so columns recur).
+#[derive(Debug, Default)]
+pub(crate) struct ColumnCache {
+    used: usize,
+    map: HashMap<(usize, usize), (u64, Vec<f32>)>,
+    tick: u64,
+    /// Psi evaluations made filling columns.
+    pub evals: u64,
+}
+
+impl ColumnCache {
+    /// The column of object `i` under pose `h`, computed on a miss; an error when
+    /// Psi is NaN or `+inf` in it.
+    pub fn get<P: Posterior>(&mut self, post: &P, i: usize, h: usize) -> crate::Result<&[f32]> {
+        self.tick += 1;
+        let key = (i, h);
+        if self.map.contains_key(&key) {
+            let e = self.map.get_mut(&key).expect("present");
+            e.0 = self.tick;
+            return Ok(&e.1);
+        }
+        let n = post.n_placements(i);
+        let mut col = Vec::with_capacity(n);
+        for o in 0..n {
+            let v = post.ln_psi(i, o, h);
+            if v.is_nan() || v == f64::INFINITY {
+                return Err(bad_psi(i, o, h, v));
+            }
+            col.push(v as f32);
+        }
+        self.evals += n as u64;
+        while self.used + 4 * n > COLUMN_BYTES && !self.map.is_empty() {
+            // Ticks are unique, so the victim does not depend on the map's order.
+            let victim = *self
+                .map
+                .iter()
+                .min_by_key(|(_, e)| e.0)
+                .map(|(k, _)| k)
+                .expect("not empty");
+            let gone = self.map.remove(&victim).expect("present");
+            self.used -= 4 * gone.1.len();
+        }
+        self.used += 4 * n;
+        Ok(&self.map.entry(key).or_insert((self.tick, col)).1)
+    }
+}
