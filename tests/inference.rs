@@ -308,20 +308,20 @@ fn gibbs_matches_brute_force_when_the_best_placements_conflict() {
 
 #[test]
 fn gibbs_matches_brute_force_with_many_conflicting_favourites() {
-    // Object 1 has 100 placements; 90 of them, its favourites, collide with the given
-    // object: the placement step exhausts its removals and zeroes every conflicting
-    // candidate at once.
+    // Object 1 has 310 placements; 300 of them, its favourites, collide with the given
+    // object: the placement step exhausts its 256 removals and zeroes every
+    // conflicting candidate at once.
     let mut post = tiny();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
-    post.ln_psi[1] = (0..100)
+    post.ln_psi[1] = (0..310)
         .map(|o| {
             (0..post.n_poses)
-                .map(|_| rng.random_range(-1.0..1.0) + if o < 90 { 6.0 } else { 0.0 })
+                .map(|_| rng.random_range(-1.0..1.0) + if o < 300 { 6.0 } else { 0.0 })
                 .collect()
         })
         .collect();
-    post.conflicts = (0..90).map(|o| (1, o, 0, 0)).collect();
-    post.conflicts.push((1, 95, 2, 1));
+    post.conflicts = (0..300).map(|o| (1, o, 0, 0)).collect();
+    post.conflicts.push((1, 305, 2, 1));
     let alpha = 1.0;
     let settings = GibbsSettings {
         alpha,
@@ -339,8 +339,8 @@ fn gibbs_matches_brute_force_with_many_conflicting_favourites() {
     let d_o1 = tv(&ex.placement[1], &g.placement[1]);
     let d_o2 = tv(&ex.placement[2], &g.placement[2]);
     let d_h1 = tv(&ex.pose[1], &g.pose[1]);
-    eprintln!("brute force TV (90 conflicting favourites): O1 {d_o1} O2 {d_o2} H1 {d_h1}");
-    assert!(g.placement[1][..90].iter().all(|&p| p == 0.0));
+    eprintln!("brute force TV (300 conflicting favourites): O1 {d_o1} O2 {d_o2} H1 {d_h1}");
+    assert!(g.placement[1][..300].iter().all(|&p| p == 0.0));
     for d in [d_o1, d_o2, d_h1] {
         assert!(d < 0.02, "TV {d}");
     }

@@ -53,6 +53,90 @@ pub(crate) fn sample_log<R: Rng + ?Sized>(w: &mut [f64], rng: &mut R) -> Option<
     Some(draw_cumulative(w, total, rng))
 }
 
+/// Draws without replacement from non-negative weights: a Fenwick tree, so each draw
+/// and each removal costs O(log n). Rebuilt exactly from the weights whenever the
+/// remaining mass falls below 1e-6 of the mass at the last build (or a draw lands on
+/// a removed entry through rounding), so rounding stays far below the weights.
+#[derive(Debug, Default)]
+pub(crate) struct RemovalSampler {
+    tree: Vec<f64>,
+    total: f64,
+    built_total: f64,
+}
+
+impl RemovalSampler {
+    /// Builds the tree over `w`.
+    pub fn build(&mut self, w: &[f64]) {
+        let n = w.len();
+        self.tree.clear();
+        self.tree.push(0.0);
+        self.tree.extend_from_slice(w);
+        for i in 1..=n {
+            let j = i + (i & i.wrapping_neg());
+            if j <= n {
+                let v = self.tree[i];
+                self.tree[j] += v;
+            }
+        }
+        self.total = w.iter().sum();
+        self.built_total = self.total;
+    }
+
+    /// Sets `w[o]` to zero.
+    pub fn remove(&mut self, w: &mut [f64], o: usize) {
+        let d = w[o];
+        if d == 0.0 {
+            return;
+        }
+        w[o] = 0.0;
+        self.total -= d;
+        let n = w.len();
+        let mut i = o + 1;
+        while i <= n {
+            self.tree[i] -= d;
+            i += i & i.wrapping_neg();
+        }
+        if self.total < 1e-6 * self.built_total {
+            self.build(w);
+        }
+    }
+
+    /// Draws an index with probability `w[o] / sum(w)`; `None` when every weight is
+    /// zero.
+    pub fn draw<R: Rng + ?Sized>(&mut self, w: &[f64], rng: &mut R) -> Option<usize> {
+        let n = w.len();
+        for attempt in 0..2 {
+            if self.total <= 0.0 {
+                return None;
+            }
+            let mut u = rng.random::<f64>() * self.total;
+            let mut pos = 0;
+            let mut mask = if n == 0 {
+                0
+            } else {
+                1 << (usize::BITS - 1 - n.leading_zeros())
+            };
+            while mask > 0 {
+                let next = pos + mask;
+                if next <= n && self.tree[next] <= u {
+                    u -= self.tree[next];
+                    pos = next;
+                }
+                mask >>= 1;
+            }
+            if pos < n && w[pos] > 0.0 {
+                return Some(pos);
+            }
+            if attempt == 0 {
+                self.build(w);
+            }
+        }
+        // After an exact rebuild a draw lands on a positive weight unless rounding
+        // at the very end of the range: take the last positive one.
+        w.iter().rposition(|&v| v > 0.0)
+    }
+}
+
 /// The prior P0 over poses: its log values and a cumulative table to draw from.
 #[derive(Debug, Clone)]
 pub(crate) struct PoseTable {
@@ -122,6 +206,47 @@ mod tests {
             let f = counts[k] as f64 / n as f64;
             assert!((f - p[k]).abs() < 0.005, "outcome {k}: {f} vs {}", p[k]);
         }
+    }
+
+    #[test]
+    fn removal_sampler_draws_the_remaining_weights() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let base = [0.5, 0.0, 2.0, 1.0, 1e-3, 3.0, 0.25];
+        let mut counts = [0usize; 7];
+        let n = 100_000;
+        let mut fw = RemovalSampler::default();
+        for _ in 0..n {
+            let mut w = base;
+            fw.build(&w);
+            fw.remove(&mut w, 5);
+            fw.remove(&mut w, 2);
+            counts[fw.draw(&w, &mut rng).unwrap()] += 1;
+        }
+        let rest: f64 = [0.5, 1.0, 1e-3, 0.25].iter().sum();
+        for (k, &c) in counts.iter().enumerate() {
+            let want = if [1, 2, 5].contains(&k) {
+                0.0
+            } else {
+                base[k] / rest
+            };
+            let got = c as f64 / n as f64;
+            assert!((got - want).abs() < 0.006, "{k}: {got} vs {want}");
+        }
+        // Removing everything leaves nothing to draw.
+        let mut w = base;
+        fw.build(&w);
+        for o in 0..7 {
+            fw.remove(&mut w, o);
+        }
+        assert_eq!(fw.draw(&w, &mut rng), None);
+        // A tiny survivor among huge removed weights is still found exactly.
+        let mut w = vec![1e12; 1000];
+        w[637] = 1e-3;
+        fw.build(&w);
+        for o in (0..1000).filter(|&o| o != 637) {
+            fw.remove(&mut w, o);
+        }
+        assert_eq!(fw.draw(&w, &mut rng), Some(637));
     }
 
     #[test]

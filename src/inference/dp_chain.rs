@@ -6,7 +6,9 @@
 //! `count[s] > 0`; emptied slots are reused last-in first-out. Kept states are
 //! relabelled by first appearance, so the labels do not depend on slot history.
 
-use super::categorical::{cumulate_linear, cumulate_log, draw_cumulative, sample_log, PoseTable};
+use super::categorical::{
+    cumulate_linear, cumulate_log, draw_cumulative, sample_log, PoseTable, RemovalSampler,
+};
 use super::dp_gibbs::{ChainState, GibbsSettings};
 use super::jump_proposal::JumpProposal;
 use super::psi_rows::{compute_row, ColumnCache, RowCache};
@@ -16,7 +18,7 @@ use std::collections::{BTreeMap, HashMap};
 
 /// Infeasible candidates the placement step removes one by one (sampling without
 /// replacement) before zeroing every conflicting candidate at once.
-const REMOVALS: usize = 64;
+const REMOVALS: usize = 256;
 /// Conflict lists a chain keeps before starting afresh (each at most one
 /// object's placements, as u32).
 const BLOCK_ENTRIES: usize = 4096;
@@ -67,6 +69,7 @@ pub(crate) struct Chain<'s, 'a, P: Posterior> {
     /// Placement-sized scratch (Eq. 3 weights: running sums, and linear).
     wo: Vec<f64>,
     wl: Vec<f64>,
+    removal: RemovalSampler,
     /// Assignment-step scratch: weights and what each stands for.
     cw: Vec<f64>,
     cwho: Vec<Choice>,
@@ -117,6 +120,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             w: vec![0.0; post.n_poses()],
             wo: vec![0.0; max_pl],
             wl: vec![0.0; max_pl],
+            removal: RemovalSampler::default(),
             cw: Vec::with_capacity(n + sh.settings.auxiliary),
             cwho: Vec::with_capacity(n + sh.settings.auxiliary),
             aux: vec![0; sh.settings.auxiliary],
@@ -250,16 +254,15 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             prev = c;
         }
         wl[o] = 0.0;
+        self.removal.build(wl);
         for _ in 0..REMOVALS {
-            wo.copy_from_slice(wl);
-            let Some(t) = cumulate_linear(wo) else {
+            let Some(o) = self.removal.draw(wl, &mut self.rng) else {
                 return Ok(None);
             };
-            let o = draw_cumulative(wo, t, &mut self.rng);
             if feasible(o) {
                 return Ok(Some(o));
             }
-            wl[o] = 0.0;
+            self.removal.remove(wl, o);
         }
         // Many conflicting favourites: zero every candidate in conflict, from cached
         // conflict lists.

@@ -16,7 +16,8 @@
 //!   every pose over cached rows ln Psi(O_i, ·) ([`Posterior::ln_psi_row`]);
 //! - every free O_j from Psi(O_j, H_{c_j}) over its placements free of conflict with
 //!   the others' current ones (Eq. 3), exactly: draws without replacement from the
-//!   unrestricted distribution until one is feasible, and after 64 infeasible ones
+//!   unrestricted distribution until one is feasible (a Fenwick tree), and after 256
+//!   infeasible ones
 //!   zeroes every conflicting candidate (cached conflict lists);
 //! - with `jumps`, a Metropolis move of each free object alone in its component: a
 //!   placement o' from a fixed proposal and H from P0(h) Psi(o', h), accepted with
