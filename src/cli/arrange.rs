@@ -239,13 +239,15 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
     // Everything the outputs need, before any file is touched.
     let report = build_report(&a, &raw_cloud, &room, &arrangement, &model_name, timings);
     let json = serde_json::to_string_pretty(&report).context("serialising the arrangement")?;
-    let ply_cloud = a.out.as_ref().map(|_| {
+    let drawn = a.out.as_ref().map(|_| {
         progress.stage("drawing the arrangement");
-        draw(&room, &raw_cloud, &task, &arrangement)
+        let (cloud, canonical) = draw(&room, &raw_cloud, &task, &arrangement);
+        let picture = picture(&room, &canonical, &task, &arrangement, &report);
+        (cloud, picture)
     });
-    if let (Some(dir), Some(cloud)) = (&a.out, &ply_cloud) {
+    if let (Some(dir), Some((cloud, picture))) = (&a.out, &drawn) {
         progress.stage("writing");
-        write_outputs(dir, cloud, &json)?;
+        write_outputs(dir, cloud, picture, &json)?;
     }
     drop(progress);
     if a.json {
@@ -521,16 +523,10 @@ fn instance_sizes(a: &ArrangeArgs, room: &RoomContext) -> Vec<Vector3> {
         .collect()
 }
 
-/// The scan (canonical) with the placed and given boxes and the explaining skeletons.
-fn draw(
-    room: &RoomContext,
-    raw: &PointCloud,
-    task: &PlacementTask<'_>,
-    arr: &Arrangement,
-) -> PointCloud {
-    let mut canonical = raw.clone();
-    canonical.transform(&room.scene.frame.canonical_from_sensor);
-    let sizes: Vec<Vector3> = task
+/// The box size of every requested instance, in request order (the room's
+/// candidate size when the request gives none).
+fn request_sizes(room: &RoomContext, task: &PlacementTask<'_>) -> Vec<Vector3> {
+    task
         .request
         .iter()
         .flat_map(|r| {
@@ -540,7 +536,20 @@ fn draw(
                 .unwrap_or_default();
             std::iter::repeat_n(s, r.count)
         })
-        .collect();
+        .collect()
+}
+
+/// The scan (canonical) with the placed and given boxes and the explaining skeletons,
+/// and the canonical scan itself.
+fn draw(
+    room: &RoomContext,
+    raw: &PointCloud,
+    task: &PlacementTask<'_>,
+    arr: &Arrangement,
+) -> (PointCloud, PointCloud) {
+    let mut canonical = raw.clone();
+    canonical.transform(&room.scene.frame.canonical_from_sensor);
+    let sizes = request_sizes(room, task);
     let mut boxes = Vec::new();
     let mut skeletons = Vec::new();
     for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
@@ -560,11 +569,86 @@ fn draw(
     for g in task.given {
         boxes.push((g.oriented_box(), [200, 200, 200]));
     }
-    arrangement_cloud(&canonical, &boxes, &skeletons)
+    (arrangement_cloud(&canonical, &boxes, &skeletons), canonical)
 }
 
-/// Writes DIR/arrangement.ply then DIR/arrangement.json, together or not at all.
-fn write_outputs(dir: &Path, cloud: &PointCloud, json: &str) -> anyhow::Result<()> {
+/// The top-down picture: scan, surfaces, boxes, and the people who explain them.
+fn picture(
+    room: &RoomContext,
+    canonical: &PointCloud,
+    task: &PlacementTask<'_>,
+    arr: &Arrangement,
+    report: &ArrangementReport,
+) -> place_cloud::render::Canvas {
+    use place_cloud::render::{render_arrangement_topdown, ArrangementPicture, PictureObject};
+    let sizes = request_sizes(room, task);
+    let mut people: Vec<(place_cloud::humans::Skeleton, String)> = Vec::new();
+    let mut objects = Vec::new();
+    for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
+        if let Outcome::Placed { position, yaw, .. } = p.outcome {
+            let person = e.as_ref().map(|e| {
+                match people.iter().position(|(s, _)| *s == e.pose.skeleton) {
+                    Some(i) => i,
+                    None => {
+                        people.push((
+                            e.pose.skeleton,
+                            format!("{}, {}", e.kind.name().replace('_', " "), e.activity.name()),
+                        ));
+                        people.len() - 1
+                    }
+                }
+            });
+            let count = task
+                .request
+                .iter()
+                .filter(|r| r.category == p.category)
+                .map(|r| r.count)
+                .sum::<usize>();
+            objects.push(PictureObject {
+                label: if count > 1 {
+                    format!("{} {}", p.category.name(), p.instance + 1)
+                } else {
+                    p.category.name().to_string()
+                },
+                b: OrientedBox::new(position, yaw, sizes[k]),
+                color: OBJECT_COLORS[k % OBJECT_COLORS.len()],
+                person,
+            });
+        }
+    }
+    for g in task.given {
+        objects.push(PictureObject {
+            label: format!("{} (given)", g.category.name()),
+            b: g.oriented_box(),
+            color: [170, 170, 170],
+            person: None,
+        });
+    }
+    let placed = report.objects.iter().filter(|o| o.placed).count();
+    let pic = ArrangementPicture {
+        title: format!(
+            "{}: {placed} of {} objects, method {}, seed {}",
+            room.name,
+            report.objects.len(),
+            report.method,
+            report.seed
+        ),
+        cloud: canonical,
+        surfaces: &room.scene.surfaces,
+        objects,
+        people,
+    };
+    render_arrangement_topdown(&pic, 200.0, 1600)
+}
+
+/// Writes DIR/arrangement.ply, DIR/topdown.png, then DIR/arrangement.json, together
+/// or not at all.
+fn write_outputs(
+    dir: &Path,
+    cloud: &PointCloud,
+    picture: &place_cloud::render::Canvas,
+    json: &str,
+) -> anyhow::Result<()> {
     let internal = |what: String| move |source| Internal { what, source };
     std::fs::create_dir_all(dir)
         .map_err(|e| place_cloud::Error::io(dir, e))
@@ -576,6 +660,17 @@ fn write_outputs(dir: &Path, cloud: &PointCloud, json: &str) -> anyhow::Result<(
     let tmp_ply = dir.join(format!(".arrangement.ply.draw-{}", std::process::id()));
     write_arrangement_ply(&tmp_ply, cloud)
         .map_err(internal(format!("writing {}", ply_path.display())))?;
+    let png = picture
+        .png_bytes()
+        .map_err(internal(format!("drawing {}/topdown.png", dir.display())))?;
+    let staged_png = place_cloud::atomic::stage(&dir.join("topdown.png"), |w| w.write_all(&png));
+    let staged_png = match staged_png {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp_ply);
+            return Err(internal(format!("writing {}/topdown.png", dir.display()))(e).into());
+        }
+    };
     let staged_json = place_cloud::atomic::stage(&dir.join("arrangement.json"), |w| {
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
@@ -596,7 +691,7 @@ fn write_outputs(dir: &Path, cloud: &PointCloud, json: &str) -> anyhow::Result<(
             .into(),
         );
     }
-    place_cloud::atomic::commit(vec![staged_json]).map_err(internal(format!(
+    place_cloud::atomic::commit(vec![staged_png, staged_json]).map_err(internal(format!(
         "writing {}/arrangement.json",
         dir.display()
     )))?;

@@ -2,12 +2,14 @@
 //! shapes and embedded-font text on an RGBA canvas) and the pictures drawn with it,
 //! starting with top-down views of benchmark rooms, scans and placements.
 
+pub mod arrangement_topdown;
 pub mod canvas;
 pub mod palette;
 pub mod raster;
 pub mod text;
 pub mod topdown;
 
+pub use arrangement_topdown::{render_arrangement_topdown, ArrangementPicture, PictureObject};
 pub use canvas::{Canvas, LabelStyle, Rgba};
 pub use text::TextStyle;
 pub use topdown::{render_room_topdown, write_room_topdown, write_room_topdown_with};
