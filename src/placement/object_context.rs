@@ -22,7 +22,7 @@
 
 use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::height_preference::HeightModel;
-use super::yaw_model::{VonMises, YawModels};
+use super::yaw_model::{fit_yaws, log_score, VonMises, YawModels};
 use super::{Example, Method, PlacedObject, Placer};
 use crate::math::{wrap_angle, Point3};
 use crate::objects::{Candidate, Category};
@@ -61,7 +61,7 @@ impl ReferenceModel {
             .sum();
         let y = self
             .yaw
-            .map(|v| v.log_score(wrap_angle(yaw as f64 - r.yaw as f64)))
+            .map(|v| log_score(&v, wrap_angle(yaw as f64 - r.yaw as f64)))
             .unwrap_or(0.0);
         (-0.5 * m2 + y, m2)
     }
@@ -202,7 +202,7 @@ fn fit_reference(reference: Category, pos: &[[f64; 3]], yaws: &[f64]) -> Option<
         mean,
         sigma,
         radial,
-        yaw: VonMises::fit(yaws),
+        yaw: fit_yaws(yaws),
         spread,
     })
 }

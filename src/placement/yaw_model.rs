@@ -14,51 +14,17 @@ use crate::objects::Category;
 /// alike, must not collapse to a spike).
 pub const MAX_KAPPA: f64 = 20.0;
 
-/// A von Mises distribution: mean direction and concentration.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VonMises {
-    /// Mean direction, radians.
-    pub mu: f64,
-    /// Concentration (0: uniform).
-    pub kappa: f64,
+pub use crate::model::VonMises;
+
+/// The maximum-likelihood von Mises of `angles` (mean in closed form, kappa by
+/// inverting A(kappa), capped at [`MAX_KAPPA`]); `None` for no angles.
+pub fn fit_yaws(angles: &[f64]) -> Option<VonMises> {
+    VonMises::fit(angles, None, MAX_KAPPA)
 }
 
-impl VonMises {
-    /// Maximum-likelihood fit (mean in closed form, kappa by the Best-Fisher
-    /// approximation of A^-1(R), capped at [`MAX_KAPPA`]); `None` for no angles.
-    pub fn fit(angles: &[f64]) -> Option<VonMises> {
-        if angles.is_empty() {
-            return None;
-        }
-        let n = angles.len() as f64;
-        let (s, c) = angles
-            .iter()
-            .fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
-        let r = ((s * s + c * c).sqrt() / n).min(1.0);
-        let mu = if r < 1e-12 { 0.0 } else { s.atan2(c) };
-        Some(VonMises {
-            mu,
-            kappa: kappa_from_r(r).min(MAX_KAPPA),
-        })
-    }
-
-    /// kappa cos(a - mu): the log density up to a constant.
-    pub fn log_score(&self, a: f64) -> f64 {
-        self.kappa * (a - self.mu).cos()
-    }
-}
-
-/// Best & Fisher (1981) approximation of the inverse of A(kappa) = I1/I0.
-pub fn kappa_from_r(r: f64) -> f64 {
-    if r < 0.53 {
-        2.0 * r + r.powi(3) + 5.0 * r.powi(5) / 6.0
-    } else if r < 0.85 {
-        -0.4 + 1.39 * r + 0.43 / (1.0 - r)
-    } else if r < 1.0 - 1e-9 {
-        1.0 / (r.powi(3) - 4.0 * r.powi(2) + 3.0 * r)
-    } else {
-        f64::INFINITY
-    }
+/// kappa cos(a - mu): the log density of `v` at `a` up to a constant.
+pub fn log_score(v: &VonMises, a: f64) -> f64 {
+    v.kappa() * (a - v.mu()).cos()
 }
 
 /// The yaw of an object at (x, y) relative to the bearing toward the room centre.
@@ -90,7 +56,7 @@ impl YawModels {
             }
         }
         YawModels {
-            per: std::array::from_fn(|i| VonMises::fit(&angles[i])),
+            per: std::array::from_fn(|i| fit_yaws(&angles[i])),
         }
     }
 
@@ -105,7 +71,7 @@ impl YawModels {
         let Some(m) = self.get(category) else {
             return 0.0;
         };
-        if m.kappa == 0.0 {
+        if m.kappa() == 0.0 {
             return 0.0;
         }
         let [cx, cy] = frame.centre();
@@ -116,9 +82,9 @@ impl YawModels {
         } else {
             (dx / r, dy / r)
         };
-        let (s, c) = (yaw as f64 - m.mu).sin_cos();
+        let (s, c) = (yaw as f64 - m.mu()).sin_cos();
         // cos(yaw - mu - bearing) with bearing = atan2(uy, ux).
-        m.kappa * (c * ux + s * uy)
+        m.kappa() * (c * ux + s * uy)
     }
 }
 
@@ -134,14 +100,15 @@ mod tests {
         let loose: Vec<f64> = (0..50)
             .map(|k| 1.0 + 0.6 * ((k % 5) as f64 - 2.0))
             .collect();
-        let a = VonMises::fit(&tight).unwrap();
-        let b = VonMises::fit(&loose).unwrap();
-        assert!((a.mu - 1.0).abs() < 1e-9 && (b.mu - 1.0).abs() < 1e-9);
-        assert!(a.kappa > 10.0 && b.kappa < 3.0, "{a:?} {b:?}");
+        let a = fit_yaws(&tight).unwrap();
+        let b = fit_yaws(&loose).unwrap();
+        assert!((a.mu() - 1.0).abs() < 1e-9 && (b.mu() - 1.0).abs() < 1e-9);
+        assert!(a.kappa() > 10.0 && b.kappa() < 3.0, "{a:?} {b:?}");
+        assert!(a.kappa() <= MAX_KAPPA);
         // Across the +-pi seam.
-        let seam = VonMises::fit(&[3.1, -3.1]).unwrap();
-        assert!((seam.mu.abs() - std::f64::consts::PI).abs() < 1e-9);
-        assert!(VonMises::fit(&[]).is_none());
+        let seam = fit_yaws(&[3.1, -3.1]).unwrap();
+        assert!((seam.mu().abs() - std::f64::consts::PI).abs() < 1e-9);
+        assert!(fit_yaws(&[]).is_none());
     }
 
     #[test]
@@ -153,38 +120,15 @@ mod tests {
             source: "none",
         };
         let mut m = YawModels::default();
-        m.per[Category::Monitor.index()] = Some(VonMises {
-            mu: 0.7,
-            kappa: 3.0,
-        });
+        m.per[Category::Monitor.index()] = Some(VonMises::new(0.7, 3.0).unwrap());
         for (x, y, yaw) in [(0.5f32, 0.4f32, 0.0f32), (3.0, 2.0, 2.5), (-1.0, 1.0, -2.0)] {
             let a = m.score(Category::Monitor, &frame, x, y, yaw);
-            let b = m.per[Category::Monitor.index()]
-                .unwrap()
-                .log_score(relative_yaw(&frame, x, y, yaw));
+            let b = log_score(
+                &m.per[Category::Monitor.index()].unwrap(),
+                relative_yaw(&frame, x, y, yaw),
+            );
             assert!((a - b).abs() < 1e-5, "{a} vs {b}");
         }
         assert_eq!(m.score(Category::Book, &frame, 1.0, 1.0, 0.0), 0.0);
-    }
-
-    #[test]
-    fn kappa_approximation_inverts_bessel_ratio() {
-        // A(kappa) = I1/I0 by series; check A(kappa_from_r(r)) ~ r within 3%.
-        let a = |k: f64| {
-            let (mut i0, mut i1, mut t) = (0.0, 0.0, 1.0f64);
-            for m in 0..60 {
-                let mf = m as f64;
-                if m > 0 {
-                    t *= (k / 2.0).powi(2) / (mf * mf);
-                }
-                i0 += t;
-                i1 += t * (k / 2.0) / (mf + 1.0);
-            }
-            i1 / i0
-        };
-        for r in [0.1, 0.3, 0.5, 0.6, 0.8, 0.9, 0.95] {
-            let got = a(kappa_from_r(r));
-            assert!((got - r).abs() < 0.03 * r, "r {r}: A(kappa) {got}");
-        }
     }
 }
