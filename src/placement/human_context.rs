@@ -158,8 +158,22 @@ impl Method for HumanContext {
 /// The model a method uses when none is given: the one embedded in the binary,
 /// trained on the default benchmark (`scripts/train_default_model.sh`).
 pub fn default_model(variant: Variant) -> HumanModel {
-    let _ = variant;
-    HumanModel::embedded()
+    match variant {
+        Variant::Fmm => embedded_fmm().clone(),
+        Variant::Dp | Variant::DpObj => HumanModel::embedded(),
+    }
+}
+
+/// The FMM's default model (Eq. 5's EM on the default benchmark), parsed once.
+fn embedded_fmm() -> &'static HumanModel {
+    static MODEL: std::sync::OnceLock<HumanModel> = std::sync::OnceLock::new();
+    MODEL.get_or_init(|| {
+        HumanModel::from_json(
+            include_str!("default_fmm_model.json"),
+            std::path::Path::new("src/placement/default_fmm_model.json"),
+        )
+        .expect("the embedded FMM model is valid (a test checks it)")
+    })
 }
 
 /// The labelled objects of `examples` as training scenes (every object given).
@@ -796,5 +810,27 @@ impl Placer for HumanPlacer {
         rng: &mut crate::rng::Rng,
     ) -> crate::Result<Vec<Placement>> {
         Ok(self.arrange(task, rng)?.placements)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_models_parse() {
+        for v in [Variant::Dp, Variant::DpObj, Variant::Fmm] {
+            assert_eq!(default_model(v).categories.len(), 19);
+        }
+    }
+
+    #[test]
+    fn spread_keeps_at_most_max_evenly() {
+        let v: Vec<usize> = (0..1000).collect();
+        let s = spread(v.clone(), 100);
+        assert_eq!(s.len(), 100);
+        assert_eq!(s[0], 0);
+        assert!(s.windows(2).all(|w| w[1] - w[0] == 10));
+        assert_eq!(spread(v, 2000).len(), 1000);
     }
 }
