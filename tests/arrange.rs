@@ -362,3 +362,26 @@ fn existing_objects_take_part_and_are_not_overlapped() {
     }
     let _ = SurfaceKind::Floor;
 }
+
+#[test]
+fn an_rgbd_frame_works_as_the_scan() {
+    let depth = repo_cloud("office_view_depth.png");
+    let dir = tempfile::tempdir().unwrap();
+    let r = arrange(
+        &depth,
+        "laptop,book",
+        dir.path(),
+        &[
+            "--intrinsics",
+            repo_cloud("office_view_intrinsics.json").to_str().unwrap(),
+            "--color",
+            repo_cloud("office_view_rgb.png").to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(r["scan"]["format"], "rgbd");
+    let objs = r["objects"].as_array().unwrap();
+    assert_eq!(objs.len(), 2);
+    assert!(objs.iter().all(|o| o["placed"] == true), "{objs:?}");
+    assert!(dir.path().join("topdown.png").is_file());
+}
