@@ -38,10 +38,12 @@ pub struct ObjectSlot {
 /// type) / 5.
 ///
 /// Everything the samplers ask for is precomputed by [`ScenePosterior::new`]: per
-/// category the constant parts of ln Psi (normalising constants, both tables), per
-/// pose its joints, root and yaw's cos/sin, per placement its position, yaw's cos/sin
-/// and box. So `ln_psi` is one `ln`, one `sqrt` and a few multiplications, with no
-/// trigonometry. Do not edit `objects` after `new` (the precomputed copy would go
+/// category of the objects and per pose a compact record (the designated joint, the
+/// root, kappa times cos/sin of yaw_H + mu for both angle terms, and the type's row
+/// of constants: normalising constants and both tables), per placement its
+/// position, yaw's cos/sin and box. So `ln_psi` is one `ln`, one `sqrt`, one
+/// division and a few multiplications, with no trigonometry (memory: about 100 bytes
+/// per pose per distinct category). Do not edit `objects` after `new` (the precomputed copy would go
 /// stale).
 pub struct ScenePosterior<'a> {
     /// The model.
@@ -63,11 +65,9 @@ struct CategoryConst {
     mu_h: f64,
     w_h: f64,
     kappa_r: f64,
-    cos_r: f64,
-    sin_r: f64,
+    mu_r: f64,
     kappa_o: f64,
-    cos_o: f64,
-    sin_o: f64,
+    mu_o: f64,
     /// Every normalising constant plus ln P(a | c) + ln P(a | type), by [type][a].
     table: [[f64; 5]; 6],
 }
@@ -96,25 +96,24 @@ impl CategoryConst {
             mu_h: t.height.mu(),
             w_h: 0.5 / (sh * sh),
             kappa_r: t.rel.kappa(),
-            cos_r: t.rel.mu().cos(),
-            sin_r: t.rel.mu().sin(),
+            mu_r: t.rel.mu(),
             kappa_o: t.ori.kappa(),
-            cos_o: t.ori.mu().cos(),
-            sin_o: t.ori.mu().sin(),
+            mu_o: t.ori.mu(),
             table,
         }
     }
 }
 
-/// Per pose candidate.
+/// One pose as one category sees it, compact so a sweep over the poses streams
+/// through memory: the designated joint, the root, kappa (cos, sin) of yaw_H + mu
+/// for both angle terms, and the constant row of its type.
 #[derive(Debug, Clone, Copy)]
-struct PoseConst {
-    joints: [[f64; 3]; 15],
+struct PoseCat {
+    joint: [f64; 3],
     root: [f64; 2],
-    cos_yaw: f64,
-    sin_yaw: f64,
-    kind: usize,
-    ln_p0: f64,
+    rel: [f64; 2],
+    ori: [f64; 2],
+    table: [f64; 5],
 }
 
 /// Per candidate placement.
@@ -128,11 +127,23 @@ struct PlacementConst {
     hi: [f32; 3],
 }
 
+/// Per category of the scene's objects.
+#[derive(Debug, Clone)]
+struct CategorySlot {
+    mu_d: f64,
+    w_d: f64,
+    mu_h: f64,
+    w_h: f64,
+    poses: Vec<PoseCat>,
+}
+
 #[derive(Debug, Clone)]
 struct Fast {
-    categories: Vec<CategoryConst>,
-    poses: Vec<PoseConst>,
-    /// Per object: its category's index in `categories` and its placements.
+    /// ln P0 per geometric candidate.
+    ln_p0: Vec<f64>,
+    /// One per distinct category among the objects.
+    slots: Vec<CategorySlot>,
+    /// Per object: its category's slot and its placements.
     objects: Vec<(usize, Vec<PlacementConst>)>,
 }
 
@@ -140,26 +151,47 @@ impl Fast {
     fn new(model: &HumanModel, poses: &PoseSet, objects: &[ObjectSlot]) -> Fast {
         let counts = poses.type_counts();
         let f64v = |p: &Point3| [p.x as f64, p.y as f64, p.z as f64];
-        let pose_consts = poses
+        let ln_p0 = poses
             .candidates
             .iter()
             .map(|c| {
                 let k = c.kind.index();
-                let yaw = c.yaw as f64;
-                PoseConst {
-                    joints: c.skeleton.joints.map(|j| f64v(&j)),
-                    root: [c.root.x as f64, c.root.y as f64],
-                    cos_yaw: yaw.cos(),
-                    sin_yaw: yaw.sin(),
-                    kind: k,
-                    ln_p0: (model.type_prior[k] / counts[k] as f64 / 5.0).ln(),
-                }
+                (model.type_prior[k] / counts[k] as f64 / 5.0).ln()
             })
             .collect();
-        let categories = Category::ALL
-            .iter()
-            .map(|&c| CategoryConst::new(model, c))
-            .collect();
+        let mut slot_of = [usize::MAX; 19];
+        let mut slots = Vec::new();
+        for o in objects {
+            let c = o.category.index();
+            if slot_of[c] != usize::MAX {
+                continue;
+            }
+            slot_of[c] = slots.len();
+            let cc = CategoryConst::new(model, o.category);
+            let pose_cats = poses
+                .candidates
+                .iter()
+                .map(|p| {
+                    let yaw = p.yaw as f64;
+                    let (sr, cr) = (yaw + cc.mu_r).sin_cos();
+                    let (so, co) = (yaw + cc.mu_o).sin_cos();
+                    PoseCat {
+                        joint: f64v(&p.skeleton.joints[cc.joint]),
+                        root: [p.root.x as f64, p.root.y as f64],
+                        rel: [cc.kappa_r * cr, cc.kappa_r * sr],
+                        ori: [cc.kappa_o * co, cc.kappa_o * so],
+                        table: cc.table[p.kind.index()],
+                    }
+                })
+                .collect();
+            slots.push(CategorySlot {
+                mu_d: cc.mu_d,
+                w_d: cc.w_d,
+                mu_h: cc.mu_h,
+                w_h: cc.w_h,
+                poses: pose_cats,
+            });
+        }
         let objects = objects
             .iter()
             .map(|o| {
@@ -180,12 +212,12 @@ impl Fast {
                         }
                     })
                     .collect();
-                (o.category.index(), pl)
+                (slot_of[o.category.index()], pl)
             })
             .collect();
         Fast {
-            categories,
-            poses: pose_consts,
+            ln_p0,
+            slots,
             objects,
         }
     }
@@ -231,47 +263,39 @@ impl crate::inference::Posterior for ScenePosterior<'_> {
     /// candidate (a type without candidates takes its prior mass with it).
     #[inline]
     fn ln_p0(&self, pose: usize) -> f64 {
-        self.fast.poses[pose / 5].ln_p0
+        self.fast.ln_p0[pose / 5]
     }
 
     /// Equals [`HumanModel::ln_psi`] (to rounding), without trigonometry: the von
     /// Mises terms use cos(rel - mu_r) = u_y cos(yaw_H + mu_r) - u_x sin(yaw_H + mu_r)
-    /// with u the unit horizontal direction from the root to the object.
+    /// with u the unit horizontal direction from the root to the object, the
+    /// cos/sin (times kappa) precomputed per category and pose.
     #[inline]
     fn ln_psi(&self, i: usize, placement: usize, pose: usize) -> f64 {
         let g = pose / 5;
         let a = pose - 5 * g;
-        let (c, pls) = &self.fast.objects[i];
-        let cc = &self.fast.categories[*c];
+        let (slot, pls) = &self.fast.objects[i];
+        let cs = &self.fast.slots[*slot];
         let pl = &pls[placement];
-        let ps = &self.fast.poses[g];
-        let j = &ps.joints[cc.joint];
+        let ps = &cs.poses[g];
+        let j = &ps.joint;
         let (dx, dy, dz) = (pl.p[0] - j[0], pl.p[1] - j[1], pl.p[2] - j[2]);
         let d2 = dx * dx + dy * dy + dz * dz;
         if d2.is_nan() || d2 <= 0.0 {
             return f64::NEG_INFINITY;
         }
         let ld = 0.5 * d2.ln();
-        let zd = ld - cc.mu_d;
-        let zh = dz - cc.mu_h;
+        let zd = ld - cs.mu_d;
+        let zh = dz - cs.mu_h;
         let (rx, ry) = (pl.p[0] - ps.root[0], pl.p[1] - ps.root[1]);
         let r2 = rx * rx + ry * ry;
-        let (ux, uy) = if r2 > 0.0 {
-            let inv = 1.0 / r2.sqrt();
-            (rx * inv, ry * inv)
+        let k_rel = if r2 > 0.0 {
+            (ry * ps.rel[0] - rx * ps.rel[1]) / r2.sqrt()
         } else {
-            (0.0, 1.0)
+            ps.rel[0]
         };
-        // Angles of yaw_H + mu by the addition formulas.
-        let (ch, sh) = (ps.cos_yaw, ps.sin_yaw);
-        let (c_r, s_r) = (ch * cc.cos_r - sh * cc.sin_r, sh * cc.cos_r + ch * cc.sin_r);
-        let (c_o, s_o) = (ch * cc.cos_o - sh * cc.sin_o, sh * cc.cos_o + ch * cc.sin_o);
-        let cos_rel = uy * c_r - ux * s_r;
-        let cos_ori = pl.cos_yaw * c_o + pl.sin_yaw * s_o;
-        -ld - zd * zd * cc.w_d - zh * zh * cc.w_h
-            + cc.kappa_r * cos_rel
-            + cc.kappa_o * cos_ori
-            + cc.table[ps.kind][a]
+        let k_ori = pl.cos_yaw * ps.ori[0] + pl.sin_yaw * ps.ori[1];
+        -ld - zd * zd * cs.w_d - zh * zh * cs.w_h + k_rel + k_ori + ps.table[a]
     }
 
     /// Overlap of the two boxes with positive volume, after an AABB pre-test; an
