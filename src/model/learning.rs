@@ -6,7 +6,7 @@ use super::bessel::{bessel_ratio, inverse_bessel_ratio};
 use super::scene_posterior::ObjectSlot;
 use super::{features, CategoryTheta, HumanModel, LogNormal, Normal, ScenePosterior, VonMises};
 use crate::humans::{Activity, Joint, PoseCandidate, PoseSet, PoseType};
-use crate::inference::GibbsSettings;
+use crate::inference::{GibbsSettings, Samples};
 use crate::math::Point3;
 use crate::objects::Category;
 use rand::RngCore;
@@ -163,7 +163,11 @@ fn fit_von_mises(angles: &[(f64, f64)], prior: &VonMises, w0: f64, kappa_max: f6
 /// Theta_c from the category's observations (non-empty, positive weights).
 fn fit_category(obs: &[&Observation], prior: &CategoryTheta, s: &LearnSettings) -> CategoryTheta {
     let w_total: f64 = obs.iter().map(|o| o.weight).sum();
-    let w0 = s.prior_weight;
+    // The prior's pseudo-observations: `prior_weight` of them while the category has
+    // at most as many observations, then fading as prior_weight^2 / W, so they guard
+    // a rare category without biasing a well-observed one (a von Mises of kappa 25
+    // seen 150 times would lose a quarter of its kappa to 2 fixed loose ones).
+    let w0 = s.prior_weight * (s.prior_weight / w_total).min(1.0);
     // rel and ori do not depend on the joint.
     let mut rel = Vec::with_capacity(obs.len());
     let mut ori = Vec::with_capacity(obs.len());
@@ -191,7 +195,7 @@ fn fit_category(obs: &[&Observation], prior: &CategoryTheta, s: &LearnSettings) 
         (ld, dz, ds)
     };
     let mut joint = prior.joint;
-    if w_total >= w0 {
+    if w_total >= s.prior_weight {
         let mut best = f64::NEG_INFINITY;
         for j in Joint::ALL {
             let (ld, dz, ds) = stats(j);
@@ -277,7 +281,8 @@ fn usable(o: &Observation) -> bool {
 /// and the normal of dz by the weighted closed forms, keeping the joint with the
 /// highest weighted log-likelihood (the prior's joint when the category's weight is
 /// below `prior_weight`); then every density is pooled with `prior_weight`
-/// pseudo-observations of the prior's (sufficient statistics combined: the mean too
+/// pseudo-observations of the prior's, fading as `prior_weight^2 / W` once the
+/// category's weight W exceeds `prior_weight` (sufficient statistics combined: the mean too
 /// when the joint is the prior's, the spread only otherwise; the von Mises resultant
 /// with A(kappa0) (cos mu0, sin mu0) each), sigma floored at `sigma_min` and kappa
 /// capped at `kappa_max` (kappa = A^-1(R)). P(activity | category), P(activity |
@@ -353,14 +358,18 @@ fn scene_seed(seed: u64, iteration: usize, scene: usize) -> u64 {
 
 /// One scene's weighted observations: each object with each pose it was assigned
 /// to, weighted by the share of kept sweeps.
-fn scene_observations(
+fn scene_observations<F>(
     model: &HumanModel,
     scene: &TrainingScene,
     gibbs: &GibbsSettings,
     seed: u64,
-) -> crate::Result<Vec<Observation>> {
+    sampler: &F,
+) -> crate::Result<Vec<Observation>>
+where
+    F: Fn(&ScenePosterior, &GibbsSettings, u64) -> crate::Result<Samples> + Sync,
+{
     let post = ScenePosterior::new(model, &scene.poses, scene.objects.clone());
-    let samples = crate::inference::sample_posterior(&post, gibbs, seed)?;
+    let samples = sampler(&post, gibbs, seed)?;
     let mut out = Vec::new();
     for (i, o) in scene.objects.iter().enumerate() {
         let at = o.placements[0];
@@ -403,8 +412,27 @@ pub fn learn(
     settings: &LearnSettings,
     seed: u64,
 ) -> crate::Result<HumanModel> {
-    settings.validate()?;
     settings.gibbs.validate()?;
+    learn_with(scenes, init, settings, seed, |post, gibbs, seed| {
+        crate::inference::sample_posterior(post, gibbs, seed)
+    })
+}
+
+/// [`learn`] with another sampler of (c, H) in place of the DP's
+/// [`crate::inference::sample_posterior`] (same contract: only
+/// [`Samples::pose_counts`] is read), e.g. a finite mixture's or, in tests, an exact
+/// one.
+pub fn learn_with<F>(
+    scenes: &[TrainingScene],
+    init: &HumanModel,
+    settings: &LearnSettings,
+    seed: u64,
+    sampler: F,
+) -> crate::Result<HumanModel>
+where
+    F: Fn(&ScenePosterior, &GibbsSettings, u64) -> crate::Result<Samples> + Sync,
+{
+    settings.validate()?;
     for (k, sc) in scenes.iter().enumerate() {
         if let Some(o) = sc
             .objects
@@ -443,7 +471,9 @@ pub fn learn(
         let per_scene: Vec<crate::Result<Vec<Observation>>> = used
             .par_iter()
             .enumerate()
-            .map(|(k, sc)| scene_observations(&model, sc, &gibbs, scene_seed(seed, it, k)))
+            .map(|(k, sc)| {
+                scene_observations(&model, sc, &gibbs, scene_seed(seed, it, k), &sampler)
+            })
             .collect();
         let mut obs = Vec::new();
         for r in per_scene {

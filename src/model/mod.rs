@@ -24,7 +24,7 @@ pub mod von_mises;
 
 pub use human_model::{HumanModel, TrainingFacts};
 pub use learning::{
-    fit_theta, learn, mean_log_likelihood, LearnSettings, Observation, TrainingScene,
+    fit_theta, learn, learn_with, mean_log_likelihood, LearnSettings, Observation, TrainingScene,
 };
 pub use normal::{LogNormal, Normal};
 pub use potential::{features, CategoryTheta, Features};
