@@ -34,7 +34,7 @@ pub struct ObjectSlot {
 }
 
 /// A scene's posterior. Pose index `h` is candidate `h / 5` of the pose set doing
-/// activity `Activity::ALL[h % 5]`; P0(h) = type_prior[type] / (candidates of that
+/// activity `Activity::ALL[h % 5]`; P0(h) = `type_prior[type]` / (candidates of that
 /// type) / 5.
 ///
 /// Everything the samplers ask for is precomputed by [`ScenePosterior::new`]: per
