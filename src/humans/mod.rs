@@ -6,9 +6,11 @@
 //! (local +y is the front), so yaw 0 faces +y.
 
 pub mod activity;
+pub mod body_capsules;
 pub mod pose_candidates;
+pub mod pose_context;
 pub mod skeleton;
 
 pub use activity::Activity;
 pub use pose_candidates::{find_pose_candidates, PoseCandidate, PoseSet, PoseSettings};
-pub use skeleton::{Body, Joint, PoseType, Skeleton};
+pub use skeleton::{bones, Body, Joint, PoseType, Skeleton};
