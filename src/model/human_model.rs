@@ -23,8 +23,9 @@ type PriorRow = (
     [f64; 5],
 );
 
-/// The hand-set Theta (SPEC Appendix A ergonomics, H = 1.75 m): desk objects near
-/// the hands of a sitting pose at desk height (~0.05 m above the hands), screens
+/// The hand-set Theta (SPEC Appendix A ergonomics, H = 1.75 m, checked against
+/// `Skeleton::build`): desk objects near the hands of a sitting pose at desk height
+/// (sitting_upright's hands are at 0.63 m, a desk top at 0.74 m, so ~0.1 m above), screens
 /// ahead of the head facing back (ori ~ pi), a tv ~2.5 m from the head, shoes at the
 /// feet, lights and cushions beside the torso. Loose on purpose: it is learning's
 /// starting point and the fallback for a category absent from training.
@@ -32,20 +33,20 @@ type PriorRow = (
 const PRIOR: [PriorRow; 19] = [
     (Category::Book,       Joint::RightHand, 0.40, 0.60, (0.0, 0.5),  (0.0, 0.0), (0.00, 0.30), [0.40, 0.15, 0.10, 0.20, 0.15]),
     (Category::CleanTool,  Joint::RightHand, 0.50, 0.60, (0.0, 0.5),  (0.0, 0.0), (0.10, 0.30), [0.10, 0.50, 0.15, 0.10, 0.15]),
-    (Category::Laptop,     Joint::RightHand, 0.30, 0.50, (0.0, 2.0),  (PI, 2.0),  (0.00, 0.15), [0.20, 0.45, 0.10, 0.15, 0.10]),
+    (Category::Laptop,     Joint::RightHand, 0.30, 0.50, (0.0, 2.0),  (PI, 2.0),  (0.10, 0.15), [0.20, 0.45, 0.10, 0.15, 0.10]),
     (Category::Monitor,    Joint::Head,      0.70, 0.40, (0.0, 2.0),  (PI, 2.0),  (-0.45, 0.20), [0.15, 0.50, 0.10, 0.10, 0.15]),
-    (Category::Keyboard,   Joint::RightHand, 0.25, 0.50, (0.0, 2.0),  (PI, 2.0),  (0.00, 0.10), [0.10, 0.55, 0.10, 0.15, 0.10]),
-    (Category::Mouse,      Joint::RightHand, 0.15, 0.60, (-0.5, 1.5), (PI, 1.5),  (0.00, 0.10), [0.10, 0.55, 0.10, 0.15, 0.10]),
-    (Category::Pen,        Joint::RightHand, 0.30, 0.60, (0.0, 1.0),  (0.0, 0.0), (0.00, 0.15), [0.15, 0.20, 0.10, 0.45, 0.10]),
+    (Category::Keyboard,   Joint::RightHand, 0.25, 0.50, (0.0, 2.0),  (PI, 2.0),  (0.10, 0.10), [0.10, 0.55, 0.10, 0.15, 0.10]),
+    (Category::Mouse,      Joint::RightHand, 0.15, 0.60, (-0.5, 1.5), (PI, 1.5),  (0.10, 0.10), [0.10, 0.55, 0.10, 0.15, 0.10]),
+    (Category::Pen,        Joint::RightHand, 0.30, 0.60, (0.0, 1.0),  (0.0, 0.0), (0.10, 0.15), [0.15, 0.20, 0.10, 0.45, 0.10]),
     (Category::Deco,       Joint::Head,      1.50, 0.60, (0.0, 0.5),  (0.0, 0.0), (-0.50, 0.50), [0.15, 0.10, 0.30, 0.10, 0.35]),
-    (Category::Dishware,   Joint::RightHand, 0.30, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.00, 0.15), [0.10, 0.15, 0.20, 0.40, 0.15]),
+    (Category::Dishware,   Joint::RightHand, 0.30, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.10, 0.15), [0.10, 0.15, 0.20, 0.40, 0.15]),
     (Category::Pan,        Joint::RightHand, 0.35, 0.50, (0.0, 1.5),  (PI, 1.0),  (0.05, 0.15), [0.05, 0.60, 0.10, 0.15, 0.10]),
-    (Category::Cushion,    Joint::Torso,     0.50, 0.50, (0.0, 0.0),  (0.0, 0.0), (-0.10, 0.20), [0.20, 0.05, 0.20, 0.05, 0.50]),
-    (Category::Tv,         Joint::Head,      2.50, 0.35, (0.0, 2.0),  (PI, 2.0),  (-0.40, 0.40), [0.10, 0.05, 0.20, 0.05, 0.60]),
+    (Category::Cushion,    Joint::Torso,     0.50, 0.50, (0.0, 0.0),  (0.0, 0.0), (-0.20, 0.20), [0.20, 0.05, 0.20, 0.05, 0.50]),
+    (Category::Tv,         Joint::Head,      2.50, 0.35, (0.0, 2.0),  (PI, 2.0),  (-0.55, 0.40), [0.10, 0.05, 0.20, 0.05, 0.60]),
     (Category::DeskLight,  Joint::Head,      0.80, 0.40, (0.0, 1.0),  (PI, 1.0),  (-0.45, 0.25), [0.35, 0.35, 0.05, 0.20, 0.05]),
-    (Category::FloorLight, Joint::Torso,     0.90, 0.40, (0.0, 0.3),  (0.0, 0.0), (-0.60, 0.30), [0.40, 0.05, 0.15, 0.05, 0.35]),
-    (Category::Utensil,    Joint::RightHand, 0.30, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.00, 0.15), [0.05, 0.20, 0.15, 0.50, 0.10]),
-    (Category::Food,       Joint::RightHand, 0.35, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.00, 0.15), [0.05, 0.15, 0.20, 0.45, 0.15]),
+    (Category::FloorLight, Joint::Torso,     0.90, 0.40, (0.0, 0.3),  (0.0, 0.0), (-0.70, 0.30), [0.40, 0.05, 0.15, 0.05, 0.35]),
+    (Category::Utensil,    Joint::RightHand, 0.30, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.10, 0.15), [0.05, 0.20, 0.15, 0.50, 0.10]),
+    (Category::Food,       Joint::RightHand, 0.35, 0.50, (0.0, 1.5),  (0.0, 0.0), (0.10, 0.15), [0.05, 0.15, 0.20, 0.45, 0.15]),
     (Category::Shoe,       Joint::RightFoot, 0.40, 0.60, (0.0, 0.3),  (0.0, 0.5), (-0.07, 0.10), [0.10, 0.10, 0.35, 0.05, 0.40]),
     (Category::Remote,     Joint::RightHand, 0.50, 0.50, (0.0, 1.0),  (0.0, 0.0), (-0.10, 0.20), [0.10, 0.05, 0.15, 0.05, 0.65]),
     (Category::Phone,      Joint::RightHand, 0.40, 0.60, (0.0, 0.5),  (0.0, 0.0), (0.00, 0.25), [0.15, 0.20, 0.45, 0.05, 0.15]),

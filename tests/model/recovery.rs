@@ -160,3 +160,56 @@ fn bad_observations_are_ignored() {
     let with_bad = fit_theta(&obs, &HumanModel::prior(), &LearnSettings::default());
     assert_eq!(good, with_bad);
 }
+
+/// The hand-set prior, with the real skeletons, prefers the pose a person would
+/// use: desk objects the person at the desk facing them, the tv the reclined
+/// person facing it, the shoe the standing person beside it.
+#[test]
+fn the_prior_prefers_the_sensible_pose_with_real_skeletons() {
+    use place_cloud::humans::{Body, PoseCandidate, Skeleton};
+    let body = Body::default();
+    let mk = |kind: PoseType, x: f32, y: f32, z: f32, yaw: f32| PoseCandidate {
+        kind,
+        root: Point3::new(x, y, z),
+        yaw,
+        surface: 0,
+        skeleton: Skeleton::build(kind, Point3::new(x, y, z), yaw, &body),
+    };
+    let stand_z = Skeleton::standing_pelvis_height(&body);
+    let pi = std::f32::consts::PI;
+    let at_desk = mk(PoseType::SittingUpright, 0.0, 0.0, 0.45, 0.0);
+    let turned = mk(PoseType::SittingUpright, 0.0, 0.0, 0.45, pi);
+    let reclined = mk(PoseType::SittingReclined, 0.0, -0.5, 0.45, 0.0);
+    let standing = mk(PoseType::Standing, 2.0, 2.0, stand_z, 0.0);
+    let m = HumanModel::prior();
+    let best = |c: Category, p: Point3, yaw: f32, pose: &PoseCandidate| {
+        Activity::ALL
+            .iter()
+            .map(|&a| m.ln_psi(c, &p, yaw, pose, a))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    // A desk ahead of the chair, top at 0.74 m.
+    let desk = [
+        (Category::Monitor, Point3::new(0.0, 0.85, 0.74)),
+        (Category::Keyboard, Point3::new(0.0, 0.45, 0.74)),
+        (Category::Mouse, Point3::new(0.3, 0.45, 0.74)),
+        (Category::Laptop, Point3::new(-0.1, 0.5, 0.74)),
+    ];
+    for (c, p) in desk {
+        let good = best(c, p, pi, &at_desk);
+        for other in [&turned, &reclined, &standing] {
+            assert!(
+                good > best(c, p, pi, other),
+                "{}: {good} vs {:?}",
+                c.name(),
+                other.kind
+            );
+        }
+        // And facing the person beats facing away.
+        assert!(good > best(c, p, 0.0, &at_desk), "{}", c.name());
+    }
+    let tv = Point3::new(0.0, 2.3, 0.5);
+    assert!(best(Category::Tv, tv, pi, &reclined) > best(Category::Tv, tv, pi, &turned));
+    let shoe = Point3::new(2.15, 2.25, 0.0);
+    assert!(best(Category::Shoe, shoe, 0.0, &standing) > best(Category::Shoe, shoe, 0.0, &at_desk));
+}
