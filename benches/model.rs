@@ -94,6 +94,16 @@ fn bench(c: &mut Criterion) {
             black_box(s)
         })
     });
+    // The same through ln_psi_row, the geometry once per skeleton.
+    g.bench_function("scene_posterior_row", |b| {
+        let mut k = 0usize;
+        let mut row = vec![0.0; n_poses];
+        b.iter(|| {
+            k = (k + 1) % 400;
+            post.ln_psi_row(k % 7, k, &mut row);
+            black_box(row[k])
+        })
+    });
     // The O update: one pose against every placement of an object.
     g.throughput(Throughput::Elements(400));
     g.bench_function("scene_posterior_all_placements", |b| {

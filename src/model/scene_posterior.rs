@@ -246,6 +246,31 @@ impl<'a> ScenePosterior<'a> {
     }
 }
 
+/// The four density terms of Eq. 1 without their constants (those are in the
+/// pose's `table`): -ln d - (ln d - mu_d)^2 / (2 sigma_d^2) - (dz - mu_h)^2 /
+/// (2 sigma_h^2) + kappa_r cos(rel - mu_r) + kappa_o cos(ori - mu_o).
+#[inline(always)]
+fn geometric(cs: &CategorySlot, ps: &PoseCat, pl: &PlacementConst) -> f64 {
+    let j = &ps.joint;
+    let (dx, dy, dz) = (pl.p[0] - j[0], pl.p[1] - j[1], pl.p[2] - j[2]);
+    let d2 = dx * dx + dy * dy + dz * dz;
+    if d2.is_nan() || d2 <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    let ld = 0.5 * d2.ln();
+    let zd = ld - cs.mu_d;
+    let zh = dz - cs.mu_h;
+    let (rx, ry) = (pl.p[0] - ps.root[0], pl.p[1] - ps.root[1]);
+    let r2 = rx * rx + ry * ry;
+    let k_rel = if r2 > 0.0 {
+        (ry * ps.rel[0] - rx * ps.rel[1]) / r2.sqrt()
+    } else {
+        ps.rel[0]
+    };
+    let k_ori = pl.cos_yaw * ps.ori[0] + pl.sin_yaw * ps.ori[1];
+    -ld - zd * zd * cs.w_d - zh * zh * cs.w_h + k_rel + k_ori
+}
+
 impl crate::inference::Posterior for ScenePosterior<'_> {
     fn n_objects(&self) -> usize {
         self.objects.len()
@@ -273,29 +298,24 @@ impl crate::inference::Posterior for ScenePosterior<'_> {
     #[inline]
     fn ln_psi(&self, i: usize, placement: usize, pose: usize) -> f64 {
         let g = pose / 5;
-        let a = pose - 5 * g;
+        let (slot, pls) = &self.fast.objects[i];
+        let cs = &self.fast.slots[*slot];
+        let ps = &cs.poses[g];
+        geometric(cs, ps, &pls[placement]) + ps.table[pose - 5 * g]
+    }
+
+    /// The whole row at once: the geometry once per skeleton, shared by its five
+    /// activities.
+    fn ln_psi_row(&self, i: usize, placement: usize, out: &mut [f64]) {
         let (slot, pls) = &self.fast.objects[i];
         let cs = &self.fast.slots[*slot];
         let pl = &pls[placement];
-        let ps = &cs.poses[g];
-        let j = &ps.joint;
-        let (dx, dy, dz) = (pl.p[0] - j[0], pl.p[1] - j[1], pl.p[2] - j[2]);
-        let d2 = dx * dx + dy * dy + dz * dz;
-        if d2.is_nan() || d2 <= 0.0 {
-            return f64::NEG_INFINITY;
+        for (ps, row) in cs.poses.iter().zip(out.chunks_exact_mut(5)) {
+            let geo = geometric(cs, ps, pl);
+            for (v, t) in row.iter_mut().zip(&ps.table) {
+                *v = geo + t;
+            }
         }
-        let ld = 0.5 * d2.ln();
-        let zd = ld - cs.mu_d;
-        let zh = dz - cs.mu_h;
-        let (rx, ry) = (pl.p[0] - ps.root[0], pl.p[1] - ps.root[1]);
-        let r2 = rx * rx + ry * ry;
-        let k_rel = if r2 > 0.0 {
-            (ry * ps.rel[0] - rx * ps.rel[1]) / r2.sqrt()
-        } else {
-            ps.rel[0]
-        };
-        let k_ori = pl.cos_yaw * ps.ori[0] + pl.sin_yaw * ps.ori[1];
-        -ld - zd * zd * cs.w_d - zh * zh * cs.w_h + k_rel + k_ori + ps.table[a]
     }
 
     /// Overlap of the two boxes with positive volume, after an AABB pre-test; an

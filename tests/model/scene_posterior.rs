@@ -110,6 +110,23 @@ fn the_fast_potential_equals_the_direct_one() {
 }
 
 #[test]
+fn a_row_equals_the_potential_pose_by_pose() {
+    let mut rng = place_cloud::rng::stream(9, "model-test-posterior", 0);
+    let model = random_model(&mut rng);
+    let (poses, objects) = random_scene(&mut rng, 60, 6);
+    let post = ScenePosterior::new(&model, &poses, objects.clone());
+    let mut row = vec![0.0; post.n_poses()];
+    for (i, o) in objects.iter().enumerate() {
+        for p in 0..o.placements.len() {
+            post.ln_psi_row(i, p, &mut row);
+            for (h, &v) in row.iter().enumerate() {
+                assert_eq!(v, post.ln_psi(i, p, h), "object {i} placement {p} pose {h}");
+            }
+        }
+    }
+}
+
+#[test]
 fn an_object_at_its_joint_is_impossible_not_nan() {
     let mut rng = place_cloud::rng::stream(6, "model-test-posterior", 0);
     let model = HumanModel::prior();
