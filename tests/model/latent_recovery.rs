@@ -173,3 +173,29 @@ fn learning_rejects_bad_input() {
     let e = learn(&data, &HumanModel::prior(), &s, 0).unwrap_err();
     assert!(e.to_string().contains("scene 1"), "{e}");
 }
+
+#[test]
+fn learning_is_the_same_on_one_and_two_threads() {
+    let data = scenes(40, 5);
+    let settings = LearnSettings {
+        iterations: 3,
+        gibbs: GibbsSettings {
+            burn_in: 20,
+            samples: 40,
+            ..GibbsSettings::default()
+        },
+        ..LearnSettings::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| learn(&data, &HumanModel::prior(), &settings, 9).unwrap())
+    };
+    let one = run(1);
+    assert_eq!(one.to_json(), run(2).to_json());
+    // Another seed samples other poses (so the seed is used).
+    let other = learn(&data, &HumanModel::prior(), &settings, 10).unwrap();
+    assert_ne!(other.training.log_likelihood, one.training.log_likelihood);
+}
