@@ -66,9 +66,10 @@ fn v3(v: &Value) -> [f32; 3] {
     [f(&v[0]), f(&v[1]), f(&v[2])]
 }
 
-/// Checks every placed object against the scan itself: resting within 3 cm of its
-/// surface's height, at least half its footprint over the surface's cells, and no
-/// scan point inside its box shrunk by 1 cm (contact with the support is allowed).
+/// Checks every placed object against the scan itself: resting on its surface (from 3
+/// cm below its height to 7 cm above, for clutter it may rest on), at least half its
+/// footprint over the surface's cells, scan points right under its bottom face, and
+/// no scan point inside its box shrunk by 1 cm (contact with the support is allowed).
 fn assert_physically_valid(scan: &Path, report: &Value) {
     let raw = read_scan(&ScanSource::File(scan.to_path_buf())).unwrap();
     let scene = Perception::new(&PerceptionConfig::default())
@@ -108,6 +109,16 @@ fn assert_physically_valid(scan: &Path, report: &Value) {
             Point3::new(p[0], p[1], p[2] + 0.01),
             yaw,
             Vector3::new(size[0] - 0.02, size[1] - 0.02, size[2] - 0.02),
+        );
+        let under = OrientedBox::new(
+            Point3::new(p[0], p[1], p[2] - 0.04),
+            yaw,
+            Vector3::new(size[0], size[1], 0.05),
+        );
+        let support_points = pts.iter().filter(|q| under.contains(q)).count();
+        assert!(
+            support_points >= 5,
+            "{name}: {support_points} scan points under it"
         );
         let inside = pts.iter().filter(|q| inner.contains(q)).count();
         assert!(inside <= 3, "{name}: {inside} scan points inside its box");
