@@ -7,6 +7,7 @@
 
 pub mod activity;
 pub mod body_capsules;
+pub mod bvh;
 pub mod pose_candidates;
 pub mod pose_context;
 pub mod skeleton;
