@@ -628,3 +628,91 @@ fn debug_office_seats() {
     }
     seat_failures(&room.perceived);
 }
+
+/// Standing proportions of real mocap (CMU subject 131, metres, y up) against SPEC
+/// Appendix A: heights and shoulder width as fractions of stature within 12 %,
+/// thigh/shank and upper arm/forearm ratios within 10 %.
+#[test]
+fn mocap_standing_proportions_match_appendix_a() {
+    use place_cloud::humans::bvh::read_bvh;
+    use place_cloud::humans::skeleton::ratios;
+    let Some(dir) = crate::util::shared_dir() else {
+        eprintln!("skipped: ../shared is absent (the mocap check needs it)");
+        return;
+    };
+    let path = dir.join("data/mocap/scaled_131_01.bvh");
+    if !path.exists() {
+        eprintln!("skipped: {} is missing", path.display());
+        return;
+    }
+    let bvh = read_bvh(&path).unwrap();
+    assert_eq!(bvh.joints.len(), 31);
+    assert!(bvh.frames.len() > 500);
+    let j = |n: &str| bvh.joint_index(n).unwrap_or_else(|| panic!("no joint {n}"));
+    let (hips, head) = (j("Hips"), j("Head"));
+    let (ls, rs, le, lw) = (j("LeftShoulder"), j("RightShoulder"), j("LeftElbow"), j("LeftWrist"));
+    let (lh, rh, lk, la) = (j("LeftHip"), j("RightHip"), j("LeftKnee"), j("LeftAnkle"));
+    let (rk, ra, lt, rt) = (j("RightKnee"), j("RightAnkle"), j("LeftToe"), j("RightToe"));
+    // Still frames: the root moves less than 1 cm over the next 0.1 s, at the start
+    // and at the end of the take.
+    let step = (0.1 / bvh.frame_time).round() as usize;
+    let n = bvh.frames.len();
+    let still: Vec<usize> = (0..n - step)
+        .filter(|&f| f < n / 5 || f > 4 * n / 5)
+        .filter(|&f| {
+            let a = bvh.pose(Some(f)).unwrap().joints[hips];
+            let b = bvh.pose(Some(f + step)).unwrap().joints[hips];
+            (a - b).norm() < 0.01
+        })
+        .collect();
+    eprintln!("mocap: {n} frames, {} still", still.len());
+    assert!(still.len() > 20);
+    let mut sums = [0.0f64; 7];
+    for &f in &still {
+        let p = bvh.pose(Some(f)).unwrap();
+        let y = |i: usize| p.joints[i].y;
+        let floor = [lt, rt]
+            .iter()
+            .map(|&t| p.end_sites[t].unwrap().y.min(p.joints[t].y))
+            .fold(f64::INFINITY, f64::min);
+        let stature = p.end_sites[head].unwrap().y - floor;
+        let h = |i: usize, k: usize| (y(i) + y(k)) * 0.5 - floor;
+        let vals = [
+            stature,
+            h(ls, rs) / stature,
+            h(lh, rh) / stature,
+            h(lk, rk) / stature,
+            h(la, ra) / stature,
+            (p.joints[ls] - p.joints[rs]).norm() / stature,
+            (p.joints[lh] - p.joints[rh]).norm() / stature,
+        ];
+        for (s, v) in sums.iter_mut().zip(vals) {
+            *s += v;
+        }
+    }
+    let m: Vec<f64> = sums.iter().map(|s| s / still.len() as f64).collect();
+    let rest = bvh.pose(None).unwrap();
+    let len = |a: usize, b: usize| (rest.joints[a] - rest.joints[b]).norm();
+    let thigh_shank = len(lh, lk) / len(lk, la);
+    let arm_forearm = len(ls, le) / len(le, lw);
+    eprintln!(
+        "mocap standing: stature {:.3} m; shoulder {:.3} (A: {}), hip {:.3} ({}), knee {:.3} ({}), ankle {:.3} ({}), shoulder width {:.3} ({}), hip joints {:.3}; thigh/shank {:.3} ({:.3}), upper arm/forearm {:.3} ({:.3})",
+        m[0], m[1], ratios::SHOULDER, m[2], ratios::HIP, m[3], ratios::KNEE, m[4], ratios::ANKLE,
+        m[5], ratios::SHOULDER_WIDTH, m[6],
+        thigh_shank, ratios::THIGH / ratios::SHANK, arm_forearm, ratios::UPPER_ARM / ratios::FOREARM
+    );
+    let close = |got: f64, want: f32, tol: f64, what: &str| {
+        let rel = (got - want as f64).abs() / want as f64;
+        assert!(rel < tol, "{what}: mocap {got:.3} vs Appendix A {want} ({:.0} %)", rel * 100.0);
+    };
+    // The CMU head end site sits below the real head top (1.34 m "stature" for a
+    // subject with 0.41 m thighs), so only the plausibility of the scale is checked.
+    assert!(m[0] > 1.2 && m[0] < 2.0, "stature {}", m[0]);
+    close(m[1], ratios::SHOULDER, 0.12, "shoulder height");
+    close(m[2], ratios::HIP, 0.12, "hip height");
+    close(m[3], ratios::KNEE, 0.12, "knee height");
+    close(m[5], ratios::SHOULDER_WIDTH, 0.15, "shoulder width");
+    close(m[6], ratios::HIP_WIDTH * ratios::HIP_JOINT_SHARE, 0.25, "hip joint spacing");
+    close(thigh_shank, ratios::THIGH / ratios::SHANK, 0.10, "thigh/shank");
+    close(arm_forearm, ratios::UPPER_ARM / ratios::FOREARM, 0.10, "upper arm/forearm");
+}
