@@ -3,7 +3,7 @@
 
 use crate::shared_or_skip;
 use place_cloud::cloud::{read_scan, ScanSource};
-use place_cloud::humans::body_capsules::{body_capsules, SLAB_ABOVE, SLAB_BELOW};
+use place_cloud::humans::body_capsules::{body_capsules, isolated, SLAB_ABOVE, SLAB_BELOW};
 use place_cloud::humans::{find_pose_candidates, Joint, PoseSet, PoseSettings, PoseType};
 use place_cloud::math::Point3;
 use place_cloud::scene::{SurfaceKind, VoxelState};
@@ -91,7 +91,7 @@ fn assert_axes_free(scene: &Scene, set: &PoseSet) {
                     VoxelState::Occupied => {
                         let [x, y, z] = g.voxel_of(&p).unwrap();
                         let (lo, hi) = g.occupied_z_range(x, y, z).unwrap();
-                        p.z >= lo && p.z <= hi
+                        p.z >= lo && p.z <= hi && !isolated(g, x, y, z)
                     }
                 };
                 assert!(
@@ -650,7 +650,12 @@ fn mocap_standing_proportions_match_appendix_a() {
     assert!(bvh.frames.len() > 500);
     let j = |n: &str| bvh.joint_index(n).unwrap_or_else(|| panic!("no joint {n}"));
     let (hips, head) = (j("Hips"), j("Head"));
-    let (ls, rs, le, lw) = (j("LeftShoulder"), j("RightShoulder"), j("LeftElbow"), j("LeftWrist"));
+    let (ls, rs, le, lw) = (
+        j("LeftShoulder"),
+        j("RightShoulder"),
+        j("LeftElbow"),
+        j("LeftWrist"),
+    );
     let (lh, rh, lk, la) = (j("LeftHip"), j("RightHip"), j("LeftKnee"), j("LeftAnkle"));
     let (rk, ra, lt, rt) = (j("RightKnee"), j("RightAnkle"), j("LeftToe"), j("RightToe"));
     // Still frames: the root moves less than 1 cm over the next 0.1 s, at the start
@@ -703,7 +708,11 @@ fn mocap_standing_proportions_match_appendix_a() {
     );
     let close = |got: f64, want: f32, tol: f64, what: &str| {
         let rel = (got - want as f64).abs() / want as f64;
-        assert!(rel < tol, "{what}: mocap {got:.3} vs Appendix A {want} ({:.0} %)", rel * 100.0);
+        assert!(
+            rel < tol,
+            "{what}: mocap {got:.3} vs Appendix A {want} ({:.0} %)",
+            rel * 100.0
+        );
     };
     // The CMU head end site sits below the real head top (1.34 m "stature" for a
     // subject with 0.41 m thighs), so only the plausibility of the scale is checked.
@@ -712,7 +721,22 @@ fn mocap_standing_proportions_match_appendix_a() {
     close(m[2], ratios::HIP, 0.12, "hip height");
     close(m[3], ratios::KNEE, 0.12, "knee height");
     close(m[5], ratios::SHOULDER_WIDTH, 0.15, "shoulder width");
-    close(m[6], ratios::HIP_WIDTH * ratios::HIP_JOINT_SHARE, 0.25, "hip joint spacing");
-    close(thigh_shank, ratios::THIGH / ratios::SHANK, 0.10, "thigh/shank");
-    close(arm_forearm, ratios::UPPER_ARM / ratios::FOREARM, 0.10, "upper arm/forearm");
+    close(
+        m[6],
+        ratios::HIP_WIDTH * ratios::HIP_JOINT_SHARE,
+        0.25,
+        "hip joint spacing",
+    );
+    close(
+        thigh_shank,
+        ratios::THIGH / ratios::SHANK,
+        0.10,
+        "thigh/shank",
+    );
+    close(
+        arm_forearm,
+        ratios::UPPER_ARM / ratios::FOREARM,
+        0.10,
+        "upper arm/forearm",
+    );
 }

@@ -11,7 +11,9 @@
 //!   by [`SLAB_GROW`]), are ignored, occupied or unknown. Its edges and supports below the
 //!   slab still block.
 //!
-//! Everything else blocks: occupied voxels, unknown voxels and space outside the grid.
+//! Everything else blocks: occupied voxels, unknown voxels and space outside the grid,
+//! except an isolated occupied voxel (no occupied voxel among its 26 neighbours): a
+//! stray point or flying pixel in mid-air, not something a body bumps into.
 
 use super::{Joint, Skeleton};
 use crate::math::{Point3, Vector3};
@@ -143,6 +145,27 @@ fn range(g: &VoxelGrid, k: usize, v0: f32, v1: f32) -> (usize, usize) {
     (i0, i1.max(0) as usize)
 }
 
+/// True when occupied voxel (ix, iy, iz) has no occupied neighbour (26-neighbourhood).
+pub fn isolated(g: &VoxelGrid, ix: usize, iy: usize, iz: usize) -> bool {
+    for dz in -1i64..=1 {
+        for dy in -1i64..=1 {
+            for dx in -1i64..=1 {
+                if dx == 0 && dy == 0 && dz == 0 {
+                    continue;
+                }
+                let (x, y, z) = (ix as i64 + dx, iy as i64 + dy, iz as i64 + dz);
+                if x < 0 || y < 0 || z < 0 {
+                    continue;
+                }
+                if g.state(x as usize, y as usize, z as usize) == VoxelState::Occupied {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
 /// True when capsule `c` touches no occupied or unknown voxel and stays inside the
 /// grid, ignoring the top slabs of `contacts` (see the module doc). Same geometry as
 /// [`VoxelGrid::capsule_is_free`] with `unknown_blocks = true`.
@@ -184,7 +207,7 @@ pub fn capsule_clear(g: &VoxelGrid, c: &Capsule, contacts: &[&Surface]) -> bool 
                         && m1.z <= sf.height + SLAB_ABOVE
                         && near_mask(sf, centre.x, centre.y)
                 });
-                if !in_contact {
+                if !in_contact && !(st == VoxelState::Occupied && isolated(g, ix, iy, iz)) {
                     return false;
                 }
             }

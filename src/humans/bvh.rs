@@ -223,10 +223,7 @@ impl Bvh {
                 match *ch {
                     Channel::Position(a) => t[a] += v,
                     Channel::Rotation(a) => {
-                        r *= UnitQuaternion::from_axis_angle(
-                            &Vector3::ith_axis(a),
-                            v.to_radians(),
-                        )
+                        r *= UnitQuaternion::from_axis_angle(&Vector3::ith_axis(a), v.to_radians())
                     }
                 }
             }
