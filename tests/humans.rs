@@ -45,7 +45,7 @@ fn candidates(name: &str, scene: &Scene) -> PoseSet {
 fn assert_axes_free(scene: &Scene, set: &PoseSet) {
     for c in &set.candidates {
         let seat = &scene.surfaces[c.surface];
-        for cap in body_capsules(&c.skeleton) {
+        for cap in body_capsules(c.kind, &c.skeleton) {
             let n = ((cap.b - cap.a).norm() / 0.01).ceil() as usize + 1;
             for i in 0..=n {
                 let p = cap.a + (cap.b - cap.a) * (i as f32 / n as f32);
@@ -212,198 +212,6 @@ fn pose_candidates_are_deterministic() {
     let _ = Point3::origin();
 }
 
-#[test]
-#[ignore]
-fn debug_office1_chair() {
-    use place_cloud::humans::body_capsules::capsule_clear;
-    use place_cloud::humans::pose_context::{seat_context, use_context};
-    use place_cloud::humans::{Body, Skeleton};
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    let chair = scene
-        .surfaces
-        .iter()
-        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
-        .unwrap();
-    let desk = scene
-        .surfaces
-        .iter()
-        .find(|s| s.kind == SurfaceKind::Table)
-        .unwrap();
-    eprintln!("chair poly {:?}", chair.polygon);
-    eprintln!("desk poly {:?}", desk.polygon);
-    eprintln!(
-        "sensor {:?} grid {:?} {:?}",
-        scene.sensor, scene.voxels.origin, scene.voxels.dims
-    );
-    let body = Body::default();
-    let g = &chair.grid;
-    for iy in (0..g.ny).step_by(3) {
-        for ix in (0..g.nx).step_by(3) {
-            if !g.mask[iy * g.nx + ix] {
-                continue;
-            }
-            let c = g.center_of(ix, iy);
-            let root = Point3::new(c.x, c.y, Skeleton::sitting_pelvis_height(chair.height));
-            for k in 0..8 {
-                let yaw =
-                    place_cloud::math::wrap_angle(k as f64 * std::f64::consts::TAU / 8.0) as f32;
-                let s = Skeleton::build(PoseType::SittingUpright, root, yaw, &body);
-                let sc = seat_context(&scene, chair, &s, yaw, &body);
-                let caps = body_capsules(&s);
-                let fails: Vec<usize> = caps
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| !capsule_clear(&scene.voxels, c, &[chair]))
-                    .map(|(i, _)| i)
-                    .collect();
-                let unk: Vec<usize> = caps
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| !scene.voxels.capsule_is_free(&c.a, &c.b, c.r, false))
-                    .map(|(i, _)| i)
-                    .collect();
-                let _ = use_context(&scene, PoseType::SittingForward, &s);
-                eprintln!(
-                    "({:.2},{:.2}) yaw {:4.0}: {:?} fail {:?} occ-fail {:?}",
-                    c.x,
-                    c.y,
-                    yaw.to_degrees(),
-                    sc,
-                    fails,
-                    unk
-                );
-            }
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_office1_map() {
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    let (lo, hi) = scene.cloud.bounds().unwrap();
-    eprintln!("bounds {lo:?} {hi:?}");
-    let c = 0.1;
-    let nx = ((hi.x - lo.x) / c) as usize + 1;
-    let ny = ((hi.y - lo.y) / c) as usize + 1;
-    let mut top = vec![f32::NEG_INFINITY; nx * ny];
-    for p in &scene.cloud.points {
-        if p.z > 1.6 {
-            continue;
-        }
-        let i = ((p.x - lo.x) / c) as usize + nx * (((p.y - lo.y) / c) as usize);
-        top[i] = top[i].max(p.z);
-    }
-    for iy in (0..ny).rev() {
-        let mut line = format!("{:5.1} ", lo.y + iy as f32 * c);
-        for ix in 0..nx {
-            let (x, y) = (lo.x + (ix as f32 + 0.5) * c, lo.y + (iy as f32 + 0.5) * c);
-            let s = scene
-                .surfaces
-                .iter()
-                .find(|s| s.grid.contains(x, y) && s.kind != SurfaceKind::Floor);
-            let t = top[ix + nx * iy];
-            let ch = match s {
-                Some(s) => char::from(b'A' + s.id as u8),
-                None if t == f32::NEG_INFINITY => ' ',
-                None => char::from(b'0' + ((t / 0.2).clamp(0.0, 9.0)) as u8),
-            };
-            line.push(ch);
-        }
-        eprintln!("{line}");
-    }
-    eprintln!("x from {:.1} step 0.1", lo.x);
-}
-
-#[test]
-#[ignore]
-fn debug_office1_profile() {
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    for (name, x0, x1, y0, y1) in [
-        ("chairB", 0.8, 1.2, 2.2, 2.9),
-        ("right of B", 1.2, 1.5, 2.2, 2.9),
-        ("front of B", 0.4, 0.8, 2.2, 2.9),
-        ("desk D", -1.8, -1.2, 2.4, 3.4),
-        ("C", 0.9, 1.2, 3.0, 3.3),
-    ] {
-        let mut hist = [0usize; 25];
-        for p in &scene.cloud.points {
-            if p.x >= x0 && p.x < x1 && p.y >= y0 && p.y < y1 {
-                hist[((p.z / 0.1).clamp(0.0, 24.0)) as usize] += 1;
-            }
-        }
-        eprintln!("{name}: {:?}", hist);
-    }
-    // Colour of B's points.
-    if let Some(cols) = &scene.cloud.colors {
-        let mut n = 0;
-        let mut s = [0f32; 3];
-        for (p, c) in scene.cloud.points.iter().zip(cols) {
-            if p.x >= 0.8 && p.x < 1.2 && p.y >= 2.2 && p.y < 2.9 && (p.z - 0.55).abs() < 0.03 {
-                n += 1;
-                for k in 0..3 {
-                    s[k] += c[k] as f32;
-                }
-            }
-        }
-        eprintln!("B colour {:?}", s.map(|v| v / n as f32));
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_office1_thigh() {
-    use place_cloud::humans::{Body, Skeleton};
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    let chair = scene
-        .surfaces
-        .iter()
-        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
-        .unwrap();
-    let root = Point3::new(1.01, 2.36, Skeleton::sitting_pelvis_height(chair.height));
-    let s = Skeleton::build(
-        PoseType::SittingUpright,
-        root,
-        std::f32::consts::FRAC_PI_2,
-        &Body::default(),
-    );
-    for j in Joint::ALL {
-        eprintln!("{j:?} {:?}", s.joint(j));
-    }
-    let caps = body_capsules(&s);
-    let g = &scene.voxels;
-    for ci in [8usize, 9] {
-        let c = caps[ci];
-        eprintln!("capsule {ci}: {:?} {:?} r {}", c.a, c.b, c.r);
-        for iz in 0..g.dims[2] {
-            for iy in 0..g.dims[1] {
-                for ix in 0..g.dims[0] {
-                    let st = g.state(ix, iy, iz);
-                    if st == VoxelState::Free {
-                        continue;
-                    }
-                    let m = g.voxel_min(ix, iy, iz);
-                    let hi = m + place_cloud::math::Vector3::repeat(g.size);
-                    let d = place_cloud::scene::segment_box_distance(&c.a, &c.b, &m, &hi);
-                    if d < c.r {
-                        eprintln!(
-                            "  {st:?} {:?} zr {:?} on seat {} in_view {}",
-                            m,
-                            g.occupied_z_range(ix, iy, iz),
-                            chair.grid.contains(m.x + 0.015, m.y + 0.015),
-                            g.in_view(ix, iy, iz)
-                        );
-                    }
-                }
-            }
-        }
-    }
-}
-
 /// Benchmark rooms of every type: standing poses on the floor, seated ones on the
 /// chairs and sofas (checked against the generator's furniture), every capsule axis in
 /// free space.
@@ -486,47 +294,6 @@ fn benchmark_rooms_have_standing_and_seated_poses() {
     }
 }
 
-#[test]
-#[ignore]
-fn debug_tv_stand() {
-    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
-    use place_cloud::benchmark::RoomType;
-    let settings = SynthSettings {
-        rooms: 3,
-        pictures: false,
-        ..SynthSettings::default()
-    };
-    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
-                     _: place_cloud::benchmark::labellers::Validity<'_>,
-                     _: u64| Ok((Vec::new(), Vec::new()));
-    let slot = RoomSlot {
-        room_type: RoomType::LivingRoom,
-        index: 1,
-        name: "living_room_01".into(),
-    };
-    let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
-    let g = &room.perceived.voxels;
-    let (x, y) = (-1.9f32, 2.9f32);
-    // facing yaw -90: (1, 0); behind is -x.
-    for k in 0..30 {
-        let z = 0.42 + 0.03 * k as f32;
-        let line: String = (0..20)
-            .map(|i| {
-                let q = Point3::new(x - 0.03 * i as f32, y, z);
-                match g.state_at(&q) {
-                    VoxelState::Free => '.',
-                    VoxelState::Occupied => '#',
-                    VoxelState::Unknown => '?',
-                }
-            })
-            .collect();
-        eprintln!("{z:.2} {line}");
-    }
-    for f in &room.room.furniture {
-        eprintln!("{:?} {:?} {:?} {}", f.kind, f.bottom_center, f.size, f.yaw);
-    }
-}
-
 /// Why seated poses fail on each seat of `scene`: counts per reason.
 fn seat_failures(scene: &Scene) {
     use place_cloud::humans::body_capsules::capsule_clear;
@@ -564,7 +331,7 @@ fn seat_failures(scene: &Scene) {
                             match use_context(scene, kind, &s) {
                                 None => format!("{}: no table", kind.name()),
                                 Some(ctx) => {
-                                    let fails: Vec<String> = body_capsules(&s)
+                                    let fails: Vec<String> = body_capsules(kind, &s)
                                         .iter()
                                         .filter(|c| {
                                             let mut contacts = Vec::new();
@@ -619,7 +386,32 @@ fn debug_office_seats() {
     for f in &room0.room.furniture {
         eprintln!("{:?} {:?} {:?} {}", f.kind, f.bottom_center, f.size, f.yaw);
     }
-    let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    let room = room0;
+    let wfs = room.scene.viewpoints[0].world_from_camera();
+    let v = place_cloud::benchmark::synth::PerceivedValidity::new(
+        &room.perceived,
+        &wfs,
+        &Default::default(),
+        0.03,
+    );
+    let w = v.canonical_from_world().inverse();
+    for s in &room.perceived.surfaces {
+        let pts: Vec<String> = s
+            .polygon
+            .iter()
+            .map(|p| {
+                let q = w * nalgebra::Point3::new(p[0] as f64, p[1] as f64, s.height as f64);
+                format!("({:.2},{:.2})", q.x, q.y)
+            })
+            .collect();
+        eprintln!(
+            "world surface {} {:?} {:.3}: {}",
+            s.id,
+            s.kind,
+            s.height,
+            pts.join(" ")
+        );
+    }
     for s in &room.perceived.surfaces {
         eprintln!(
             "  surface {} {:?} h {:.3} area {:.2}",

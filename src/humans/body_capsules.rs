@@ -15,7 +15,7 @@
 //! except an isolated occupied voxel (no occupied voxel among its 26 neighbours): a
 //! stray point or flying pixel in mid-air, not something a body bumps into.
 
-use super::{Joint, Skeleton};
+use super::{Joint, PoseType, Skeleton};
 use crate::math::{Point3, Vector3};
 use crate::scene::{segment_box_distance, segment_point_distance, Surface, VoxelGrid, VoxelState};
 
@@ -72,17 +72,23 @@ pub struct Capsule {
     pub part: Part,
 }
 
-/// Capsule radii, metres: head 0.09, trunk 0.09 (its back touches a backrest), shoulder girdle 0.06, pelvis 0.08,
-/// upper arm 0.045, forearm 0.04, thigh 0.065, shank 0.05.
-pub fn body_capsules(s: &Skeleton) -> Vec<Capsule> {
+/// The capsules of a pose of `kind`. Radii, metres: head 0.09, trunk 0.09 standing and
+/// 0.06 seated (the back rests against a backrest), shoulder girdle 0.06 (0.04
+/// seated), pelvis 0.08, upper arm 0.045, forearm 0.04, thigh 0.065, shank 0.05.
+pub fn body_capsules(kind: PoseType, s: &Skeleton) -> Vec<Capsule> {
     use Joint::*;
     let j = |k: Joint| s.joint(k);
     let head_base = j(Neck) + (j(Head) - j(Neck)) * 0.4;
     let pelvis = s.pelvis();
+    let (trunk, girdle) = if kind.is_sitting() {
+        (0.06, 0.04)
+    } else {
+        (0.09, 0.06)
+    };
     let raw = [
-        (j(Neck), pelvis, 0.09, Part::Trunk),
+        (j(Neck), pelvis, trunk, Part::Trunk),
         (head_base, j(Head), 0.09, Part::Head),
-        (j(LeftShoulder), j(RightShoulder), 0.06, Part::Shoulders),
+        (j(LeftShoulder), j(RightShoulder), girdle, Part::Shoulders),
         (j(LeftHip), j(RightHip), 0.08, Part::Pelvis),
         (j(LeftShoulder), j(LeftElbow), 0.045, Part::UpperArm),
         (j(LeftElbow), j(LeftHand), 0.04, Part::Forearm),
@@ -207,7 +213,8 @@ pub fn capsule_clear(g: &VoxelGrid, c: &Capsule, contacts: &[&Surface]) -> bool 
                         && m1.z <= sf.height + SLAB_ABOVE
                         && near_mask(sf, centre.x, centre.y)
                 });
-                if !in_contact && !(st == VoxelState::Occupied && isolated(g, ix, iy, iz)) {
+                let stray = st == VoxelState::Occupied && isolated(g, ix, iy, iz);
+                if !(in_contact || stray) {
                     return false;
                 }
             }

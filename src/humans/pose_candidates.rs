@@ -190,7 +190,7 @@ fn poses_at(
                 Some(ctx) => ctx.map(|i| &scene.surfaces[i]),
                 None => continue,
             };
-            let clear = body_capsules(&skeleton).iter().all(|c| {
+            let clear = body_capsules(kind, &skeleton).iter().all(|c| {
                 let mut contacts: Vec<&Surface> = Vec::with_capacity(2);
                 if sitting && c.part.sits() {
                     contacts.push(surface);
