@@ -14,6 +14,9 @@ arrangement, Jiang, Lim & Saxena, ICML 2012).";
 
 const EXAMPLES: &str = "\
 Examples:
+  place-cloud clouds/office_small.ply --objects laptop,mouse,book:3,shoe
+  place-cloud scan.pcd --objects @objects.txt --out result/ --seed 7
+  place-cloud scan.ply --objects monitor,keyboard --method fmm
   place-cloud inspect clouds/office_small.ply
   place-cloud inspect clouds/office_small.ply --objects laptop,mouse,book:3,shoe
   place-cloud inspect scan.pcd --json > inspect.json
@@ -34,19 +37,72 @@ Exit status: 0 on success, 2 for a usage or input error, 1 for an internal failu
     subcommand_negates_reqs = true,
     disable_help_subcommand = true,
     arg_required_else_help = true,
-    override_usage = "place-cloud <COMMAND> [OPTIONS]",
+    override_usage = "place-cloud SCAN --objects LIST [OPTIONS]\n       place-cloud <COMMAND> [OPTIONS]",
     max_term_width = 100
 )]
 pub struct RawCli {
     /// The command.
     #[command(subcommand)]
     pub command: Option<RawCommand>,
-    /// The main job's scan (`place-cloud SCAN --objects LIST`; arrives with issue 4).
-    #[arg(hide = true, value_name = "SCAN")]
+    /// The main job: `place-cloud SCAN --objects LIST`.
+    #[command(flatten)]
+    pub arrange: RawArrange,
+}
+
+/// Raw flags of the main job (validated in `cli/arrange.rs`).
+#[derive(Debug, Args)]
+pub struct RawArrange {
+    /// The scan: a .ply or .pcd file, or a 16-bit depth PNG when --intrinsics is given.
+    #[arg(value_name = "SCAN")]
     pub scan: Option<PathBuf>,
-    /// The main job's object list.
-    #[arg(long, hide = true, value_name = "LIST")]
+    /// Objects to place: `name[:count]` comma-separated (e.g. laptop,mouse,book:3), or
+    /// @FILE with one `name [count] [w d h]` per line.
+    #[arg(long, value_name = "LIST")]
     pub objects: Option<String>,
+    /// Output folder: arrangement.json and arrangement.ply (the scan with the boxes and
+    /// the explaining skeletons); nothing is written if any step fails.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Method: dp (default), dp+obj, fmm, or a baseline (open, height, room, obj,
+    /// class; baselines and dp+obj's object context learn from --train DIR).
+    #[arg(long, value_name = "METHOD", default_value = "dp")]
+    pub method: String,
+    /// A model file from `place-cloud train` instead of the embedded default model.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// A labelled benchmark (from `place-cloud synth`) to fit baselines and dp+obj's
+    /// object context on.
+    #[arg(long, value_name = "DIR")]
+    pub train: Option<PathBuf>,
+    /// Objects already in the scene: an arrangement.json from an earlier run, or JSON
+    /// {"frame": "scan"|"canonical", "objects": [{"category", "position", "yaw",
+    /// "size"?}]} (positions are bottom centres, metres).
+    #[arg(long, value_name = "FILE")]
+    pub existing: Option<PathBuf>,
+    /// Seed of every random choice.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Print arrangement.json on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Object sizes overriding the defaults: JSON {"laptop": [0.36, 0.25, 0.02], ...}.
+    #[arg(long, value_name = "FILE")]
+    pub sizes: Option<PathBuf>,
+    /// Up in the scan's own frame, overriding gravity detection (e.g. 0,-1,0).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub up: Option<String>,
+    /// Intrinsics of a depth PNG: JSON {fx, fy, cx, cy, depth_scale} or PCL grabber XML.
+    #[arg(long, value_name = "FILE")]
+    pub intrinsics: Option<PathBuf>,
+    /// Colour PNG of a depth frame (needs --intrinsics).
+    #[arg(long, value_name = "FILE", requires = "intrinsics")]
+    pub color: Option<PathBuf>,
+    /// Units of the scan's coordinates [default: m].
+    #[arg(long, value_enum, value_name = "UNITS")]
+    pub units: Option<Units>,
+    /// Voxel size of the down-sampling, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.02)]
+    pub voxel: f32,
 }
 
 /// The raw subcommands.
@@ -59,6 +115,8 @@ pub enum RawCommand {
     Synth(RawSynth),
     /// Evaluate placement methods on a benchmark by cross-validation (Table 1).
     Eval(RawEval),
+    /// Learn the human-context model (Eq. 4) from a labelled benchmark.
+    Train(RawTrain),
     /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
     #[command(hide = true)]
     MakeClouds(RawMakeClouds),
@@ -150,6 +208,26 @@ pub struct RawSynth {
     pub resolution: String,
 }
 
+/// Raw flags of `train` (validated in `cli/train.rs`).
+#[derive(Debug, Args)]
+pub struct RawTrain {
+    /// A benchmark folder written by `place-cloud synth`.
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// The model file to write (JSON, `place-cloud/model@1`).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Which model: dp (Eq. 4, the default) or fmm (Eq. 5's EM).
+    #[arg(long, value_name = "METHOD", default_value = "dp")]
+    pub method: String,
+    /// Learning alternations at most.
+    #[arg(long, value_name = "N", default_value_t = place_cloud::placement::HumanSettings::default().learn.iterations)]
+    pub iterations: usize,
+    /// Seed of the samplers.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+}
+
 /// Raw flags of `eval` (validated in `cli/eval.rs`).
 #[derive(Debug, Args)]
 pub struct RawEval {
@@ -162,7 +240,7 @@ pub struct RawEval {
     /// Which scenario: new-objects, empty-room or both.
     #[arg(long, value_name = "SCENARIO", default_value = "both")]
     pub scenario: String,
-    /// Methods, comma-separated (open,height,room,obj,class), or `all`.
+    /// Methods, comma-separated (open,height,room,obj,class,fmm,dp,dp+obj), or `all`.
     #[arg(long, value_name = "LIST", default_value = "all")]
     pub methods: String,
     /// Results folder: table1.csv and table1.md.
@@ -176,12 +254,16 @@ pub struct RawEval {
 /// A validated command.
 #[derive(Debug)]
 pub enum Command {
+    /// The main job (validated by `cli/arrange.rs`).
+    Arrange(Box<RawArrange>),
     /// `inspect`.
     Inspect(Box<InspectArgs>),
     /// `synth` (validated by `cli/synth.rs`).
     Synth(RawSynth),
     /// `eval` (validated by `cli/eval.rs`).
     Eval(RawEval),
+    /// `train` (validated by `cli/train.rs`).
+    Train(RawTrain),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -217,22 +299,16 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
         Some(RawCommand::Inspect(r)) => Ok(Command::Inspect(Box::new(validate_inspect(r)?))),
         Some(RawCommand::Synth(r)) => Ok(Command::Synth(r)),
         Some(RawCommand::Eval(r)) => Ok(Command::Eval(r)),
+        Some(RawCommand::Train(r)) => Ok(Command::Train(r)),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
             seed: r.seed,
         }),
-        None => match raw.scan {
-            Some(scan) => {
-                Err(Usage(format!(
-                "the main job (`place-cloud SCAN --objects LIST`) arrives with the human-context \
-                 model (issue 4); try `place-cloud inspect {}{}`",
-                scan.display(),
-                raw.objects.map(|o| format!(" --objects {o}")).unwrap_or_default()
-            ))
-                .into())
-            }
+        None => match raw.arrange.scan {
+            Some(_) => Ok(Command::Arrange(Box::new(raw.arrange))),
             None => Err(Usage(
-                "no command given; try `place-cloud inspect SCAN` or `place-cloud --help`".into(),
+                "no scan or command given; try `place-cloud SCAN --objects LIST` or `place-cloud --help`"
+                    .into(),
             )
             .into()),
         },

@@ -630,3 +630,4 @@ mod tests {
         assert!(pts.iter().all(|p| p.z > 0.0 && p.z < 1.75));
     }
 }
+
