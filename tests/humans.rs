@@ -3,7 +3,9 @@
 
 use crate::shared_or_skip;
 use place_cloud::cloud::{read_scan, ScanSource};
-use place_cloud::humans::body_capsules::{body_capsules, isolated, SLAB_ABOVE, SLAB_BELOW};
+use place_cloud::humans::body_capsules::{
+    body_capsules, isolated, SLAB_ABOVE, SLAB_BELOW, SLAB_GROW,
+};
 use place_cloud::humans::{find_pose_candidates, Joint, PoseSet, PoseSettings, PoseType};
 use place_cloud::math::Point3;
 use place_cloud::scene::{SurfaceKind, VoxelState};
@@ -52,15 +54,13 @@ fn assert_axes_free(scene: &Scene, set: &PoseSet) {
                 let in_slab = |s: &place_cloud::scene::Surface| {
                     p.z >= s.height - SLAB_BELOW - 0.03
                         && p.z <= s.height + SLAB_ABOVE + 0.03
-                        && [
-                            (0.0, 0.0),
-                            (0.07, 0.0),
-                            (-0.07, 0.0),
-                            (0.0, 0.07),
-                            (0.0, -0.07),
-                        ]
-                        .iter()
-                        .any(|(dx, dy)| s.grid.contains(p.x + dx, p.y + dy))
+                        && (-6..=6).any(|j| {
+                            (-6..=6).any(|i| {
+                                let (dx, dy) = (0.025 * i as f32, 0.025 * j as f32);
+                                dx * dx + dy * dy <= (SLAB_GROW + 0.03).powi(2)
+                                    && s.grid.contains(p.x + dx, p.y + dy)
+                            })
+                        })
                 };
                 let uses_furniture = matches!(
                     c.kind,
@@ -379,8 +379,11 @@ fn debug_office_seats() {
                      _: u64| Ok((Vec::new(), Vec::new()));
     let slot = RoomSlot {
         room_type: RoomType::Office,
-        index: 0,
-        name: "office_00".into(),
+        index: std::env::var("ROOM_INDEX")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0),
+        name: "office".into(),
     };
     let room0 = synth::synth_room(&slot, &settings, &no_labels).unwrap();
     for f in &room0.room.furniture {
@@ -531,4 +534,64 @@ fn mocap_standing_proportions_match_appendix_a() {
         0.10,
         "upper arm/forearm",
     );
+}
+
+/// Diagnostic: seated poses per seat piece in the default benchmark's offices.
+#[test]
+#[ignore]
+fn debug_office_chairs_in_the_benchmark() {
+    use place_cloud::benchmark::synth::{self, PerceivedValidity, SynthSettings};
+    use place_cloud::benchmark::RoomType;
+    let settings = SynthSettings {
+        pictures: false,
+        ..SynthSettings::default()
+    };
+    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
+                     _: place_cloud::benchmark::labellers::Validity<'_>,
+                     _: u64| Ok((Vec::new(), Vec::new()));
+    for slot in synth::room_plan(20)
+        .into_iter()
+        .filter(|s| s.room_type == RoomType::Office)
+    {
+        let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+        let scene = &room.perceived;
+        let set = find_pose_candidates(scene, &PoseSettings::default());
+        let wfs = room.scene.viewpoints[0].world_from_camera();
+        let v = PerceivedValidity::new(scene, &wfs, &Default::default(), 0.03);
+        let w = v.canonical_from_world().inverse();
+        for f in room
+            .room
+            .furniture
+            .iter()
+            .filter(|f| f.kind.name().contains("chair"))
+        {
+            let on = |x: f64, y: f64| {
+                let (s, c) = f.yaw.sin_cos();
+                let (dx, dy) = (x as f32 - f.bottom_center.x, y as f32 - f.bottom_center.y);
+                (c * dx + s * dy).abs() <= 0.5 * f.size.x
+                    && (-s * dx + c * dy).abs() <= 0.5 * f.size.y
+            };
+            let seat = scene.surfaces.iter().any(|s| {
+                s.kind == SurfaceKind::Seat
+                    && s.polygon.iter().any(|p| {
+                        let q = w * nalgebra::Point3::new(p[0] as f64, p[1] as f64, 0.0);
+                        on(q.x, q.y)
+                    })
+            });
+            let poses = set
+                .candidates
+                .iter()
+                .filter(|c| c.kind.is_sitting())
+                .filter(|c| {
+                    let q = w * nalgebra::Point3::new(c.root.x as f64, c.root.y as f64, 0.0);
+                    on(q.x, q.y)
+                })
+                .count();
+            eprintln!(
+                "{}: {} perceived seat {seat}, {poses} seated poses",
+                slot.name,
+                f.kind.name()
+            );
+        }
+    }
 }

@@ -526,8 +526,7 @@ fn instance_sizes(a: &ArrangeArgs, room: &RoomContext) -> Vec<Vector3> {
 /// The box size of every requested instance, in request order (the room's
 /// candidate size when the request gives none).
 fn request_sizes(room: &RoomContext, task: &PlacementTask<'_>) -> Vec<Vector3> {
-    task
-        .request
+    task.request
         .iter()
         .flat_map(|r| {
             let s = r
@@ -586,18 +585,23 @@ fn picture(
     let mut objects = Vec::new();
     for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
         if let Outcome::Placed { position, yaw, .. } = p.outcome {
-            let person = e.as_ref().map(|e| {
-                match people.iter().position(|(s, _)| *s == e.pose.skeleton) {
-                    Some(i) => i,
-                    None => {
-                        people.push((
-                            e.pose.skeleton,
-                            format!("{}, {}", e.kind.name().replace('_', " "), e.activity.name()),
-                        ));
-                        people.len() - 1
-                    }
-                }
-            });
+            let person =
+                e.as_ref().map(
+                    |e| match people.iter().position(|(s, _)| *s == e.pose.skeleton) {
+                        Some(i) => i,
+                        None => {
+                            people.push((
+                                e.pose.skeleton,
+                                format!(
+                                    "{}, {}",
+                                    e.kind.name().replace('_', " "),
+                                    e.activity.name()
+                                ),
+                            ));
+                            people.len() - 1
+                        }
+                    },
+                );
             let count = task
                 .request
                 .iter()

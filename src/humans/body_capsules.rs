@@ -124,7 +124,7 @@ fn clip_above_floor(c: Capsule) -> Option<Capsule> {
 
 /// How far beyond a contact surface's mask its slab reaches, metres: the mask is
 /// eroded at the edges (a seat's rounded front edge is not in it).
-pub const SLAB_GROW: f32 = 0.07;
+pub const SLAB_GROW: f32 = 0.15;
 
 /// True when (x, y) lies on `s`'s mask or within [`SLAB_GROW`] of it (tested on the
 /// surface's cell pattern).

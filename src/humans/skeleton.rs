@@ -630,4 +630,3 @@ mod tests {
         assert!(pts.iter().all(|p| p.z > 0.0 && p.z < 1.75));
     }
 }
-

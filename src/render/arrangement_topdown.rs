@@ -4,8 +4,8 @@
 //! who explain them as stick figures with a line to each object they use.
 
 use super::canvas::{Canvas, LabelStyle, Rgba};
-use super::raster::Pt;
 use super::palette::ramp;
+use super::raster::Pt;
 use super::text::TextStyle;
 use super::topdown::{TopdownView, BACKGROUND};
 use crate::cloud::PointCloud;
@@ -52,7 +52,11 @@ const RAMP_TOP: f32 = 2.0;
 const CEILING_CUT: f32 = 2.3;
 
 /// Draws the picture, `px_per_m` pixels per metre, at most `max_size` pixels a side.
-pub fn render_arrangement_topdown(pic: &ArrangementPicture<'_>, px_per_m: f32, max_size: u32) -> Canvas {
+pub fn render_arrangement_topdown(
+    pic: &ArrangementPicture<'_>,
+    px_per_m: f32,
+    max_size: u32,
+) -> Canvas {
     // Extent: every point below the ceiling cut, every object and person.
     let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
     let mut grow = |x: f32, y: f32| {
@@ -172,7 +176,11 @@ fn draw_surfaces(canvas: &mut Canvas, view: &TopdownView, surfaces: &[Surface]) 
         if s.polygon.len() < 3 {
             continue;
         }
-        let poly: Vec<Pt> = s.polygon.iter().map(|p| view.to_pixel(p[0], p[1])).collect();
+        let poly: Vec<Pt> = s
+            .polygon
+            .iter()
+            .map(|p| view.to_pixel(p[0], p[1]))
+            .collect();
         let edge = if s.kind == SurfaceKind::Floor {
             Rgba::rgb(120, 140, 170).with_alpha(0.6)
         } else {
@@ -216,10 +224,19 @@ fn draw_object(canvas: &mut Canvas, view: &TopdownView, o: &PictureObject) {
 fn draw_person(canvas: &mut Canvas, view: &TopdownView, sk: &Skeleton, caption: &str) {
     for &(a, b) in bones() {
         let (p, q) = (sk.joint(a), sk.joint(b));
-        canvas.line(view.to_pixel(p.x, p.y), view.to_pixel(q.x, q.y), 2.5, PERSON.with_alpha(0.8));
+        canvas.line(
+            view.to_pixel(p.x, p.y),
+            view.to_pixel(q.x, q.y),
+            2.5,
+            PERSON.with_alpha(0.8),
+        );
     }
     let h = sk.joint(Joint::Head);
-    canvas.fill_circle(view.to_pixel(h.x, h.y), 0.09 * view.px_per_m, PERSON.with_alpha(0.85));
+    canvas.fill_circle(
+        view.to_pixel(h.x, h.y),
+        0.09 * view.px_per_m,
+        PERSON.with_alpha(0.85),
+    );
     // facing: from the neck toward the mean of the hands' horizontal offset
     let style = LabelStyle {
         text: TextStyle::regular(12.0),
@@ -231,4 +248,3 @@ fn draw_person(canvas: &mut Canvas, view: &TopdownView, sk: &Skeleton, caption: 
     let p = view.to_pixel(t.x, t.y);
     canvas.label([p[0], p[1] + 0.2 * view.px_per_m], caption, &style);
 }
-
