@@ -595,3 +595,44 @@ fn debug_office_chairs_in_the_benchmark() {
         }
     }
 }
+
+/// Diagnostic: why standing poses fail on the floor of a real cloud (`CLOUD`, default
+/// the room corner capture0001): per failing part, occupied vs unknown.
+#[test]
+#[ignore]
+fn debug_floor_failures() {
+    use place_cloud::humans::body_capsules::capsule_clear;
+    use place_cloud::humans::{Body, Skeleton};
+    let name = std::env::var("CLOUD").unwrap_or("pcl-data/pairwise/capture0001.pcd".into());
+    let path = shared_or_skip!(&name);
+    let scene = perceive(&path);
+    let body = Body::default();
+    let mut reasons = std::collections::BTreeMap::<String, usize>::new();
+    for floor in scene
+        .surfaces
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Floor)
+    {
+        let g = &floor.grid;
+        for iy in (0..g.ny).step_by(4) {
+            for ix in (0..g.nx).step_by(4) {
+                if !g.mask[iy * g.nx + ix] {
+                    continue;
+                }
+                let c = g.center_of(ix, iy);
+                let root = Point3::new(c.x, c.y, Skeleton::standing_pelvis_height(&body));
+                let s = Skeleton::build(PoseType::Standing, root, 0.0, &body);
+                let fails: Vec<String> = body_capsules(PoseType::Standing, &s)
+                    .iter()
+                    .filter(|cap| !capsule_clear(&scene.voxels, cap, &[]))
+                    .map(|cap| {
+                        let occ = !scene.voxels.capsule_is_free(&cap.a, &cap.b, cap.r, false);
+                        format!("{:?}{}", cap.part, if occ { "(occ)" } else { "(unk)" })
+                    })
+                    .collect();
+                *reasons.entry(format!("{fails:?}")).or_default() += 1;
+            }
+        }
+    }
+    eprintln!("{name}: {reasons:#?}");
+}
