@@ -83,12 +83,13 @@ impl PoseSet {
 ///   (`seat_spacing`) on Seat surfaces, and on LowTable surfaces 0.35-0.55 m high
 ///   that have a backrest behind the pelvis (a sofa's seat is too large to be a
 ///   Seat); the buttocks supported by the mask, the feet reaching the floor (within
-///   5 cm of ankle height) near observed floor. Every yaw is tried: the collision
+///   5 cm of ankle height) where the scan does not show a hole (single view) or
+///   within 0.5 m of a Floor surface (fused scan). Every yaw is tried: the collision
 ///   check removes poses facing into a backrest or with the legs through furniture.
 /// - Context ([`super::pose_context`]): reaching needs a shelf (or a counter-high
 ///   top) within reach of the raised hand, leaning_forward a table under the hands,
-///   sitting_forward a table under the forearms; standing, sitting_upright and
-///   sitting_reclined need none.
+///   sitting_forward a table under the forearms; standing and sitting_reclined need
+///   none; sitting_upright may touch a desk under its hands (typing) but needs none.
 /// - Collision: every body capsule clear of occupied and unknown voxels and inside
 ///   the grid, except the contacts of [`super::body_capsules`].
 ///
