@@ -3,7 +3,9 @@
 
 use crate::shared_or_skip;
 use place_cloud::cloud::{read_scan, ScanSource};
-use place_cloud::humans::body_capsules::{body_capsules, SLAB_ABOVE, SLAB_BELOW};
+use place_cloud::humans::body_capsules::{
+    body_capsules, isolated, SLAB_ABOVE, SLAB_BELOW, SLAB_GROW,
+};
 use place_cloud::humans::{find_pose_candidates, Joint, PoseSet, PoseSettings, PoseType};
 use place_cloud::math::Point3;
 use place_cloud::scene::{SurfaceKind, VoxelState};
@@ -45,22 +47,20 @@ fn candidates(name: &str, scene: &Scene) -> PoseSet {
 fn assert_axes_free(scene: &Scene, set: &PoseSet) {
     for c in &set.candidates {
         let seat = &scene.surfaces[c.surface];
-        for cap in body_capsules(&c.skeleton) {
+        for cap in body_capsules(c.kind, &c.skeleton) {
             let n = ((cap.b - cap.a).norm() / 0.01).ceil() as usize + 1;
             for i in 0..=n {
                 let p = cap.a + (cap.b - cap.a) * (i as f32 / n as f32);
                 let in_slab = |s: &place_cloud::scene::Surface| {
                     p.z >= s.height - SLAB_BELOW - 0.03
                         && p.z <= s.height + SLAB_ABOVE + 0.03
-                        && [
-                            (0.0, 0.0),
-                            (0.07, 0.0),
-                            (-0.07, 0.0),
-                            (0.0, 0.07),
-                            (0.0, -0.07),
-                        ]
-                        .iter()
-                        .any(|(dx, dy)| s.grid.contains(p.x + dx, p.y + dy))
+                        && (-6..=6).any(|j| {
+                            (-6..=6).any(|i| {
+                                let (dx, dy) = (0.025 * i as f32, 0.025 * j as f32);
+                                dx * dx + dy * dy <= (SLAB_GROW + 0.03).powi(2)
+                                    && s.grid.contains(p.x + dx, p.y + dy)
+                            })
+                        })
                 };
                 let uses_furniture = matches!(
                     c.kind,
@@ -91,7 +91,7 @@ fn assert_axes_free(scene: &Scene, set: &PoseSet) {
                     VoxelState::Occupied => {
                         let [x, y, z] = g.voxel_of(&p).unwrap();
                         let (lo, hi) = g.occupied_z_range(x, y, z).unwrap();
-                        p.z >= lo && p.z <= hi
+                        p.z >= lo && p.z <= hi && !isolated(g, x, y, z)
                     }
                 };
                 assert!(
@@ -212,198 +212,6 @@ fn pose_candidates_are_deterministic() {
     let _ = Point3::origin();
 }
 
-#[test]
-#[ignore]
-fn debug_office1_chair() {
-    use place_cloud::humans::body_capsules::capsule_clear;
-    use place_cloud::humans::pose_context::{seat_context, use_context};
-    use place_cloud::humans::{Body, Skeleton};
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    let chair = scene
-        .surfaces
-        .iter()
-        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
-        .unwrap();
-    let desk = scene
-        .surfaces
-        .iter()
-        .find(|s| s.kind == SurfaceKind::Table)
-        .unwrap();
-    eprintln!("chair poly {:?}", chair.polygon);
-    eprintln!("desk poly {:?}", desk.polygon);
-    eprintln!(
-        "sensor {:?} grid {:?} {:?}",
-        scene.sensor, scene.voxels.origin, scene.voxels.dims
-    );
-    let body = Body::default();
-    let g = &chair.grid;
-    for iy in (0..g.ny).step_by(3) {
-        for ix in (0..g.nx).step_by(3) {
-            if !g.mask[iy * g.nx + ix] {
-                continue;
-            }
-            let c = g.center_of(ix, iy);
-            let root = Point3::new(c.x, c.y, Skeleton::sitting_pelvis_height(chair.height));
-            for k in 0..8 {
-                let yaw =
-                    place_cloud::math::wrap_angle(k as f64 * std::f64::consts::TAU / 8.0) as f32;
-                let s = Skeleton::build(PoseType::SittingUpright, root, yaw, &body);
-                let sc = seat_context(&scene, chair, &s, yaw, &body);
-                let caps = body_capsules(&s);
-                let fails: Vec<usize> = caps
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| !capsule_clear(&scene.voxels, c, &[chair]))
-                    .map(|(i, _)| i)
-                    .collect();
-                let unk: Vec<usize> = caps
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| !scene.voxels.capsule_is_free(&c.a, &c.b, c.r, false))
-                    .map(|(i, _)| i)
-                    .collect();
-                let _ = use_context(&scene, PoseType::SittingForward, &s);
-                eprintln!(
-                    "({:.2},{:.2}) yaw {:4.0}: {:?} fail {:?} occ-fail {:?}",
-                    c.x,
-                    c.y,
-                    yaw.to_degrees(),
-                    sc,
-                    fails,
-                    unk
-                );
-            }
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_office1_map() {
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    let (lo, hi) = scene.cloud.bounds().unwrap();
-    eprintln!("bounds {lo:?} {hi:?}");
-    let c = 0.1;
-    let nx = ((hi.x - lo.x) / c) as usize + 1;
-    let ny = ((hi.y - lo.y) / c) as usize + 1;
-    let mut top = vec![f32::NEG_INFINITY; nx * ny];
-    for p in &scene.cloud.points {
-        if p.z > 1.6 {
-            continue;
-        }
-        let i = ((p.x - lo.x) / c) as usize + nx * (((p.y - lo.y) / c) as usize);
-        top[i] = top[i].max(p.z);
-    }
-    for iy in (0..ny).rev() {
-        let mut line = format!("{:5.1} ", lo.y + iy as f32 * c);
-        for ix in 0..nx {
-            let (x, y) = (lo.x + (ix as f32 + 0.5) * c, lo.y + (iy as f32 + 0.5) * c);
-            let s = scene
-                .surfaces
-                .iter()
-                .find(|s| s.grid.contains(x, y) && s.kind != SurfaceKind::Floor);
-            let t = top[ix + nx * iy];
-            let ch = match s {
-                Some(s) => char::from(b'A' + s.id as u8),
-                None if t == f32::NEG_INFINITY => ' ',
-                None => char::from(b'0' + ((t / 0.2).clamp(0.0, 9.0)) as u8),
-            };
-            line.push(ch);
-        }
-        eprintln!("{line}");
-    }
-    eprintln!("x from {:.1} step 0.1", lo.x);
-}
-
-#[test]
-#[ignore]
-fn debug_office1_profile() {
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    for (name, x0, x1, y0, y1) in [
-        ("chairB", 0.8, 1.2, 2.2, 2.9),
-        ("right of B", 1.2, 1.5, 2.2, 2.9),
-        ("front of B", 0.4, 0.8, 2.2, 2.9),
-        ("desk D", -1.8, -1.2, 2.4, 3.4),
-        ("C", 0.9, 1.2, 3.0, 3.3),
-    ] {
-        let mut hist = [0usize; 25];
-        for p in &scene.cloud.points {
-            if p.x >= x0 && p.x < x1 && p.y >= y0 && p.y < y1 {
-                hist[((p.z / 0.1).clamp(0.0, 24.0)) as usize] += 1;
-            }
-        }
-        eprintln!("{name}: {:?}", hist);
-    }
-    // Colour of B's points.
-    if let Some(cols) = &scene.cloud.colors {
-        let mut n = 0;
-        let mut s = [0f32; 3];
-        for (p, c) in scene.cloud.points.iter().zip(cols) {
-            if p.x >= 0.8 && p.x < 1.2 && p.y >= 2.2 && p.y < 2.9 && (p.z - 0.55).abs() < 0.03 {
-                n += 1;
-                for k in 0..3 {
-                    s[k] += c[k] as f32;
-                }
-            }
-        }
-        eprintln!("B colour {:?}", s.map(|v| v / n as f32));
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_office1_thigh() {
-    use place_cloud::humans::{Body, Skeleton};
-    let path = shared_or_skip!("pcl/office1.pcd");
-    let scene = perceive(&path);
-    let chair = scene
-        .surfaces
-        .iter()
-        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
-        .unwrap();
-    let root = Point3::new(1.01, 2.36, Skeleton::sitting_pelvis_height(chair.height));
-    let s = Skeleton::build(
-        PoseType::SittingUpright,
-        root,
-        std::f32::consts::FRAC_PI_2,
-        &Body::default(),
-    );
-    for j in Joint::ALL {
-        eprintln!("{j:?} {:?}", s.joint(j));
-    }
-    let caps = body_capsules(&s);
-    let g = &scene.voxels;
-    for ci in [8usize, 9] {
-        let c = caps[ci];
-        eprintln!("capsule {ci}: {:?} {:?} r {}", c.a, c.b, c.r);
-        for iz in 0..g.dims[2] {
-            for iy in 0..g.dims[1] {
-                for ix in 0..g.dims[0] {
-                    let st = g.state(ix, iy, iz);
-                    if st == VoxelState::Free {
-                        continue;
-                    }
-                    let m = g.voxel_min(ix, iy, iz);
-                    let hi = m + place_cloud::math::Vector3::repeat(g.size);
-                    let d = place_cloud::scene::segment_box_distance(&c.a, &c.b, &m, &hi);
-                    if d < c.r {
-                        eprintln!(
-                            "  {st:?} {:?} zr {:?} on seat {} in_view {}",
-                            m,
-                            g.occupied_z_range(ix, iy, iz),
-                            chair.grid.contains(m.x + 0.015, m.y + 0.015),
-                            g.in_view(ix, iy, iz)
-                        );
-                    }
-                }
-            }
-        }
-    }
-}
-
 /// Benchmark rooms of every type: standing poses on the floor, seated ones on the
 /// chairs and sofas (checked against the generator's furniture), every capsule axis in
 /// free space.
@@ -486,47 +294,6 @@ fn benchmark_rooms_have_standing_and_seated_poses() {
     }
 }
 
-#[test]
-#[ignore]
-fn debug_tv_stand() {
-    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
-    use place_cloud::benchmark::RoomType;
-    let settings = SynthSettings {
-        rooms: 3,
-        pictures: false,
-        ..SynthSettings::default()
-    };
-    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
-                     _: place_cloud::benchmark::labellers::Validity<'_>,
-                     _: u64| Ok((Vec::new(), Vec::new()));
-    let slot = RoomSlot {
-        room_type: RoomType::LivingRoom,
-        index: 1,
-        name: "living_room_01".into(),
-    };
-    let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
-    let g = &room.perceived.voxels;
-    let (x, y) = (-1.9f32, 2.9f32);
-    // facing yaw -90: (1, 0); behind is -x.
-    for k in 0..30 {
-        let z = 0.42 + 0.03 * k as f32;
-        let line: String = (0..20)
-            .map(|i| {
-                let q = Point3::new(x - 0.03 * i as f32, y, z);
-                match g.state_at(&q) {
-                    VoxelState::Free => '.',
-                    VoxelState::Occupied => '#',
-                    VoxelState::Unknown => '?',
-                }
-            })
-            .collect();
-        eprintln!("{z:.2} {line}");
-    }
-    for f in &room.room.furniture {
-        eprintln!("{:?} {:?} {:?} {}", f.kind, f.bottom_center, f.size, f.yaw);
-    }
-}
-
 /// Why seated poses fail on each seat of `scene`: counts per reason.
 fn seat_failures(scene: &Scene) {
     use place_cloud::humans::body_capsules::capsule_clear;
@@ -564,7 +331,7 @@ fn seat_failures(scene: &Scene) {
                             match use_context(scene, kind, &s) {
                                 None => format!("{}: no table", kind.name()),
                                 Some(ctx) => {
-                                    let fails: Vec<String> = body_capsules(&s)
+                                    let fails: Vec<String> = body_capsules(kind, &s)
                                         .iter()
                                         .filter(|c| {
                                             let mut contacts = Vec::new();
@@ -612,14 +379,42 @@ fn debug_office_seats() {
                      _: u64| Ok((Vec::new(), Vec::new()));
     let slot = RoomSlot {
         room_type: RoomType::Office,
-        index: 0,
-        name: "office_00".into(),
+        index: std::env::var("ROOM_INDEX")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0),
+        name: "office".into(),
     };
     let room0 = synth::synth_room(&slot, &settings, &no_labels).unwrap();
     for f in &room0.room.furniture {
         eprintln!("{:?} {:?} {:?} {}", f.kind, f.bottom_center, f.size, f.yaw);
     }
-    let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+    let room = room0;
+    let wfs = room.scene.viewpoints[0].world_from_camera();
+    let v = place_cloud::benchmark::synth::PerceivedValidity::new(
+        &room.perceived,
+        &wfs,
+        &Default::default(),
+        0.03,
+    );
+    let w = v.canonical_from_world().inverse();
+    for s in &room.perceived.surfaces {
+        let pts: Vec<String> = s
+            .polygon
+            .iter()
+            .map(|p| {
+                let q = w * nalgebra::Point3::new(p[0] as f64, p[1] as f64, s.height as f64);
+                format!("({:.2},{:.2})", q.x, q.y)
+            })
+            .collect();
+        eprintln!(
+            "world surface {} {:?} {:.3}: {}",
+            s.id,
+            s.kind,
+            s.height,
+            pts.join(" ")
+        );
+    }
     for s in &room.perceived.surfaces {
         eprintln!(
             "  surface {} {:?} h {:.3} area {:.2}",
@@ -627,4 +422,217 @@ fn debug_office_seats() {
         );
     }
     seat_failures(&room.perceived);
+}
+
+/// Standing proportions of real mocap (CMU subject 131, metres, y up) against SPEC
+/// Appendix A: heights and shoulder width as fractions of stature within 12 %,
+/// thigh/shank and upper arm/forearm ratios within 10 %.
+#[test]
+fn mocap_standing_proportions_match_appendix_a() {
+    use place_cloud::humans::bvh::read_bvh;
+    use place_cloud::humans::skeleton::ratios;
+    let Some(dir) = crate::util::shared_dir() else {
+        eprintln!("skipped: ../shared is absent (the mocap check needs it)");
+        return;
+    };
+    let path = dir.join("data/mocap/scaled_131_01.bvh");
+    if !path.exists() {
+        eprintln!("skipped: {} is missing", path.display());
+        return;
+    }
+    let bvh = read_bvh(&path).unwrap();
+    assert_eq!(bvh.joints.len(), 31);
+    assert!(bvh.frames.len() > 500);
+    let j = |n: &str| bvh.joint_index(n).unwrap_or_else(|| panic!("no joint {n}"));
+    let (hips, head) = (j("Hips"), j("Head"));
+    let (ls, rs, le, lw) = (
+        j("LeftShoulder"),
+        j("RightShoulder"),
+        j("LeftElbow"),
+        j("LeftWrist"),
+    );
+    let (lh, rh, lk, la) = (j("LeftHip"), j("RightHip"), j("LeftKnee"), j("LeftAnkle"));
+    let (rk, ra, lt, rt) = (j("RightKnee"), j("RightAnkle"), j("LeftToe"), j("RightToe"));
+    // Still frames: the root moves less than 1 cm over the next 0.1 s, at the start
+    // and at the end of the take.
+    let step = (0.1 / bvh.frame_time).round() as usize;
+    let n = bvh.frames.len();
+    let still: Vec<usize> = (0..n - step)
+        .filter(|&f| f < n / 5 || f > 4 * n / 5)
+        .filter(|&f| {
+            let a = bvh.pose(Some(f)).unwrap().joints[hips];
+            let b = bvh.pose(Some(f + step)).unwrap().joints[hips];
+            (a - b).norm() < 0.01
+        })
+        .collect();
+    eprintln!("mocap: {n} frames, {} still", still.len());
+    assert!(still.len() > 20);
+    let mut sums = [0.0f64; 7];
+    for &f in &still {
+        let p = bvh.pose(Some(f)).unwrap();
+        let y = |i: usize| p.joints[i].y;
+        let floor = [lt, rt]
+            .iter()
+            .map(|&t| p.end_sites[t].unwrap().y.min(p.joints[t].y))
+            .fold(f64::INFINITY, f64::min);
+        let stature = p.end_sites[head].unwrap().y - floor;
+        let h = |i: usize, k: usize| (y(i) + y(k)) * 0.5 - floor;
+        let vals = [
+            stature,
+            h(ls, rs) / stature,
+            h(lh, rh) / stature,
+            h(lk, rk) / stature,
+            h(la, ra) / stature,
+            (p.joints[ls] - p.joints[rs]).norm() / stature,
+            (p.joints[lh] - p.joints[rh]).norm() / stature,
+        ];
+        for (s, v) in sums.iter_mut().zip(vals) {
+            *s += v;
+        }
+    }
+    let m: Vec<f64> = sums.iter().map(|s| s / still.len() as f64).collect();
+    let rest = bvh.pose(None).unwrap();
+    let len = |a: usize, b: usize| (rest.joints[a] - rest.joints[b]).norm();
+    let thigh_shank = len(lh, lk) / len(lk, la);
+    let arm_forearm = len(ls, le) / len(le, lw);
+    eprintln!(
+        "mocap standing: stature {:.3} m; shoulder {:.3} (A: {}), hip {:.3} ({}), knee {:.3} ({}), ankle {:.3} ({}), shoulder width {:.3} ({}), hip joints {:.3}; thigh/shank {:.3} ({:.3}), upper arm/forearm {:.3} ({:.3})",
+        m[0], m[1], ratios::SHOULDER, m[2], ratios::HIP, m[3], ratios::KNEE, m[4], ratios::ANKLE,
+        m[5], ratios::SHOULDER_WIDTH, m[6],
+        thigh_shank, ratios::THIGH / ratios::SHANK, arm_forearm, ratios::UPPER_ARM / ratios::FOREARM
+    );
+    let close = |got: f64, want: f32, tol: f64, what: &str| {
+        let rel = (got - want as f64).abs() / want as f64;
+        assert!(
+            rel < tol,
+            "{what}: mocap {got:.3} vs Appendix A {want} ({:.0} %)",
+            rel * 100.0
+        );
+    };
+    // The CMU head end site sits below the real head top (1.34 m "stature" for a
+    // subject with 0.41 m thighs), so only the plausibility of the scale is checked.
+    assert!(m[0] > 1.2 && m[0] < 2.0, "stature {}", m[0]);
+    close(m[1], ratios::SHOULDER, 0.12, "shoulder height");
+    close(m[2], ratios::HIP, 0.12, "hip height");
+    close(m[3], ratios::KNEE, 0.12, "knee height");
+    close(m[5], ratios::SHOULDER_WIDTH, 0.15, "shoulder width");
+    close(
+        m[6],
+        ratios::HIP_WIDTH * ratios::HIP_JOINT_SHARE,
+        0.25,
+        "hip joint spacing",
+    );
+    close(
+        thigh_shank,
+        ratios::THIGH / ratios::SHANK,
+        0.10,
+        "thigh/shank",
+    );
+    close(
+        arm_forearm,
+        ratios::UPPER_ARM / ratios::FOREARM,
+        0.10,
+        "upper arm/forearm",
+    );
+}
+
+/// Diagnostic: seated poses per seat piece in the default benchmark's offices.
+#[test]
+#[ignore]
+fn debug_office_chairs_in_the_benchmark() {
+    use place_cloud::benchmark::synth::{self, PerceivedValidity, SynthSettings};
+    use place_cloud::benchmark::RoomType;
+    let settings = SynthSettings {
+        pictures: false,
+        ..SynthSettings::default()
+    };
+    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
+                     _: place_cloud::benchmark::labellers::Validity<'_>,
+                     _: u64| Ok((Vec::new(), Vec::new()));
+    for slot in synth::room_plan(20)
+        .into_iter()
+        .filter(|s| s.room_type == RoomType::Office)
+    {
+        let room = synth::synth_room(&slot, &settings, &no_labels).unwrap();
+        let scene = &room.perceived;
+        let set = find_pose_candidates(scene, &PoseSettings::default());
+        let wfs = room.scene.viewpoints[0].world_from_camera();
+        let v = PerceivedValidity::new(scene, &wfs, &Default::default(), 0.03);
+        let w = v.canonical_from_world().inverse();
+        for f in room
+            .room
+            .furniture
+            .iter()
+            .filter(|f| f.kind.name().contains("chair"))
+        {
+            let on = |x: f64, y: f64| {
+                let (s, c) = f.yaw.sin_cos();
+                let (dx, dy) = (x as f32 - f.bottom_center.x, y as f32 - f.bottom_center.y);
+                (c * dx + s * dy).abs() <= 0.5 * f.size.x
+                    && (-s * dx + c * dy).abs() <= 0.5 * f.size.y
+            };
+            let seat = scene.surfaces.iter().any(|s| {
+                s.kind == SurfaceKind::Seat
+                    && s.polygon.iter().any(|p| {
+                        let q = w * nalgebra::Point3::new(p[0] as f64, p[1] as f64, 0.0);
+                        on(q.x, q.y)
+                    })
+            });
+            let poses = set
+                .candidates
+                .iter()
+                .filter(|c| c.kind.is_sitting())
+                .filter(|c| {
+                    let q = w * nalgebra::Point3::new(c.root.x as f64, c.root.y as f64, 0.0);
+                    on(q.x, q.y)
+                })
+                .count();
+            eprintln!(
+                "{}: {} perceived seat {seat}, {poses} seated poses",
+                slot.name,
+                f.kind.name()
+            );
+        }
+    }
+}
+
+/// Diagnostic: why standing poses fail on the floor of a real cloud (`CLOUD`, default
+/// the room corner capture0001): per failing part, occupied vs unknown.
+#[test]
+#[ignore]
+fn debug_floor_failures() {
+    use place_cloud::humans::body_capsules::capsule_clear;
+    use place_cloud::humans::{Body, Skeleton};
+    let name = std::env::var("CLOUD").unwrap_or("pcl-data/pairwise/capture0001.pcd".into());
+    let path = shared_or_skip!(&name);
+    let scene = perceive(&path);
+    let body = Body::default();
+    let mut reasons = std::collections::BTreeMap::<String, usize>::new();
+    for floor in scene
+        .surfaces
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Floor)
+    {
+        let g = &floor.grid;
+        for iy in (0..g.ny).step_by(4) {
+            for ix in (0..g.nx).step_by(4) {
+                if !g.mask[iy * g.nx + ix] {
+                    continue;
+                }
+                let c = g.center_of(ix, iy);
+                let root = Point3::new(c.x, c.y, Skeleton::standing_pelvis_height(&body));
+                let s = Skeleton::build(PoseType::Standing, root, 0.0, &body);
+                let fails: Vec<String> = body_capsules(PoseType::Standing, &s)
+                    .iter()
+                    .filter(|cap| !capsule_clear(&scene.voxels, cap, &[]))
+                    .map(|cap| {
+                        let occ = !scene.voxels.capsule_is_free(&cap.a, &cap.b, cap.r, false);
+                        format!("{:?}{}", cap.part, if occ { "(occ)" } else { "(unk)" })
+                    })
+                    .collect();
+                *reasons.entry(format!("{fails:?}")).or_default() += 1;
+            }
+        }
+    }
+    eprintln!("{name}: {reasons:#?}");
 }

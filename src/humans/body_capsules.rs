@@ -11,9 +11,11 @@
 //!   by [`SLAB_GROW`]), are ignored, occupied or unknown. Its edges and supports below the
 //!   slab still block.
 //!
-//! Everything else blocks: occupied voxels, unknown voxels and space outside the grid.
+//! Everything else blocks: occupied voxels, unknown voxels and space outside the grid,
+//! except an isolated occupied voxel (no occupied voxel among its 26 neighbours): a
+//! stray point or flying pixel in mid-air, not something a body bumps into.
 
-use super::{Joint, Skeleton};
+use super::{Joint, PoseType, Skeleton};
 use crate::math::{Point3, Vector3};
 use crate::scene::{segment_box_distance, segment_point_distance, Surface, VoxelGrid, VoxelState};
 
@@ -70,17 +72,23 @@ pub struct Capsule {
     pub part: Part,
 }
 
-/// Capsule radii, metres: head 0.09, trunk 0.09 (its back touches a backrest), shoulder girdle 0.06, pelvis 0.08,
-/// upper arm 0.045, forearm 0.04, thigh 0.065, shank 0.05.
-pub fn body_capsules(s: &Skeleton) -> Vec<Capsule> {
+/// The capsules of a pose of `kind`. Radii, metres: head 0.09, trunk 0.09 standing and
+/// 0.06 seated (the back rests against a backrest), shoulder girdle 0.06 (0.04
+/// seated), pelvis 0.08, upper arm 0.045, forearm 0.04, thigh 0.065, shank 0.05.
+pub fn body_capsules(kind: PoseType, s: &Skeleton) -> Vec<Capsule> {
     use Joint::*;
     let j = |k: Joint| s.joint(k);
     let head_base = j(Neck) + (j(Head) - j(Neck)) * 0.4;
     let pelvis = s.pelvis();
+    let (trunk, girdle) = if kind.is_sitting() {
+        (0.06, 0.04)
+    } else {
+        (0.09, 0.06)
+    };
     let raw = [
-        (j(Neck), pelvis, 0.09, Part::Trunk),
+        (j(Neck), pelvis, trunk, Part::Trunk),
         (head_base, j(Head), 0.09, Part::Head),
-        (j(LeftShoulder), j(RightShoulder), 0.06, Part::Shoulders),
+        (j(LeftShoulder), j(RightShoulder), girdle, Part::Shoulders),
         (j(LeftHip), j(RightHip), 0.08, Part::Pelvis),
         (j(LeftShoulder), j(LeftElbow), 0.045, Part::UpperArm),
         (j(LeftElbow), j(LeftHand), 0.04, Part::Forearm),
@@ -116,7 +124,7 @@ fn clip_above_floor(c: Capsule) -> Option<Capsule> {
 
 /// How far beyond a contact surface's mask its slab reaches, metres: the mask is
 /// eroded at the edges (a seat's rounded front edge is not in it).
-pub const SLAB_GROW: f32 = 0.07;
+pub const SLAB_GROW: f32 = 0.15;
 
 /// True when (x, y) lies on `s`'s mask or within [`SLAB_GROW`] of it (tested on the
 /// surface's cell pattern).
@@ -141,6 +149,27 @@ fn range(g: &VoxelGrid, k: usize, v0: f32, v1: f32) -> (usize, usize) {
     let i0 = ((v0 - o) / g.size).floor().clamp(0.0, n) as usize;
     let i1 = ((v1 - o) / g.size).floor().clamp(-1.0, n - 1.0) as isize + 1;
     (i0, i1.max(0) as usize)
+}
+
+/// True when occupied voxel (ix, iy, iz) has no occupied neighbour (26-neighbourhood).
+pub fn isolated(g: &VoxelGrid, ix: usize, iy: usize, iz: usize) -> bool {
+    for dz in -1i64..=1 {
+        for dy in -1i64..=1 {
+            for dx in -1i64..=1 {
+                if dx == 0 && dy == 0 && dz == 0 {
+                    continue;
+                }
+                let (x, y, z) = (ix as i64 + dx, iy as i64 + dy, iz as i64 + dz);
+                if x < 0 || y < 0 || z < 0 {
+                    continue;
+                }
+                if g.state(x as usize, y as usize, z as usize) == VoxelState::Occupied {
+                    return false;
+                }
+            }
+        }
+    }
+    true
 }
 
 /// True when capsule `c` touches no occupied or unknown voxel and stays inside the
@@ -184,7 +213,8 @@ pub fn capsule_clear(g: &VoxelGrid, c: &Capsule, contacts: &[&Surface]) -> bool 
                         && m1.z <= sf.height + SLAB_ABOVE
                         && near_mask(sf, centre.x, centre.y)
                 });
-                if !in_contact {
+                let stray = st == VoxelState::Occupied && isolated(g, ix, iy, iz);
+                if !(in_contact || stray) {
                     return false;
                 }
             }
