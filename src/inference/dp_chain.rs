@@ -40,6 +40,7 @@ pub(crate) struct Shared<'a, P: Posterior> {
 #[derive(Debug, Default)]
 pub(crate) struct ChainOutput {
     pub placement_counts: Vec<Vec<u32>>,
+    pub placement_conditionals: Vec<Vec<f64>>,
     pub pose_counts: Vec<BTreeMap<usize, u32>>,
     pub joint_counts: Vec<BTreeMap<(usize, usize), u32>>,
     pub components: Vec<u32>,
@@ -466,6 +467,18 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         let n = post.n_objects();
         let mut out = ChainOutput {
             placement_counts: (0..n).map(|i| vec![0; post.n_placements(i)]).collect(),
+            placement_conditionals: (0..n)
+                .map(|i| {
+                    vec![
+                        0.0;
+                        if post.is_given(i) {
+                            0
+                        } else {
+                            post.n_placements(i)
+                        }
+                    ]
+                })
+                .collect(),
             pose_counts: vec![BTreeMap::new(); n],
             joint_counts: vec![BTreeMap::new(); n],
             components: vec![0; n + 1],
@@ -481,7 +494,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             for _ in 0..set.thin {
                 self.sweep()?;
             }
-            self.record(&mut out);
+            self.record(&mut out)?;
         }
         out.psi_evals =
             self.psi_evals + self.cache.misses * post.n_poses() as u64 + self.cols.evals;
@@ -490,12 +503,25 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         Ok(out)
     }
 
-    fn record(&self, out: &mut ChainOutput) {
+    fn record(&mut self, out: &mut ChainOutput) -> crate::Result<()> {
         let n = self.c.len();
         for i in 0..n {
             let o = self.o[i];
             let h = self.pose[self.c[i]];
             out.placement_counts[i][o] += 1;
+            if !self.sh.post.is_given(i) {
+                // Rao-Blackwellised estimate: the full conditional of O_i given its
+                // pose (Eq. 3 before the conflict restriction), normalised.
+                let col = self.cols.get(self.sh.post, i, h)?;
+                let max = col.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
+                if max.is_finite() {
+                    let acc = &mut out.placement_conditionals[i];
+                    let sum: f64 = col.iter().map(|&v| ((v - max) as f64).exp()).sum();
+                    for (a, &v) in acc.iter_mut().zip(col) {
+                        *a += ((v - max) as f64).exp() / sum;
+                    }
+                }
+            }
             *out.pose_counts[i].entry(h).or_insert(0) += 1;
             *out.joint_counts[i].entry((o, h)).or_insert(0) += 1;
         }
@@ -504,5 +530,6 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         if self.sh.settings.keep_states {
             out.states.push(self.state());
         }
+        Ok(())
     }
 }

@@ -96,6 +96,11 @@ pub struct Samples {
     /// Per object, per placement: how many kept sweeps had it there (the paper's
     /// counting estimate of the placement distribution).
     pub placement_counts: Vec<Vec<u32>>,
+    /// Per free object, per placement: the sum over kept sweeps of its full
+    /// conditional given its pose, Psi(o, H_{c_i}) normalised over its candidates (a
+    /// Rao-Blackwellised estimate of the same distribution as `placement_counts`, with
+    /// far less variance; empty for given objects).
+    pub placement_conditionals: Vec<Vec<f64>>,
     /// Per object: (pose index, count) of the pose H_{c_i} it was assigned to, sorted
     /// by pose index (Eq. 4's observations when learning).
     pub pose_counts: Vec<Vec<(usize, u32)>>,
@@ -211,6 +216,7 @@ fn merge(outputs: Vec<ChainOutput>, sweeps: usize, fixed_evals: u64) -> Samples 
     let mut it = outputs.into_iter();
     let first = it.next().expect("chains >= 1");
     let mut placement_counts = first.placement_counts;
+    let mut placement_conditionals = first.placement_conditionals;
     let mut pose_counts = first.pose_counts;
     let mut joint_counts = first.joint_counts;
     let mut components = first.components;
@@ -220,6 +226,14 @@ fn merge(outputs: Vec<ChainOutput>, sweeps: usize, fixed_evals: u64) -> Samples 
     let mut jumps_taken = first.jumps_taken;
     for out in it {
         for (a, b) in placement_counts.iter_mut().zip(out.placement_counts) {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += y;
+            }
+        }
+        for (a, b) in placement_conditionals
+            .iter_mut()
+            .zip(out.placement_conditionals)
+        {
             for (x, y) in a.iter_mut().zip(b) {
                 *x += y;
             }
@@ -245,6 +259,7 @@ fn merge(outputs: Vec<ChainOutput>, sweeps: usize, fixed_evals: u64) -> Samples 
     Samples {
         sweeps,
         placement_counts,
+        placement_conditionals,
         pose_counts: pose_counts
             .into_iter()
             .map(|m| m.into_iter().collect())

@@ -82,7 +82,7 @@ impl Default for HumanSettings {
                 ..LearnSettings::default()
             },
             fmm: FmmSettings::default(),
-            neighbourhood: 0.10,
+            neighbourhood: 0.20,
             max_placements: 3000,
         }
     }
@@ -628,21 +628,44 @@ fn spread<T: Copy>(items: Vec<T>, max: usize) -> Vec<T> {
         .collect()
 }
 
-/// The DP's per-instance distributions: sample counts per candidate.
+/// The DP's per-instance distributions: the Rao-Blackwellised placement marginal
+/// (each kept sweep's full conditional of O given its pose, averaged), keeping the
+/// candidates within a factor 1000 of the best and at most [`SUPPORT_MAX`] of them.
 fn dp_distributions(post: &ScenePosterior<'_>, s: &Samples, n_given: usize) -> Vec<Distribution> {
     (n_given..post.n_objects())
         .map(|i| {
             let total = s.sweeps.max(1) as f64;
+            let mut weights: Vec<f64> = s.placement_conditionals[i]
+                .iter()
+                .map(|&c| c / total)
+                .collect();
+            sparsify(&mut weights, SUPPORT_MAX);
             Distribution {
-                weights: s.placement_counts[i]
-                    .iter()
-                    .map(|&c| c as f64 / total)
-                    .collect(),
+                weights,
                 poses: s.joint_counts[i].clone(),
                 mix: None,
             }
         })
         .collect()
+}
+
+/// Candidates kept in a DP placement distribution.
+pub const SUPPORT_MAX: usize = 400;
+
+/// Zeroes the weights below 1/1000 of the largest, and all but the `max` largest.
+fn sparsify(w: &mut [f64], max: usize) {
+    let top = w.iter().copied().fold(0.0, f64::max);
+    let mut floor = top * 1e-3;
+    if w.iter().filter(|&&v| v >= floor && v > 0.0).count() > max {
+        let mut sorted: Vec<f64> = w.to_vec();
+        sorted.sort_by(|a, b| b.total_cmp(a));
+        floor = floor.max(sorted[max - 1]);
+    }
+    for v in w.iter_mut() {
+        if *v < floor {
+            *v = 0.0;
+        }
+    }
 }
 
 /// The FMM's per-instance distributions, with the best component as explanation.
