@@ -858,3 +858,45 @@ fn frequencies_and_explaining_poses_follow_the_counts() {
         }
     }
 }
+
+/// The Rao-Blackwellised placement marginal (`placement_conditionals`) matches the
+/// exact marginal of O, with and without conflicting favourites.
+#[test]
+fn rao_blackwellised_placements_match_brute_force() {
+    for conflict in [false, true] {
+        let mut post = tiny();
+        if conflict {
+            for h in 0..post.n_poses {
+                post.ln_psi[1][2][h] = 3.0;
+            }
+            post.conflicts.push((1, 2, 0, 0));
+        }
+        let alpha = 0.9;
+        let settings = GibbsSettings {
+            alpha,
+            auxiliary: 2,
+            burn_in: 100,
+            samples: 5_000,
+            thin: 1,
+            chains: 2,
+            keep_states: false,
+            jumps: true,
+        };
+        let ex = exact(&post, alpha);
+        let s = sample_posterior(&post, &settings, 21).unwrap();
+        for i in 0..post.n_objects() {
+            if post.is_given(i) {
+                assert!(s.placement_conditionals[i].is_empty());
+                continue;
+            }
+            let rb: Vec<f64> = s.placement_conditionals[i]
+                .iter()
+                .map(|&w| w / s.sweeps as f64)
+                .collect();
+            assert!((rb.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            let d = tv(&ex.placement[i], &rb);
+            eprintln!("object {i} (conflict {conflict}): Rao-Blackwell TV {d:.4}");
+            assert!(d < 0.02, "object {i}: total variation {d}");
+        }
+    }
+}

@@ -510,15 +510,31 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             let h = self.pose[self.c[i]];
             out.placement_counts[i][o] += 1;
             if !self.sh.post.is_given(i) {
-                // Rao-Blackwellised estimate: the full conditional of O_i given its
-                // pose (Eq. 3 before the conflict restriction), normalised.
-                let col = self.cols.get(self.sh.post, i, h)?;
+                // Rao-Blackwellised estimate: the full conditional of O_i (Eq. 3:
+                // Psi(o, H_{c_i}) over the candidates free of the others' current
+                // placements), normalised.
+                let post = self.sh.post;
+                let cur = &self.o;
+                let col = self.cols.get(post, i, h)?;
                 let max = col.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
                 if max.is_finite() {
-                    let acc = &mut out.placement_conditionals[i];
-                    let sum: f64 = col.iter().map(|&v| ((v - max) as f64).exp()).sum();
-                    for (a, &v) in acc.iter_mut().zip(col) {
-                        *a += ((v - max) as f64).exp() / sum;
+                    let w = &mut self.wo[..col.len()];
+                    let mut sum = 0.0;
+                    for (o, (x, &v)) in w.iter_mut().zip(col).enumerate() {
+                        let e = ((v - max) as f64).exp();
+                        *x = if e > 1e-12
+                            && (0..n).all(|j| j == i || !post.conflicts(i, o, j, cur[j]))
+                        {
+                            e
+                        } else {
+                            0.0
+                        };
+                        sum += *x;
+                    }
+                    if sum > 0.0 {
+                        for (a, &x) in out.placement_conditionals[i].iter_mut().zip(w.iter()) {
+                            *a += x / sum;
+                        }
                     }
                 }
             }
