@@ -315,15 +315,50 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
     }
 }
 
-fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
-    let source = match r.intrinsics {
+/// What `inspect` and the main job both take from their flags: the scan source, the
+/// perception settings, the object sizes and the units.
+#[derive(Debug)]
+pub struct ScanArgs {
+    /// What to read.
+    pub source: ScanSource,
+    /// Object sizes (defaults, or `--sizes`).
+    pub catalogue: Catalogue,
+    /// Scale from file units to metres (0.001 for `--units mm`), `None` for metres.
+    pub units_scale: Option<f64>,
+    /// Perception settings (seed, voxel, up hint).
+    pub config: PerceptionConfig,
+}
+
+/// The scan flags, checked.
+pub struct ScanFlags<'a> {
+    /// The scan path.
+    pub scan: &'a Path,
+    /// `--intrinsics`.
+    pub intrinsics: Option<&'a Path>,
+    /// `--color`.
+    pub color: Option<&'a Path>,
+    /// `--voxel`.
+    pub voxel: f32,
+    /// `--seed`.
+    pub seed: u64,
+    /// `--up`.
+    pub up: Option<&'a str>,
+    /// `--sizes`.
+    pub sizes: Option<&'a Path>,
+    /// `--units`.
+    pub units: Option<Units>,
+}
+
+/// Validates the scan flags shared by `inspect` and the main job.
+pub fn validate_scan(f: &ScanFlags<'_>) -> anyhow::Result<ScanArgs> {
+    let source = match f.intrinsics {
         Some(intrinsics) => ScanSource::Rgbd {
-            depth: r.scan,
-            intrinsics,
-            color: r.color,
+            depth: f.scan.to_path_buf(),
+            intrinsics: intrinsics.to_path_buf(),
+            color: f.color.map(Path::to_path_buf),
         },
         None => {
-            let ext = r
+            let ext = f
                 .scan
                 .extension()
                 .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -331,18 +366,46 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
             if ext == "png" {
                 return Err(Usage(format!(
                     "{}: a depth PNG needs --intrinsics FILE (JSON {{fx, fy, cx, cy, depth_scale}} or grabber XML)",
-                    r.scan.display()
+                    f.scan.display()
                 ))
                 .into());
             }
-            ScanSource::File(r.scan)
+            ScanSource::File(f.scan.to_path_buf())
         }
     };
-    let objects = match &r.objects {
-        Some(list) => parse_objects(list)?,
-        None => Vec::new(),
+    if !(f.voxel.is_finite() && (0.001..=0.5).contains(&f.voxel)) {
+        return Err(Usage(format!(
+            "--voxel {}: must be between 0.001 and 0.5 metres",
+            f.voxel
+        ))
+        .into());
+    }
+    let mut config = PerceptionConfig {
+        downsample: f.voxel,
+        seed: f.seed,
+        ..PerceptionConfig::default()
     };
-    if let Some(out) = &r.out {
+    if let Some(up) = f.up {
+        config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
+    }
+    let catalogue = match f.sizes {
+        Some(p) => Catalogue::from_file(p)?,
+        None => Catalogue::default(),
+    };
+    Ok(ScanArgs {
+        source,
+        catalogue,
+        units_scale: match f.units {
+            None | Some(Units::M) => None,
+            Some(Units::Mm) => Some(0.001),
+        },
+        config,
+    })
+}
+
+/// `--out DIR` must be a folder or not exist.
+pub fn check_out_dir(out: Option<&Path>) -> anyhow::Result<()> {
+    if let Some(out) = out {
         if out.exists() && !out.is_dir() {
             return Err(Usage(format!(
                 "--out {}: exists and is not a folder",
@@ -351,36 +414,33 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
             .into());
         }
     }
-    if !(r.voxel.is_finite() && (0.001..=0.5).contains(&r.voxel)) {
-        return Err(Usage(format!(
-            "--voxel {}: must be between 0.001 and 0.5 metres",
-            r.voxel
-        ))
-        .into());
-    }
-    let mut config = PerceptionConfig {
-        downsample: r.voxel,
+    Ok(())
+}
+
+fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
+    let scan = validate_scan(&ScanFlags {
+        scan: &r.scan,
+        intrinsics: r.intrinsics.as_deref(),
+        color: r.color.as_deref(),
+        voxel: r.voxel,
         seed: r.seed,
-        ..PerceptionConfig::default()
+        up: r.up.as_deref(),
+        sizes: r.sizes.as_deref(),
+        units: r.units,
+    })?;
+    let objects = match &r.objects {
+        Some(list) => parse_objects(list)?,
+        None => Vec::new(),
     };
-    if let Some(up) = &r.up {
-        config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
-    }
-    let catalogue = match &r.sizes {
-        Some(p) => Catalogue::from_file(p)?,
-        None => Catalogue::default(),
-    };
+    check_out_dir(r.out.as_deref())?;
     Ok(InspectArgs {
-        source,
+        source: scan.source,
         objects,
-        catalogue,
+        catalogue: scan.catalogue,
         json: r.json,
         out: r.out,
-        units_scale: match r.units {
-            None | Some(Units::M) => None,
-            Some(Units::Mm) => Some(0.001),
-        },
-        config,
+        units_scale: scan.units_scale,
+        config: scan.config,
     })
 }
 

@@ -4,7 +4,7 @@
 //! `arrangement.json` (SPEC 6) and `arrangement.ply`. Everything is computed before
 //! anything is written, and the files appear together or not at all.
 
-use super::args::{parse_objects, parse_up, RawArrange, Units};
+use super::args::{check_out_dir, parse_objects, validate_scan, RawArrange, ScanFlags};
 use super::progress::Progress;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
@@ -23,6 +23,7 @@ use place_cloud::report::{
 };
 use place_cloud::scene::OrientedBox;
 use place_cloud::{Perception, PerceptionConfig};
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -45,37 +46,26 @@ struct ArrangeArgs {
 }
 
 fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
-    let scan = r
+    let scan_path = r
         .scan
         .clone()
         .ok_or_else(|| Usage("no scan given".into()))?;
-    let source = match &r.intrinsics {
-        Some(intrinsics) => ScanSource::Rgbd {
-            depth: scan,
-            intrinsics: intrinsics.clone(),
-            color: r.color.clone(),
-        },
-        None => {
-            let ext = scan
-                .extension()
-                .map(|e| e.to_string_lossy().to_ascii_lowercase())
-                .unwrap_or_default();
-            if ext == "png" {
-                return Err(Usage(format!(
-                    "{}: a depth PNG needs --intrinsics FILE (JSON {{fx, fy, cx, cy, depth_scale}} or grabber XML)",
-                    scan.display()
-                ))
-                .into());
-            }
-            ScanSource::File(scan)
-        }
-    };
+    let scan = validate_scan(&ScanFlags {
+        scan: &scan_path,
+        intrinsics: r.intrinsics.as_deref(),
+        color: r.color.as_deref(),
+        voxel: r.voxel,
+        seed: r.seed,
+        up: r.up.as_deref(),
+        sizes: r.sizes.as_deref(),
+        units: r.units,
+    })?;
     let objects = match &r.objects {
         Some(list) => parse_objects(list)?,
         None => {
             return Err(Usage(format!(
                 "what should be placed? give --objects LIST, e.g. `place-cloud {} --objects laptop,mouse,book:3`",
-                r.scan.as_deref().unwrap_or(Path::new("SCAN")).display()
+                scan_path.display()
             ))
             .into())
         }
@@ -97,38 +87,11 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         ))
         .into());
     }
-    if let Some(out) = &r.out {
-        if out.exists() && !out.is_dir() {
-            return Err(Usage(format!(
-                "--out {}: exists and is not a folder",
-                out.display()
-            ))
-            .into());
-        }
-    }
-    if !(r.voxel.is_finite() && (0.001..=0.5).contains(&r.voxel)) {
-        return Err(Usage(format!(
-            "--voxel {}: must be between 0.001 and 0.5 metres",
-            r.voxel
-        ))
-        .into());
-    }
-    let mut config = PerceptionConfig {
-        downsample: r.voxel,
-        seed: r.seed,
-        ..PerceptionConfig::default()
-    };
-    if let Some(up) = &r.up {
-        config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
-    }
-    let catalogue = match &r.sizes {
-        Some(p) => Catalogue::from_file(p)?,
-        None => Catalogue::default(),
-    };
+    check_out_dir(r.out.as_deref())?;
     Ok(ArrangeArgs {
-        source,
+        source: scan.source,
         objects,
-        catalogue,
+        catalogue: scan.catalogue,
         out: r.out.clone(),
         method: r.method.clone(),
         model: r.model.clone(),
@@ -136,11 +99,8 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         existing: r.existing.clone(),
         seed: r.seed,
         json: r.json,
-        units_scale: match r.units {
-            None | Some(Units::M) => None,
-            Some(Units::Mm) => Some(0.001),
-        },
-        config,
+        units_scale: scan.units_scale,
+        config: scan.config,
     })
 }
 

@@ -13,16 +13,7 @@ use std::path::Path;
 pub const DRAW_SPACING: f32 = 0.005;
 
 /// Distinct bright hues, cycled by object.
-pub const OBJECT_COLORS: [[u8; 3]; 8] = [
-    [230, 25, 75],
-    [60, 180, 75],
-    [255, 200, 25],
-    [0, 130, 200],
-    [245, 130, 48],
-    [145, 30, 180],
-    [70, 240, 240],
-    [240, 50, 230],
-];
+pub const OBJECT_COLORS: [[u8; 3]; 10] = super::surfaces_ply::PALETTE;
 
 /// Points along the segment a-b, `spacing` apart (both ends included).
 pub fn segment_points(a: &Point3, b: &Point3, spacing: f32, out: &mut Vec<Point3>) {

@@ -11,8 +11,9 @@ use std::path::Path;
 /// Points within this height of a surface (and over its cells) are painted, metres.
 pub const SURFACE_TOLERANCE: f32 = 0.03;
 
-/// Distinct hues for non-floor surfaces, cycled by surface id.
-const PALETTE: [[u8; 3]; 10] = [
+/// Distinct hues for non-floor surfaces (cycled by surface id) and for the objects of
+/// an arrangement.
+pub const PALETTE: [[u8; 3]; 10] = [
     [230, 25, 75],
     [60, 180, 75],
     [255, 200, 25],
