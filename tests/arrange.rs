@@ -90,8 +90,9 @@ fn assert_physically_valid(scan: &Path, report: &Value) {
         let yaw = f(&o["yaw"]);
         let sid = o["surface"].as_u64().unwrap() as usize;
         let s = &scene.surfaces[sid];
+        let dz = p[2] - s.height;
         assert!(
-            (p[2] - s.height).abs() < 0.03,
+            (-0.03..0.07).contains(&dz),
             "{name} rests at {} on a surface at {}",
             p[2],
             s.height

@@ -151,14 +151,11 @@ fn no_arguments_prints_usage_and_exits_2() {
 }
 
 #[test]
-fn bare_scan_form_points_to_inspect() {
+fn bare_scan_form_runs_the_main_job() {
     let out = run(&["clouds/office_small.ply", "--objects", "laptop"]);
-    assert_eq!(out.status.code(), Some(2));
-    let se = text(&out.stderr);
-    assert!(
-        se.contains("place-cloud: error:") && se.contains("inspect"),
-        "{se}"
-    );
+    let (so, se) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(out.status.code(), Some(0), "{se}");
+    assert!(so.contains("1 of 1 objects placed by dp"), "{so}");
 }
 
 #[test]

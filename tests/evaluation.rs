@@ -168,12 +168,13 @@ fn loader_rejects_each_malformed_variant_with_its_reason() {
         (
             "overflowing position",
             Box::new(|v| v["labellings"][1]["placements"][2]["position"][0] = json!(1e40)),
-            "labeller 1: book #0 has a non-finite position",
+            // serde_json (float_roundtrip) refuses a float that overflows f32
+            "number out of range at line",
         ),
         (
             "overflowing room size",
             Box::new(|v| v["room_size"][1] = json!(1e40)),
-            "room_size",
+            "number out of range at line",
         ),
         (
             "missing placement",
