@@ -109,12 +109,12 @@ fn gibbs(c: &mut Criterion) {
     g.bench_function("psi_evaluations_1_chain", |b| {
         b.iter(|| sample_posterior(black_box(&room), &per_sweep, 7).unwrap())
     });
-    // The main job's default: 2 chains x 300 sweeps.
+    // The main job's default sampler (2 chains x 800 sweeps).
     let main_job = GibbsSettings::default();
     g.throughput(Throughput::Elements(
         (main_job.chains * (main_job.burn_in + main_job.samples)) as u64,
     ));
-    g.bench_function("main_job_2_chains_x_300_sweeps", |b| {
+    g.bench_function("main_job_default_sampler", |b| {
         b.iter(|| sample_posterior(black_box(&room), &main_job, 7).unwrap())
     });
     g.finish();

@@ -17,9 +17,9 @@ pub struct GibbsSettings {
     pub alpha: f64,
     /// Auxiliary poses z drawn from P0 per c update (default 3).
     pub auxiliary: usize,
-    /// Sweeps discarded per chain (default 100).
+    /// Sweeps discarded per chain (default 200).
     pub burn_in: usize,
-    /// Sweeps kept per chain (default 200).
+    /// Sweeps kept per chain (default 600).
     pub samples: usize,
     /// Keep every `thin`-th sweep (default 1).
     pub thin: usize,
@@ -39,8 +39,8 @@ impl Default for GibbsSettings {
         GibbsSettings {
             alpha: 1.0,
             auxiliary: 3,
-            burn_in: 100,
-            samples: 200,
+            burn_in: 200,
+            samples: 600,
             thin: 1,
             chains: 2,
             keep_states: false,
