@@ -85,7 +85,16 @@ pub struct RawArrange {
     /// Print arrangement.json on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Object sizes overriding the defaults: JSON {"laptop": [0.36, 0.25, 0.02], ...}.
+    /// Scan flags shared with `inspect`.
+    #[command(flatten)]
+    pub scan_flags: RawScanFlags,
+}
+
+/// The scan flags `inspect` and the main job share.
+#[derive(Debug, Args)]
+pub struct RawScanFlags {
+    /// Object sizes overriding the defaults: JSON {"laptop": [0.36, 0.25, 0.02], ...},
+    /// metres (w, d, h).
     #[arg(long, value_name = "FILE")]
     pub sizes: Option<PathBuf>,
     /// Up in the scan's own frame, overriding gravity detection (e.g. 0,-1,0).
@@ -142,10 +151,6 @@ pub struct RawInspect {
     /// line; prints feasible candidates per category and surface.
     #[arg(long, value_name = "LIST")]
     pub objects: Option<String>,
-    /// Object sizes overriding the defaults: JSON {"laptop": [0.36, 0.25, 0.02], ...},
-    /// metres (w, d, h).
-    #[arg(long, value_name = "FILE")]
-    pub sizes: Option<PathBuf>,
     /// Print one JSON object (the fields of arrangement.json's scene part) instead of text.
     #[arg(long)]
     pub json: bool,
@@ -153,24 +158,12 @@ pub struct RawInspect {
     /// DIR/inspect.json; nothing is written if any step fails.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Up in the scan's own frame, overriding gravity detection (e.g. 0,-1,0).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub up: Option<String>,
-    /// Intrinsics of a depth PNG: JSON {fx, fy, cx, cy, depth_scale} or PCL grabber XML.
-    #[arg(long, value_name = "FILE")]
-    pub intrinsics: Option<PathBuf>,
-    /// Colour PNG of a depth frame (needs --intrinsics).
-    #[arg(long, value_name = "FILE", requires = "intrinsics")]
-    pub color: Option<PathBuf>,
-    /// Units of the scan's coordinates [default: m].
-    #[arg(long, value_enum, value_name = "UNITS")]
-    pub units: Option<Units>,
     /// Seed of every random choice (RANSAC).
     #[arg(long, value_name = "S", default_value_t = 0)]
     pub seed: u64,
-    /// Voxel size of the down-sampling, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.02)]
-    pub voxel: f32,
+    /// Scan flags shared with the main job.
+    #[command(flatten)]
+    pub scan_flags: RawScanFlags,
 }
 
 /// Raw flags of `make-clouds`.
@@ -329,48 +322,27 @@ pub struct ScanArgs {
     pub config: PerceptionConfig,
 }
 
-/// The scan flags, checked.
-pub struct ScanFlags<'a> {
-    /// The scan path.
-    pub scan: &'a Path,
-    /// `--intrinsics`.
-    pub intrinsics: Option<&'a Path>,
-    /// `--color`.
-    pub color: Option<&'a Path>,
-    /// `--voxel`.
-    pub voxel: f32,
-    /// `--seed`.
-    pub seed: u64,
-    /// `--up`.
-    pub up: Option<&'a str>,
-    /// `--sizes`.
-    pub sizes: Option<&'a Path>,
-    /// `--units`.
-    pub units: Option<Units>,
-}
-
 /// Validates the scan flags shared by `inspect` and the main job.
-pub fn validate_scan(f: &ScanFlags<'_>) -> anyhow::Result<ScanArgs> {
-    let source = match f.intrinsics {
+pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanArgs> {
+    let source = match &f.intrinsics {
         Some(intrinsics) => ScanSource::Rgbd {
-            depth: f.scan.to_path_buf(),
-            intrinsics: intrinsics.to_path_buf(),
-            color: f.color.map(Path::to_path_buf),
+            depth: scan.to_path_buf(),
+            intrinsics: intrinsics.clone(),
+            color: f.color.clone(),
         },
         None => {
-            let ext = f
-                .scan
+            let ext = scan
                 .extension()
                 .map(|e| e.to_string_lossy().to_ascii_lowercase())
                 .unwrap_or_default();
             if ext == "png" {
                 return Err(Usage(format!(
                     "{}: a depth PNG needs --intrinsics FILE (JSON {{fx, fy, cx, cy, depth_scale}} or grabber XML)",
-                    f.scan.display()
+                    scan.display()
                 ))
                 .into());
             }
-            ScanSource::File(f.scan.to_path_buf())
+            ScanSource::File(scan.to_path_buf())
         }
     };
     if !(f.voxel.is_finite() && (0.001..=0.5).contains(&f.voxel)) {
@@ -382,13 +354,13 @@ pub fn validate_scan(f: &ScanFlags<'_>) -> anyhow::Result<ScanArgs> {
     }
     let mut config = PerceptionConfig {
         downsample: f.voxel,
-        seed: f.seed,
+        seed,
         ..PerceptionConfig::default()
     };
-    if let Some(up) = f.up {
+    if let Some(up) = &f.up {
         config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
     }
-    let catalogue = match f.sizes {
+    let catalogue = match &f.sizes {
         Some(p) => Catalogue::from_file(p)?,
         None => Catalogue::default(),
     };
@@ -418,16 +390,7 @@ pub fn check_out_dir(out: Option<&Path>) -> anyhow::Result<()> {
 }
 
 fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
-    let scan = validate_scan(&ScanFlags {
-        scan: &r.scan,
-        intrinsics: r.intrinsics.as_deref(),
-        color: r.color.as_deref(),
-        voxel: r.voxel,
-        seed: r.seed,
-        up: r.up.as_deref(),
-        sizes: r.sizes.as_deref(),
-        units: r.units,
-    })?;
+    let scan = validate_scan(&r.scan, r.seed, &r.scan_flags)?;
     let objects = match &r.objects {
         Some(list) => parse_objects(list)?,
         None => Vec::new(),

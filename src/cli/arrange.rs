@@ -4,7 +4,8 @@
 //! `arrangement.json` (SPEC 6) and `arrangement.ply`. Everything is computed before
 //! anything is written, and the files appear together or not at all.
 
-use super::args::{check_out_dir, parse_objects, validate_scan, RawArrange, ScanFlags};
+use super::args::{check_out_dir, parse_objects, validate_scan, RawArrange};
+use super::inspect::{ms, scan_path};
 use super::progress::Progress;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
@@ -50,16 +51,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         .scan
         .clone()
         .ok_or_else(|| Usage("no scan given".into()))?;
-    let scan = validate_scan(&ScanFlags {
-        scan: &scan_path,
-        intrinsics: r.intrinsics.as_deref(),
-        color: r.color.as_deref(),
-        voxel: r.voxel,
-        seed: r.seed,
-        up: r.up.as_deref(),
-        sizes: r.sizes.as_deref(),
-        units: r.units,
-    })?;
+    let scan = validate_scan(&scan_path, r.seed, &r.scan_flags)?;
     let objects = match &r.objects {
         Some(list) => parse_objects(list)?,
         None => {
@@ -102,17 +94,6 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         units_scale: scan.units_scale,
         config: scan.config,
     })
-}
-
-fn ms(since: Instant) -> f64 {
-    since.elapsed().as_secs_f64() * 1e3
-}
-
-fn scan_path(source: &ScanSource) -> &Path {
-    match source {
-        ScanSource::File(p) => p,
-        ScanSource::Rgbd { depth, .. } => depth,
-    }
 }
 
 /// Runs the main job.

@@ -79,11 +79,13 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn ms(since: Instant) -> f64 {
+/// Milliseconds since `since`.
+pub(super) fn ms(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e3
 }
 
-fn scan_path(source: &ScanSource) -> &Path {
+/// The file a scan source names (the depth PNG for RGB-D frames).
+pub(super) fn scan_path(source: &ScanSource) -> &Path {
     match source {
         ScanSource::File(p) => p,
         ScanSource::Rgbd { depth, .. } => depth,
