@@ -8,7 +8,7 @@ use crate::shared_or_skip;
 use crate::util::repo_cloud;
 use place_cloud::cloud::{read_scan, ScanSource};
 use place_cloud::math::{Point3, Vector3};
-use place_cloud::scene::{OrientedBox, SurfaceKind};
+use place_cloud::scene::OrientedBox;
 use place_cloud::{Perception, PerceptionConfig};
 use serde_json::Value;
 use std::path::Path;
@@ -410,7 +410,6 @@ fn existing_objects_take_part_and_are_not_overlapped() {
             o["category"]
         );
     }
-    let _ = SurfaceKind::Floor;
 }
 
 #[test]

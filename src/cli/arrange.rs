@@ -5,15 +5,17 @@
 //! anything is written, and the files appear together or not at all.
 
 use super::args::{check_out_dir, parse_objects, validate_scan, RawArrange};
-use super::inspect::{ms, scan_path};
+use super::inspect::{ms, read, scan_path};
 use super::progress::Progress;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
-use place_cloud::cloud::{self, PointCloud, ReadOptions, ScanSource};
+use place_cloud::cloud::{PointCloud, ScanSource};
 use place_cloud::evaluation::load_benchmark;
 use place_cloud::math::{Point3, Vector3};
 use place_cloud::model::HumanModel;
-use place_cloud::objects::{find_sized_candidates, CandidateSettings, Catalogue, Category};
+use place_cloud::objects::{
+    find_sized_candidates, CandidateSettings, Catalogue, Category, ObjectRequest,
+};
 use place_cloud::placement::human_context::Arrangement;
 use place_cloud::placement::{
     self, Example, HumanContext, Outcome, PlacedObject, PlacementTask, RoomContext, Variant,
@@ -33,7 +35,7 @@ use std::time::Instant;
 /// Validated arguments of the main job.
 struct ArrangeArgs {
     source: ScanSource,
-    objects: Vec<place_cloud::objects::ObjectRequest>,
+    objects: Vec<ObjectRequest>,
     catalogue: Catalogue,
     out: Option<PathBuf>,
     method: String,
@@ -120,11 +122,7 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
 
     progress.stage("reading the scan");
     let clock = Instant::now();
-    let units = match a.units_scale {
-        Some(_) => cloud::Units::Millimetres,
-        None => cloud::Units::Metres,
-    };
-    let raw_cloud = cloud::read_scan_with(&a.source, &ReadOptions { units })?;
+    let raw_cloud = read(&a.source, a.units_scale)?;
     timings.push("read", ms(clock));
 
     progress.stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
@@ -376,7 +374,7 @@ fn build_report(
 ) -> ArrangementReport {
     let scene = &room.scene;
     let c_from_s = &scene.frame.canonical_from_sensor;
-    let sizes = instance_sizes(a, room);
+    let sizes = request_sizes(room, &a.objects);
     let objects = arr
         .placements
         .iter()
@@ -450,24 +448,10 @@ fn build_report(
     }
 }
 
-/// The box size of every requested instance, in request order.
-fn instance_sizes(a: &ArrangeArgs, room: &RoomContext) -> Vec<Vector3> {
-    a.objects
-        .iter()
-        .flat_map(|r| {
-            let s = r
-                .size
-                .or_else(|| room.candidates(r.category).map(|c| c.size))
-                .unwrap_or_else(|| a.catalogue.size(r.category));
-            std::iter::repeat_n(s, r.count)
-        })
-        .collect()
-}
-
 /// The box size of every requested instance, in request order (the room's
 /// candidate size when the request gives none).
-fn request_sizes(room: &RoomContext, task: &PlacementTask<'_>) -> Vec<Vector3> {
-    task.request
+fn request_sizes(room: &RoomContext, request: &[ObjectRequest]) -> Vec<Vector3> {
+    request
         .iter()
         .flat_map(|r| {
             let s = r
@@ -489,7 +473,7 @@ fn draw(
 ) -> (PointCloud, PointCloud) {
     let mut canonical = raw.clone();
     canonical.transform(&room.scene.frame.canonical_from_sensor);
-    let sizes = request_sizes(room, task);
+    let sizes = request_sizes(room, task.request);
     let mut boxes = Vec::new();
     let mut skeletons = Vec::new();
     for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
@@ -521,7 +505,7 @@ fn picture(
     report: &ArrangementReport,
 ) -> place_cloud::render::Canvas {
     use place_cloud::render::{render_arrangement_topdown, ArrangementPicture, PictureObject};
-    let sizes = request_sizes(room, task);
+    let sizes = request_sizes(room, task.request);
     let mut people: Vec<(place_cloud::humans::Skeleton, String)> = Vec::new();
     let mut objects = Vec::new();
     for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {

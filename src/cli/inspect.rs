@@ -93,7 +93,7 @@ pub(super) fn scan_path(source: &ScanSource) -> &Path {
 }
 
 /// Reads the scan; `units_scale` 0.001 (`--units mm`) scales millimetres to metres.
-fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCloud> {
+pub(super) fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCloud> {
     let units = match units_scale {
         Some(_) => {
             if matches!(source, ScanSource::Rgbd { .. }) {
