@@ -311,6 +311,23 @@ pub struct UsedPose {
     pub count: u64,
 }
 
+/// Poses listed in [`Arrangement::poses`].
+pub const POSES_REPORTED: usize = 8;
+
+/// One candidate of a placement distribution (the paper's Fig. 6 heatmap).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeatPoint {
+    /// Bottom centre, canonical frame, metres.
+    pub position: Point3,
+    /// Yaw, radians.
+    pub yaw: f32,
+    /// Support surface id.
+    pub surface: u32,
+    /// Probability (the final score's distribution: the DP's placement marginal, or
+    /// `dp+obj`'s mixture), summing to 1 over the instance's candidates.
+    pub weight: f32,
+}
+
 /// A rich result of [`HumanPlacer::arrange`].
 #[derive(Debug, Clone)]
 pub struct Arrangement {
@@ -318,8 +335,13 @@ pub struct Arrangement {
     pub placements: Vec<Placement>,
     /// Per placement, the pose that explains it (None when unplaced).
     pub explanations: Vec<Option<Explanation>>,
-    /// The most used poses, most used first (at most 8).
+    /// The most used poses, most used first (at most [`POSES_REPORTED`]).
     pub poses: Vec<UsedPose>,
+    /// Every pose the chains used, most used first (the sampled-pose heatmap).
+    pub pose_heat: Vec<UsedPose>,
+    /// Per placement (request order): its distribution over its candidates, the
+    /// candidates of non-zero weight (empty when unplaced or for a baseline).
+    pub heat: Vec<Vec<HeatPoint>>,
     /// Candidate poses in the room.
     pub pose_candidates: usize,
     /// Kept sweeps (DP) or EM restarts (FMM).
@@ -460,7 +482,7 @@ impl HumanPlacer {
             let chosen = choose_arrangement(&post, n_given, &dists, self.settings.neighbourhood);
             let mut timings = timings.clone();
             lap("arrangement", &mut timings);
-            out.push(self.finish(
+            let mut arrangement = self.finish(
                 task,
                 &slots,
                 &free_index,
@@ -470,7 +492,9 @@ impl HumanPlacer {
                 &used,
                 sweeps,
                 timings,
-            ));
+            );
+            arrangement.heat = heat_of(&slots, &free_index, &dists);
+            out.push(arrangement);
         }
         Ok(out)
     }
@@ -543,7 +567,9 @@ impl HumanPlacer {
         Arrangement {
             placements,
             explanations,
-            poses: used.to_vec(),
+            poses: used.iter().take(POSES_REPORTED).copied().collect(),
+            pose_heat: used.to_vec(),
+            heat: Vec::new(),
             pose_candidates: poses.candidates.len(),
             sweeps,
             timings_ms: timings,
@@ -703,6 +729,45 @@ fn fmm_distributions(
 }
 
 /// Most used poses over every object and kept sweep (at most 8).
+fn heat_of(slots: &[Slot<'_>], free_index: &[Option<usize>], dists: &[Distribution]) -> Vec<Vec<HeatPoint>> {
+    slots
+        .iter()
+        .enumerate()
+        .map(|(s, slot)| {
+            if free_index[s].is_none() {
+                return Vec::new();
+            }
+            let Some(d) = dists.get(free_pos(free_index, s)) else {
+                return Vec::new();
+            };
+            let w: Vec<f64> = match &d.mix {
+                Some((omega, p)) => d
+                    .weights
+                    .iter()
+                    .zip(p)
+                    .map(|(a, b)| omega * a + (1.0 - omega) * b)
+                    .collect(),
+                None => d.weights.clone(),
+            };
+            let total: f64 = w.iter().sum();
+            if total <= 0.0 {
+                return Vec::new();
+            }
+            w.iter()
+                .zip(&slot.candidates)
+                .filter(|(&w, _)| w > 0.0)
+                .map(|(&w, c)| HeatPoint {
+                    position: c.position,
+                    yaw: c.yaw,
+                    surface: c.surface,
+                    weight: (w / total) as f32,
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Every pose the samples used, most used first.
 fn used_poses(post: &ScenePosterior<'_>, s: &Samples) -> Vec<UsedPose> {
     let mut counts: std::collections::BTreeMap<usize, u64> = Default::default();
     for per in &s.pose_counts {
@@ -713,7 +778,6 @@ fn used_poses(post: &ScenePosterior<'_>, s: &Samples) -> Vec<UsedPose> {
     let mut v: Vec<(usize, u64)> = counts.into_iter().collect();
     v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
     v.into_iter()
-        .take(8)
         .map(|(h, count)| {
             let (g, activity) = post.pose_of(h);
             UsedPose {
