@@ -248,6 +248,8 @@ fn place(
                 placements,
                 explanations: vec![None; n],
                 poses: Vec::new(),
+                pose_heat: Vec::new(),
+                heat: vec![Vec::new(); n],
                 pose_candidates: 0,
                 sweeps: 0,
                 timings_ms: vec![("place", ms(clock))],

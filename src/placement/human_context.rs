@@ -322,7 +322,7 @@ pub struct HeatPoint {
     /// Yaw, radians.
     pub yaw: f32,
     /// Support surface id.
-    pub surface: u32,
+    pub surface: usize,
     /// Probability (the final score's distribution: the DP's placement marginal, or
     /// `dp+obj`'s mixture), summing to 1 over the instance's candidates.
     pub weight: f32,
@@ -729,7 +729,12 @@ fn fmm_distributions(
 }
 
 /// Most used poses over every object and kept sweep (at most 8).
-fn heat_of(slots: &[Slot<'_>], free_index: &[Option<usize>], dists: &[Distribution]) -> Vec<Vec<HeatPoint>> {
+/// Per slot, its final distribution over its candidates (non-zero weights only).
+fn heat_of(
+    slots: &[Slot<'_>],
+    free_index: &[Option<usize>],
+    dists: &[Distribution],
+) -> Vec<Vec<HeatPoint>> {
     slots
         .iter()
         .enumerate()
