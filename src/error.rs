@@ -61,6 +61,18 @@ pub enum Error {
 }
 
 impl Error {
+    /// A stage's failure on a scan, as a content error naming `path`; other errors
+    /// are returned as they are (they name their file or setting already).
+    pub fn in_file(self, path: &std::path::Path) -> Self {
+        match self {
+            Error::Stage { stage, problem } => Error::Content {
+                path: path.to_path_buf(),
+                problem: format!("{stage}: {problem}"),
+            },
+            e => e,
+        }
+    }
+
     /// A format error for `path`.
     pub fn format(path: impl Into<PathBuf>, problem: impl Into<String>) -> Self {
         Error::Format {

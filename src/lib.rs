@@ -18,7 +18,8 @@
 //! 10. **placement** ([`placement`]): every method behind one interface, and the final
 //!     conflict-free arrangement.
 //!
-//! Around them: [`benchmark`] (labelled rooms), [`evaluation`] (Table 1), [`report`]
+//! Around them: [`job`] (the main job on one scan, as the CLI, `batch` and `rate` run
+//! it), [`benchmark`] (labelled rooms), [`evaluation`] (Table 1), [`report`]
 //! (arrangement.json and PLY) and [`render`] (pictures).
 //!
 //! ```
@@ -49,6 +50,7 @@ pub mod error;
 pub mod evaluation;
 pub mod humans;
 pub mod inference;
+pub mod job;
 pub mod math;
 pub mod model;
 pub mod objects;

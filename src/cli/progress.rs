@@ -23,9 +23,9 @@ impl Progress {
     }
 
     /// Shows what is being done now.
-    pub fn stage(&self, what: &'static str) {
+    pub fn stage(&self, what: &str) {
         if let Some(b) = &self.bar {
-            b.set_message(what);
+            b.set_message(what.to_string());
         }
     }
 }

@@ -156,6 +156,24 @@ pub fn write_ply(path: &Path, cloud: &PointCloud, encoding: PlyEncoding) -> Resu
     })
 }
 
+/// [`write_ply`] to a staged temporary file, renamed into place by
+/// [`crate::atomic::commit`] with the other files of an output set.
+pub fn stage_ply(
+    path: &Path,
+    cloud: &PointCloud,
+    encoding: PlyEncoding,
+) -> Result<crate::atomic::Staged> {
+    let n = cloud.points.len();
+    check_len(&cloud.colors, n, "colours")?;
+    check_len(&cloud.normals, n, "normals")?;
+    check_len(&cloud.labels, n, "labels")?;
+    let header = header_text(cloud, encoding);
+    crate::atomic::stage(path, |w| {
+        w.write_all(header.as_bytes())?;
+        write_body(w, cloud, encoding)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,186 @@
+//! The output folder of one scan (SPEC 6): `arrangement.ply` (the scan with the
+//! boxes and the explaining skeletons drawn in), the pictures, and `arrangement.json`.
+//! Every file is staged to a temporary name and all are renamed together,
+//! `arrangement.json` last, so its presence marks a complete output and an
+//! interrupted run leaves none of its files.
+
+use super::{JobResult, PreparedScan};
+use crate::cloud::{stage_ply, PlyEncoding, PointCloud};
+use crate::humans::Skeleton;
+use crate::placement::Outcome;
+use crate::render::{render_arrangement_topdown, ArrangementPicture, Canvas, PictureObject};
+use crate::report::{arrangement_cloud, ArrangementReport, ARRANGEMENT_FORMAT, OBJECT_COLORS};
+use crate::scene::OrientedBox;
+use crate::{Error, Result};
+use std::path::Path;
+
+/// The file whose presence marks a complete output folder.
+pub const ARRANGEMENT_FILE: &str = "arrangement.json";
+
+/// What to write besides arrangement.json.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputSettings {
+    /// The PNG pictures (default true).
+    pub pictures: bool,
+    /// arrangement.ply (default true).
+    pub cloud: bool,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        OutputSettings {
+            pictures: true,
+            cloud: true,
+        }
+    }
+}
+
+/// Whether `dir` holds a complete output: an `arrangement.json` that parses as one.
+pub fn outputs_complete(dir: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(dir.join(ARRANGEMENT_FILE)) else {
+        return false;
+    };
+    serde_json::from_str::<ArrangementReport>(&text)
+        .map(|r| r.format == ARRANGEMENT_FORMAT)
+        .unwrap_or(false)
+}
+
+/// Writes `dir`'s files for `result` on `scan`: all of them or, on any failure,
+/// none (files of an earlier run are replaced only when every new file is ready).
+pub fn write_outputs(
+    dir: &Path,
+    scan: &PreparedScan,
+    result: &JobResult,
+    settings: &OutputSettings,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let json = serde_json::to_string_pretty(&result.report)
+        .map_err(|e| Error::invalid("arrangement", format!("cannot serialise: {e}")))?;
+    let mut canonical = scan.raw.clone();
+    canonical.transform(&scan.room.scene.frame.canonical_from_sensor);
+    let mut staged = Vec::new();
+    if settings.cloud {
+        let cloud = drawn_cloud(scan, result, &canonical);
+        staged.push(stage_ply(
+            &dir.join("arrangement.ply"),
+            &cloud,
+            PlyEncoding::BinaryLittleEndian,
+        )?);
+    }
+    if settings.pictures {
+        for (name, canvas) in pictures(scan, result, &canonical) {
+            let path = dir.join(name);
+            let png = canvas.png_bytes()?;
+            staged.push(crate::atomic::stage(&path, |w| w.write_all(&png))?);
+        }
+    }
+    staged.push(crate::atomic::stage(&dir.join(ARRANGEMENT_FILE), |w| {
+        w.write_all(json.as_bytes())?;
+        w.write_all(b"\n")
+    })?);
+    crate::atomic::commit(staged)
+}
+
+/// The scan (canonical) with the placed and given boxes and the explaining skeletons.
+fn drawn_cloud(scan: &PreparedScan, result: &JobResult, canonical: &PointCloud) -> PointCloud {
+    let arr = &result.arrangement;
+    let mut boxes = Vec::new();
+    let mut skeletons: Vec<(Skeleton, [u8; 3])> = Vec::new();
+    for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
+        if let Outcome::Placed { position, yaw, .. } = p.outcome {
+            let color = OBJECT_COLORS[k % OBJECT_COLORS.len()];
+            boxes.push((OrientedBox::new(position, yaw, scan.sizes[k]), color));
+            if let Some(e) = e {
+                if !skeletons.iter().any(|(s, _)| *s == e.pose.skeleton) {
+                    skeletons.push((e.pose.skeleton, color));
+                }
+            }
+        }
+    }
+    for g in &scan.given {
+        boxes.push((g.oriented_box(), [200, 200, 200]));
+    }
+    arrangement_cloud(canonical, &boxes, &skeletons)
+}
+
+/// The placed objects as labelled, coloured boxes (in request order, then the given
+/// objects in grey), and the explaining people with a caption each
+/// (`sitting upright, working`); `PictureObject::person` indexes the people.
+pub fn picture_objects(
+    scan: &PreparedScan,
+    result: &JobResult,
+) -> (Vec<PictureObject>, Vec<(Skeleton, String)>) {
+    let arr = &result.arrangement;
+    let mut people: Vec<(Skeleton, String)> = Vec::new();
+    let mut objects = Vec::new();
+    for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
+        let Outcome::Placed { position, yaw, .. } = p.outcome else {
+            continue;
+        };
+        let person =
+            e.as_ref().map(
+                |e| match people.iter().position(|(s, _)| *s == e.pose.skeleton) {
+                    Some(i) => i,
+                    None => {
+                        let caption =
+                            format!("{}, {}", e.kind.name().replace('_', " "), e.activity.name());
+                        people.push((e.pose.skeleton, caption));
+                        people.len() - 1
+                    }
+                },
+            );
+        let count: usize = scan
+            .request
+            .iter()
+            .filter(|r| r.category == p.category)
+            .map(|r| r.count)
+            .sum();
+        objects.push(PictureObject {
+            label: if count > 1 {
+                format!("{} {}", p.category.name(), p.instance + 1)
+            } else {
+                p.category.name().to_string()
+            },
+            b: OrientedBox::new(position, yaw, scan.sizes[k]),
+            color: OBJECT_COLORS[k % OBJECT_COLORS.len()],
+            person,
+        });
+    }
+    for g in &scan.given {
+        objects.push(PictureObject {
+            label: format!("{} (given)", g.category.name()),
+            b: g.oriented_box(),
+            color: [170, 170, 170],
+            person: None,
+        });
+    }
+    (objects, people)
+}
+
+/// The pictures, by file name.
+fn pictures(
+    scan: &PreparedScan,
+    result: &JobResult,
+    canonical: &PointCloud,
+) -> Vec<(String, Canvas)> {
+    let report = &result.report;
+    let (objects, people) = picture_objects(scan, result);
+    let placed = report.objects.iter().filter(|o| o.placed).count();
+    let pic = ArrangementPicture {
+        title: format!(
+            "{}: {placed} of {} objects, method {}, seed {}",
+            scan.room.name,
+            report.objects.len(),
+            report.method,
+            report.seed
+        ),
+        cloud: canonical,
+        surfaces: &scan.room.scene.surfaces,
+        objects,
+        people,
+    };
+    vec![(
+        "topdown.png".to_string(),
+        render_arrangement_topdown(&pic, 200.0, 1600),
+    )]
+}

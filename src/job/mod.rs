@@ -1,0 +1,20 @@
+//! The main job as a library (SPEC 6): one scan and a list of objects in; the
+//! arrangement, its explanation and the files people look at out. The command line's
+//! main job, `batch` and `rate export` all run it.
+//!
+//! 1. [`prepare_scan`]: read, perceive, find placement candidates (once per scan);
+//! 2. [`FittedMethod::fit`]: a method fitted once, used for any number of scans;
+//! 3. [`PreparedScan::arrange`]: place and explain, giving a [`JobResult`];
+//! 4. [`write_outputs`]: the output folder, every file atomic, `arrangement.json` last.
+
+mod existing_objects;
+mod fitted_method;
+mod job_outputs;
+mod scan_job;
+
+pub use existing_objects::read_existing;
+pub use fitted_method::{needs_training, training_examples, FittedMethod};
+pub use job_outputs::{
+    outputs_complete, picture_objects, write_outputs, OutputSettings, ARRANGEMENT_FILE,
+};
+pub use scan_job::{prepare_scan, JobResult, PreparedScan, ScanSettings};
