@@ -13,7 +13,7 @@ use std::time::Instant;
 /// A fitted method.
 pub enum FittedMethod {
     /// `dp`, `dp+obj` or `fmm`: places and explains.
-    Human(HumanPlacer),
+    Human(Box<HumanPlacer>),
     /// A baseline: places only.
     Baseline(Box<dyn Placer>),
 }
@@ -74,7 +74,7 @@ impl FittedMethod {
             Some(v) => {
                 let model = model.unwrap_or_else(|| Arc::new(default_model(v)));
                 let placer = HumanContext::with_model(v, model).fit_placer(examples, seed)?;
-                Ok(FittedMethod::Human(placer))
+                Ok(FittedMethod::Human(Box::new(placer)))
             }
             None => Ok(FittedMethod::Baseline(
                 placement::method(name)?.fit(examples, seed)?,
