@@ -126,6 +126,11 @@ pub enum RawCommand {
     Eval(RawEval),
     /// Learn the human-context model (Eq. 4) from a labelled benchmark.
     Train(RawTrain),
+    /// Run the main job on many scans (a folder or a list), resumable and shardable.
+    Batch(super::batch::RawBatch),
+    /// Blind rating sheets: export arrangements for people to rate, then summarise.
+    #[command(subcommand)]
+    Rate(super::rate::RawRate),
     /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
     #[command(hide = true)]
     MakeClouds(RawMakeClouds),
@@ -257,6 +262,10 @@ pub enum Command {
     Eval(RawEval),
     /// `train` (validated by `cli/train.rs`).
     Train(RawTrain),
+    /// `batch` (validated by `cli/batch.rs`).
+    Batch(super::batch::RawBatch),
+    /// `rate export|summarize` (validated by `cli/rate.rs`).
+    Rate(super::rate::RawRate),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -293,6 +302,8 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
         Some(RawCommand::Synth(r)) => Ok(Command::Synth(r)),
         Some(RawCommand::Eval(r)) => Ok(Command::Eval(r)),
         Some(RawCommand::Train(r)) => Ok(Command::Train(r)),
+        Some(RawCommand::Batch(r)) => Ok(Command::Batch(r)),
+        Some(RawCommand::Rate(r)) => Ok(Command::Rate(r)),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
             seed: r.seed,

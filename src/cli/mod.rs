@@ -7,10 +7,12 @@
 mod args;
 mod arrange;
 mod arrange_text;
+mod batch;
 mod eval;
 mod inspect;
 mod inspect_text;
 mod progress;
+mod rate;
 mod synth;
 mod train;
 
@@ -122,6 +124,8 @@ fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
         Parsed::Run(args::Command::Synth(a)) => synth::run(&a),
         Parsed::Run(args::Command::Eval(a)) => eval::run(&a),
         Parsed::Run(args::Command::Train(a)) => train::run(&a),
+        Parsed::Run(args::Command::Batch(a)) => batch::run(&a),
+        Parsed::Run(args::Command::Rate(a)) => rate::run(&a),
         Parsed::Run(args::Command::MakeClouds { dir, seed }) => {
             let settings = place_cloud::bench_data::CloudSettings {
                 seed,
