@@ -157,6 +157,15 @@ pub fn picture_objects(
     (objects, people)
 }
 
+/// Every picture of `result` on `scan`, by file name (`topdown.png`,
+/// `perspective.png`, `heatmap_<category>.png`, `poses_heatmap.png`,
+/// `potential.png`), as [`write_outputs`] writes them beside arrangement.json.
+pub fn arrangement_pictures(scan: &PreparedScan, result: &JobResult) -> Vec<(String, Canvas)> {
+    let mut canonical = scan.raw.clone();
+    canonical.transform(&scan.room.scene.frame.canonical_from_sensor);
+    pictures(scan, result, &canonical)
+}
+
 /// The pictures, by file name.
 fn pictures(
     scan: &PreparedScan,

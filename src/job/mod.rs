@@ -15,6 +15,7 @@ mod scan_job;
 pub use existing_objects::read_existing;
 pub use fitted_method::{needs_training, training_examples, FittedMethod};
 pub use job_outputs::{
-    outputs_complete, picture_objects, write_outputs, OutputSettings, ARRANGEMENT_FILE,
+    arrangement_pictures, outputs_complete, picture_objects, write_outputs, OutputSettings,
+    ARRANGEMENT_FILE,
 };
 pub use scan_job::{prepare_scan, JobResult, PreparedScan, ScanSettings};
