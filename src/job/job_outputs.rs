@@ -8,7 +8,10 @@ use super::{JobResult, PreparedScan};
 use crate::cloud::{stage_ply, PlyEncoding, PointCloud};
 use crate::humans::Skeleton;
 use crate::placement::Outcome;
-use crate::render::{render_arrangement_topdown, ArrangementPicture, Canvas, PictureObject};
+use crate::render::{
+    render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
+    Canvas, PerspectiveSettings, PictureObject, Viewpoint,
+};
 use crate::report::{arrangement_cloud, ArrangementReport, ARRANGEMENT_FORMAT, OBJECT_COLORS};
 use crate::scene::OrientedBox;
 use crate::{Error, Result};
@@ -69,8 +72,10 @@ pub fn write_outputs(
     }
     if settings.pictures {
         for (name, canvas) in pictures(scan, result, &canonical) {
-            let path = dir.join(name);
+            let path = dir.join(&name);
+            let t = std::time::Instant::now();
             let png = canvas.png_bytes()?;
+            eprintln!("TIMING png {name} {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
             staged.push(crate::atomic::stage(&path, |w| w.write_all(&png))?);
         }
     }
@@ -188,8 +193,35 @@ fn pictures(
         objects,
         people,
     };
-    vec![(
+    let t = std::time::Instant::now();
+    let mut out = vec![(
         "topdown.png".to_string(),
         render_arrangement_topdown(&pic, 200.0, 1600),
-    )]
+    )];
+    eprintln!("TIMING topdown {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let t = std::time::Instant::now();
+    let focus: Vec<_> = pic.objects.iter().map(|o| o.b.bottom_center).collect();
+    let scene = &scan.room.scene;
+    if let Some((camera, viewpoint)) = scan_camera(
+        scene.sensor,
+        &scene.frame.canonical_from_sensor,
+        canonical,
+        &focus,
+        960,
+    ) {
+        let settings = PerspectiveSettings {
+            cut_ceiling: viewpoint == Viewpoint::Corner,
+            ..PerspectiveSettings::default()
+        };
+        let pic = ArrangementPicture {
+            title: format!("{}, {}", pic.title, viewpoint.describe()),
+            ..pic.clone()
+        };
+        out.push((
+            "perspective.png".to_string(),
+            render_arrangement_perspective(&pic, &camera, &settings),
+        ));
+    }
+    eprintln!("TIMING perspective {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    out
 }

@@ -2,15 +2,19 @@
 //! shapes and embedded-font text on an RGBA canvas) and the pictures drawn with it,
 //! starting with top-down views of benchmark rooms, scans and placements.
 
+pub mod arrangement_perspective;
 pub mod arrangement_topdown;
 pub mod canvas;
 pub mod palette;
+pub mod pinhole_camera;
 pub mod raster;
 pub mod text;
 pub mod topdown;
 
+pub use arrangement_perspective::{render_arrangement_perspective, PerspectiveSettings};
 pub use arrangement_topdown::{render_arrangement_topdown, ArrangementPicture, PictureObject};
 pub use canvas::{Canvas, LabelStyle, Rgba};
+pub use pinhole_camera::{scan_camera, PinholeCamera, Viewpoint};
 pub use text::TextStyle;
 pub use topdown::{render_room_topdown, write_room_topdown, write_room_topdown_with};
 pub use topdown::{PointColoring, TopdownSettings, TopdownView};
