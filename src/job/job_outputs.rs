@@ -10,8 +10,9 @@ use crate::humans::Skeleton;
 use crate::placement::Outcome;
 use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
-    Canvas, PerspectiveSettings, PictureObject, Viewpoint,
+    Canvas, PerspectiveSettings, PictureObject, PlacementHeatmap, PoseHeatmap, Viewpoint,
 };
+use crate::render::{render_placement_heatmap, render_pose_heatmap};
 use crate::report::{arrangement_cloud, ArrangementReport, ARRANGEMENT_FORMAT, OBJECT_COLORS};
 use crate::scene::OrientedBox;
 use crate::{Error, Result};
@@ -75,7 +76,10 @@ pub fn write_outputs(
             let path = dir.join(&name);
             let t = std::time::Instant::now();
             let png = canvas.png_bytes()?;
-            eprintln!("TIMING png {name} {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+            eprintln!(
+                "TIMING png {name} {:.1} ms",
+                t.elapsed().as_secs_f64() * 1e3
+            );
             staged.push(crate::atomic::stage(&path, |w| w.write_all(&png))?);
         }
     }
@@ -222,6 +226,76 @@ fn pictures(
             render_arrangement_perspective(&pic, &camera, &settings),
         ));
     }
-    eprintln!("TIMING perspective {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    eprintln!(
+        "TIMING perspective {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    let t = std::time::Instant::now();
+    let arr = &result.arrangement;
+    for (k, (p, heat)) in arr.placements.iter().zip(&arr.heat).enumerate() {
+        if heat.is_empty() {
+            continue;
+        }
+        let several = scan
+            .request
+            .iter()
+            .filter(|r| r.category == p.category)
+            .map(|r| r.count)
+            .sum::<usize>()
+            > 1;
+        let (file, label) = if several {
+            (
+                format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1),
+                format!("{} {}", p.category.name(), p.instance + 1),
+            )
+        } else {
+            (
+                format!("heatmap_{}.png", p.category.name()),
+                p.category.name().to_string(),
+            )
+        };
+        let chosen = match p.outcome {
+            Outcome::Placed { position, yaw, .. } => {
+                Some(OrientedBox::new(position, yaw, scan.sizes[k]))
+            }
+            Outcome::Unplaced { .. } => None,
+        };
+        let hm = PlacementHeatmap {
+            title: format!(
+                "{}: where the {label} could go ({} candidates, method {})",
+                scan.room.name,
+                heat.len(),
+                report.method
+            ),
+            cloud: canonical,
+            surfaces: &scan.room.scene.surfaces,
+            heat,
+            chosen,
+            label,
+        };
+        out.push((file, render_placement_heatmap(&hm, 200.0, 1400)));
+    }
+    eprintln!("TIMING heatmaps {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let t = std::time::Instant::now();
+    if !arr.pose_heat.is_empty() {
+        let total: u64 = arr.pose_heat.iter().map(|p| p.count).sum();
+        let ph = PoseHeatmap {
+            title: format!(
+                "{}: the imagined people ({} poses, {total} object samples, method {})",
+                scan.room.name,
+                arr.pose_heat.len(),
+                report.method
+            ),
+            cloud: canonical,
+            surfaces: &scan.room.scene.surfaces,
+            poses: &arr.pose_heat,
+            figures: 6,
+        };
+        out.push((
+            "poses_heatmap.png".to_string(),
+            render_pose_heatmap(&ph, 200.0, 1400),
+        ));
+    }
+    eprintln!("TIMING poses {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     out
 }

@@ -277,9 +277,7 @@ struct View<'a> {
 
 impl View<'_> {
     fn pixel(&self, p: &Point3) -> Option<Pt> {
-        self.camera
-            .project(p)
-            .map(|(q, _)| [q[0], q[1] + self.oy])
+        self.camera.project(p).map(|(q, _)| [q[0], q[1] + self.oy])
     }
 
     /// Whether camera point `c` is in front of the scan (within a tolerance that grows
@@ -405,7 +403,10 @@ fn draw_box(canvas: &mut Canvas, view: &View<'_>, o: &PictureObject) {
             continue;
         }
         let px: Vec<Pt> = poly.iter().map(|&c| cam.pixel_of_camera(c)).collect();
-        if px.iter().any(|p| !p[0].is_finite() || p[0].abs() > 1e5 || p[1].abs() > 1e5) {
+        if px
+            .iter()
+            .any(|p| !p[0].is_finite() || p[0].abs() > 1e5 || p[1].abs() > 1e5)
+        {
             continue;
         }
         // the face's plane in camera coordinates
@@ -479,11 +480,7 @@ fn clip_near(poly: &[[f32; 3]], near: f32) -> Vec<[f32; 3]> {
         }
         if ia != ib {
             let t = (near - a[2]) / (b[2] - a[2]);
-            out.push([
-                a[0] + (b[0] - a[0]) * t,
-                a[1] + (b[1] - a[1]) * t,
-                near,
-            ]);
+            out.push([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, near]);
         }
     }
     out

@@ -165,7 +165,7 @@ fn draw_points(canvas: &mut Canvas, view: &TopdownView, cloud: &PointCloud) {
     }
 }
 
-fn draw_surfaces(canvas: &mut Canvas, view: &TopdownView, surfaces: &[Surface]) {
+pub(crate) fn draw_surfaces(canvas: &mut Canvas, view: &TopdownView, surfaces: &[Surface]) {
     let small = LabelStyle {
         text: TextStyle::regular(12.0),
         color: MUTED,

@@ -108,6 +108,30 @@ pub fn ramp(t: f32) -> Rgba {
     Rgba::rgb(c(0), c(1), c(2))
 }
 
+/// The heatmaps' colour ramp for `t` in [0, 1] (clamped): ColorBrewer's YlOrRd,
+/// pale yellow -> orange -> red -> dark red, monotone in lightness so it reads in
+/// grey and for colour-blind readers.
+pub fn heat_ramp(t: f32) -> Rgba {
+    const STOPS: [[f32; 3]; 6] = [
+        [255.0, 237.0, 160.0],
+        [254.0, 178.0, 76.0],
+        [253.0, 141.0, 60.0],
+        [240.0, 59.0, 32.0],
+        [189.0, 0.0, 38.0],
+        [110.0, 0.0, 38.0],
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (STOPS.len() - 1) as f32;
+    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - i as f32;
+    let c = |k: usize| (STOPS[i][k] * (1.0 - f) + STOPS[i + 1][k] * f).round() as u8;
+    Rgba::rgb(c(0), c(1), c(2))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,6 +168,17 @@ mod tests {
                 let d: i32 = (0..3).map(|i| (s.0[i] as i32 - f.0[i] as i32).abs()).sum();
                 assert!(d > 90, "{s:?} vs {k:?}: {d}");
             }
+        }
+    }
+
+    #[test]
+    fn heat_ramp_darkens_monotonically() {
+        let lum = |c: Rgba| 0.3 * c.0[0] as f32 + 0.59 * c.0[1] as f32 + 0.11 * c.0[2] as f32;
+        let mut last = f32::INFINITY;
+        for k in 0..=50 {
+            let l = lum(heat_ramp(k as f32 / 50.0));
+            assert!(l < last, "step {k}: {l} after {last}");
+            last = l;
         }
     }
 

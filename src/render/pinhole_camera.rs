@@ -222,7 +222,9 @@ impl PinholeCamera {
             centre
         } else {
             let n = focus.len() as f32;
-            let s = focus.iter().fold([0.0, 0.0], |a, p| [a[0] + p.x, a[1] + p.y]);
+            let s = focus
+                .iter()
+                .fold([0.0, 0.0], |a, p| [a[0] + p.x, a[1] + p.y]);
             [s[0] / n, s[1] / n]
         };
         let mut best = ([x0, y0], -1.0f32);

@@ -1,0 +1,245 @@
+//! The common ground of the top-down heatmaps: a map frame sized to the scan (and
+//! anything else to show), the scan in grey from above, a continuous field splatted
+//! from weighted points with a Gaussian kernel, drawn through a colour ramp with its
+//! colour bar.
+
+use super::canvas::{Canvas, Rgba};
+use super::palette::heat_ramp;
+use super::raster::Pt;
+use super::text::TextStyle;
+use super::topdown::TopdownView;
+use crate::cloud::PointCloud;
+
+/// Points above this are dropped (ceilings), metres.
+pub const CEILING_CUT: f32 = 2.3;
+
+/// A map and the picture around it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapFrame {
+    /// World to pixel.
+    pub view: TopdownView,
+    /// Picture width, pixels.
+    pub width: u32,
+    /// Picture height, pixels.
+    pub height: u32,
+}
+
+/// Margins of a map picture, pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapLayout {
+    /// Band above the map (title), pixels.
+    pub top: f32,
+    /// Panel right of the map (colour bar, legend), pixels.
+    pub right: f32,
+    /// Margin on the other sides, pixels.
+    pub margin: f32,
+}
+
+/// The frame showing every point of `cloud` below [`CEILING_CUT`] and every point of
+/// `extra` (x, y), with 0.2 m to spare: `px_per_m` pixels per metre unless the map
+/// would exceed `max_size` pixels a side.
+pub fn map_frame(
+    cloud: &PointCloud,
+    extra: &[[f32; 2]],
+    px_per_m: f32,
+    max_size: u32,
+    layout: &MapLayout,
+) -> MapFrame {
+    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+    let mut grow = |x: f32, y: f32| {
+        if x.is_finite() && y.is_finite() {
+            lo = [lo[0].min(x), lo[1].min(y)];
+            hi = [hi[0].max(x), hi[1].max(y)];
+        }
+    };
+    for p in cloud.points.iter().filter(|p| p.z < CEILING_CUT) {
+        grow(p.x, p.y);
+    }
+    for p in extra {
+        grow(p[0], p[1]);
+    }
+    if !(lo[0].is_finite() && hi[0] > lo[0] && hi[1] > lo[1]) {
+        lo = [0.0, 0.0];
+        hi = [1.0, 1.0];
+    }
+    let pad = 0.2;
+    let world_min = [lo[0] - pad, lo[1] - pad];
+    let world_max = [hi[0] + pad, hi[1] + pad];
+    let (ex, ey) = (world_max[0] - world_min[0], world_max[1] - world_min[1]);
+    let max = max_size.max(200) as f32;
+    let m = layout.margin;
+    let s = px_per_m
+        .min((max - 2.0 * m - layout.right) / ex)
+        .min((max - layout.top - 2.0 * m) / ey)
+        .max(10.0);
+    MapFrame {
+        view: TopdownView {
+            px_per_m: s,
+            origin: [m, layout.top + m * 0.5],
+            world_min,
+            world_max,
+        },
+        width: (2.0 * m + layout.right + ex * s).ceil() as u32,
+        height: (layout.top + 1.5 * m + ey * s).ceil() as u32,
+    }
+}
+
+/// The top-most point per pixel in grey, darker the higher it is (floor faint).
+pub fn draw_grey_scan(canvas: &mut Canvas, view: &TopdownView, cloud: &PointCloud) {
+    let (w, h) = (canvas.width() as usize, canvas.height() as usize);
+    let mut top = vec![f32::NEG_INFINITY; w * h];
+    for p in &cloud.points {
+        if !(p.z > -0.2 && p.z < CEILING_CUT) {
+            continue;
+        }
+        let q = view.to_pixel(p.x, p.y);
+        if q[0] < 0.0 || q[1] < 0.0 {
+            continue;
+        }
+        let (ix, iy) = (q[0] as usize, q[1] as usize);
+        if ix < w && iy < h && p.z > top[iy * w + ix] {
+            top[iy * w + ix] = p.z;
+        }
+    }
+    for (k, &z) in top.iter().enumerate() {
+        if z == f32::NEG_INFINITY {
+            continue;
+        }
+        let g = if z < 0.03 {
+            205.0
+        } else {
+            185.0 - 70.0 * (z / 2.0).clamp(0.0, 1.0)
+        } as u8;
+        canvas.blend((k % w) as u32, (k / w) as u32, Rgba::rgb(g, g, g + 4), 0.8);
+    }
+}
+
+/// A scalar field over a map's pixels (row-major, the picture's size).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatField {
+    /// World to pixel.
+    pub view: TopdownView,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Value per pixel (a density per square metre).
+    pub values: Vec<f32>,
+    /// The kernel's standard deviation, metres.
+    pub sigma: f32,
+}
+
+impl HeatField {
+    /// The sum of `weight * N(x; p, sigma^2 I)` over `points` (x, y, weight), a
+    /// density per m^2, at every pixel centre; the kernel is cut at 3 sigma.
+    pub fn splat(
+        points: &[([f32; 2], f32)],
+        view: &TopdownView,
+        width: u32,
+        height: u32,
+        sigma: f32,
+    ) -> HeatField {
+        let mut values = vec![0.0f32; width as usize * height as usize];
+        let s_px = (sigma * view.px_per_m).max(0.5);
+        let r = (3.0 * s_px).ceil();
+        let norm = 1.0 / (std::f32::consts::TAU * sigma * sigma);
+        let inv = 0.5 / (s_px * s_px);
+        for &(p, wgt) in points {
+            if !(wgt > 0.0 && wgt.is_finite()) {
+                continue;
+            }
+            let c = view.to_pixel(p[0], p[1]);
+            let x0 = (c[0] - r).floor().max(0.0) as i64;
+            let x1 = ((c[0] + r).ceil() as i64).min(width as i64);
+            let y0 = (c[1] - r).floor().max(0.0) as i64;
+            let y1 = ((c[1] + r).ceil() as i64).min(height as i64);
+            for y in y0..y1 {
+                let dy = y as f32 + 0.5 - c[1];
+                for x in x0..x1 {
+                    let dx = x as f32 + 0.5 - c[0];
+                    let d2 = dx * dx + dy * dy;
+                    if d2 <= r * r {
+                        values[(y * width as i64 + x) as usize] += wgt * norm * (-d2 * inv).exp();
+                    }
+                }
+            }
+        }
+        HeatField {
+            view: *view,
+            width,
+            height,
+            values,
+            sigma,
+        }
+    }
+
+    /// The largest value and its pixel (`(0, [0, 0])` for an all-zero field).
+    pub fn peak(&self) -> (f32, [u32; 2]) {
+        let mut best = (0.0f32, [0u32, 0u32]);
+        for (k, &v) in self.values.iter().enumerate() {
+            if v > best.0 {
+                best = (v, [k as u32 % self.width, k as u32 / self.width]);
+            }
+        }
+        best
+    }
+
+    /// Draws the field over the canvas: each pixel in [`heat_ramp`] of its value over
+    /// `max`, transparent at zero and opaque from a third of `max` up.
+    pub fn draw(&self, canvas: &mut Canvas, max: f32) {
+        if !(max > 0.0) {
+            return;
+        }
+        for (k, &v) in self.values.iter().enumerate() {
+            let t = v / max;
+            if t < 0.01 {
+                continue;
+            }
+            let (x, y) = (k as u32 % self.width, k as u32 / self.width);
+            canvas.blend(x, y, heat_ramp(t), heat_alpha(t));
+        }
+    }
+}
+
+/// The opacity of a heat value `t` of the maximum.
+pub fn heat_alpha(t: f32) -> f32 {
+    (0.25 + 2.0 * t).min(0.92)
+}
+
+/// A vertical colour bar at `(x, y)` (top), `h` px tall: the ramp over white from 0
+/// (bottom) to `max` (top), with the ends' values and `unit`.
+pub fn draw_colour_bar(canvas: &mut Canvas, at: Pt, h: f32, max: f32, unit: &str, title: &str) {
+    let (x, y) = (at[0], at[1]);
+    let small = TextStyle::regular(12.0);
+    let ink = Rgba::rgb(34, 34, 38);
+    canvas.text(x, y - 4.0, title, &TextStyle::bold(12.0), ink);
+    let y = y + 16.0;
+    let bw = 18.0;
+    canvas.fill_rect(x, y, bw, h, Rgba::WHITE);
+    for k in 0..h as u32 {
+        let t = 1.0 - (k as f32 + 0.5) / h;
+        let c = heat_ramp(t);
+        canvas.fill_rect(x, y + k as f32, bw, 1.0, c.with_alpha(heat_alpha(t)));
+    }
+    canvas.outline_polygon(
+        &[[x, y], [x + bw, y], [x + bw, y + h], [x, y + h]],
+        1.0,
+        Rgba::rgb(120, 120, 128),
+    );
+    let fmt = |v: f32| {
+        if v >= 10.0 {
+            format!("{v:.0}")
+        } else if v >= 1.0 {
+            format!("{v:.1}")
+        } else {
+            format!("{v:.2}")
+        }
+    };
+    for k in 0..=4 {
+        let f = k as f32 / 4.0;
+        let ty = y + h * (1.0 - f);
+        canvas.line([x + bw, ty], [x + bw + 4.0, ty], 1.0, ink);
+        canvas.text(x + bw + 7.0, ty - 7.0, &fmt(max * f), &small, ink);
+    }
+    canvas.text(x, y + h + 6.0, unit, &small, Rgba::rgb(96, 96, 104));
+}
