@@ -7,15 +7,25 @@
 use super::{JobResult, PreparedScan};
 use crate::cloud::{stage_ply, PlyEncoding, PointCloud};
 use crate::humans::Skeleton;
+use crate::humans::{Activity, PoseType};
+use crate::model::HumanModel;
+use crate::objects::Category;
+use crate::placement::human_context::default_model;
 use crate::placement::Outcome;
+use crate::placement::Variant;
+use crate::render::potential_density::standard_pose;
 use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
     Canvas, PerspectiveSettings, PictureObject, PlacementHeatmap, PoseHeatmap, Viewpoint,
 };
-use crate::render::{render_placement_heatmap, render_pose_heatmap};
+use crate::render::{
+    render_placement_heatmap, render_pose_heatmap, render_potential_density, PotentialPicture,
+};
 use crate::report::{arrangement_cloud, ArrangementReport, ARRANGEMENT_FORMAT, OBJECT_COLORS};
+use crate::report::{index_html, INDEX_FILE};
 use crate::scene::OrientedBox;
 use crate::{Error, Result};
+use rayon::prelude::*;
 use std::path::Path;
 
 /// The file whose presence marks a complete output folder.
@@ -71,18 +81,27 @@ pub fn write_outputs(
             PlyEncoding::BinaryLittleEndian,
         )?);
     }
+    let mut names = Vec::new();
     if settings.pictures {
-        for (name, canvas) in pictures(scan, result, &canonical) {
-            let path = dir.join(&name);
-            let t = std::time::Instant::now();
-            let png = canvas.png_bytes()?;
-            eprintln!(
-                "TIMING png {name} {:.1} ms",
-                t.elapsed().as_secs_f64() * 1e3
-            );
-            staged.push(crate::atomic::stage(&path, |w| w.write_all(&png))?);
+        let encoded: Vec<(String, Result<Vec<u8>>)> = pictures(scan, result, &canonical)
+            .into_par_iter()
+            .map(|(name, canvas)| {
+                let png = canvas.png_bytes();
+                (name, png)
+            })
+            .collect();
+        for (name, png) in encoded {
+            let png = png?;
+            staged.push(crate::atomic::stage(&dir.join(&name), |w| {
+                w.write_all(&png)
+            })?);
+            names.push(name);
         }
     }
+    let page = index_html(&result.report, &names);
+    staged.push(crate::atomic::stage(&dir.join(INDEX_FILE), |w| {
+        w.write_all(page.as_bytes())
+    })?);
     staged.push(crate::atomic::stage(&dir.join(ARRANGEMENT_FILE), |w| {
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
@@ -175,13 +194,26 @@ pub fn arrangement_pictures(scan: &PreparedScan, result: &JobResult) -> Vec<(Str
     pictures(scan, result, &canonical)
 }
 
-/// The pictures, by file name.
+/// One picture of [`pictures`].
+#[derive(Debug, Clone, Copy)]
+enum Picture {
+    Topdown,
+    Perspective,
+    /// The placement heatmap of instance `k` (request order).
+    Heat(usize),
+    Poses,
+    Potential,
+}
+
+/// The pictures, by file name, rendered in parallel (each is a pure function of
+/// its inputs, so the result does not depend on the thread count).
 fn pictures(
     scan: &PreparedScan,
     result: &JobResult,
     canonical: &PointCloud,
 ) -> Vec<(String, Canvas)> {
     let report = &result.report;
+    let arr = &result.arrangement;
     let (objects, people) = picture_objects(scan, result);
     let placed = report.objects.iter().filter(|o| o.placed).count();
     let pic = ArrangementPicture {
@@ -197,105 +229,174 @@ fn pictures(
         objects,
         people,
     };
-    let t = std::time::Instant::now();
-    let mut out = vec![(
-        "topdown.png".to_string(),
-        render_arrangement_topdown(&pic, 200.0, 1600),
-    )];
-    eprintln!("TIMING topdown {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
-    let t = std::time::Instant::now();
+    let mut jobs = vec![Picture::Topdown, Picture::Perspective];
+    jobs.extend(
+        (0..arr.placements.len())
+            .filter(|&k| arr.heat.get(k).is_some_and(|h| !h.is_empty()))
+            .map(Picture::Heat),
+    );
+    if !arr.pose_heat.is_empty() {
+        jobs.push(Picture::Poses);
+    }
+    jobs.push(Picture::Potential);
+    jobs.par_iter()
+        .filter_map(|job| match *job {
+            Picture::Topdown => Some((
+                "topdown.png".to_string(),
+                render_arrangement_topdown(&pic, 200.0, 1600),
+            )),
+            Picture::Perspective => perspective(scan, &pic),
+            Picture::Heat(k) => Some(placement_heatmap(scan, result, canonical, k)),
+            Picture::Poses => Some(pose_heatmap(scan, result, canonical)),
+            Picture::Potential => potential(scan, result),
+        })
+        .collect()
+}
+
+/// `perspective.png`: from the sensor of a single view, else from a room corner.
+fn perspective(scan: &PreparedScan, pic: &ArrangementPicture<'_>) -> Option<(String, Canvas)> {
     let focus: Vec<_> = pic.objects.iter().map(|o| o.b.bottom_center).collect();
     let scene = &scan.room.scene;
-    if let Some((camera, viewpoint)) = scan_camera(
+    let (camera, viewpoint) = scan_camera(
         scene.sensor,
         &scene.frame.canonical_from_sensor,
-        canonical,
+        pic.cloud,
         &focus,
         960,
-    ) {
-        let settings = PerspectiveSettings {
-            cut_ceiling: viewpoint == Viewpoint::Corner,
-            ..PerspectiveSettings::default()
-        };
-        let pic = ArrangementPicture {
-            title: format!("{}, {}", pic.title, viewpoint.describe()),
-            ..pic.clone()
-        };
-        out.push((
-            "perspective.png".to_string(),
-            render_arrangement_perspective(&pic, &camera, &settings),
-        ));
-    }
-    eprintln!(
-        "TIMING perspective {:.1} ms",
-        t.elapsed().as_secs_f64() * 1e3
-    );
-    let t = std::time::Instant::now();
+    )?;
+    let settings = PerspectiveSettings {
+        cut_ceiling: viewpoint == Viewpoint::Corner,
+        ..PerspectiveSettings::default()
+    };
+    let pic = ArrangementPicture {
+        title: format!("{}, {}", pic.title, viewpoint.describe()),
+        ..pic.clone()
+    };
+    Some((
+        "perspective.png".to_string(),
+        render_arrangement_perspective(&pic, &camera, &settings),
+    ))
+}
+
+/// `heatmap_<category>[_<instance + 1>].png` of instance `k`.
+fn placement_heatmap(
+    scan: &PreparedScan,
+    result: &JobResult,
+    canonical: &PointCloud,
+    k: usize,
+) -> (String, Canvas) {
     let arr = &result.arrangement;
-    for (k, (p, heat)) in arr.placements.iter().zip(&arr.heat).enumerate() {
-        if heat.is_empty() {
-            continue;
+    let (p, heat) = (&arr.placements[k], &arr.heat[k]);
+    let several = scan
+        .request
+        .iter()
+        .filter(|r| r.category == p.category)
+        .map(|r| r.count)
+        .sum::<usize>()
+        > 1;
+    let (file, label) = if several {
+        (
+            format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1),
+            format!("{} {}", p.category.name(), p.instance + 1),
+        )
+    } else {
+        (
+            format!("heatmap_{}.png", p.category.name()),
+            p.category.name().to_string(),
+        )
+    };
+    let chosen = match p.outcome {
+        Outcome::Placed { position, yaw, .. } => {
+            Some(OrientedBox::new(position, yaw, scan.sizes[k]))
         }
-        let several = scan
-            .request
-            .iter()
-            .filter(|r| r.category == p.category)
-            .map(|r| r.count)
-            .sum::<usize>()
-            > 1;
-        let (file, label) = if several {
-            (
-                format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1),
-                format!("{} {}", p.category.name(), p.instance + 1),
-            )
+        Outcome::Unplaced { .. } => None,
+    };
+    let hm = PlacementHeatmap {
+        title: format!(
+            "{}: where the {label} could go ({} candidates, method {})",
+            scan.room.name,
+            heat.len(),
+            result.report.method
+        ),
+        cloud: canonical,
+        surfaces: &scan.room.scene.surfaces,
+        heat,
+        chosen,
+        label,
+    };
+    (file, render_placement_heatmap(&hm, 200.0, 1400))
+}
+
+/// `poses_heatmap.png`.
+fn pose_heatmap(
+    scan: &PreparedScan,
+    result: &JobResult,
+    canonical: &PointCloud,
+) -> (String, Canvas) {
+    let arr = &result.arrangement;
+    let total: u64 = arr.pose_heat.iter().map(|p| p.count).sum();
+    let ph = PoseHeatmap {
+        title: format!(
+            "{}: the imagined people ({} poses, {total} object samples, method {})",
+            scan.room.name,
+            arr.pose_heat.len(),
+            result.report.method
+        ),
+        cloud: canonical,
+        surfaces: &scan.room.scene.surfaces,
+        poses: &arr.pose_heat,
+        figures: 6,
+    };
+    (
+        "poses_heatmap.png".to_string(),
+        render_pose_heatmap(&ph, 200.0, 1400),
+    )
+}
+
+/// `potential.png`: the requested categories' potentials around the most used pose
+/// (a standard sitting-upright worker when there is none, as for the baselines).
+fn potential(scan: &PreparedScan, result: &JobResult) -> Option<(String, Canvas)> {
+    let report = &result.report;
+    let model = picture_model(&report.method, &report.model)?;
+    let (kind, activity) = result
+        .arrangement
+        .pose_heat
+        .first()
+        .map(|u| (u.pose.kind, u.activity))
+        .unwrap_or((PoseType::SittingUpright, Activity::Working));
+    let mut categories: Vec<Category> = Vec::new();
+    for r in &scan.request {
+        if !categories.contains(&r.category) {
+            categories.push(r.category);
+        }
+    }
+    let pic = PotentialPicture {
+        title: format!(
+            "Psi(object | {}, {}) of Eq. 1, model {}",
+            kind.name().replace('_', " "),
+            activity.name(),
+            report.model
+        ),
+        model: &model,
+        pose: standard_pose(kind),
+        activity,
+        categories,
+    };
+    Some(("potential.png".to_string(), render_potential_density(&pic)))
+}
+
+/// The model whose potential `potential.png` shows: the method's embedded model
+/// (`fmm`'s for fmm, the DP's for every other method, baselines included, as the
+/// reference), or the model file the job used; `None` when that file no longer reads.
+fn picture_model(method: &str, model: &str) -> Option<HumanModel> {
+    if model == "embedded" {
+        let v = if method == "fmm" {
+            Variant::Fmm
         } else {
-            (
-                format!("heatmap_{}.png", p.category.name()),
-                p.category.name().to_string(),
-            )
+            Variant::Dp
         };
-        let chosen = match p.outcome {
-            Outcome::Placed { position, yaw, .. } => {
-                Some(OrientedBox::new(position, yaw, scan.sizes[k]))
-            }
-            Outcome::Unplaced { .. } => None,
-        };
-        let hm = PlacementHeatmap {
-            title: format!(
-                "{}: where the {label} could go ({} candidates, method {})",
-                scan.room.name,
-                heat.len(),
-                report.method
-            ),
-            cloud: canonical,
-            surfaces: &scan.room.scene.surfaces,
-            heat,
-            chosen,
-            label,
-        };
-        out.push((file, render_placement_heatmap(&hm, 200.0, 1400)));
+        Some(default_model(v))
+    } else {
+        HumanModel::load(Path::new(model)).ok()
     }
-    eprintln!("TIMING heatmaps {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
-    let t = std::time::Instant::now();
-    if !arr.pose_heat.is_empty() {
-        let total: u64 = arr.pose_heat.iter().map(|p| p.count).sum();
-        let ph = PoseHeatmap {
-            title: format!(
-                "{}: the imagined people ({} poses, {total} object samples, method {})",
-                scan.room.name,
-                arr.pose_heat.len(),
-                report.method
-            ),
-            cloud: canonical,
-            surfaces: &scan.room.scene.surfaces,
-            poses: &arr.pose_heat,
-            figures: 6,
-        };
-        out.push((
-            "poses_heatmap.png".to_string(),
-            render_pose_heatmap(&ph, 200.0, 1400),
-        ));
-    }
-    eprintln!("TIMING poses {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
-    out
 }

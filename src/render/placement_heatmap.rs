@@ -7,7 +7,9 @@
 use super::arrangement_topdown::draw_surfaces;
 use super::canvas::{Canvas, LabelStyle, Rgba};
 use super::text::TextStyle;
-use super::topdown_map::{draw_colour_bar, draw_grey_scan, map_frame, HeatField, MapLayout};
+use super::topdown_map::{
+    draw_colour_bar, draw_grey_scan, map_frame, mass_near, HeatField, MapLayout,
+};
 use crate::cloud::PointCloud;
 use crate::placement::human_context::HeatPoint;
 use crate::scene::{OrientedBox, Surface};
@@ -147,12 +149,19 @@ pub fn render_placement_heatmap(
     let x = field.width as f32 - PANEL_W + 10.0;
     let h = (field.height as f32 - TITLE_H - 110.0).clamp(60.0, 320.0);
     // density per m^2 times 1 dm^2, in percent, is the density's own number
+    let points = heat_by_position(pic.heat);
+    let (_, peak_px) = field.peak();
+    let near = mass_near(&points, field.world_of(peak_px[0], peak_px[1]), 0.10);
     draw_colour_bar(
         &mut canvas,
         [x, TITLE_H + 10.0],
         h,
-        peak,
-        "% per 10x10 cm",
+        1.0,
+        &[
+            "density, 1 = peak".to_string(),
+            format!("{:.0}% within 10 cm", 100.0 * near),
+            "of the peak".to_string(),
+        ],
         "placement",
     );
     canvas

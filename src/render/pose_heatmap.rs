@@ -8,7 +8,9 @@ use super::canvas::{Canvas, Rgba};
 use super::palette::series_color;
 use super::text::TextStyle;
 use super::topdown::TopdownView;
-use super::topdown_map::{draw_colour_bar, draw_grey_scan, map_frame, HeatField, MapLayout};
+use super::topdown_map::{
+    draw_colour_bar, draw_grey_scan, map_frame, mass_near, HeatField, MapLayout,
+};
 use crate::cloud::PointCloud;
 use crate::humans::skeleton::bones;
 use crate::humans::{Joint, PoseType, Skeleton};
@@ -120,15 +122,22 @@ pub fn render_pose_heatmap(pic: &PoseHeatmap<'_>, px_per_m: f32, max_size: u32) 
     // panel: colour bar, then the figures' legend
     let x = field.width as f32 - PANEL_W + 10.0;
     let bar_h = (field.height as f32 * 0.35).clamp(60.0, 220.0);
+    let points = pose_points(pic.poses);
+    let (_, peak_px) = field.peak();
+    let near = mass_near(&points, field.world_of(peak_px[0], peak_px[1]), 0.25);
     draw_colour_bar(
         &mut canvas,
         [x, TITLE_H + 10.0],
         bar_h,
-        peak,
-        "% per 10x10 cm",
+        1.0,
+        &[
+            "density, 1 = peak".to_string(),
+            format!("{:.0}% within 25 cm", 100.0 * near),
+            "of the peak".to_string(),
+        ],
         "pelvis density",
     );
-    let mut y = TITLE_H + bar_h + 70.0;
+    let mut y = TITLE_H + bar_h + 100.0;
     let small = TextStyle::regular(12.0);
     canvas.text(x, y, "most used poses", &TextStyle::bold(12.0), INK);
     y += 18.0;

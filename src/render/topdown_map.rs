@@ -184,10 +184,19 @@ impl HeatField {
         best
     }
 
+    /// The world (x, y) of pixel `(x, y)`'s centre.
+    pub fn world_of(&self, x: u32, y: u32) -> [f32; 2] {
+        let v = &self.view;
+        [
+            v.world_min[0] + (x as f32 + 0.5 - v.origin[0]) / v.px_per_m,
+            v.world_max[1] - (y as f32 + 0.5 - v.origin[1]) / v.px_per_m,
+        ]
+    }
+
     /// Draws the field over the canvas: each pixel in [`heat_ramp`] of its value over
     /// `max`, transparent at zero and opaque from a third of `max` up.
     pub fn draw(&self, canvas: &mut Canvas, max: f32) {
-        if !(max > 0.0) {
+        if max.is_nan() || max <= 0.0 {
             return;
         }
         for (k, &v) in self.values.iter().enumerate() {
@@ -206,9 +215,25 @@ pub fn heat_alpha(t: f32) -> f32 {
     (0.25 + 2.0 * t).min(0.92)
 }
 
+/// The total weight of `points` within `radius` metres of `at`.
+pub fn mass_near(points: &[([f32; 2], f32)], at: [f32; 2], radius: f32) -> f32 {
+    points
+        .iter()
+        .filter(|(p, _)| (p[0] - at[0]).hypot(p[1] - at[1]) <= radius)
+        .map(|(_, w)| *w)
+        .sum()
+}
+
 /// A vertical colour bar at `(x, y)` (top), `h` px tall: the ramp over white from 0
-/// (bottom) to `max` (top), with the ends' values and `unit`.
-pub fn draw_colour_bar(canvas: &mut Canvas, at: Pt, h: f32, max: f32, unit: &str, title: &str) {
+/// (bottom) to `max` (top), with five ticks' values, then each line of `notes`.
+pub fn draw_colour_bar(
+    canvas: &mut Canvas,
+    at: Pt,
+    h: f32,
+    max: f32,
+    notes: &[String],
+    title: &str,
+) {
     let (x, y) = (at[0], at[1]);
     let small = TextStyle::regular(12.0);
     let ink = Rgba::rgb(34, 34, 38);
@@ -241,5 +266,8 @@ pub fn draw_colour_bar(canvas: &mut Canvas, at: Pt, h: f32, max: f32, unit: &str
         canvas.line([x + bw, ty], [x + bw + 4.0, ty], 1.0, ink);
         canvas.text(x + bw + 7.0, ty - 7.0, &fmt(max * f), &small, ink);
     }
-    canvas.text(x, y + h + 6.0, unit, &small, Rgba::rgb(96, 96, 104));
+    for (k, line) in notes.iter().enumerate() {
+        let ty = y + h + 6.0 + 15.0 * k as f32;
+        canvas.text(x, ty, line, &small, Rgba::rgb(96, 96, 104));
+    }
 }

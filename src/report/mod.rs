@@ -3,6 +3,7 @@
 
 mod arrangement_json;
 mod arrangement_ply;
+mod index_html;
 mod inspect_json;
 mod scene_json;
 mod surfaces_ply;
@@ -13,6 +14,7 @@ pub use arrangement_json::{
 pub use arrangement_ply::{
     arrangement_cloud, box_edge_points, skeleton_points, write_arrangement_ply, OBJECT_COLORS,
 };
+pub use index_html::{html_escape, index_html, picture_caption, INDEX_FILE};
 pub use inspect_json::{
     CandidateCount, FrameJson, InspectReport, ScanJson, SurfaceCount, Timings, INSPECT_FORMAT,
 };
