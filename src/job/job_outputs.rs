@@ -7,12 +7,13 @@
 use super::{JobResult, PreparedScan};
 use crate::cloud::{stage_ply, PlyEncoding, PointCloud};
 use crate::humans::Skeleton;
-use crate::humans::{Activity, PoseType};
+use crate::humans::{Activity, Joint, PoseType};
 use crate::model::HumanModel;
 use crate::objects::Category;
 use crate::placement::human_context::default_model;
 use crate::placement::Outcome;
 use crate::placement::Variant;
+use crate::render::arrangement_perspective::point_spacing;
 use crate::render::potential_density::standard_pose;
 use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
@@ -255,7 +256,11 @@ fn pictures(
 
 /// `perspective.png`: from the sensor of a single view, else from a room corner.
 fn perspective(scan: &PreparedScan, pic: &ArrangementPicture<'_>) -> Option<(String, Canvas)> {
-    let focus: Vec<_> = pic.objects.iter().map(|o| o.b.bottom_center).collect();
+    // what the view is about: the objects and the people who explain them
+    let mut focus: Vec<_> = pic.objects.iter().map(|o| o.b.bottom_center).collect();
+    for (sk, _) in &pic.people {
+        focus.push(sk.joint(Joint::Head));
+    }
     let scene = &scan.room.scene;
     let (camera, viewpoint) = scan_camera(
         scene.sensor,
@@ -264,9 +269,13 @@ fn perspective(scan: &PreparedScan, pic: &ArrangementPicture<'_>) -> Option<(Str
         &focus,
         960,
     )?;
-    let settings = PerspectiveSettings {
-        cut_ceiling: viewpoint == Viewpoint::Corner,
-        ..PerspectiveSettings::default()
+    let settings = match viewpoint {
+        Viewpoint::Sensor => PerspectiveSettings::default(),
+        Viewpoint::Corner => PerspectiveSettings {
+            cut_ceiling: true,
+            world_radius: 0.75 * point_spacing(pic.cloud),
+            ..PerspectiveSettings::default()
+        },
     };
     let pic = ArrangementPicture {
         title: format!("{}, {}", pic.title, viewpoint.describe()),

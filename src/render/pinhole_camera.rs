@@ -114,6 +114,19 @@ impl PinholeCamera {
         points: &[Point3],
         width: u32,
     ) -> Option<PinholeCamera> {
+        PinholeCamera::framing_at_least(eye, forward, points, width, 0.0)
+    }
+
+    /// [`PinholeCamera::framing`] with the horizontal range of `tan` angles at least
+    /// `min_range` (1.15 is a 60 degree field of view), widened about its middle;
+    /// it needs only one point ahead.
+    pub fn framing_at_least(
+        eye: Point3,
+        forward: Vector3,
+        points: &[Point3],
+        width: u32,
+        min_range: f32,
+    ) -> Option<PinholeCamera> {
         let base = PinholeCamera::level(eye, forward, 1.0, 1, 1)?;
         let step = (points.len() / 40_000).max(1);
         let (mut ax, mut ay) = (Vec::new(), Vec::new());
@@ -128,7 +141,7 @@ impl PinholeCamera {
                 }
             }
         }
-        if ax.len() < 10 {
+        if ax.is_empty() || (ax.len() < 10 && min_range <= 0.0) {
             return None;
         }
         let range = |v: &mut Vec<f32>| {
@@ -138,7 +151,12 @@ impl PinholeCamera {
             let m = (hi - lo).max(0.05) * 0.04;
             (lo - m, hi + m)
         };
-        let (x0, x1) = range(&mut ax);
+        let (mut x0, mut x1) = range(&mut ax);
+        if x1 - x0 < min_range {
+            let mid = 0.5 * (x0 + x1);
+            x0 = mid - 0.5 * min_range;
+            x1 = mid + 0.5 * min_range;
+        }
         let (y0, y1) = range(&mut ay);
         let w = width.max(64) as f32;
         let focal = w / (x1 - x0);
@@ -190,19 +208,24 @@ impl PinholeCamera {
         PinholeCamera::framing(sensor, forward, &cloud.points, width)
     }
 
-    /// A standing person's view of a fused cloud: eyes at `eye_height` metres, just
-    /// inside the corner of the scan's horizontal extent farthest from `focus` (the
-    /// placed objects; the scan's centre when empty), looking at the focus's centre
-    /// 0.6 m above the floor, framing the points below [`CEILING_CUT`].
+    /// A standing person's view of a fused cloud: eyes at `eye_height` metres, up to
+    /// 3 m from the centre of `focus` (the placed objects; the scan's centre when
+    /// empty) in whichever of eight directions sees most of the focus unoccluded by
+    /// the scan (ties: the farther eye, for the wider view), looking at that centre
+    /// 0.6 m above the floor, framing the points below [`CEILING_CUT`] farther than
+    /// [`CORNER_CLEARANCE`] from the eye and within the focus's spread plus 1.2 m (at
+    /// least 2 m) of its centre.
     pub fn corner_view(
         cloud: &PointCloud,
         focus: &[Point3],
         eye_height: f32,
         width: u32,
     ) -> Option<PinholeCamera> {
+        let step = (cloud.points.len() / 200_000).max(1);
         let below: Vec<Point3> = cloud
             .points
             .iter()
+            .step_by(step)
             .filter(|p| p.z < CEILING_CUT && p.z > -0.2)
             .copied()
             .collect();
@@ -210,16 +233,14 @@ impl PinholeCamera {
             return None;
         }
         // robust horizontal extent: 1st-99th percentiles
-        let step = (below.len() / 40_000).max(1);
-        let mut xs: Vec<f32> = below.iter().step_by(step).map(|p| p.x).collect();
-        let mut ys: Vec<f32> = below.iter().step_by(step).map(|p| p.y).collect();
+        let mut xs: Vec<f32> = below.iter().map(|p| p.x).collect();
+        let mut ys: Vec<f32> = below.iter().map(|p| p.y).collect();
         xs.sort_by(f32::total_cmp);
         ys.sort_by(f32::total_cmp);
         let q = |v: &[f32], f: f32| v[((v.len() - 1) as f32 * f) as usize];
         let (x0, x1, y0, y1) = (q(&xs, 0.01), q(&xs, 0.99), q(&ys, 0.01), q(&ys, 0.99));
-        let centre = [(x0 + x1) * 0.5, (y0 + y1) * 0.5];
         let target = if focus.is_empty() {
-            centre
+            [(x0 + x1) * 0.5, (y0 + y1) * 0.5]
         } else {
             let n = focus.len() as f32;
             let s = focus
@@ -227,22 +248,123 @@ impl PinholeCamera {
                 .fold([0.0, 0.0], |a, p| [a[0] + p.x, a[1] + p.y]);
             [s[0] / n, s[1] / n]
         };
-        let mut best = ([x0, y0], -1.0f32);
-        for c in [[x0, y0], [x1, y0], [x0, y1], [x1, y1]] {
-            let d = (c[0] - target[0]).hypot(c[1] - target[1]);
-            if d > best.1 {
-                best = (c, d);
+        let look = Point3::new(target[0], target[1], 0.6);
+        let cells = OccupiedCells::new(&below, 0.06);
+        let targets: Vec<Point3> = if focus.is_empty() {
+            vec![look]
+        } else {
+            focus
+                .iter()
+                .map(|p| p + Vector3::new(0.0, 0.0, 0.05))
+                .collect()
+        };
+        let mut best: Option<(usize, f32, Point3)> = None;
+        for k in 0..8 {
+            let a = k as f32 * std::f32::consts::FRAC_PI_4 + 0.3;
+            let (dy, dx) = a.sin_cos();
+            // distance to the extent's boundary along (dx, dy), at most 3 m
+            let reach = |lo: f32, hi: f32, p: f32, d: f32| {
+                if d > 1e-6 {
+                    (hi - p) / d
+                } else if d < -1e-6 {
+                    (lo - p) / d
+                } else {
+                    f32::INFINITY
+                }
+            };
+            let r = reach(x0, x1, target[0], dx)
+                .min(reach(y0, y1, target[1], dy))
+                .min(3.0)
+                - 0.2;
+            if r < 1.0 {
+                continue;
+            }
+            let eye = Point3::new(target[0] + r * dx, target[1] + r * dy, eye_height);
+            let hidden = targets
+                .iter()
+                .filter(|t| cells.blocked(&eye, t, CORNER_CLEARANCE, 0.15))
+                .count();
+            let better = match best {
+                None => true,
+                Some((h, d, _)) => hidden < h || (hidden == h && r > d),
+            };
+            if better {
+                best = Some((hidden, r, eye));
             }
         }
-        // 10% of the way in toward the room's centre
-        let c = best.0;
-        let eye = Point3::new(
-            c[0] + 0.1 * (centre[0] - c[0]),
-            c[1] + 0.1 * (centre[1] - c[1]),
-            eye_height,
-        );
-        let look = Point3::new(target[0], target[1], 0.6);
-        PinholeCamera::framing(eye, look - eye, &below, width)
+        let eye = match best {
+            Some((_, _, e)) => e,
+            None => Point3::new(x0, y0, eye_height),
+        };
+        // frame the focus (its objects from the floor to 0.5 m above them) at a
+        // field of view of at least 60 degrees; the whole scan when there is none
+        let framed: Vec<Point3> = if focus.is_empty() {
+            below
+                .iter()
+                .filter(|p| (*p - eye).norm() > CORNER_CLEARANCE)
+                .copied()
+                .collect()
+        } else {
+            focus
+                .iter()
+                .flat_map(|p| {
+                    [
+                        Point3::new(p.x, p.y, 0.0),
+                        *p,
+                        p + Vector3::new(0.0, 0.0, 0.5),
+                    ]
+                })
+                .collect()
+        };
+        let mut cam = PinholeCamera::framing_at_least(eye, look - eye, &framed, width, 1.15)?;
+        cam.near = CORNER_CLEARANCE;
+        Some(cam)
+    }
+}
+
+/// Points nearer than this to a corner view's eye are left out (walls beside the
+/// viewer), metres.
+pub const CORNER_CLEARANCE: f32 = 0.6;
+
+/// Occupied cells of a point set (a hash set of cubic cells), for line-of-sight tests.
+struct OccupiedCells {
+    cell: f32,
+    set: std::collections::HashSet<(i32, i32, i32)>,
+}
+
+impl OccupiedCells {
+    fn new(points: &[Point3], cell: f32) -> Self {
+        let set = points
+            .iter()
+            .map(|p| {
+                (
+                    (p.x / cell).floor() as i32,
+                    (p.y / cell).floor() as i32,
+                    (p.z / cell).floor() as i32,
+                )
+            })
+            .collect();
+        OccupiedCells { cell, set }
+    }
+
+    /// Whether the segment from `a` to `b` passes an occupied cell, skipping the
+    /// first `skip_a` metres and the last `skip_b`.
+    fn blocked(&self, a: &Point3, b: &Point3, skip_a: f32, skip_b: f32) -> bool {
+        let d = b - a;
+        let len = d.norm();
+        let n = (len / (self.cell * 0.5)).ceil() as usize;
+        (0..n).any(|k| {
+            let t = k as f32 / n as f32 * len;
+            if t < skip_a || t > len - skip_b {
+                return false;
+            }
+            let p = a + d * (t / len);
+            self.set.contains(&(
+                (p.x / self.cell).floor() as i32,
+                (p.y / self.cell).floor() as i32,
+                (p.z / self.cell).floor() as i32,
+            ))
+        })
     }
 }
 
@@ -251,7 +373,7 @@ impl PinholeCamera {
 pub enum Viewpoint {
     /// The sensor of a single view.
     Sensor,
-    /// A standing person in a corner of a fused room.
+    /// A standing person looking at the objects in a fused room.
     Corner,
 }
 
@@ -260,13 +382,13 @@ impl Viewpoint {
     pub fn describe(self) -> &'static str {
         match self {
             Viewpoint::Sensor => "seen from the sensor",
-            Viewpoint::Corner => "seen from a corner at 1.7 m",
+            Viewpoint::Corner => "seen by a standing person, eyes at 1.7 m",
         }
     }
 }
 
 /// The camera for a scan: the sensor's view ([`PinholeCamera::sensor_view`]) when
-/// `sensor` is known and the cloud is one view, else a corner view at 1.7 m
+/// `sensor` is known and the cloud is one view, else a standing person's view at 1.7 m
 /// ([`PinholeCamera::corner_view`]) looking at `focus`. `None` for an empty cloud.
 pub fn scan_camera(
     sensor: Option<Point3>,
