@@ -13,6 +13,7 @@ mod placement;
 mod preprocess;
 mod readers;
 mod render;
+mod render_arrangement;
 mod scene;
 mod synth;
 mod util;

@@ -21,7 +21,9 @@ use crate::scene::OrientedBox;
 const BACKGROUND: Rgba = Rgba::rgb(250, 249, 246);
 const INK: Rgba = Rgba::rgb(34, 34, 38);
 const PERSON: Rgba = Rgba::rgb(40, 40, 48);
-const TITLE_H: u32 = 36;
+/// Height of the title band above the camera's image, pixels.
+pub const PERSPECTIVE_TITLE_H: u32 = 36;
+const TITLE_H: u32 = PERSPECTIVE_TITLE_H;
 
 /// How the points are splatted.
 #[derive(Debug, Clone, Copy, PartialEq)]
