@@ -459,3 +459,77 @@ fn the_main_job_writes_every_picture_on_a_generated_room() {
     check_main_job(&scan, "monitor,keyboard,book,shoe", &dir);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Milliseconds per picture of the main job (not a check: run with
+/// `cargo test --release --test tests picture_timings -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn picture_timings() {
+    use place_cloud::cloud::ScanSource;
+    use place_cloud::job::{arrangement_pictures, prepare_scan, FittedMethod, ScanSettings};
+    use place_cloud::objects::parse_object_list;
+    let office1 = shared_or_skip!("pcl/office1.pcd");
+    let method = FittedMethod::fit("dp", None, &[], 0).unwrap();
+    for (scan, objects, densify) in [
+        (
+            office1,
+            "monitor,keyboard,mouse,laptop,book,desk_light,shoe",
+            1,
+        ),
+        (
+            repo_cloud("office_small.ply"),
+            "monitor,keyboard,mouse,laptop,book,desk_light,shoe",
+            1,
+        ),
+        (
+            repo_cloud("office_small.ply"),
+            "monitor,keyboard,mouse,laptop,book,desk_light,shoe",
+            9,
+        ),
+    ] {
+        let request = parse_object_list(objects).unwrap();
+        let mut prepared = prepare_scan(
+            &ScanSource::File(scan.clone()),
+            &request,
+            None,
+            &ScanSettings::default(),
+            &|_| {},
+        )
+        .unwrap();
+        let result = prepared.arrange(&method, 0, "embedded").unwrap();
+        if densify > 1 {
+            // the same room, each point repeated with a 3 mm offset (about 1.1M points)
+            let pts = prepared.raw.points.clone();
+            let cols = prepared.raw.colors.clone();
+            let mut all = Vec::new();
+            let mut all_c = Vec::new();
+            for k in 0..densify {
+                let o = Vector3::new((k % 3) as f32 * 0.003, (k / 3) as f32 * 0.003, 0.0);
+                all.extend(pts.iter().map(|p| p + o));
+                if let Some(c) = &cols {
+                    all_c.extend(c.iter().copied());
+                }
+            }
+            prepared.raw = PointCloud::from_points(all);
+            if cols.is_some() {
+                prepared.raw.colors = Some(all_c);
+            }
+        }
+        // warm up once, then time
+        let _ = arrangement_pictures(&prepared, &result);
+        let t = std::time::Instant::now();
+        let pics = arrangement_pictures(&prepared, &result);
+        let all = t.elapsed().as_secs_f64() * 1e3;
+        let t = std::time::Instant::now();
+        let bytes: usize = pics.iter().map(|(_, c)| c.png_bytes().unwrap().len()).sum();
+        let png = t.elapsed().as_secs_f64() * 1e3;
+        eprintln!(
+            "{} ({} points): {} pictures in {all:.0} ms, PNG encoding {png:.0} ms ({} kB), {} threads",
+            scan.display(),
+            prepared.raw.points.len(),
+            pics.len(),
+            bytes / 1000,
+            rayon::current_num_threads()
+        );
+    }
+}

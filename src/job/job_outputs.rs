@@ -20,7 +20,7 @@ use crate::render::{
     Canvas, PerspectiveSettings, PictureObject, PlacementHeatmap, PoseHeatmap, Viewpoint,
 };
 use crate::render::{
-    render_placement_heatmap, render_pose_heatmap, render_potential_density, PotentialPicture,
+    render_placement_heatmaps, render_pose_heatmap, render_potential_density, PotentialPicture,
 };
 use crate::report::{arrangement_cloud, ArrangementReport, ARRANGEMENT_FORMAT, OBJECT_COLORS};
 use crate::report::{index_html, INDEX_FILE};
@@ -200,8 +200,8 @@ pub fn arrangement_pictures(scan: &PreparedScan, result: &JobResult) -> Vec<(Str
 enum Picture {
     Topdown,
     Perspective,
-    /// The placement heatmap of instance `k` (request order).
-    Heat(usize),
+    /// The placement heatmaps (of every instance with a distribution).
+    Heat,
     Poses,
     Potential,
 }
@@ -231,27 +231,25 @@ fn pictures(
         people,
     };
     let mut jobs = vec![Picture::Topdown, Picture::Perspective];
-    jobs.extend(
-        (0..arr.placements.len())
-            .filter(|&k| arr.heat.get(k).is_some_and(|h| !h.is_empty()))
-            .map(Picture::Heat),
-    );
+    jobs.push(Picture::Heat);
     if !arr.pose_heat.is_empty() {
         jobs.push(Picture::Poses);
     }
     jobs.push(Picture::Potential);
-    jobs.par_iter()
-        .filter_map(|job| match *job {
-            Picture::Topdown => Some((
+    let mut out: Vec<Vec<(String, Canvas)>> = jobs
+        .par_iter()
+        .map(|job| match *job {
+            Picture::Topdown => vec![(
                 "topdown.png".to_string(),
                 render_arrangement_topdown(&pic, 200.0, 1600),
-            )),
-            Picture::Perspective => perspective(scan, &pic),
-            Picture::Heat(k) => Some(placement_heatmap(scan, result, canonical, k)),
-            Picture::Poses => Some(pose_heatmap(scan, result, canonical)),
-            Picture::Potential => potential(scan, result),
+            )],
+            Picture::Perspective => perspective(scan, &pic).into_iter().collect(),
+            Picture::Heat => placement_heatmaps(scan, result, canonical),
+            Picture::Poses => vec![pose_heatmap(scan, result, canonical)],
+            Picture::Potential => potential(scan, result).into_iter().collect(),
         })
-        .collect()
+        .collect();
+    out.drain(..).flatten().collect()
 }
 
 /// `perspective.png`: from the sensor of a single view, else from a room corner.
@@ -287,53 +285,62 @@ fn perspective(scan: &PreparedScan, pic: &ArrangementPicture<'_>) -> Option<(Str
     ))
 }
 
-/// `heatmap_<category>[_<instance + 1>].png` of instance `k`.
-fn placement_heatmap(
+/// `heatmap_<category>[_<instance + 1>].png` of every instance with a distribution.
+fn placement_heatmaps(
     scan: &PreparedScan,
     result: &JobResult,
     canonical: &PointCloud,
-    k: usize,
-) -> (String, Canvas) {
+) -> Vec<(String, Canvas)> {
     let arr = &result.arrangement;
-    let (p, heat) = (&arr.placements[k], &arr.heat[k]);
-    let several = scan
-        .request
-        .iter()
-        .filter(|r| r.category == p.category)
-        .map(|r| r.count)
-        .sum::<usize>()
-        > 1;
-    let (file, label) = if several {
-        (
-            format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1),
-            format!("{} {}", p.category.name(), p.instance + 1),
-        )
-    } else {
-        (
-            format!("heatmap_{}.png", p.category.name()),
-            p.category.name().to_string(),
-        )
-    };
-    let chosen = match p.outcome {
-        Outcome::Placed { position, yaw, .. } => {
-            Some(OrientedBox::new(position, yaw, scan.sizes[k]))
+    let mut files = Vec::new();
+    let mut pics = Vec::new();
+    for (k, (p, heat)) in arr.placements.iter().zip(&arr.heat).enumerate() {
+        if heat.is_empty() {
+            continue;
         }
-        Outcome::Unplaced { .. } => None,
-    };
-    let hm = PlacementHeatmap {
-        title: format!(
-            "{}: where the {label} could go ({} candidates, method {})",
-            scan.room.name,
-            heat.len(),
-            result.report.method
-        ),
-        cloud: canonical,
-        surfaces: &scan.room.scene.surfaces,
-        heat,
-        chosen,
-        label,
-    };
-    (file, render_placement_heatmap(&hm, 200.0, 1400))
+        let several = scan
+            .request
+            .iter()
+            .filter(|r| r.category == p.category)
+            .map(|r| r.count)
+            .sum::<usize>()
+            > 1;
+        let (file, label) = if several {
+            (
+                format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1),
+                format!("{} {}", p.category.name(), p.instance + 1),
+            )
+        } else {
+            (
+                format!("heatmap_{}.png", p.category.name()),
+                p.category.name().to_string(),
+            )
+        };
+        let chosen = match p.outcome {
+            Outcome::Placed { position, yaw, .. } => {
+                Some(OrientedBox::new(position, yaw, scan.sizes[k]))
+            }
+            Outcome::Unplaced { .. } => None,
+        };
+        files.push(file);
+        pics.push(PlacementHeatmap {
+            title: format!(
+                "{}: where the {label} could go ({} candidates, method {})",
+                scan.room.name,
+                heat.len(),
+                result.report.method
+            ),
+            cloud: canonical,
+            surfaces: &scan.room.scene.surfaces,
+            heat,
+            chosen,
+            label,
+        });
+    }
+    files
+        .into_iter()
+        .zip(render_placement_heatmaps(&pics, 200.0, 1400))
+        .collect()
 }
 
 /// `poses_heatmap.png`.

@@ -257,15 +257,12 @@ fn place_label(
 /// its neighbours 2 px away (in log depth) is shaded, so silhouettes and creases show.
 fn draw_shaded(canvas: &mut Canvas, img: &DepthImage, strength: f32) {
     let (w, h) = (img.width as i64, img.height as i64);
-    let ld: Vec<f32> = img
-        .depth
-        .iter()
-        .map(|&d| if d.is_finite() { d.ln() } else { f32::INFINITY })
-        .collect();
+    let d = &img.depth;
     for y in 0..h {
         for x in 0..w {
             let i = (y * w + x) as usize;
-            if !ld[i].is_finite() {
+            let z = d[i];
+            if !z.is_finite() {
                 continue;
             }
             let mut sum = 0.0;
@@ -275,22 +272,22 @@ fn draw_shaded(canvas: &mut Canvas, img: &DepthImage, strength: f32) {
                     if nx < 0 || ny < 0 || nx >= w || ny >= h {
                         continue;
                     }
-                    let n = ld[(ny * w + nx) as usize];
-                    if n.is_finite() {
-                        // depth steps under 3% are noise or slope, not shape
-                        sum += (ld[i] - n - 0.03).max(0.0);
+                    let n = d[(ny * w + nx) as usize];
+                    // depth steps under 3% are noise or slope, not shape
+                    if n.is_finite() && z > 1.03 * n {
+                        sum += z / n - 1.03;
                     }
                 }
             }
-            let shade = (-10.0 * strength * sum).exp().max(0.3);
             let c = img.color[i].0;
-            let s = |v: u8| (v as f32 * shade).round() as u8;
-            canvas.blend(
-                x as u32,
-                y as u32 + TITLE_H,
-                Rgba::rgb(s(c[0]), s(c[1]), s(c[2])),
-                1.0,
-            );
+            let color = if sum > 0.0 {
+                let shade = (-10.0 * strength * sum).exp().max(0.3);
+                let s = |v: u8| (v as f32 * shade).round() as u8;
+                Rgba::rgb(s(c[0]), s(c[1]), s(c[2]))
+            } else {
+                Rgba::rgb(c[0], c[1], c[2])
+            };
+            canvas.put(x as u32, y as u32 + TITLE_H, color);
         }
     }
 }
@@ -357,8 +354,9 @@ impl View<'_> {
             let p0 = cam.pixel_of_camera(lerp(ca, cb, t0));
             let p1 = cam.pixel_of_camera(lerp(ca, cb, t1));
             let (p0, p1) = ([p0[0], p0[1] + self.oy], [p1[0], p1[1] + self.oy]);
+            // runs along a straight segment: keep only their ends
             match runs.last_mut() {
-                Some((v, pts)) if *v == vis => pts.push(p1),
+                Some((v, pts)) if *v == vis => pts[1] = p1,
                 _ => runs.push((vis, vec![p0, p1])),
             }
         }

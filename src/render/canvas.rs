@@ -136,6 +136,13 @@ impl Canvas {
         self.pixels.iter().flatten().copied().collect()
     }
 
+    /// Sets pixel `(x, y)` to `color` (no blending). Outside pixels are ignored.
+    pub fn put(&mut self, x: u32, y: u32, color: Rgba) {
+        if x < self.width && y < self.height {
+            self.pixels[(y * self.width + x) as usize] = color.0;
+        }
+    }
+
     /// Blends `color` into pixel `(x, y)` with extra opacity `coverage` in [0, 1]
     /// (source-over, straight alpha). Outside pixels are ignored.
     pub fn blend(&mut self, x: u32, y: u32, color: Rgba, coverage: f32) {

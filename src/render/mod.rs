@@ -19,7 +19,9 @@ pub use arrangement_perspective::{render_arrangement_perspective, PerspectiveSet
 pub use arrangement_topdown::{render_arrangement_topdown, ArrangementPicture, PictureObject};
 pub use canvas::{Canvas, LabelStyle, Rgba};
 pub use pinhole_camera::{scan_camera, PinholeCamera, Viewpoint};
-pub use placement_heatmap::{render_placement_heatmap, PlacementHeatmap};
+pub use placement_heatmap::{
+    render_placement_heatmap, render_placement_heatmaps, PlacementHeatmap,
+};
 pub use pose_heatmap::{render_pose_heatmap, PoseHeatmap};
 pub use potential_density::{render_potential_density, PotentialPicture};
 pub use text::TextStyle;

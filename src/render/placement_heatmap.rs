@@ -8,11 +8,12 @@ use super::arrangement_topdown::draw_surfaces;
 use super::canvas::{Canvas, LabelStyle, Rgba};
 use super::text::TextStyle;
 use super::topdown_map::{
-    draw_colour_bar, draw_grey_scan, map_frame, mass_near, HeatField, MapLayout,
+    draw_colour_bar, draw_grey_scan, map_frame, mass_near, HeatField, MapFrame, MapLayout,
 };
 use crate::cloud::PointCloud;
 use crate::placement::human_context::HeatPoint;
 use crate::scene::{OrientedBox, Surface};
+use rayon::prelude::*;
 
 /// What to draw.
 #[derive(Debug, Clone)]
@@ -89,20 +90,28 @@ pub fn kernel_sigma(points: &[([f32; 2], f32)]) -> f32 {
     (0.6 * nn[nn.len() / 2]).clamp(0.02, 0.15)
 }
 
-/// The field drawn by [`render_placement_heatmap`] (density of the object's position
-/// per m^2), and the picture's frame.
-pub fn placement_heat_field(pic: &PlacementHeatmap<'_>, px_per_m: f32, max_size: u32) -> HeatField {
-    let points = heat_by_position(pic.heat);
-    let mut extra: Vec<[f32; 2]> = points.iter().map(|p| p.0).collect();
-    if let Some(b) = &pic.chosen {
-        extra.extend(b.corners_2d().iter().map(|c| [c.x, c.y]));
+/// The picture's frame for heatmaps of all of `pics` (one frame, so they share the
+/// background): the scan of the first and every candidate and chosen box.
+fn shared_frame(pics: &[PlacementHeatmap<'_>], px_per_m: f32, max_size: u32) -> MapFrame {
+    let mut extra: Vec<[f32; 2]> = Vec::new();
+    for pic in pics {
+        extra.extend(pic.heat.iter().map(|h| [h.position.x, h.position.y]));
+        if let Some(b) = &pic.chosen {
+            extra.extend(b.corners_2d().iter().map(|c| [c.x, c.y]));
+        }
     }
     let layout = MapLayout {
         top: TITLE_H,
         right: PANEL_W,
         margin: 20.0,
     };
-    let frame = map_frame(pic.cloud, &extra, px_per_m, max_size, &layout);
+    let empty = PointCloud::from_points(Vec::new());
+    let cloud = pics.first().map(|p| p.cloud).unwrap_or(&empty);
+    map_frame(cloud, &extra, px_per_m, max_size, &layout)
+}
+
+fn field_in(pic: &PlacementHeatmap<'_>, frame: &MapFrame) -> HeatField {
+    let points = heat_by_position(pic.heat);
     HeatField::splat(
         &points,
         &frame.view,
@@ -112,16 +121,46 @@ pub fn placement_heat_field(pic: &PlacementHeatmap<'_>, px_per_m: f32, max_size:
     )
 }
 
+/// The field drawn by [`render_placement_heatmap`] (density of the object's position
+/// per m^2), in the picture's frame.
+pub fn placement_heat_field(pic: &PlacementHeatmap<'_>, px_per_m: f32, max_size: u32) -> HeatField {
+    let frame = shared_frame(std::slice::from_ref(pic), px_per_m, max_size);
+    field_in(pic, &frame)
+}
+
 /// Draws the heatmap, `px_per_m` pixels per metre, at most `max_size` pixels a side.
 pub fn render_placement_heatmap(
     pic: &PlacementHeatmap<'_>,
     px_per_m: f32,
     max_size: u32,
 ) -> Canvas {
-    let field = placement_heat_field(pic, px_per_m, max_size);
+    render_placement_heatmaps(std::slice::from_ref(pic), px_per_m, max_size)
+        .pop()
+        .expect("one picture")
+}
+
+/// [`render_placement_heatmap`] of several objects of one scan (all over the first
+/// one's cloud and surfaces) in one frame: the grey scan is drawn once and the
+/// heatmaps in parallel.
+pub fn render_placement_heatmaps(
+    pics: &[PlacementHeatmap<'_>],
+    px_per_m: f32,
+    max_size: u32,
+) -> Vec<Canvas> {
+    let Some(first) = pics.first() else {
+        return Vec::new();
+    };
+    let frame = shared_frame(pics, px_per_m, max_size);
+    let mut base = Canvas::new(frame.width, frame.height, super::topdown::BACKGROUND);
+    draw_grey_scan(&mut base, &frame.view, first.cloud);
+    pics.par_iter()
+        .map(|pic| draw_heatmap(pic, &frame, base.clone()))
+        .collect()
+}
+
+fn draw_heatmap(pic: &PlacementHeatmap<'_>, frame: &MapFrame, mut canvas: Canvas) -> Canvas {
+    let field = field_in(pic, frame);
     let view = field.view;
-    let mut canvas = Canvas::new(field.width, field.height, super::topdown::BACKGROUND);
-    draw_grey_scan(&mut canvas, &view, pic.cloud);
     let (peak, _) = field.peak();
     field.draw(&mut canvas, peak);
     draw_surfaces(&mut canvas, &view, pic.surfaces);

@@ -20,6 +20,7 @@ use crate::humans::{Activity, Body, PoseCandidate, Skeleton};
 use crate::math::Point3;
 use crate::model::HumanModel;
 use crate::objects::Category;
+use rayon::prelude::*;
 
 /// ln Psi on a square grid centred on the pose's pelvis.
 #[derive(Debug, Clone, PartialEq)]
@@ -142,8 +143,11 @@ const CAPTION_H: u32 = 34;
 /// Half the side of a panel, metres.
 pub const PANEL_HALF_EXTENT: f32 = 1.5;
 
+/// The grid's cell size, metres.
+pub const GRID_STEP: f32 = 0.025;
+
 /// Draws the panels, three to a row, each `2 * PANEL_HALF_EXTENT` metres a side at
-/// 100 px per metre, the grid at 2 cm.
+/// about 100 px per metre, the grid at [`GRID_STEP`].
 pub fn render_potential_density(pic: &PotentialPicture<'_>) -> Canvas {
     let cats: Vec<Category> = pic.categories.iter().copied().take(6).collect();
     let cols = cats.len().clamp(1, 3) as u32;
@@ -151,13 +155,16 @@ pub fn render_potential_density(pic: &PotentialPicture<'_>) -> Canvas {
     let (w, h) = (cols * PANEL + 20, TITLE_H + rows * (PANEL + CAPTION_H) + 10);
     let mut canvas = Canvas::new(w, h, super::topdown::BACKGROUND);
     canvas.text(14.0, 11.0, &pic.title, &TextStyle::bold(16.0), INK);
-    let n = (2.0 * PANEL_HALF_EXTENT / 0.02).round() as usize;
-    for (k, &c) in cats.iter().enumerate() {
+    let n = (2.0 * PANEL_HALF_EXTENT / GRID_STEP).round() as usize;
+    let grids: Vec<PotentialGrid> = cats
+        .par_iter()
+        .map(|&c| potential_grid(pic.model, c, &pic.pose, pic.activity, PANEL_HALF_EXTENT, n))
+        .collect();
+    for (k, grid) in grids.iter().enumerate() {
         let (col, row) = (k as u32 % 3, k as u32 / 3);
         let x0 = 10 + col * PANEL;
         let y0 = TITLE_H + row * (PANEL + CAPTION_H);
-        let grid = potential_grid(pic.model, c, &pic.pose, pic.activity, PANEL_HALF_EXTENT, n);
-        draw_panel(&mut canvas, pic, &grid, [x0, y0]);
+        draw_panel(&mut canvas, pic, grid, [x0, y0]);
     }
     canvas
 }

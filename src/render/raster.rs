@@ -64,14 +64,24 @@ pub fn fill_path(
     let mut acc = vec![0.0f32; col1 - col0 + 1];
     let mut crossings: Vec<(f32, i32)> = Vec::new();
     let w = 1.0 / SUBSAMPLES as f32;
+    // active edge list: edges enter in order of their top, leave past their bottom
+    edges.sort_by(|a, b| a.y0.total_cmp(&b.y0));
+    let mut next = 0usize;
+    let mut active: Vec<usize> = Vec::new();
     for row in row0..row1 {
         acc.iter_mut().for_each(|a| *a = 0.0);
         let mut any = false;
         for k in 0..SUBSAMPLES {
             let sy = row as f32 + (k as f32 + 0.5) * w;
+            while next < edges.len() && edges[next].y0 <= sy {
+                active.push(next);
+                next += 1;
+            }
+            active.retain(|&i| sy < edges[i].y1);
             crossings.clear();
-            for e in &edges {
-                if sy >= e.y0 && sy < e.y1 {
+            for &i in &active {
+                let e = &edges[i];
+                if sy >= e.y0 {
                     crossings.push((e.x0 + (sy - e.y0) * e.slope, e.dir));
                 }
             }

@@ -131,7 +131,8 @@ pub struct HeatField {
 
 impl HeatField {
     /// The sum of `weight * N(x; p, sigma^2 I)` over `points` (x, y, weight), a
-    /// density per m^2, at every pixel centre; the kernel is cut at 3 sigma.
+    /// density per m^2, at every pixel centre, each point taken at the centre of its
+    /// pixel; the kernel is cut at 3 sigma.
     pub fn splat(
         points: &[([f32; 2], f32)],
         view: &TopdownView,
@@ -141,26 +142,36 @@ impl HeatField {
     ) -> HeatField {
         let mut values = vec![0.0f32; width as usize * height as usize];
         let s_px = (sigma * view.px_per_m).max(0.5);
-        let r = (3.0 * s_px).ceil();
+        let r = (3.0 * s_px).ceil() as i64;
         let norm = 1.0 / (std::f32::consts::TAU * sigma * sigma);
         let inv = 0.5 / (s_px * s_px);
+        // the kernel once, on whole-pixel offsets (centres rounded to a pixel)
+        let side = (2 * r + 1) as usize;
+        let kernel: Vec<f32> = (0..side * side)
+            .map(|k| {
+                let (dx, dy) = ((k % side) as i64 - r, (k / side) as i64 - r);
+                let d2 = (dx * dx + dy * dy) as f32;
+                if d2 <= (r * r) as f32 {
+                    norm * (-d2 * inv).exp()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         for &(p, wgt) in points {
             if !(wgt > 0.0 && wgt.is_finite()) {
                 continue;
             }
             let c = view.to_pixel(p[0], p[1]);
-            let x0 = (c[0] - r).floor().max(0.0) as i64;
-            let x1 = ((c[0] + r).ceil() as i64).min(width as i64);
-            let y0 = (c[1] - r).floor().max(0.0) as i64;
-            let y1 = ((c[1] + r).ceil() as i64).min(height as i64);
-            for y in y0..y1 {
-                let dy = y as f32 + 0.5 - c[1];
-                for x in x0..x1 {
-                    let dx = x as f32 + 0.5 - c[0];
-                    let d2 = dx * dx + dy * dy;
-                    if d2 <= r * r {
-                        values[(y * width as i64 + x) as usize] += wgt * norm * (-d2 * inv).exp();
-                    }
+            if !(c[0].is_finite() && c[1].is_finite()) {
+                continue;
+            }
+            let (cx, cy) = (c[0].floor() as i64, c[1].floor() as i64);
+            for y in (cy - r).max(0)..(cy + r + 1).min(height as i64) {
+                let krow = ((y - cy + r) as usize) * side;
+                let row = (y * width as i64) as usize;
+                for x in (cx - r).max(0)..(cx + r + 1).min(width as i64) {
+                    values[row + x as usize] += wgt * kernel[krow + (x - cx + r) as usize];
                 }
             }
         }
