@@ -148,6 +148,11 @@ pub fn render_pose_heatmap(pic: &PoseHeatmap<'_>, px_per_m: f32, max_size: u32) 
         let c = pose_type_color(p.pose.kind);
         canvas.fill_rect(x, y + 3.0, 10.0, 10.0, c);
         let share = 100.0 * p.count as f64 / total as f64;
+        let share = if share < 1.0 {
+            "<1".to_string()
+        } else {
+            format!("{share:.0}")
+        };
         canvas.text(
             x + 16.0,
             y,

@@ -84,21 +84,31 @@ pub fn map_frame(
     }
 }
 
-/// The top-most point per pixel in grey, darker the higher it is (floor faint).
+/// The top-most point per pixel in grey, darker the higher it is (floor faint); each
+/// point covers a square as wide as the cloud's point spacing, so sparse fused scans
+/// read as surfaces.
 pub fn draw_grey_scan(canvas: &mut Canvas, view: &TopdownView, cloud: &PointCloud) {
     let (w, h) = (canvas.width() as usize, canvas.height() as usize);
     let mut top = vec![f32::NEG_INFINITY; w * h];
+    let side = (super::arrangement_perspective::point_spacing(cloud) * view.px_per_m)
+        .round()
+        .clamp(1.0, 4.0) as usize;
     for p in &cloud.points {
         if !(p.z > -0.2 && p.z < CEILING_CUT) {
             continue;
         }
         let q = view.to_pixel(p.x, p.y);
-        if q[0] < 0.0 || q[1] < 0.0 {
+        if !(q[0] >= 0.0 && q[1] >= 0.0) {
             continue;
         }
         let (ix, iy) = (q[0] as usize, q[1] as usize);
-        if ix < w && iy < h && p.z > top[iy * w + ix] {
-            top[iy * w + ix] = p.z;
+        for y in iy..(iy + side).min(h) {
+            for x in ix..(ix + side).min(w) {
+                let t = &mut top[y * w + x];
+                if p.z > *t {
+                    *t = p.z;
+                }
+            }
         }
     }
     for (k, &z) in top.iter().enumerate() {
@@ -106,11 +116,11 @@ pub fn draw_grey_scan(canvas: &mut Canvas, view: &TopdownView, cloud: &PointClou
             continue;
         }
         let g = if z < 0.03 {
-            205.0
+            222.0
         } else {
-            185.0 - 70.0 * (z / 2.0).clamp(0.0, 1.0)
+            190.0 - 80.0 * (z / 2.0).clamp(0.0, 1.0)
         } as u8;
-        canvas.blend((k % w) as u32, (k / w) as u32, Rgba::rgb(g, g, g + 4), 0.8);
+        canvas.put((k % w) as u32, (k / w) as u32, Rgba::rgb(g, g, g + 4));
     }
 }
 
