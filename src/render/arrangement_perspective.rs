@@ -528,8 +528,14 @@ fn draw_person(canvas: &mut Canvas, view: &View<'_>, sk: &Skeleton) {
     let c = view.camera.to_camera(&head);
     if c[2] >= view.camera.near {
         let p = view.camera.pixel_of_camera(c);
-        let r = (view.camera.focal * 0.1 / c[2]).clamp(2.0, 80.0);
-        let color = if view.visible(c) { solid } else { hidden };
-        canvas.fill_circle([p[0], p[1] + view.oy], r, color);
+        let r = (view.camera.focal * 0.09 / c[2]).clamp(2.0, 80.0);
+        let (fill, ring) = if view.visible(c) {
+            (PERSON.with_alpha(0.35), solid)
+        } else {
+            (PERSON.with_alpha(0.15), hidden)
+        };
+        let at = [p[0], p[1] + view.oy];
+        canvas.fill_circle(at, r, fill);
+        canvas.stroke_circle(at, r, 2.0, ring);
     }
 }
