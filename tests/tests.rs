@@ -2,6 +2,7 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod arrange;
+mod batch;
 mod cli;
 mod evaluation;
 mod humans;

@@ -1,19 +1,279 @@
-//! `place-cloud batch DIR|LIST --objects LIST --out OUT`: the main job on many scans.
+//! `place-cloud batch DIR|LIST --objects LIST --out OUT`: the main job on many scans,
+//! in parallel across scans, resumable (complete outputs are skipped) and shardable
+//! across machines. A bad scan is reported and the others go on; the exit status is
+//! 2 when any scan failed.
 
+use super::args::{check_out_dir, parse_objects, validate_scan, RawScanFlags};
+use super::{Internal, Usage};
+use anyhow::Context;
 use clap::Args;
-use std::path::PathBuf;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use place_cloud::evaluation::load_benchmark;
+use place_cloud::job::{
+    list_scans, run_batch, summary_csv, training_examples, BatchSettings, FittedMethod,
+    OutputSettings, ScanOutcome, ScanSettings, Shard,
+};
+use place_cloud::model::HumanModel;
+use place_cloud::placement;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 /// Raw flags of `batch`.
 #[derive(Debug, Args)]
+#[command(after_help = "\
+Examples:
+  place-cloud batch scans/ --objects laptop,mouse,book:3 --out results/
+  place-cloud batch list.txt --objects @objects.txt --out results/ --jobs 2
+  place-cloud batch scans/ --objects monitor,keyboard --out results/ --shard $SLURM_ARRAY_TASK_ID/8
+
+Each scan gets OUT/<its path, with the extension's dot made _>/ holding arrangement.json,
+arrangement.ply and the pictures; OUT/summary.json and OUT/summary.csv (summary-I-of-N.* with
+--shard) say what happened to every scan. Re-running skips scans whose arrangement.json is
+complete and was made with the same method, model, seed and objects (--force redoes them).
+Exit status: 0 when every scan succeeded, 2 when any failed (the others are still done).")]
 pub struct RawBatch {
-    /// A folder of scans (searched recursively for .ply and .pcd), or a text file
-    /// listing one scan per line.
+    /// A folder of scans (searched recursively for .ply and .pcd files), or a text file
+    /// listing one scan per line (relative to the list's folder; # comments).
     #[arg(value_name = "DIR|LIST")]
     pub scans: PathBuf,
+    /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE.
+    #[arg(long, value_name = "LIST")]
+    pub objects: String,
+    /// Output folder: one sub-folder per scan, and the summary.
+    #[arg(long, value_name = "OUT")]
+    pub out: PathBuf,
+    /// Scans run at once [default: the number of cores].
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Run only shard I of N (0-based: scan k of the sorted list belongs to shard k mod N),
+    /// for a Slurm array, a Kubernetes indexed job or GNU parallel.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Method: dp (default), dp+obj, fmm, or a baseline (which needs --train).
+    #[arg(long, value_name = "METHOD", default_value = "dp")]
+    pub method: String,
+    /// A model file from `place-cloud train` instead of the embedded default model.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// A labelled benchmark (from `place-cloud synth`) for the baselines and dp+obj.
+    #[arg(long, value_name = "DIR")]
+    pub train: Option<PathBuf>,
+    /// Seed of every scan (the same as the main job's for the same seed).
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Redo scans whose output is already complete.
+    #[arg(long)]
+    pub force: bool,
+    /// Write only arrangement.json and arrangement.ply, no pictures.
+    #[arg(long)]
+    pub no_pictures: bool,
+    /// Scan flags shared with the main job (--intrinsics and --color do not apply).
+    #[command(flatten)]
+    pub scan_flags: RawScanFlags,
 }
 
 /// Runs `batch`.
-pub fn run(_raw: &RawBatch) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("batch: not implemented yet")
+pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
+    if raw.scan_flags.intrinsics.is_some() || raw.scan_flags.color.is_some() {
+        return Err(Usage(
+            "batch reads .ply and .pcd scans; --intrinsics and --color apply to one depth \
+             frame: run the main job on each frame instead"
+                .into(),
+        )
+        .into());
+    }
+    let request = parse_objects(&raw.objects)?;
+    if !placement::METHODS.contains(&raw.method.as_str()) {
+        return Err(Usage(format!(
+            "--method {}: unknown; known methods: {}",
+            raw.method,
+            placement::METHODS.join(", ")
+        ))
+        .into());
+    }
+    if place_cloud::job::needs_training(&raw.method) && raw.train.is_none() {
+        return Err(Usage(format!(
+            "--method {} learns from labelled rooms: add --train DIR (from `place-cloud synth`), \
+             or use dp or fmm",
+            raw.method
+        ))
+        .into());
+    }
+    let shard = match &raw.shard {
+        Some(s) => Shard::parse(s).map_err(|e| Usage(format!("--shard: {e}")))?,
+        None => Shard::default(),
+    };
+    if raw.jobs == Some(0) {
+        return Err(Usage("--jobs 0: give at least 1".into()).into());
+    }
+    check_out_dir(Some(&raw.out))?;
+    // The scan flags are checked as the main job checks them (the path is a stand-in).
+    let scan_args = validate_scan(Path::new("scan.ply"), raw.seed, &raw.scan_flags)?;
+    let all = list_scans(&raw.scans)?;
+    let total = all.len();
+    let scans = shard.select(all);
+
+    let (model, model_name) = match &raw.model {
+        Some(p) => (
+            Some(Arc::new(HumanModel::load(p)?)),
+            p.display().to_string(),
+        ),
+        None => (None, "embedded".to_string()),
+    };
+    let dataset = match &raw.train {
+        Some(dir) => Some(
+            load_benchmark(dir, &ProgressBar::hidden())
+                .with_context(|| format!("--train {}", dir.display()))?,
+        ),
+        None => None,
+    };
+    let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
+    let method = FittedMethod::fit(&raw.method, model, &examples, raw.seed)?;
+    let settings = BatchSettings {
+        request: &request,
+        scan: ScanSettings {
+            config: scan_args.config,
+            catalogue: scan_args.catalogue,
+            units_scale: scan_args.units_scale,
+        },
+        method: &method,
+        model_name: &model_name,
+        seed: raw.seed,
+        outputs: OutputSettings {
+            pictures: !raw.no_pictures,
+            cloud: true,
+        },
+        force: raw.force,
+    };
+    std::fs::create_dir_all(&raw.out)
+        .map_err(|e| place_cloud::Error::io(&raw.out, e))
+        .map_err(|source| Internal {
+            what: format!("creating the output folder {}", raw.out.display()),
+            source,
+        })?;
+
+    let bar = progress_bar(scans.len());
+    let report_failure = |o: &ScanOutcome| {
+        if let Some(e) = &o.error {
+            bar.suspend(|| eprintln!("place-cloud: batch: {}: {e}", o.scan));
+        }
+        bar.inc(1);
+    };
+    let threads = raw.jobs.unwrap_or(0);
+    let outcomes = run_batch(&scans, &raw.out, &settings, threads, &report_failure)?;
+    bar.finish_and_clear();
+
+    let (stem, label) = if shard.count > 1 {
+        (
+            format!("summary-{}-of-{}", shard.index, shard.count),
+            format!(
+                "shard {}/{} ({} of {total} scans)",
+                shard.index,
+                shard.count,
+                scans.len()
+            ),
+        )
+    } else {
+        ("summary".to_string(), format!("{total} scans"))
+    };
+    write_summary(&raw.out, &stem, raw, &request, &shard, &outcomes)?;
+    let count = |s: &str| outcomes.iter().filter(|o| o.status == s).count();
+    let (done, skipped, failed) = (count("done"), count("skipped"), count("failed"));
+    let placed: usize = outcomes.iter().map(|o| o.placed).sum();
+    let unplaced: usize = outcomes.iter().map(|o| o.unplaced.len()).sum();
+    println!(
+        "{label}: {done} done, {skipped} skipped (complete), {failed} failed; \
+         {placed} objects placed, {unplaced} unplaced"
+    );
+    for o in outcomes.iter().filter(|o| o.status == "failed") {
+        println!("  failed: {}: {}", o.scan, o.error.as_deref().unwrap_or(""));
+    }
+    println!(
+        "summary: {}",
+        raw.out.join(format!("{stem}.json")).display()
+    );
+    Ok(if failed > 0 {
+        ExitCode::from(2)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn progress_bar(len: usize) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("scans [{bar:30}] {pos}/{len} {elapsed} eta {eta}")
+    {
+        b.set_style(style.progress_chars("=> "));
+    }
+    b
+}
+
+/// The batch summary, JSON and CSV.
+#[derive(serde::Serialize)]
+struct Summary<'a> {
+    format: &'static str,
+    method: &'a str,
+    seed: u64,
+    objects: Vec<String>,
+    shard: [usize; 2],
+    scans: usize,
+    done: usize,
+    skipped: usize,
+    failed: usize,
+    outcomes: &'a [ScanOutcome],
+}
+
+fn write_summary(
+    out: &Path,
+    stem: &str,
+    raw: &RawBatch,
+    request: &[place_cloud::objects::ObjectRequest],
+    shard: &Shard,
+    outcomes: &[ScanOutcome],
+) -> anyhow::Result<()> {
+    let count = |s: &str| outcomes.iter().filter(|o| o.status == s).count();
+    let summary = Summary {
+        format: "place-cloud/batch-summary@1",
+        method: &raw.method,
+        seed: raw.seed,
+        objects: request
+            .iter()
+            .map(|r| format!("{}:{}", r.category.name(), r.count))
+            .collect(),
+        shard: [shard.index, shard.count],
+        scans: outcomes.len(),
+        done: count("done"),
+        skipped: count("skipped"),
+        failed: count("failed"),
+        outcomes,
+    };
+    let json = serde_json::to_string_pretty(&summary).context("serialising the summary")?;
+    let csv = summary_csv(outcomes);
+    let internal = |what: String| move |source| Internal { what, source };
+    let j = place_cloud::atomic::stage(&out.join(format!("{stem}.json")), |w| {
+        w.write_all(json.as_bytes())?;
+        w.write_all(b"\n")
+    })
+    .map_err(internal(format!(
+        "writing the summary in {}",
+        out.display()
+    )))?;
+    let c = place_cloud::atomic::stage(&out.join(format!("{stem}.csv")), |w| {
+        w.write_all(csv.as_bytes())
+    })
+    .map_err(internal(format!(
+        "writing the summary in {}",
+        out.display()
+    )))?;
+    place_cloud::atomic::commit(vec![c, j]).map_err(internal(format!(
+        "writing the summary in {}",
+        out.display()
+    )))?;
+    Ok(())
 }
