@@ -263,7 +263,7 @@ pub enum Command {
     /// `train` (validated by `cli/train.rs`).
     Train(RawTrain),
     /// `batch` (validated by `cli/batch.rs`).
-    Batch(super::batch::RawBatch),
+    Batch(Box<super::batch::RawBatch>),
     /// `rate export|summarize` (validated by `cli/rate.rs`).
     Rate(super::rate::RawRate),
     /// `make-clouds`.
@@ -302,7 +302,7 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
         Some(RawCommand::Synth(r)) => Ok(Command::Synth(r)),
         Some(RawCommand::Eval(r)) => Ok(Command::Eval(r)),
         Some(RawCommand::Train(r)) => Ok(Command::Train(r)),
-        Some(RawCommand::Batch(r)) => Ok(Command::Batch(r)),
+        Some(RawCommand::Batch(r)) => Ok(Command::Batch(Box::new(r))),
         Some(RawCommand::Rate(r)) => Ok(Command::Rate(r)),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
