@@ -386,6 +386,26 @@ pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result
     })
 }
 
+/// `--method` must be known, and a method that learns from labelled rooms needs
+/// `--train DIR`.
+pub fn check_method(method: &str, train: Option<&Path>) -> anyhow::Result<()> {
+    if !place_cloud::placement::METHODS.contains(&method) {
+        return Err(Usage(format!(
+            "--method {method}: unknown; known methods: {}",
+            place_cloud::placement::METHODS.join(", ")
+        ))
+        .into());
+    }
+    if place_cloud::job::needs_training(method) && train.is_none() {
+        return Err(Usage(format!(
+            "--method {method} learns from labelled rooms: add --train DIR (a benchmark written by \
+             `place-cloud synth --out DIR`), or use dp or fmm, whose models are built in"
+        ))
+        .into());
+    }
+    Ok(())
+}
+
 /// `--out DIR` must be a folder or not exist.
 pub fn check_out_dir(out: Option<&Path>) -> anyhow::Result<()> {
     if let Some(out) = out {

@@ -4,7 +4,7 @@
 //! `arrangement.json` (SPEC 6), `arrangement.ply` and the pictures. The work is the
 //! library's [`place_cloud::job`]; this file validates flags and prints.
 
-use super::args::{check_out_dir, parse_objects, validate_scan, RawArrange};
+use super::args::{check_method, check_out_dir, parse_objects, validate_scan, RawArrange};
 use super::inspect::ms;
 use super::progress::Progress;
 use super::{arrange_text, Internal, Usage};
@@ -16,7 +16,6 @@ use place_cloud::job::{
 };
 use place_cloud::model::HumanModel;
 use place_cloud::objects::{Catalogue, ObjectRequest};
-use place_cloud::placement;
 use place_cloud::PerceptionConfig;
 
 use std::path::PathBuf;
@@ -56,22 +55,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
             .into())
         }
     };
-    if !placement::METHODS.contains(&r.method.as_str()) {
-        return Err(Usage(format!(
-            "--method {}: unknown; known methods: {}",
-            r.method,
-            placement::METHODS.join(", ")
-        ))
-        .into());
-    }
-    if place_cloud::job::needs_training(&r.method) && r.train.is_none() {
-        return Err(Usage(format!(
-            "--method {} learns from labelled rooms: add --train DIR (a benchmark written by \
-             `place-cloud synth --out DIR`), or use dp or fmm, whose models are built in",
-            r.method
-        ))
-        .into());
-    }
+    check_method(&r.method, r.train.as_deref())?;
     check_out_dir(r.out.as_deref())?;
     Ok(ArrangeArgs {
         source: scan.source,

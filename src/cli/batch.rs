@@ -3,7 +3,7 @@
 //! across machines. A bad scan is reported and the others go on; the exit status is
 //! 2 when any scan failed.
 
-use super::args::{check_out_dir, parse_objects, validate_scan, RawScanFlags};
+use super::args::{check_method, check_out_dir, parse_objects, validate_scan, RawScanFlags};
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Args;
@@ -14,7 +14,6 @@ use place_cloud::job::{
     OutputSettings, ScanOutcome, ScanSettings, Shard,
 };
 use place_cloud::model::HumanModel;
-use place_cloud::placement;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -85,22 +84,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
         .into());
     }
     let request = parse_objects(&raw.objects)?;
-    if !placement::METHODS.contains(&raw.method.as_str()) {
-        return Err(Usage(format!(
-            "--method {}: unknown; known methods: {}",
-            raw.method,
-            placement::METHODS.join(", ")
-        ))
-        .into());
-    }
-    if place_cloud::job::needs_training(&raw.method) && raw.train.is_none() {
-        return Err(Usage(format!(
-            "--method {} learns from labelled rooms: add --train DIR (from `place-cloud synth`), \
-             or use dp or fmm",
-            raw.method
-        ))
-        .into());
-    }
+    check_method(&raw.method, raw.train.as_deref())?;
     let shard = match &raw.shard {
         Some(s) => Shard::parse(s).map_err(|e| Usage(format!("--shard: {e}")))?,
         None => Shard::default(),

@@ -10,7 +10,7 @@ use place_cloud::evaluation::load_benchmark;
 use place_cloud::humans::Joint;
 use place_cloud::objects::Category;
 use place_cloud::placement::human_context::{train_dp, train_fmm};
-use place_cloud::placement::{Example, HumanSettings};
+use place_cloud::placement::HumanSettings;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -36,16 +36,7 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
     let clock = Instant::now();
     let dataset = load_benchmark(&a.dir, &ProgressBar::hidden())
         .with_context(|| format!("reading the benchmark {}", a.dir.display()))?;
-    let examples: Vec<Example<'_>> = dataset
-        .rooms
-        .iter()
-        .flat_map(|room| {
-            room.labellings.iter().map(move |l| Example {
-                room: &room.context,
-                arrangement: l,
-            })
-        })
-        .collect();
+    let examples = place_cloud::job::training_examples(&dataset);
     if examples.is_empty() {
         return Err(Usage(format!(
             "{}: no labelled arrangement to learn from",
