@@ -2,7 +2,8 @@
 # Speed of the main job end to end (SPEC 7; issue 4's targets: office1.pcd with 7
 # objects under 3 s, a 1M-point scan with 10 objects under 5 s). Runs the release binary
 # ROUNDS times on each scan and prints the median wall time and the median of each stage
-# from arrangement.json's timings_ms.
+# from arrangement.json's timings_ms; then a batch's scans per second with one and
+# two scans at a time.
 #
 #     scripts/bench_main_job.sh [ROUNDS]      (default 5; needs ../shared)
 #
@@ -51,4 +52,14 @@ PY
 echo "load average: $(cut -d' ' -f1-3 /proc/loadavg); $(nproc) CPUs"
 run office1_7 "$office" monitor,keyboard,mouse,laptop,book,desk_light,shoe
 run room1m_10 "$room" monitor,keyboard,mouse,laptop,book,desk_light,shoe,dishware,cushion,remote
+# Batch throughput: six generated rooms, one and two scans at a time (the ratio is
+# what to quote: the Gibbs chains already use both cores inside one scan).
+"$bin" synth --rooms 6 --no-pictures --out "$work/rooms" >/dev/null
+for jobs in 1 2; do
+    t0=$(date +%s.%N)
+    "$bin" batch "$work/rooms" --objects laptop,mouse,book:2,shoe --out "$work/batch" \
+        --jobs "$jobs" --force >/dev/null
+    t1=$(date +%s.%N)
+    python3 -c "print(f'batch of 6 rooms, --jobs $jobs: {($t1-$t0):.2f} s, {6/($t1-$t0):.2f} scans/s')"
+done
 echo "load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
