@@ -81,7 +81,7 @@ pub fn render(r: &ArrangementReport, out: Option<&Path>) -> String {
     if let Some(dir) = out {
         let _ = writeln!(
             s,
-            "  wrote {0}/arrangement.json and {0}/arrangement.ply",
+            "  wrote {0}/arrangement.json, arrangement.ply and the pictures; open {0}/index.html",
             dir.display()
         );
     }
