@@ -56,6 +56,7 @@ pub mod model;
 pub mod objects;
 pub mod pipeline;
 pub mod placement;
+pub mod rating;
 pub mod render;
 pub mod report;
 pub mod rng;

@@ -1,0 +1,239 @@
+//! `rate export`'s library part: the shuffled letters, one blind sheet per scan from
+//! the methods' results, and the folder written all at once (sheets, README.txt,
+//! key.json last).
+
+use super::rating_key::{KeyObject, RatingKey, KEY_FILE};
+use super::rating_sheet::{csv_format_text, PlacementRow, SheetPicture, HOW_TO_RATE};
+use crate::job::{picture_objects, JobResult, PreparedScan};
+use crate::render::{render_arrangement_topdown, ArrangementPicture};
+use crate::scene::SurfaceKind;
+use crate::{cloud::PointCloud, Error, Result};
+use rand::seq::SliceRandom;
+use std::path::Path;
+
+/// The letter of the k-th arrangement: A..Z, then AA, AB, ...
+pub fn letter(k: usize) -> String {
+    let mut k = k;
+    let mut s = Vec::new();
+    loop {
+        s.push(b'A' + (k % 26) as u8);
+        if k < 26 {
+            break;
+        }
+        k = k / 26 - 1;
+    }
+    s.reverse();
+    String::from_utf8(s).expect("ASCII")
+}
+
+/// Which method each letter of sheet `scan_index` shows: `order[k]` is the index
+/// (into the method list) behind letter k, a permutation drawn from the RNG stream
+/// `("rate-shuffle", scan_index)` of `seed`.
+pub fn shuffled_methods(n: usize, seed: u64, scan_index: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut rng = crate::rng::stream(seed, "rate-shuffle", scan_index as u64);
+    order.shuffle(&mut rng);
+    order
+}
+
+/// The scan's requested objects, one per instance, in request order.
+pub fn sheet_objects(scan: &PreparedScan) -> Vec<KeyObject> {
+    scan.request
+        .iter()
+        .flat_map(|r| {
+            (0..r.count).map(move |i| KeyObject {
+                category: r.category.name().to_string(),
+                instance: i,
+            })
+        })
+        .collect()
+}
+
+fn kind_name(kind: SurfaceKind) -> &'static str {
+    match kind {
+        SurfaceKind::Floor => "floor",
+        SurfaceKind::Seat => "seat",
+        SurfaceKind::LowTable => "low table",
+        SurfaceKind::Table => "table",
+        SurfaceKind::Shelf => "shelf",
+        SurfaceKind::HighShelf => "high shelf",
+    }
+}
+
+/// The display label of an object instance (`book 2` when the category repeats).
+pub fn object_label(objects: &[KeyObject], o: &KeyObject) -> String {
+    let count = objects.iter().filter(|x| x.category == o.category).count();
+    let name = o.category.replace('_', " ");
+    if count > 1 {
+        format!("{name} {}", o.instance + 1)
+    } else {
+        name
+    }
+}
+
+/// The table rows of one result: per object of [`sheet_objects`], its surface
+/// (`table #2`) and its bottom's elevation above the floor, or not placed.
+pub fn placement_rows(scan: &PreparedScan, result: &JobResult) -> Vec<PlacementRow> {
+    let objects = sheet_objects(scan);
+    objects
+        .iter()
+        .map(|o| {
+            let placed = result
+                .report
+                .objects
+                .iter()
+                .find(|j| j.category == o.category && j.instance == o.instance && j.placed);
+            let surface = placed.and_then(|j| j.surface).map(|id| {
+                match scan.room.scene.surfaces.iter().find(|s| s.id == id) {
+                    Some(s) => format!("{} #{id}", kind_name(s.kind)),
+                    None => format!("surface #{id}"),
+                }
+            });
+            PlacementRow {
+                label: object_label(&objects, o),
+                elevation: placed.and_then(|j| j.position).map(|p| p[2]),
+                surface: surface.filter(|_| placed.is_some_and(|j| j.position.is_some())),
+            }
+        })
+        .collect()
+}
+
+/// The scan's points in the canonical frame (for the pictures).
+pub fn canonical_cloud(scan: &PreparedScan) -> PointCloud {
+    let mut c = scan.raw.clone();
+    c.transform(&scan.room.scene.frame.canonical_from_sensor);
+    c
+}
+
+/// The blind pictures of one result: the objects as labelled boxes, titled only
+/// `Arrangement <letter>`, and WITHOUT the explaining people (a baseline has none,
+/// which would tell the methods apart).
+pub fn blind_pictures(
+    scan: &PreparedScan,
+    result: &JobResult,
+    canonical: &PointCloud,
+    letter: &str,
+) -> Result<Vec<SheetPicture>> {
+    let (mut objects, _people) = picture_objects(scan, result);
+    for o in &mut objects {
+        o.person = None;
+    }
+    let pic = ArrangementPicture {
+        title: format!("Arrangement {letter}"),
+        cloud: canonical,
+        surfaces: &scan.room.scene.surfaces,
+        objects,
+        people: Vec::new(),
+    };
+    let top = render_arrangement_topdown(&pic, 160.0, 1100);
+    Ok(vec![SheetPicture {
+        caption: "seen from above".into(),
+        png: top.png_bytes()?,
+    }])
+}
+
+/// Sheet names for scans: each file stem, made unique with `-2`, `-3`, ...
+pub fn sheet_names(scans: &[&Path]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for p in scans {
+        let stem = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scan".into());
+        let stem: String = stem
+            .chars()
+            .map(|c| {
+                if c.is_alphanumeric() || "-_.".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let mut name = stem.clone();
+        let mut k = 2;
+        while names.contains(&name) {
+            name = format!("{stem}-{k}");
+            k += 1;
+        }
+        names.push(name);
+    }
+    names
+}
+
+/// The README.txt of a sheet folder.
+pub fn readme_text(key: &RatingKey) -> String {
+    format!(
+        "Blind rating sheets (place-cloud rate export)\n\n\
+         Open each .html file in a web browser (it is self-contained: no network needed):\n{}\n\n\
+         {HOW_TO_RATE}\n\n{}\n\n\
+         key.json holds which arrangement is which: do not show it to the raters.\n\
+         Summarise the returned CSVs with\n  place-cloud rate summarize <this folder> RATINGS.csv...\n",
+        key.sheets
+            .iter()
+            .map(|s| format!("  {}", s.file))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        csv_format_text()
+    )
+}
+
+/// Writes `dir`: every sheet (`(file name, html)`), README.txt and key.json (last),
+/// all staged first and renamed together, so a failure leaves none of them.
+pub fn write_export(dir: &Path, sheets: &[(String, String)], key: &RatingKey) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut staged = Vec::new();
+    for (file, html) in sheets {
+        staged.push(crate::atomic::stage(&dir.join(file), |w| {
+            w.write_all(html.as_bytes())
+        })?);
+    }
+    let readme = readme_text(key);
+    staged.push(crate::atomic::stage(&dir.join("README.txt"), |w| {
+        w.write_all(readme.as_bytes())
+    })?);
+    let json = key.to_json();
+    staged.push(crate::atomic::stage(&dir.join(KEY_FILE), |w| {
+        w.write_all(json.as_bytes())?;
+        w.write_all(b"\n")
+    })?);
+    crate::atomic::commit(staged)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn letters_run_past_z() {
+        assert_eq!(letter(0), "A");
+        assert_eq!(letter(25), "Z");
+        assert_eq!(letter(26), "AA");
+        assert_eq!(letter(27), "AB");
+        assert_eq!(letter(26 + 26 * 26), "AAA");
+    }
+
+    #[test]
+    fn shuffles_are_seeded_permutations_that_differ_per_scan() {
+        let a = shuffled_methods(5, 0, 0);
+        let mut sorted = a.clone();
+        sorted.sort();
+        assert_eq!(sorted, vec![0, 1, 2, 3, 4]);
+        assert_eq!(a, shuffled_methods(5, 0, 0));
+        // Over 20 scans, some orders differ (5! = 120 orders).
+        let distinct: std::collections::BTreeSet<Vec<usize>> =
+            (0..20).map(|i| shuffled_methods(5, 0, i)).collect();
+        assert!(distinct.len() > 10, "{}", distinct.len());
+    }
+
+    #[test]
+    fn sheet_names_are_unique_stems() {
+        let a = Path::new("/x/office1.pcd");
+        let b = Path::new("/y/office1.ply");
+        let c = Path::new("/y/my room,1.ply");
+        assert_eq!(
+            sheet_names(&[a, b, c]),
+            vec!["office1", "office1-2", "my_room_1"]
+        );
+    }
+}
