@@ -11,6 +11,7 @@ mod model;
 mod objects;
 mod placement;
 mod preprocess;
+mod rate;
 mod readers;
 mod render;
 mod scene;

@@ -1,27 +1,390 @@
 //! `place-cloud rate export|summarize`: blind rating sheets (the paper's Table 2).
+//! `export` runs each method on each scan and writes one self-contained HTML sheet
+//! per scan with the arrangements under shuffled letters, the key apart; `summarize`
+//! un-blinds the raters' CSVs into Table 2. The work is [`place_cloud::rating`]'s.
 
+use super::args::{check_out_dir, parse_objects};
+use super::progress::Progress;
+use super::{Internal, Usage};
+use anyhow::Context;
 use clap::Subcommand;
-use std::path::PathBuf;
+use place_cloud::cloud::ScanSource;
+use place_cloud::evaluation::load_benchmark;
+use place_cloud::job::{
+    needs_training, prepare_scan, training_examples, FittedMethod, ScanSettings,
+};
+use place_cloud::placement;
+use place_cloud::rating::{
+    self, blind_pictures, canonical_cloud, export_id, letter, placement_rows, sheet_names,
+    sheet_objects, shuffled_methods, KeyLetter, KeySheet, RatingKey, SheetArrangement, SheetPage,
+    KEY_FORMAT,
+};
+use place_cloud::PerceptionConfig;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
+
+const EXPORT_EXAMPLES: &str = "\
+Examples:
+  place-cloud rate export --scans office1.pcd apt.ply --objects monitor,keyboard,book:3 \\
+      --train bench/ --out sheets/
+  place-cloud rate export --scans scans/ --objects @objects.txt --methods dp,fmm --out sheets/
+  place-cloud rate export --scans @scans.txt --objects laptop,mouse --train bench/ --out sheets/
+
+--scans takes .ply/.pcd files, folders (their .ply and .pcd files, sorted) and @FILE lists
+(one scan per line, relative to the list's folder). Writes SHEET/<scan>.html per scan,
+SHEET/README.txt (how to rate, the CSV format) and SHEET/key.json (which letter is which
+method: keep it from the raters), all or nothing.";
+
+const SUMMARIZE_EXAMPLES: &str = "\
+Examples:
+  place-cloud rate summarize sheets/ ana-office1.csv ana-apt.csv ben-office1.csv ben-apt.csv
+  place-cloud rate summarize sheets/ ratings/*.csv --json > table2.json
+
+Co = % of objects rated semantically correct (every rater's labels pooled), Sc = mean
+overall score 0-5, Average = mean over the scenes. Agreement: Krippendorff's alpha
+(nominal) of the correct labels, Fleiss' kappa when each object has the same number of
+raters, and the mean pairwise Spearman rho (and Pearson r) of the scores.";
+
+/// The default methods of `rate export` (the paper's Table 2 rows we have).
+const DEFAULT_METHODS: &str = "dp,dp+obj,height,obj,open";
 
 /// Raw flags of `rate`.
 #[derive(Debug, Subcommand)]
 pub enum RawRate {
     /// Run each method on each scan and write one blind rating sheet per scan.
+    #[command(after_help = EXPORT_EXAMPLES)]
     Export {
+        /// The scans: .ply/.pcd files, folders of them, or @FILE lists.
+        #[arg(long, value_name = "SCAN", num_args = 1.., required = true)]
+        scans: Vec<PathBuf>,
+        /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE.
+        #[arg(long, value_name = "LIST")]
+        objects: String,
+        /// Methods to rate, comma-separated (open, height, room, obj, class, fmm, dp,
+        /// dp+obj).
+        #[arg(long, value_name = "LIST", default_value = DEFAULT_METHODS)]
+        methods: String,
+        /// A labelled benchmark (from `place-cloud synth`) to fit the baselines and
+        /// dp+obj on; needed unless every method is dp or fmm.
+        #[arg(long, value_name = "DIR")]
+        train: Option<PathBuf>,
         /// Output folder.
         #[arg(long, value_name = "SHEET")]
         out: PathBuf,
+        /// Seed of every method and of the letter shuffle.
+        #[arg(long, value_name = "S", default_value_t = 0)]
+        seed: u64,
+        /// Voxel size of the down-sampling, metres.
+        #[arg(long, value_name = "M", default_value_t = PerceptionConfig::default().downsample)]
+        voxel: f32,
     },
     /// Un-blind rating CSVs and print Table 2.
+    #[command(after_help = SUMMARIZE_EXAMPLES)]
     Summarize {
         /// The folder `rate export` wrote.
         #[arg(value_name = "SHEET")]
         sheet: PathBuf,
+        /// The raters' CSVs (as the sheets' Download CSV button saves them).
+        #[arg(value_name = "RATINGS.csv", num_args = 1.., required = true)]
+        ratings: Vec<PathBuf>,
+        /// Print Table 2 as JSON instead of text.
+        #[arg(long)]
+        json: bool,
     },
 }
 
 /// Runs `rate`.
-pub fn run(_raw: &RawRate) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("rate: not implemented yet")
+pub fn run(raw: &RawRate) -> anyhow::Result<ExitCode> {
+    match raw {
+        RawRate::Export {
+            scans,
+            objects,
+            methods,
+            train,
+            out,
+            seed,
+            voxel,
+        } => export(
+            scans,
+            objects,
+            methods,
+            train.as_deref(),
+            out,
+            *seed,
+            *voxel,
+        ),
+        RawRate::Summarize {
+            sheet,
+            ratings,
+            json,
+        } => summarize(sheet, ratings, *json),
+    }
+}
+
+fn is_scan(p: &Path) -> bool {
+    p.extension()
+        .map(|e| {
+            matches!(
+                e.to_string_lossy().to_ascii_lowercase().as_str(),
+                "ply" | "pcd"
+            )
+        })
+        .unwrap_or(false)
+}
+
+/// Expands `--scans`: files as they are, folders to their scans, @FILE lists.
+fn expand_scans(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for g in given {
+        let text = g.to_string_lossy();
+        if let Some(list) = text.strip_prefix('@') {
+            let list = Path::new(list);
+            let body = std::fs::read_to_string(list)
+                .map_err(|e| Usage(format!("--scans @{}: {e}", list.display())))?;
+            let base = list.parent().unwrap_or(Path::new(""));
+            for line in body.lines().map(str::trim) {
+                if line.is_empty() || line.starts_with('#') {
+                    continue;
+                }
+                let p = Path::new(line);
+                out.push(if p.is_absolute() {
+                    p.to_path_buf()
+                } else {
+                    base.join(p)
+                });
+            }
+        } else if g.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(g)
+                .map_err(|e| Usage(format!("--scans {}: {e}", g.display())))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file() && is_scan(p))
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                return Err(Usage(format!(
+                    "--scans {}: no .ply or .pcd file in it",
+                    g.display()
+                ))
+                .into());
+            }
+            out.extend(found);
+        } else {
+            out.push(g.clone());
+        }
+    }
+    for p in &out {
+        if !p.is_file() {
+            return Err(Usage(format!("--scans: {} is not a file", p.display())).into());
+        }
+        if !is_scan(p) {
+            return Err(Usage(format!(
+                "--scans: {} is not a .ply or .pcd scan (depth PNGs: convert them with \
+                 `place-cloud inspect --out` first)",
+                p.display()
+            ))
+            .into());
+        }
+    }
+    Ok(out)
+}
+
+/// Validates `--methods`: known, no repeats; and whether --train is there when needed.
+fn parse_methods(list: &str, train: Option<&Path>) -> anyhow::Result<Vec<String>> {
+    let mut methods: Vec<String> = Vec::new();
+    for m in list.split(',').map(str::trim) {
+        if !placement::METHODS.contains(&m) {
+            return Err(Usage(format!(
+                "--methods: {m:?} is unknown; known methods: {}",
+                placement::METHODS.join(", ")
+            ))
+            .into());
+        }
+        if methods.iter().any(|x| x == m) {
+            return Err(Usage(format!("--methods: {m} is given twice")).into());
+        }
+        methods.push(m.to_string());
+    }
+    let need: Vec<&str> = methods
+        .iter()
+        .map(String::as_str)
+        .filter(|m| needs_training(m))
+        .collect();
+    if train.is_none() && !need.is_empty() {
+        return Err(Usage(format!(
+            "--methods {}: {} learn(s) from labelled rooms: add --train DIR (a benchmark \
+             written by `place-cloud synth --out DIR`), or rate only dp and fmm, whose \
+             models are built in",
+            methods.join(","),
+            need.join(", ")
+        ))
+        .into());
+    }
+    Ok(methods)
+}
+
+fn export(
+    scans: &[PathBuf],
+    objects: &str,
+    methods: &str,
+    train: Option<&Path>,
+    out: &Path,
+    seed: u64,
+    voxel: f32,
+) -> anyhow::Result<ExitCode> {
+    let methods = parse_methods(methods, train)?;
+    let request = parse_objects(objects)?;
+    let scans = expand_scans(scans)?;
+    check_out_dir(Some(out))?;
+    if !(voxel.is_finite() && (0.001..=0.5).contains(&voxel)) {
+        return Err(Usage(format!(
+            "--voxel {voxel}: must be between 0.001 and 0.5 metres"
+        ))
+        .into());
+    }
+    let clock = Instant::now();
+    let progress = Progress::start();
+
+    let dataset = match train {
+        Some(dir) => {
+            progress.stage("reading the training rooms");
+            let bar = indicatif::ProgressBar::hidden();
+            Some(load_benchmark(dir, &bar).with_context(|| format!("--train {}", dir.display()))?)
+        }
+        None => None,
+    };
+    let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
+    let mut fitted = Vec::new();
+    for m in &methods {
+        progress.stage(&format!("fitting {m}"));
+        fitted.push(FittedMethod::fit(m, None, &examples, seed)?);
+    }
+
+    let settings = ScanSettings {
+        config: PerceptionConfig {
+            downsample: voxel,
+            seed,
+            ..PerceptionConfig::default()
+        },
+        ..ScanSettings::default()
+    };
+    let paths: Vec<&Path> = scans.iter().map(PathBuf::as_path).collect();
+    let names = sheet_names(&paths);
+    let objects = {
+        // Every sheet lists the same objects: the request, one per instance.
+        let mut v = Vec::new();
+        for r in &request {
+            for i in 0..r.count {
+                v.push(place_cloud::rating::KeyObject {
+                    category: r.category.name().to_string(),
+                    instance: i,
+                });
+            }
+        }
+        v
+    };
+    let export = export_id(seed, &methods, &names, &objects);
+    let mut key = RatingKey {
+        format: KEY_FORMAT.into(),
+        export: export.clone(),
+        seed,
+        methods: methods.clone(),
+        sheets: Vec::new(),
+    };
+    let mut sheets = Vec::new();
+    for (i, (path, name)) in scans.iter().zip(&names).enumerate() {
+        let source = ScanSource::File(path.clone());
+        let scan = prepare_scan(&source, &request, None, &settings, &|s| progress.stage(s))
+            .with_context(|| format!("scan {}", path.display()))?;
+        debug_assert_eq!(sheet_objects(&scan), objects);
+        let canonical = canonical_cloud(&scan);
+        let order = shuffled_methods(methods.len(), seed, i);
+        let mut arrangements = Vec::new();
+        let mut letters = Vec::new();
+        for (k, &m) in order.iter().enumerate() {
+            let l = letter(k);
+            progress.stage(&format!("{}: arrangement {l}", name));
+            let result = scan
+                .arrange(&fitted[m], seed, "embedded")
+                .with_context(|| format!("scan {}: method {}", path.display(), methods[m]))?;
+            let pictures =
+                blind_pictures(&scan, &result, &canonical, &l).map_err(|source| Internal {
+                    what: format!("drawing {name}'s arrangement {l}"),
+                    source,
+                })?;
+            arrangements.push(SheetArrangement {
+                letter: l.clone(),
+                pictures,
+                rows: placement_rows(&scan, &result),
+            });
+            letters.push(KeyLetter {
+                letter: l,
+                method: methods[m].clone(),
+            });
+        }
+        let page = SheetPage {
+            sheet: name.clone(),
+            export: export.clone(),
+            objects: objects.clone(),
+            arrangements,
+        };
+        let file = format!("{name}.html");
+        sheets.push((file.clone(), rating::render_sheet(&page)));
+        key.sheets.push(KeySheet {
+            sheet: name.clone(),
+            file,
+            scan: path.display().to_string(),
+            letters,
+            objects: objects.clone(),
+        });
+        eprintln!(
+            "{name}: {} arrangements of {} objects ({:.1} s so far)",
+            methods.len(),
+            objects.len(),
+            clock.elapsed().as_secs_f64()
+        );
+    }
+    progress.stage("writing the sheets");
+    rating::write_export(out, &sheets, &key).map_err(|source| Internal {
+        what: format!("writing the sheets to {}", out.display()),
+        source,
+    })?;
+    drop(progress);
+    for (file, html) in &sheets {
+        println!(
+            "{} ({:.0} kB)",
+            out.join(file).display(),
+            html.len() as f64 / 1e3
+        );
+    }
+    println!("{}", out.join("README.txt").display());
+    println!(
+        "{} (the key: which letter is which method; keep it from the raters)",
+        out.join(rating::KEY_FILE).display()
+    );
+    println!(
+        "{} sheet(s), {} method(s) each, in {:.1} s",
+        sheets.len(),
+        methods.len(),
+        clock.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn summarize(sheet: &Path, ratings: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
+    let key = RatingKey::load(sheet)?;
+    let files = ratings
+        .iter()
+        .map(|p| rating::read_ratings(p))
+        .collect::<place_cloud::Result<Vec<_>>>()?;
+    let table = rating::summarize(&key, &files)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&table).context("serialising Table 2")?
+        );
+    } else {
+        print!("{}", rating::render_table(&table));
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -218,6 +218,13 @@ fn agreement(
     }
 }
 
+/// Ends the last line without trailing spaces.
+fn trim_line(out: &mut String) {
+    let keep = out.trim_end_matches(' ').len();
+    out.truncate(keep);
+    out.push('\n');
+}
+
 fn opt(v: Option<f64>, decimals: usize) -> String {
     v.map(|x| format!("{x:.decimals$}"))
         .unwrap_or_else(|| "-".into())
@@ -244,12 +251,12 @@ pub fn render_table(t: &RatingTable) -> String {
     for (c, w) in cols.iter().zip(&widths) {
         out.push_str(&format!("{c:w$}"));
     }
-    out.push('\n');
+    trim_line(&mut out);
     out.push_str(&format!("{:mw$}", "method"));
     for w in &widths {
         out.push_str(&format!("{:<7}{:<w2$}", "Co", "Sc", w2 = w - 7));
     }
-    out.push('\n');
+    trim_line(&mut out);
     for (m, name) in t.methods.iter().enumerate() {
         out.push_str(&format!("{name:mw$}"));
         for (cell, w) in t.cells[m].iter().chain([&t.average[m]]).zip(&widths) {
@@ -260,7 +267,7 @@ pub fn render_table(t: &RatingTable) -> String {
                 w2 = w - 7
             ));
         }
-        out.push('\n');
+        trim_line(&mut out);
     }
     let a = &t.agreement;
     out.push_str(&format!(

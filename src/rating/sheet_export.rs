@@ -5,7 +5,7 @@
 use super::rating_key::{KeyObject, RatingKey, KEY_FILE};
 use super::rating_sheet::{csv_format_text, PlacementRow, SheetPicture, HOW_TO_RATE};
 use crate::job::{picture_objects, JobResult, PreparedScan};
-use crate::render::{render_arrangement_topdown, ArrangementPicture};
+use crate::render::{render_arrangement_topdown, ArrangementPicture, Canvas};
 use crate::scene::SurfaceKind;
 use crate::{cloud::PointCloud, Error, Result};
 use rand::seq::SliceRandom;
@@ -125,11 +125,35 @@ pub fn blind_pictures(
         objects,
         people: Vec::new(),
     };
-    let top = render_arrangement_topdown(&pic, 160.0, 1100);
+    let top = render_arrangement_topdown(&pic, 140.0, 1000);
     Ok(vec![SheetPicture {
         caption: "seen from above".into(),
-        png: top.png_bytes()?,
+        png: compact_png(&top)?,
     }])
+}
+
+/// The canvas as an opaque RGB PNG at high compression: the sheets embed several
+/// pictures each, so bytes matter more than encoding time.
+pub fn compact_png(canvas: &Canvas) -> Result<Vec<u8>> {
+    let rgba = canvas.rgba_bytes();
+    let rgb: Vec<u8> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| {
+            // Composite onto white.
+            let a = p[3] as u32;
+            [0, 1, 2].map(|k| ((p[k] as u32 * a + 255 * (255 - a)) / 255) as u8)
+        })
+        .collect();
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, canvas.width(), canvas.height());
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::High);
+    let bad = |e: png::EncodingError| Error::invalid("png", e.to_string());
+    let mut w = enc.write_header().map_err(bad)?;
+    w.write_image_data(&rgb).map_err(bad)?;
+    w.finish().map_err(bad)?;
+    Ok(out)
 }
 
 /// Sheet names for scans: each file stem, made unique with `-2`, `-3`, ...
