@@ -272,7 +272,7 @@ fn browser_programs() -> Option<(PathBuf, PathBuf)> {
 /// What rater `r` ticks: object `k` of the arrangement at letter index `li` of sheet
 /// `s` (a pattern that differs per rater, letter and sheet).
 fn ticks(r: usize, s: usize, li: usize, k: usize) -> bool {
-    (k + 2 * li + r + s) % 3 != 0
+    !(k + 2 * li + r + s).is_multiple_of(3)
 }
 
 /// The score rater `r` gives the arrangement at letter index `li` of sheet `s`.
