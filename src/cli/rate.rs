@@ -15,9 +15,9 @@ use place_cloud::job::{
 };
 use place_cloud::placement;
 use place_cloud::rating::{
-    self, blind_pictures, canonical_cloud, export_id, letter, placement_rows, sheet_names,
-    sheet_objects, shuffled_methods, KeyLetter, KeySheet, RatingKey, SheetArrangement, SheetPage,
-    KEY_FORMAT,
+    self, blind_pictures, canonical_cloud, export_id, letter, placement_rows, sheet_camera,
+    sheet_names, sheet_objects, shuffled_methods, KeyLetter, KeySheet, RatingKey, SheetArrangement,
+    SheetPage, KEY_FORMAT,
 };
 use place_cloud::PerceptionConfig;
 use std::path::{Path, PathBuf};
@@ -299,23 +299,29 @@ fn export(
         debug_assert_eq!(sheet_objects(&scan), objects);
         let canonical = canonical_cloud(&scan);
         let order = shuffled_methods(methods.len(), seed, i);
+        let mut results = Vec::new();
+        for (m, method) in fitted.iter().enumerate() {
+            progress.stage(&format!("{name}: arranging with method {}", m + 1));
+            results.push(
+                scan.arrange(method, seed, "embedded")
+                    .with_context(|| format!("scan {}: method {}", path.display(), methods[m]))?,
+            );
+        }
+        progress.stage(&format!("{name}: drawing"));
+        let camera = sheet_camera(&scan, &canonical, &results);
         let mut arrangements = Vec::new();
         let mut letters = Vec::new();
         for (k, &m) in order.iter().enumerate() {
             let l = letter(k);
-            progress.stage(&format!("{}: arrangement {l}", name));
-            let result = scan
-                .arrange(&fitted[m], seed, "embedded")
-                .with_context(|| format!("scan {}: method {}", path.display(), methods[m]))?;
-            let pictures =
-                blind_pictures(&scan, &result, &canonical, &l).map_err(|source| Internal {
+            let pictures = blind_pictures(&scan, &results[m], &canonical, &l, camera.as_ref())
+                .map_err(|source| Internal {
                     what: format!("drawing {name}'s arrangement {l}"),
                     source,
                 })?;
             arrangements.push(SheetArrangement {
                 letter: l.clone(),
                 pictures,
-                rows: placement_rows(&scan, &result),
+                rows: placement_rows(&scan, &results[m]),
             });
             letters.push(KeyLetter {
                 letter: l,

@@ -97,7 +97,7 @@ const CSS: &str = "
 body { font-family: sans-serif; margin: 1.5em auto; max-width: 1400px; padding: 0 1em; color: #222; }
 h1 { font-size: 1.5em; }
 section[data-letter] { border: 1px solid #bbb; border-radius: 6px; padding: 0.5em 1em 1em; margin: 1.5em 0; }
-figure { display: inline-block; margin: 0.5em 1em 0.5em 0; vertical-align: top; max-width: 100%; }
+figure { display: inline-block; margin: 0.5em 1em 0.5em 0; vertical-align: top; max-width: calc(50% - 1em); }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #555; }
 table { border-collapse: collapse; margin: 0.5em 0; }

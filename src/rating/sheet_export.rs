@@ -5,7 +5,10 @@
 use super::rating_key::{KeyObject, RatingKey, KEY_FILE};
 use super::rating_sheet::{csv_format_text, PlacementRow, SheetPicture, HOW_TO_RATE};
 use crate::job::{picture_objects, JobResult, PreparedScan};
-use crate::render::{render_arrangement_topdown, ArrangementPicture, Canvas};
+use crate::render::{
+    render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
+    Canvas, PerspectiveSettings, PinholeCamera, Viewpoint,
+};
 use crate::scene::SurfaceKind;
 use crate::{cloud::PointCloud, Error, Result};
 use rand::seq::SliceRandom;
@@ -105,7 +108,34 @@ pub fn canonical_cloud(scan: &PreparedScan) -> PointCloud {
     c
 }
 
-/// The blind pictures of one result: the objects as labelled boxes, titled only
+/// The one camera of a sheet's perspective views: the sensor's view for a single
+/// view, else a corner view looking at every arrangement's objects, so all letters
+/// are seen from the same place. `None` for an empty cloud.
+pub fn sheet_camera(
+    scan: &PreparedScan,
+    canonical: &PointCloud,
+    results: &[JobResult],
+) -> Option<(PinholeCamera, Viewpoint)> {
+    let focus: Vec<_> = results
+        .iter()
+        .flat_map(|r| picture_objects(scan, r).0)
+        .map(|o| o.b.bottom_center)
+        .collect();
+    let scene = &scan.room.scene;
+    scan_camera(
+        scene.sensor,
+        &scene.frame.canonical_from_sensor,
+        canonical,
+        &focus,
+        PERSPECTIVE_WIDTH,
+    )
+}
+
+/// Width of the perspective view, pixels.
+const PERSPECTIVE_WIDTH: u32 = 900;
+
+/// The blind pictures of one result: the perspective view from `camera` (when there
+/// is one) and the top-down view, the objects as labelled boxes, titled only
 /// `Arrangement <letter>`, and WITHOUT the explaining people (a baseline has none,
 /// which would tell the methods apart).
 pub fn blind_pictures(
@@ -113,6 +143,7 @@ pub fn blind_pictures(
     result: &JobResult,
     canonical: &PointCloud,
     letter: &str,
+    camera: Option<&(PinholeCamera, Viewpoint)>,
 ) -> Result<Vec<SheetPicture>> {
     let (mut objects, _people) = picture_objects(scan, result);
     for o in &mut objects {
@@ -125,11 +156,24 @@ pub fn blind_pictures(
         objects,
         people: Vec::new(),
     };
+    let mut out = Vec::new();
+    if let Some((camera, viewpoint)) = camera {
+        let settings = PerspectiveSettings {
+            cut_ceiling: *viewpoint == Viewpoint::Corner,
+            ..PerspectiveSettings::default()
+        };
+        let view = render_arrangement_perspective(&pic, camera, &settings);
+        out.push(SheetPicture {
+            caption: viewpoint.describe().into(),
+            png: compact_png(&view)?,
+        });
+    }
     let top = render_arrangement_topdown(&pic, 140.0, 1000);
-    Ok(vec![SheetPicture {
+    out.push(SheetPicture {
         caption: "seen from above".into(),
         png: compact_png(&top)?,
-    }])
+    });
+    Ok(out)
 }
 
 /// The canvas as an opaque RGB PNG at high compression: the sheets embed several
