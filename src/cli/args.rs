@@ -263,7 +263,7 @@ pub enum Command {
     /// `train` (validated by `cli/train.rs`).
     Train(RawTrain),
     /// `batch` (validated by `cli/batch.rs`).
-    Batch(super::batch::RawBatch),
+    Batch(Box<super::batch::RawBatch>),
     /// `rate export|summarize` (validated by `cli/rate.rs`).
     Rate(super::rate::RawRate),
     /// `make-clouds`.
@@ -302,7 +302,7 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
         Some(RawCommand::Synth(r)) => Ok(Command::Synth(r)),
         Some(RawCommand::Eval(r)) => Ok(Command::Eval(r)),
         Some(RawCommand::Train(r)) => Ok(Command::Train(r)),
-        Some(RawCommand::Batch(r)) => Ok(Command::Batch(r)),
+        Some(RawCommand::Batch(r)) => Ok(Command::Batch(Box::new(r))),
         Some(RawCommand::Rate(r)) => Ok(Command::Rate(r)),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
@@ -384,6 +384,26 @@ pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result
         },
         config,
     })
+}
+
+/// `--method` must be known, and a method that learns from labelled rooms needs
+/// `--train DIR`.
+pub fn check_method(method: &str, train: Option<&Path>) -> anyhow::Result<()> {
+    if !place_cloud::placement::METHODS.contains(&method) {
+        return Err(Usage(format!(
+            "--method {method}: unknown; known methods: {}",
+            place_cloud::placement::METHODS.join(", ")
+        ))
+        .into());
+    }
+    if place_cloud::job::needs_training(method) && train.is_none() {
+        return Err(Usage(format!(
+            "--method {method} learns from labelled rooms: add --train DIR (a benchmark written by \
+             `place-cloud synth --out DIR`), or use dp or fmm, whose models are built in"
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 /// `--out DIR` must be a folder or not exist.
