@@ -282,9 +282,6 @@ fn score(r: usize, s: usize, li: usize) -> u8 {
 
 #[test]
 fn sheets_filled_in_headless_chromium_summarize_to_what_was_ticked() {
-    let Some((_chromium, chromedriver)) = browser_programs() else {
-        return;
-    };
     let clock = Instant::now();
     let tmp = tempfile::tempdir().unwrap();
     let bench = tmp.path().join("bench");
@@ -355,6 +352,10 @@ fn sheets_filled_in_headless_chromium_summarize_to_what_was_ticked() {
         assert_eq!(letters, ["A", "B", "C"]);
     }
 
+    // The export and its blindness are checked above with or without a browser.
+    let Some((_chromium, chromedriver)) = browser_programs() else {
+        return;
+    };
     // Two raters fill every sheet in the browser and download the CSVs.
     let raters = ["Ana, K.", "Ben"];
     let mut csvs: Vec<PathBuf> = Vec::new();
@@ -370,6 +371,16 @@ fn sheets_filled_in_headless_chromium_summarize_to_what_was_ticked() {
         for (si, s) in sheets.iter().enumerate() {
             let file = sheet_dir.join(s["file"].as_str().unwrap());
             browser.goto(&format!("file://{}", file.display()));
+            if r == 0 && si == 0 {
+                // No name, no download: the page asks for it.
+                browser.click("#download");
+                let status =
+                    browser.script("return document.getElementById('status').textContent;");
+                assert!(
+                    status.as_str().unwrap().contains("Please type your name"),
+                    "{status}"
+                );
+            }
             browser.type_text("#rater", rater);
             for (li, l) in s["letters"].as_array().unwrap().iter().enumerate() {
                 let letter = l["letter"].as_str().unwrap();
@@ -385,6 +396,9 @@ fn sheets_filled_in_headless_chromium_summarize_to_what_was_ticked() {
                     expected[m][si].0 += tick as usize;
                     expected[m][si].1 += 1;
                 }
+                if r == 1 && si + 1 == sheets.len() && li == 2 {
+                    continue; // Ben leaves the last arrangement unscored.
+                }
                 let sc = score(r, si, li);
                 browser.click(&format!("#score-{letter}-{sc}"));
                 expected[m][si].2 += sc as f64;
@@ -399,6 +413,14 @@ fn sheets_filled_in_headless_chromium_summarize_to_what_was_ticked() {
             assert_eq!(csv, shown.as_str().unwrap());
             assert_eq!(csv.lines().count(), 1 + 3 * n_objects);
             assert!(csv.contains("\"Ana, K.\"") || r == 1, "{csv}");
+            if r == 1 && si + 1 == sheets.len() {
+                // The unscored arrangement's lines end with an empty score.
+                assert_eq!(
+                    csv.lines().filter(|l| l.ends_with(',')).count(),
+                    n_objects,
+                    "{csv}"
+                );
+            }
             csvs.push(got);
         }
     }
