@@ -68,6 +68,12 @@ impl RatingKey {
     /// Reads and checks `dir/key.json`.
     pub fn load(dir: &Path) -> Result<RatingKey> {
         let path = dir.join(KEY_FILE);
+        if !path.is_file() {
+            return Err(Error::content(
+                &path,
+                "missing: give the folder `place-cloud rate export --out SHEET` wrote",
+            ));
+        }
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
         let key: RatingKey = serde_json::from_str(&text)
             .map_err(|e| Error::format(&path, format!("not a rating key: {e}")))?;
