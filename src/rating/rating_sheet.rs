@@ -11,6 +11,7 @@
 use super::rating_key::KeyObject;
 use super::ratings_csv::{RATINGS_COLUMNS, RATINGS_FORMAT};
 use serde::Serialize;
+use crate::report::html_escape;
 
 /// One picture of an arrangement.
 #[derive(Debug, Clone)]
@@ -158,21 +159,6 @@ const SCRIPT: &str = r#"
 })();
 "#;
 
-/// HTML-escapes text.
-pub fn escape_html(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
 
 /// Standard base64 (RFC 4648, with padding).
 pub fn base64(bytes: &[u8]) -> String {
@@ -210,7 +196,7 @@ struct SheetData<'a> {
 /// The sheet's HTML.
 pub fn render_sheet(page: &SheetPage) -> String {
     let mut h = String::new();
-    let title = format!("Rating sheet: {}", escape_html(&page.sheet));
+    let title = format!("Rating sheet: {}", html_escape(&page.sheet));
     h.push_str(&format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <title>{title}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
@@ -223,19 +209,19 @@ pub fn render_sheet(page: &SheetPage) -> String {
     ));
     h.push_str(&format!(
         "<section id=\"how\"><pre>{}</pre></section>\n",
-        escape_html(HOW_TO_RATE)
+        html_escape(HOW_TO_RATE)
     ));
     h.push_str(
         "<p><label>Your name <input id=\"rater\" type=\"text\" size=\"30\" \
          autocomplete=\"name\"></label></p>\n",
     );
     for a in &page.arrangements {
-        let l = escape_html(&a.letter);
+        let l = html_escape(&a.letter);
         h.push_str(&format!(
             "<section data-letter=\"{l}\" id=\"arrangement-{l}\">\n<h2>Arrangement {l}</h2>\n"
         ));
         for p in &a.pictures {
-            let cap = escape_html(&p.caption);
+            let cap = html_escape(&p.caption);
             h.push_str(&format!(
                 "<figure><img alt=\"Arrangement {l}, {cap}\" src=\"data:image/png;base64,{}\">\
                  <figcaption>{cap}</figcaption></figure>\n",
@@ -249,14 +235,14 @@ pub fn render_sheet(page: &SheetPage) -> String {
         for (k, row) in a.rows.iter().enumerate() {
             let id = format!("ok-{l}-{k}");
             let (surface, elev, disabled) = match (&row.surface, row.elevation) {
-                (Some(s), Some(e)) => (escape_html(s), format!("{e:.2}"), ""),
+                (Some(s), Some(e)) => (html_escape(s), format!("{e:.2}"), ""),
                 _ => ("not placed".to_string(), "-".to_string(), " disabled"),
             };
             h.push_str(&format!(
                 "<tr><td>{}</td><td>{surface}</td><td>{elev}</td>\
                  <td><input type=\"checkbox\" id=\"{id}\" data-letter=\"{l}\" data-row=\"{k}\"{disabled}>\
                  <label for=\"{id}\"> correct</label></td></tr>\n",
-                escape_html(&row.label)
+                html_escape(&row.label)
             ));
         }
         h.push_str("</tbody>\n</table>\n<fieldset><legend>Overall score of ");
@@ -277,7 +263,7 @@ pub fn render_sheet(page: &SheetPage) -> String {
     );
     h.push_str(&format!(
         "<details id=\"format\"><summary>CSV format</summary><pre>{}</pre></details>\n",
-        escape_html(&csv_format_text())
+        html_escape(&csv_format_text())
     ));
     let data = SheetData {
         format: RATINGS_FORMAT,
