@@ -7,10 +7,10 @@
 use super::args::{check_method, check_out_dir, parse_objects, validate_scan, RawArrange};
 use super::inspect::ms;
 use super::progress::Progress;
+use super::train::load_training;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
 use place_cloud::cloud::ScanSource;
-use place_cloud::evaluation::load_benchmark;
 use place_cloud::job::{
     prepare_scan, training_examples, write_outputs, FittedMethod, OutputSettings, ScanSettings,
 };
@@ -87,14 +87,10 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
         ),
         None => (None, "embedded".to_string()),
     };
-    let dataset = match &a.train {
-        Some(dir) => {
-            progress.stage("reading the training rooms");
-            let bar = indicatif::ProgressBar::hidden();
-            Some(load_benchmark(dir, &bar).with_context(|| format!("--train {}", dir.display()))?)
-        }
-        None => None,
-    };
+    if a.train.is_some() {
+        progress.stage("reading the training rooms");
+    }
+    let dataset = load_training(a.train.as_deref())?;
     let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
     progress.stage("fitting the method");
     let method = FittedMethod::fit(&a.method, model, &examples, a.seed)?;

@@ -4,11 +4,11 @@
 //! 2 when any scan failed.
 
 use super::args::{check_method, check_out_dir, parse_objects, validate_scan, RawScanFlags};
+use super::train::load_training;
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use place_cloud::evaluation::load_benchmark;
 use place_cloud::job::{
     list_scans, run_batch, summary_csv, training_examples, BatchSettings, FittedMethod,
     OutputSettings, ScanOutcome, ScanSettings, Shard,
@@ -106,13 +106,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
         ),
         None => (None, "embedded".to_string()),
     };
-    let dataset = match &raw.train {
-        Some(dir) => Some(
-            load_benchmark(dir, &ProgressBar::hidden())
-                .with_context(|| format!("--train {}", dir.display()))?,
-        ),
-        None => None,
-    };
+    let dataset = load_training(raw.train.as_deref())?;
     let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
     let method = FittedMethod::fit(&raw.method, model, &examples, raw.seed)?;
     let settings = BatchSettings {

@@ -9,7 +9,6 @@ use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Subcommand;
 use place_cloud::cloud::ScanSource;
-use place_cloud::evaluation::load_benchmark;
 use place_cloud::job::{
     needs_training, prepare_scan, training_examples, FittedMethod, ScanSettings,
 };
@@ -245,14 +244,10 @@ fn export(
     let clock = Instant::now();
     let progress = Progress::start();
 
-    let dataset = match train {
-        Some(dir) => {
-            progress.stage("reading the training rooms");
-            let bar = indicatif::ProgressBar::hidden();
-            Some(load_benchmark(dir, &bar).with_context(|| format!("--train {}", dir.display()))?)
-        }
-        None => None,
-    };
+    if train.is_some() {
+        progress.stage("reading the training rooms");
+    }
+    let dataset = super::train::load_training(train)?;
     let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
     let mut fitted = Vec::new();
     for m in &methods {

@@ -106,3 +106,17 @@ fn joint_name(j: Joint) -> String {
         .and_then(|v| v.as_str().map(str::to_string))
         .unwrap_or_default()
 }
+
+/// The labelled rooms of `--train DIR`, if given, read once for every method that
+/// learns from them.
+pub(super) fn load_training(
+    dir: Option<&std::path::Path>,
+) -> anyhow::Result<Option<place_cloud::evaluation::Dataset>> {
+    match dir {
+        Some(dir) => Ok(Some(
+            load_benchmark(dir, &ProgressBar::hidden())
+                .with_context(|| format!("--train {}", dir.display()))?,
+        )),
+        None => Ok(None),
+    }
+}

@@ -10,8 +10,8 @@
 
 use super::rating_key::KeyObject;
 use super::ratings_csv::{RATINGS_COLUMNS, RATINGS_FORMAT};
-use serde::Serialize;
 use crate::report::html_escape;
+use serde::Serialize;
 
 /// One picture of an arrangement.
 #[derive(Debug, Clone)]
@@ -158,7 +158,6 @@ const SCRIPT: &str = r#"
   refresh();
 })();
 "#;
-
 
 /// Standard base64 (RFC 4648, with padding).
 pub fn base64(bytes: &[u8]) -> String {
