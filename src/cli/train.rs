@@ -10,7 +10,7 @@ use place_cloud::evaluation::load_benchmark;
 use place_cloud::humans::Joint;
 use place_cloud::objects::Category;
 use place_cloud::placement::human_context::{train_dp, train_fmm};
-use place_cloud::placement::{Example, HumanSettings};
+use place_cloud::placement::HumanSettings;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -36,16 +36,7 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
     let clock = Instant::now();
     let dataset = load_benchmark(&a.dir, &ProgressBar::hidden())
         .with_context(|| format!("reading the benchmark {}", a.dir.display()))?;
-    let examples: Vec<Example<'_>> = dataset
-        .rooms
-        .iter()
-        .flat_map(|room| {
-            room.labellings.iter().map(move |l| Example {
-                room: &room.context,
-                arrangement: l,
-            })
-        })
-        .collect();
+    let examples = place_cloud::job::training_examples(&dataset);
     if examples.is_empty() {
         return Err(Usage(format!(
             "{}: no labelled arrangement to learn from",
@@ -114,4 +105,18 @@ fn joint_name(j: Joint) -> String {
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
         .unwrap_or_default()
+}
+
+/// The labelled rooms of `--train DIR`, if given, read once for every method that
+/// learns from them.
+pub(super) fn load_training(
+    dir: Option<&std::path::Path>,
+) -> anyhow::Result<Option<place_cloud::evaluation::Dataset>> {
+    match dir {
+        Some(dir) => Ok(Some(
+            load_benchmark(dir, &ProgressBar::hidden())
+                .with_context(|| format!("--train {}", dir.display()))?,
+        )),
+        None => Ok(None),
+    }
 }
