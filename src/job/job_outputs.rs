@@ -13,7 +13,6 @@ use crate::objects::Category;
 use crate::placement::human_context::default_model;
 use crate::placement::Outcome;
 use crate::placement::Variant;
-use crate::render::arrangement_perspective::point_spacing;
 use crate::render::potential_density::standard_pose;
 use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
@@ -267,13 +266,9 @@ fn perspective(scan: &PreparedScan, pic: &ArrangementPicture<'_>) -> Option<(Str
         &focus,
         960,
     )?;
-    let settings = match viewpoint {
-        Viewpoint::Sensor => PerspectiveSettings::default(),
-        Viewpoint::Corner => PerspectiveSettings {
-            cut_ceiling: true,
-            world_radius: 0.75 * point_spacing(pic.cloud),
-            ..PerspectiveSettings::default()
-        },
+    let settings = PerspectiveSettings {
+        cut_ceiling: viewpoint == Viewpoint::Corner,
+        ..PerspectiveSettings::default()
     };
     let pic = ArrangementPicture {
         title: format!("{}, {}", pic.title, viewpoint.describe()),

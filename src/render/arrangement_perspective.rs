@@ -28,8 +28,10 @@ const TITLE_H: u32 = PERSPECTIVE_TITLE_H;
 /// How the points are splatted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PerspectiveSettings {
-    /// Radius of a point's splat in the world, metres (default 0.008): its pixel
-    /// radius is `focal * world_radius / depth`, clamped to `[min_radius_px, 6]`.
+    /// Radius of a point's splat in the world, metres: its pixel radius is
+    /// `focal * world_radius / depth`, clamped to `[min_radius_px, 6]`. Default 0:
+    /// automatic, the larger of 8 mm and 0.75 of the cloud's [`point_spacing`] (so
+    /// sparse fused rooms read as surfaces).
     pub world_radius: f32,
     /// Smallest splat radius, pixels (default 0.75).
     pub min_radius_px: f32,
@@ -43,7 +45,7 @@ pub struct PerspectiveSettings {
 impl Default for PerspectiveSettings {
     fn default() -> Self {
         PerspectiveSettings {
-            world_radius: 0.008,
+            world_radius: 0.0,
             min_radius_px: 0.75,
             cut_ceiling: false,
             edl: 1.0,
@@ -116,6 +118,11 @@ pub fn splat_points(
     let mut depth = vec![f32::INFINITY; n];
     let mut index = vec![u32::MAX; n];
     let cut = super::pinhole_camera::CEILING_CUT;
+    let world_radius = if settings.world_radius > 0.0 {
+        settings.world_radius
+    } else {
+        (0.75 * point_spacing(pic.cloud)).max(0.008)
+    };
     for (k, p) in pic.cloud.points.iter().enumerate() {
         if settings.cut_ceiling && p.z > cut {
             continue;
@@ -125,7 +132,7 @@ pub fn splat_points(
             continue;
         }
         let q = camera.pixel_of_camera(c);
-        let r = (camera.focal * settings.world_radius / c[2]).clamp(settings.min_radius_px, 6.0);
+        let r = (camera.focal * world_radius / c[2]).clamp(settings.min_radius_px, 6.0);
         let x0 = (q[0] - r).floor().max(0.0);
         let y0 = (q[1] - r).floor().max(0.0);
         let x1 = (q[0] + r).ceil().min(w as f32);
