@@ -15,7 +15,9 @@ use place_cloud::placement::human_context::{HeatPoint, UsedPose};
 use place_cloud::render::arrangement_perspective::{box_corners, PERSPECTIVE_TITLE_H};
 use place_cloud::render::placement_heatmap::{heat_by_position, placement_heat_field};
 use place_cloud::render::pose_heatmap::pose_heat_field;
-use place_cloud::render::potential_density::{ln_psi_at, potential_grid, standard_pose};
+use place_cloud::render::potential_density::{
+    ln_psi_at, potential_grid, standard_pose, POTENTIAL_TITLE_H,
+};
 use place_cloud::render::{
     render_arrangement_perspective, ArrangementPicture, Canvas, PerspectiveSettings, PictureObject,
     PinholeCamera, PlacementHeatmap, PoseHeatmap, Rgba,
@@ -404,7 +406,7 @@ fn check_main_job(scan: &Path, objects: &str, dir: &Path) -> String {
             "potential.png" => {
                 let n = json["objects"].as_array().unwrap().len().min(6) as u32;
                 assert_eq!(w, n.min(3) * 300 + 20, "{name}");
-                assert_eq!(h, 40 + n.div_ceil(3) * 334 + 10, "{name}");
+                assert_eq!(h, POTENTIAL_TITLE_H + n.div_ceil(3) * 334 + 10, "{name}");
             }
             _ => assert!(
                 w >= 300 && h >= 200 && w <= 1600 && h <= 1600,

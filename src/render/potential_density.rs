@@ -138,7 +138,9 @@ pub struct PotentialPicture<'a> {
 
 const INK: Rgba = Rgba::rgb(34, 34, 38);
 const PANEL: u32 = 300;
-const TITLE_H: u32 = 40;
+/// Height of the title band (title and legend line), pixels.
+pub const POTENTIAL_TITLE_H: u32 = 52;
+const TITLE_H: u32 = POTENTIAL_TITLE_H;
 const CAPTION_H: u32 = 34;
 /// Half the side of a panel, metres.
 pub const PANEL_HALF_EXTENT: f32 = 1.5;
@@ -154,7 +156,15 @@ pub fn render_potential_density(pic: &PotentialPicture<'_>) -> Canvas {
     let rows = cats.len().div_ceil(3).max(1) as u32;
     let (w, h) = (cols * PANEL + 20, TITLE_H + rows * (PANEL + CAPTION_H) + 10);
     let mut canvas = Canvas::new(w, h, super::topdown::BACKGROUND);
-    canvas.text(14.0, 11.0, &pic.title, &TextStyle::bold(16.0), INK);
+    canvas.text(14.0, 8.0, &pic.title, &TextStyle::bold(16.0), INK);
+    canvas.text(
+        14.0,
+        30.0,
+        "seen from above; blue arrow: the way the person faces; grey rings: 0.5 m and 1 m \
+         from the pelvis; o: the peak",
+        &TextStyle::regular(11.0),
+        Rgba::rgb(96, 96, 104),
+    );
     let n = (2.0 * PANEL_HALF_EXTENT / GRID_STEP).round() as usize;
     let grids: Vec<PotentialGrid> = cats
         .par_iter()
@@ -219,16 +229,16 @@ fn draw_panel(canvas: &mut Canvas, pic: &PotentialPicture<'_>, grid: &PotentialG
         );
     }
     draw_figure(canvas, &view, &pic.pose.skeleton, Rgba::rgb(40, 40, 48));
-    // the facing, 0.35 m ahead of the pelvis
+
+    // the facing: an arrow from 0.15 m to 0.5 m ahead of the pelvis
     let (sy, cy) = pic.pose.yaw.sin_cos();
     let r = pic.pose.root;
-    canvas.arrow(
-        view.to_pixel(r.x, r.y),
-        view.to_pixel(r.x - 0.35 * sy, r.y + 0.35 * cy),
-        2.0,
-        9.0,
-        Rgba::rgb(40, 40, 48),
+    let (from, to) = (
+        view.to_pixel(r.x - 0.15 * sy, r.y + 0.15 * cy),
+        view.to_pixel(r.x - 0.5 * sy, r.y + 0.5 * cy),
     );
+    canvas.arrow(from, to, 4.5, 13.0, Rgba::WHITE.with_alpha(0.9));
+    canvas.arrow(from, to, 2.0, 10.0, Rgba::rgb(31, 100, 220));
     let pk = view.to_pixel(at_peak[0], at_peak[1]);
     canvas.stroke_circle(pk, 5.0, 1.5, INK);
     canvas.outline_polygon(
