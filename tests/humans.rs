@@ -4,7 +4,7 @@
 use crate::shared_or_skip;
 use place_cloud::cloud::{read_scan, ScanSource};
 use place_cloud::humans::body_capsules::{
-    body_capsules, isolated, SLAB_ABOVE, SLAB_BELOW, SLAB_GROW,
+    body_capsules, hidden_by_chair, isolated, SLAB_ABOVE, SLAB_BELOW, SLAB_GROW,
 };
 use place_cloud::humans::{find_pose_candidates, Joint, PoseSet, PoseSettings, PoseType};
 use place_cloud::math::Point3;
@@ -43,7 +43,8 @@ fn candidates(name: &str, scene: &Scene) -> PoseSet {
 }
 
 /// Independent check: points 1 cm apart along every capsule axis lie in free voxels,
-/// except a sitting pose's seat slab (its documented contact).
+/// except a sitting pose's seat slab (its documented contact) and, for sitting poses,
+/// unknown space its own chair hides from the sensor (the documented chair shadow).
 fn assert_axes_free(scene: &Scene, set: &PoseSet) {
     for c in &set.candidates {
         let seat = &scene.surfaces[c.surface];
@@ -87,7 +88,10 @@ fn assert_axes_free(scene: &Scene, set: &PoseSet) {
                 // in `VoxelGrid::capsule_is_free`.
                 let blocked = match st {
                     VoxelState::Free => false,
-                    VoxelState::Unknown => true,
+                    VoxelState::Unknown => {
+                        let [x, y, z] = g.voxel_of(&p).unwrap();
+                        !(c.kind.is_sitting() && hidden_by_chair(g, x, y, z, seat))
+                    }
                     VoxelState::Occupied => {
                         let [x, y, z] = g.voxel_of(&p).unwrap();
                         let (lo, hi) = g.occupied_z_range(x, y, z).unwrap();
@@ -117,17 +121,37 @@ fn office1_has_a_seated_pose_at_the_desk_chair_facing_the_desk() {
     assert!(n[PoseType::Standing.index()] > 0);
     assert!(set.candidates.len() < 3000);
     assert_axes_free(&scene, &set);
-    let chair = scene
-        .surfaces
-        .iter()
-        .find(|s| s.kind == SurfaceKind::Seat && (s.height - 0.55).abs() < 0.04)
-        .expect("the desk chair seat");
     let desk = scene
         .surfaces
         .iter()
         .find(|s| s.kind == SurfaceKind::Table && (s.height - 0.806).abs() < 0.04)
         .expect("the desk");
-    // The desk's centre; in office1 the perceived desk top is ~2 m from the chair
+    // The desk chair, seen from behind at about (-0.8, 2.6): its seat at ~0.50 m shows
+    // a strip beside the backrest, completed into the backrest's shadow.
+    let chair = scene
+        .surfaces
+        .iter()
+        .find(|s| {
+            s.kind == SurfaceKind::Seat
+                && (s.height - 0.50).abs() < 0.03
+                && s.grid.contains(-0.85, 2.6)
+        })
+        .unwrap_or_else(|| {
+            panic!(
+                "the desk chair seat: {:?}",
+                scene
+                    .surfaces
+                    .iter()
+                    .map(|s| (s.kind, s.height, s.area, s.polygon.first().copied()))
+                    .collect::<Vec<_>>()
+            )
+        });
+    assert!(
+        chair.area > 0.05 && chair.area < 0.3,
+        "chair seat area {}",
+        chair.area
+    );
+    // The desk's centre; in office1 the perceived desk top is ~0.8 m from the chair
     // (the 0.806 m table on the left of the view), so "facing the desk" is the
     // bearing to it within 45 degrees.
     let cells: Vec<_> = (0..desk.grid.ny)

@@ -14,6 +14,14 @@
 //! Everything else blocks: occupied voxels, unknown voxels and space outside the grid,
 //! except an isolated occupied voxel (no occupied voxel among its 26 neighbours): a
 //! stray point or flying pixel in mid-air, not something a body bumps into.
+//!
+//! Chair shadow (single views only): a pose sitting on a seat may overlap the unknown
+//! voxels its own chair hides from the sensor, those whose line of sight to the sensor
+//! first meets an occupied voxel within [`CHAIR_REACH`] of the seat's mask, between
+//! [`FLOOR_CONTACT`] and [`CHAIR_TOP`] above the seat (the chair). A chair seen from behind hides its seat,
+//! the space over it and the legroom in front of it behind its own backrest: that is
+//! where its user sits, and nothing else there was seen. Unknown space hidden by
+//! anything else (a desk, a cupboard, another chair) still blocks, for every part.
 
 use super::{Joint, PoseType, Skeleton};
 use crate::math::{Point3, Vector3};
@@ -129,15 +137,21 @@ pub const SLAB_GROW: f32 = 0.15;
 /// True when (x, y) lies on `s`'s mask or within [`SLAB_GROW`] of it (tested on the
 /// surface's cell pattern).
 fn near_mask(s: &Surface, x: f32, y: f32) -> bool {
+    within_mask(s, x, y, SLAB_GROW)
+}
+
+/// True when (x, y) lies on `s`'s mask or within `radius` of it (tested on the
+/// surface's cell pattern).
+fn within_mask(s: &Surface, x: f32, y: f32, radius: f32) -> bool {
     if s.grid.contains(x, y) {
         return true;
     }
     let c = s.grid.cell;
-    let n = (SLAB_GROW / c).ceil() as i32;
+    let n = (radius / c).ceil() as i32;
     (-n..=n).any(|j| {
         (-n..=n).any(|i| {
             let (dx, dy) = (i as f32 * c, j as f32 * c);
-            dx * dx + dy * dy <= SLAB_GROW * SLAB_GROW && s.grid.contains(x + dx, y + dy)
+            dx * dx + dy * dy <= radius * radius && s.grid.contains(x + dx, y + dy)
         })
     })
 }
@@ -172,10 +186,63 @@ pub fn isolated(g: &VoxelGrid, ix: usize, iy: usize, iz: usize) -> bool {
     true
 }
 
+/// A chair's occluders reach this far above its seat, metres (a high backrest).
+pub const CHAIR_TOP: f32 = 0.80;
+/// A chair's occluders reach this far beyond its seat's mask, metres: the perceived
+/// mask of a chair seen from behind is its visible strip plus the completed shadow
+/// (up to 0.24 m, see [`crate::scene::extract_surfaces`]), and the chair's base, armrests
+/// and backrest stand up to ~0.2 m beyond the seat itself.
+pub const CHAIR_REACH: f32 = 0.50;
+
+/// True when unknown voxel (ix, iy, iz) is hidden from the sensor by the chair of
+/// `seat` (see the module doc): marching from its centre toward the sensor in half
+/// voxel steps, the first occupied voxel lies within [`CHAIR_REACH`] of the seat's
+/// mask, between [`FLOOR_CONTACT`] above the floor and [`CHAIR_TOP`] above the seat.
+/// False for fused scans (no sensor) and when nothing occupied is met.
+pub fn hidden_by_chair(g: &VoxelGrid, ix: usize, iy: usize, iz: usize, seat: &Surface) -> bool {
+    let Some(sensor) = g.sensor() else {
+        return false;
+    };
+    let start = g.voxel_min(ix, iy, iz) + Vector3::repeat(0.5 * g.size);
+    let d = sensor - start;
+    let len = d.norm();
+    if len <= g.size {
+        return false;
+    }
+    let step = 0.5 * g.size;
+    let own = [ix, iy, iz];
+    let mut t = step;
+    while t < len {
+        let q = start + d * (t / len);
+        t += step;
+        let Some(v) = g.voxel_of(&q) else {
+            return false;
+        };
+        if v == own || g.state(v[0], v[1], v[2]) != VoxelState::Occupied {
+            continue;
+        }
+        return q.z >= FLOOR_CONTACT
+            && q.z <= seat.height + CHAIR_TOP
+            && within_mask(seat, q.x, q.y, CHAIR_REACH);
+    }
+    false
+}
+
 /// True when capsule `c` touches no occupied or unknown voxel and stays inside the
 /// grid, ignoring the top slabs of `contacts` (see the module doc). Same geometry as
 /// [`VoxelGrid::capsule_is_free`] with `unknown_blocks = true`.
 pub fn capsule_clear(g: &VoxelGrid, c: &Capsule, contacts: &[&Surface]) -> bool {
+    capsule_clear_seated(g, c, contacts, None)
+}
+
+/// [`capsule_clear`] for a pose sitting on `chair`: unknown voxels that chair hides
+/// from the sensor ([`hidden_by_chair`]) do not block either.
+pub fn capsule_clear_seated(
+    g: &VoxelGrid,
+    c: &Capsule,
+    contacts: &[&Surface],
+    chair: Option<&Surface>,
+) -> bool {
     let r = c.r.max(0.0);
     let lo = c.a.inf(&c.b) - Vector3::repeat(r);
     let hi = c.a.sup(&c.b) + Vector3::repeat(r);
@@ -214,7 +281,9 @@ pub fn capsule_clear(g: &VoxelGrid, c: &Capsule, contacts: &[&Surface]) -> bool 
                         && near_mask(sf, centre.x, centre.y)
                 });
                 let stray = st == VoxelState::Occupied && isolated(g, ix, iy, iz);
-                if !(in_contact || stray) {
+                let shadow = st == VoxelState::Unknown
+                    && chair.is_some_and(|seat| hidden_by_chair(g, ix, iy, iz, seat));
+                if !(in_contact || stray || shadow) {
                     return false;
                 }
             }

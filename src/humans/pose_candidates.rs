@@ -8,7 +8,7 @@
 //! where its context is there ([`super::pose_context`]) and where every body capsule
 //! is clear of the voxel grid ([`super::body_capsules`], contacts excepted).
 
-use super::body_capsules::{body_capsules, capsule_clear};
+use super::body_capsules::{body_capsules, capsule_clear_seated};
 use super::pose_context::{seat_context, use_context, SeatCheck};
 use super::{Body, PoseType, Skeleton};
 use crate::math::Point3;
@@ -200,7 +200,9 @@ fn poses_at(
                     contacts.push(f);
                 }
                 let f = |v: f32| v.to_bits();
-                let ids = contacts.iter().fold(0usize, |h, s| h * 131 + s.id + 1);
+                let chair = sitting.then_some(surface);
+                let ids = contacts.iter().fold(0usize, |h, s| h * 131 + s.id + 1) * 2
+                    + usize::from(sitting);
                 let key = (
                     [
                         f(c.a.x),
@@ -215,7 +217,7 @@ fn poses_at(
                 );
                 *memo
                     .entry(key)
-                    .or_insert_with(|| capsule_clear(&scene.voxels, c, &contacts))
+                    .or_insert_with(|| capsule_clear_seated(&scene.voxels, c, &contacts, chair))
             });
             if clear {
                 out.push(PoseCandidate {

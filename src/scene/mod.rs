@@ -5,6 +5,7 @@ mod floor_candidates;
 mod gravity;
 mod plane;
 mod polygon;
+mod seat_surfaces;
 mod surface_grid;
 mod surfaces;
 mod voxels;
@@ -17,6 +18,7 @@ pub use plane::{
     count_inliers, fit_plane_lsq, fit_plane_ransac, inlier_indices, Plane, RansacSettings,
 };
 pub use polygon::{convex_hull, mask_outline, signed_area};
+pub use seat_surfaces::{BACKREST_REACH, BACKREST_RISE, SEAT_BAND};
 pub use surfaces::{
     extract_surfaces, kind_for, surface_point_mask, Surface, SurfaceGrid, SurfaceKind,
     SurfaceSettings, MAX_HOLE_AREA,

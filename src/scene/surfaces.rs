@@ -10,6 +10,7 @@
 //! a desk does not split it) and split into 8-connected components.
 
 use super::polygon::mask_outline;
+use super::seat_surfaces::{grow_into_backrest_shadow, seat_band_slabs, SHADOW_GROW_CELLS};
 use super::surface_grid::Raster;
 use crate::cloud::PointCloud;
 use crate::math::{Point2, Point3};
@@ -156,7 +157,7 @@ const SHADOW_BRIDGE: usize = 3;
 const VIEW_BIN: f32 = 0.017_453_3;
 
 /// The nearest return per viewing direction from the sensor: what hides what.
-struct ViewMap {
+pub(super) struct ViewMap {
     sensor: Point3,
     az0: i32,
     el0: i32,
@@ -210,6 +211,17 @@ impl ViewMap {
         }
         self.range[e as usize * self.naz + a as usize] < r - 0.05
     }
+
+    /// Where the return hiding `p` is (on `p`'s ray at the nearest range of its
+    /// direction), when `p` is [`ViewMap::hidden`].
+    pub(super) fn hider(&self, p: &Point3) -> Option<Point3> {
+        if !self.hidden(p) {
+            return None;
+        }
+        let (a, e, r) = Self::key(&self.sensor, p);
+        let i = (e - self.el0) as usize * self.naz + (a - self.az0) as usize;
+        Some(self.sensor + (p - self.sensor) * (self.range[i] / r.max(1e-6)))
+    }
 }
 
 /// Height histogram bin, metres.
@@ -243,6 +255,12 @@ pub fn kind_for(height: f32, area: f32) -> SurfaceKind {
 /// Extracts support surfaces from a cloud in the canonical frame (z up, floor z = 0).
 /// Uses normals when the cloud has them. Surfaces come ordered by kind, then by
 /// decreasing area, with `id` their index. Unusable settings give no surfaces.
+///
+/// Two passes: the heights of the whole scan's histogram (one slab per height), then
+/// seat-band regions ([`super::seat_surfaces`]): a chair seat a few centimetres from a
+/// larger surface's height is merged into that surface's histogram peak, so each
+/// connected patch of horizontal evidence 0.30-0.65 m high gets its own heights, and a
+/// seat seen beside its backrest is completed into the backrest's shadow.
 pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<Surface> {
     let cell = settings.cell;
     let tol = settings.height_tolerance;
@@ -270,37 +288,95 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         })
         .collect();
     let zindex = ZIndex::new(&cloud.points);
-    let levels = surface_levels(cloud, &flat, &zindex, tol);
+    let mut flat_z: Vec<f32> = cloud
+        .points
+        .iter()
+        .zip(&flat)
+        .filter(|(_, f)| **f)
+        .map(|(p, _)| p.z)
+        .collect();
+    flat_z.sort_unstable_by(f32::total_cmp);
+    let levels = histogram_levels(&flat_z, tol, GLOBAL_MIN_MASS);
     let view = cloud.sensor_origin.map(|o| ViewMap::new(cloud, o));
+    let ctx = SlabContext {
+        cloud,
+        zindex: &zindex,
+        view: view.as_ref(),
+        cell,
+        tol,
+        min_cells: (settings.min_area / (cell * cell)).ceil().max(1.0) as usize,
+        max_hole: (MAX_HOLE_AREA / (cell * cell)) as usize,
+    };
     let mut out: Vec<Surface> = Vec::new();
-    let min_cells = (settings.min_area / (cell * cell)).ceil().max(1.0) as usize;
-    let max_hole = (MAX_HOLE_AREA / (cell * cell)) as usize;
-    for level in levels {
+    for &level in &levels {
         let slab: Vec<usize> = zindex
             .band(level - tol, level + tol)
             .iter()
             .map(|&i| i as usize)
             .filter(|&i| flat[i] && (cloud.points[i].z - level).abs() <= tol)
             .collect();
+        out.extend(ctx.slab_surfaces(level, &slab, false));
+    }
+    for (level, slab) in seat_band_slabs(cloud, &flat, cell, tol, &levels) {
+        out.extend(ctx.slab_surfaces(level, &slab, true));
+    }
+    fill_headroom(cloud, &mut out, tol);
+    out.sort_by(|a, b| {
+        a.kind
+            .cmp(&b.kind)
+            .then(b.area.total_cmp(&a.area))
+            .then(a.height.total_cmp(&b.height))
+    });
+    for (i, s) in out.iter_mut().enumerate() {
+        s.id = i;
+    }
+    out
+}
+
+/// Smallest slab mass (points within +-tol) of a scan-wide surface height.
+const GLOBAL_MIN_MASS: u32 = 30;
+
+/// What turning one height's slab of points into surfaces needs.
+struct SlabContext<'a> {
+    cloud: &'a PointCloud,
+    zindex: &'a ZIndex,
+    view: Option<&'a ViewMap>,
+    cell: f32,
+    tol: f32,
+    min_cells: usize,
+    max_hole: usize,
+}
+
+impl SlabContext<'_> {
+    /// The surfaces of the slab of horizontal-evidence points `slab` around `level`
+    /// (see the module doc). With `complete`, the slab is a seat-band region: it may
+    /// grow into its backrest's shadow ([`super::seat_surfaces::grow_into_backrest_shadow`])
+    /// and then needs only half the minimum area observed.
+    fn slab_surfaces(&self, level: f32, slab: &[usize], complete: bool) -> Vec<Surface> {
+        let (cloud, cell, tol) = (self.cloud, self.cell, self.tol);
+        let mut out = Vec::new();
         if slab.len() < 3 {
-            continue;
+            return out;
         }
         let (mut lo, mut hi) = (
             Point2::new(f32::MAX, f32::MAX),
             Point2::new(f32::MIN, f32::MIN),
         );
-        for &i in &slab {
+        for &i in slab {
             let p = cloud.points[i];
             lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
             hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
         }
-        // One cell of margin so morphology and hole filling see the outside.
+        // One cell of margin so morphology and hole filling see the outside (more
+        // when the slab may grow into a shadow).
+        let margin = if complete { SHADOW_GROW_CELLS + 2 } else { 1 };
+        let m = margin as f32 * cell;
         let origin = Point2::new(
-            (lo.x / cell).floor() * cell - cell,
-            (lo.y / cell).floor() * cell - cell,
+            (lo.x / cell).floor() * cell - m,
+            (lo.y / cell).floor() * cell - m,
         );
-        let nx = (((hi.x - origin.x) / cell).floor() as usize + 2).min(20_000);
-        let ny = (((hi.y - origin.y) / cell).floor() as usize + 2).min(20_000);
+        let nx = (((hi.x - origin.x) / cell).floor() as usize + 1 + margin).min(20_000);
+        let ny = (((hi.y - origin.y) / cell).floor() as usize + 1 + margin).min(20_000);
         let mut raster = Raster::new(nx, ny);
         let mut counts = vec![0u32; nx * ny];
         let mut zsum = vec![0f32; nx * ny];
@@ -310,7 +386,7 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
             (ix >= 0.0 && iy >= 0.0 && (ix as usize) < nx && (iy as usize) < ny)
                 .then(|| iy as usize * nx + ix as usize)
         };
-        for &i in &slab {
+        for &i in slab {
             if let Some(c) = cell_of(&cloud.points[i]) {
                 raster.on[c] = true;
                 counts[c] += 1;
@@ -321,7 +397,10 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         // other vertical structure crossing it, not a surface.
         let mut above = vec![false; nx * ny];
         let mut below = vec![false; nx * ny];
-        for &i in zindex.band(level - tol - WALL_PROBE, level + OCCLUDER_PROBE) {
+        for &i in self
+            .zindex
+            .band(level - tol - WALL_PROBE, level + OCCLUDER_PROBE)
+        {
             let p = &cloud.points[i as usize];
             let dz = p.z - level;
             if dz.abs() <= tol || dz > OCCLUDER_PROBE || dz < -(tol + WALL_PROBE) {
@@ -338,46 +417,73 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         // Cells with something just above and nothing below are hidden by an object
         // standing on the surface: the surface goes on under it. Empty cells and
         // cells with points below (a real edge) are not bridged.
+        // A seat-band region is only its own evidence: what stands around a chair seat
+        // (a desk pedestal, a bin) is not on it, and its hidden part is completed from
+        // the backrest's shadow below instead.
         let mut seen = raster.clone();
         for c in 0..nx * ny {
             if above[c] && below[c] {
                 raster.on[c] = false;
                 seen.on[c] = false;
-            } else if above[c] {
+            } else if above[c] && !complete {
                 seen.on[c] = true;
             }
         }
+        let centre = |c: usize| {
+            Point3::new(
+                origin.x + ((c % nx) as f32 + 0.5) * cell,
+                origin.y + ((c / nx) as f32 + 0.5) * cell,
+                level,
+            )
+        };
         // Strips hidden from the sensor by objects on the surface (their shadows) are
         // bridged when at most 2 * SHADOW_BRIDGE cells wide; visible empty cells and
         // walls never are.
-        if let Some(view) = &view {
+        if let (false, Some(view)) = (complete, self.view) {
             let closed = seen.dilate(SHADOW_BRIDGE).erode(SHADOW_BRIDGE);
-            for iy in 0..ny {
-                for ix in 0..nx {
-                    let c = iy * nx + ix;
-                    if closed.on[c] && !seen.on[c] && !(above[c] && below[c]) {
-                        let centre = Point3::new(
-                            origin.x + (ix as f32 + 0.5) * cell,
-                            origin.y + (iy as f32 + 0.5) * cell,
-                            level,
-                        );
-                        if view.hidden(&centre) {
-                            seen.on[c] = true;
-                        }
-                    }
+            for c in 0..nx * ny {
+                if closed.on[c] && !seen.on[c] && !(above[c] && below[c]) && view.hidden(&centre(c))
+                {
+                    seen.on[c] = true;
                 }
             }
         }
+        let mut hidden_seat = vec![false; nx * ny];
+        if let (true, Some(view)) = (complete, self.view) {
+            let walls: Vec<bool> = (0..nx * ny).map(|c| above[c] && below[c]).collect();
+            for c in grow_into_backrest_shadow(&raster, &seen, &walls, level, &centre, view) {
+                seen.on[c] = true;
+                hidden_seat[c] = true;
+            }
+        }
         let mut clean = seen.dilate(1).erode(1).erode(1).dilate(1);
-        clean.fill_holes(max_hole);
+        clean.fill_holes(self.max_hole);
+        let min_observed = if complete {
+            self.min_cells.div_ceil(2)
+        } else {
+            self.min_cells
+        };
         for comp in clean.components() {
-            // Enough of it must be observed surface, not only objects standing on it.
+            // Enough of it must be observed surface, not only objects standing on it
+            // (or the shadow a seat's backrest casts on it).
             let observed = comp.iter().filter(|&&c| raster.on[c]).count();
-            if comp.len() < min_cells || observed < min_cells || 3 * observed < comp.len() {
+            let shadow = comp.iter().filter(|&&c| hidden_seat[c]).count();
+            // A seat-band region must show its backrest (its shadow): a side table or
+            // a stool seen whole is left to the scan-wide levels.
+            if comp.len() < self.min_cells
+                || observed < min_observed
+                || 3 * (observed + shadow) < comp.len()
+                || (complete && shadow == 0)
+            {
                 continue;
             }
-            // Give back the observed edge cells the opening shaved off (one ring).
-            let comp = regrow_edge(&comp, &raster, nx, ny);
+            // Give back the observed edge cells the opening shaved off (one ring) and the
+            // completed seat cells it shaved off.
+            let mut kept = raster.clone();
+            for c in 0..nx * ny {
+                kept.on[c] |= hidden_seat[c];
+            }
+            let comp = regrow_edge(&comp, &kept, nx, ny);
             let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
             for &c in &comp {
                 let (x, y) = (c % nx, c / nx);
@@ -424,18 +530,8 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
                 support_points: support,
             });
         }
+        out
     }
-    fill_headroom(cloud, &mut out, tol);
-    out.sort_by(|a, b| {
-        a.kind
-            .cmp(&b.kind)
-            .then(b.area.total_cmp(&a.area))
-            .then(a.height.total_cmp(&b.height))
-    });
-    for (i, s) in out.iter_mut().enumerate() {
-        s.id = i;
-    }
-    out
 }
 
 /// `comp` plus the observed (`raster`) cells 8-adjacent to it, sorted.
@@ -463,13 +559,14 @@ fn regrow_edge(comp: &[usize], raster: &Raster, nx: usize, ny: usize) -> Vec<usi
     out
 }
 
-/// Heights of horizontal surfaces: peaks of the slab mass (+-`tol`) of the height
-/// histogram, at least 5 cm apart, each refined to the median height of its slab.
-fn surface_levels(cloud: &PointCloud, flat: &[bool], zindex: &ZIndex, tol: f32) -> Vec<f32> {
+/// Heights of horizontal surfaces among the sorted heights `zs`: peaks of the slab
+/// mass (+-`tol`) of the 1 cm height histogram of at least `min_mass` points, at least
+/// 5 cm apart, each refined to the median height of its slab.
+pub(super) fn histogram_levels(zs: &[f32], tol: f32, min_mass: u32) -> Vec<f32> {
     let bins = ((Z_RANGE.1 - Z_RANGE.0) / BIN).ceil() as usize;
     let mut hist = vec![0u32; bins];
-    for (p, _) in cloud.points.iter().zip(flat).filter(|(_, f)| **f) {
-        let b = ((p.z - Z_RANGE.0) / BIN) as usize;
+    for z in zs.iter().filter(|z| **z > Z_RANGE.0 && **z < Z_RANGE.1) {
+        let b = ((z - Z_RANGE.0) / BIN) as usize;
         hist[b.min(bins - 1)] += 1;
     }
     let half = ((tol / BIN).round() as usize).max(1);
@@ -484,7 +581,7 @@ fn surface_levels(cloud: &PointCloud, flat: &[bool], zindex: &ZIndex, tol: f32) 
     let mut levels = Vec::new();
     for b in 0..bins {
         let m = slab[b];
-        if m < 30 {
+        if m < min_mass.max(1) {
             continue;
         }
         // A peak: the largest in the window (ties go to the lowest bin).
@@ -499,19 +596,12 @@ fn surface_levels(cloud: &PointCloud, flat: &[bool], zindex: &ZIndex, tol: f32) 
             .max_by_key(|&k| (hist[k], std::cmp::Reverse(k)))
             .unwrap_or(b);
         let centre = Z_RANGE.0 + (top as f32 + 0.5) * BIN;
-        let mut zs: Vec<f32> = zindex
-            .band(centre - tol, centre + tol)
-            .iter()
-            .filter(|&&i| flat[i as usize])
-            .map(|&i| cloud.points[i as usize].z)
-            .filter(|z| (z - centre).abs() <= tol)
-            .collect();
-        if zs.is_empty() {
-            continue;
+        let a = zs.partition_point(|&z| z < centre - tol);
+        let e = zs.partition_point(|&z| z <= centre + tol);
+        if e > a {
+            // The median (the upper one of an even count, as select_nth at len / 2).
+            levels.push(zs[a + (e - a) / 2]);
         }
-        let mid = zs.len() / 2;
-        let (_, m, _) = zs.select_nth_unstable_by(mid, f32::total_cmp);
-        levels.push(*m);
     }
     levels
 }
