@@ -184,32 +184,20 @@ fn office1_objects_are_placed_validly_the_screen_set_on_the_desk_the_shoe_on_the
     }
 }
 
-/// Not met yet (issue 4 stays open): office1's desk chair is seen from behind, its
-/// seat shows about five up-facing points and the space over it is hidden by the
-/// backrest, so perception finds no seat there and P0 has nobody sitting at the desk;
-/// the laptop and the desk light then go to a box top on the right.
+/// One explaining pose sits at office1's desk chair (seen from behind at about
+/// (-0.8, 2.6), its seat found beside the backrest): a sitting type whose pelvis is
+/// over a seat-height surface near the desk, facing the desk, explains a desk object
+/// on the desk.
 #[test]
-#[ignore = "office1's desk chair seat is not perceived (see the doc comment)"]
 fn office1_desk_objects_are_explained_by_a_person_sitting_at_the_desk_chair() {
     let scan = shared_or_skip!("pcl/office1.pcd");
     let dir = tempfile::tempdir().unwrap();
     let r = arrange(&scan, OFFICE_OBJECTS, dir.path(), &[], None);
     let surfaces = r["surfaces"].as_array().unwrap();
     let desk = largest_table(&r);
-    for o in r["objects"].as_array().unwrap() {
-        let cat = o["category"].as_str().unwrap();
-        if matches!(
-            cat,
-            "monitor" | "keyboard" | "mouse" | "laptop" | "desk_light"
-        ) {
-            assert_eq!(o["surface"], desk["id"], "{cat} is not on the desk: {o}");
-        }
-    }
-    // One explaining pose sits at the desk chair: a sitting type whose pelvis is over
-    // a seat-height surface near the desk, facing the desk.
     let seats: Vec<&Value> = surfaces.iter().filter(|s| s["kind"] == "seat").collect();
     let desk_c = centroid(&desk);
-    let sitting_at_chair = r["objects"].as_array().unwrap().iter().any(|o| {
+    let sitting_at_chair = |o: &Value| {
         let h = &o["human"];
         let kind = h["type"].as_str().unwrap_or("");
         if !kind.starts_with("sitting") {
@@ -226,12 +214,44 @@ fn office1_desk_objects_are_explained_by_a_person_sitting_at_the_desk_chair() {
         let facing = [-yaw.sin(), yaw.cos()];
         let cos = (to_desk[0] * facing[0] + to_desk[1] * facing[1]) / to_desk[0].hypot(to_desk[1]);
         on_seat && near && cos > 0.5
-    });
+    };
+    let explained: Vec<&str> = r["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["surface"] == desk["id"] && sitting_at_chair(o))
+        .map(|o| o["category"].as_str().unwrap())
+        .collect();
     assert!(
-        sitting_at_chair,
-        "no explaining pose sits at the desk chair facing the desk: {}",
+        explained
+            .iter()
+            .any(|c| matches!(*c, "monitor" | "keyboard" | "mouse" | "laptop" | "desk_light")),
+        "no desk object on the desk is explained by a pose sitting at the desk chair facing the desk: {}",
         r["objects"]
     );
+}
+
+/// Not met yet (issue 4 stays open): the laptop and the desk light go to the box tops
+/// on the right (seats at 0.55 and 0.34 m), next to a person sitting upright on the box:
+/// the embedded model puts a laptop ~1 m from the left elbow and 0.34 m below it, and
+/// the desk chair's person is reclined (an upright typist's forearms at 0.76 m run into
+/// the desk's 0.70-0.79 m front edge), so the desk does not win.
+#[test]
+#[ignore = "laptop and desk_light go to the box tops (see the doc comment)"]
+fn office1_laptop_and_desk_light_go_on_the_desk() {
+    let scan = shared_or_skip!("pcl/office1.pcd");
+    let dir = tempfile::tempdir().unwrap();
+    let r = arrange(&scan, OFFICE_OBJECTS, dir.path(), &[], None);
+    let desk = largest_table(&r);
+    for o in r["objects"].as_array().unwrap() {
+        let cat = o["category"].as_str().unwrap();
+        if matches!(
+            cat,
+            "monitor" | "keyboard" | "mouse" | "laptop" | "desk_light"
+        ) {
+            assert_eq!(o["surface"], desk["id"], "{cat} is not on the desk: {o}");
+        }
+    }
 }
 
 fn centroid(surface: &Value) -> [f32; 2] {

@@ -261,6 +261,52 @@ fn office1_floor_is_found_below_the_sensor_and_the_desk_is_a_table() {
         .any(|s| s.kind == SurfaceKind::Floor && s.area > 1.0));
 }
 
+/// office1's desk chair is seen from behind: its seat at ~0.50 m shows a 0.03 m² strip
+/// beside the backrest, 5 cm below the box top whose 0.55 m peak holds the scan-wide
+/// height histogram. The seat-band regions find it and complete it into the
+/// backrest's shadow (behind the backrest, +x), not under the desk (-x).
+#[test]
+fn office1_desk_chair_seat_is_found_beside_its_backrest() {
+    use place_cloud::scene::SurfaceKind;
+    let path = shared_or_skip!("pcl/office1.pcd");
+    let (_, _, _, surfaces) = perceive(&path);
+    let all: Vec<_> = surfaces
+        .iter()
+        .map(|s| (s.kind, s.height, s.area))
+        .collect();
+    let chair = surfaces
+        .iter()
+        .find(|s| {
+            s.kind == SurfaceKind::Seat
+                && (s.height - 0.50).abs() < 0.02
+                && s.grid.contains(-0.88, 2.6)
+        })
+        .unwrap_or_else(|| panic!("no chair seat at (-0.88, 2.6): {all:?}"));
+    // The strip (~35 cells of 3 cm) plus at most twice that in shadow.
+    assert!(
+        chair.area > 0.06 && chair.area < 0.12,
+        "chair seat area {:.3} m²",
+        chair.area
+    );
+    assert!(
+        chair.grid.contains(-0.72, 2.7),
+        "completed behind the backrest"
+    );
+    assert!(
+        chair.polygon.iter().all(|p| p[0] > -1.02 && p[0] < -0.5),
+        "the seat stays between the desk and the backrest's right edge: {:?}",
+        chair.polygon
+    );
+    // The box tops the scan-wide histogram finds are still there, once each.
+    for h in [0.55, 0.335] {
+        let n = surfaces
+            .iter()
+            .filter(|s| s.kind == SurfaceKind::Seat && (s.height - h).abs() < 0.01)
+            .count();
+        assert_eq!(n, 1, "seats at {h} m: {all:?}");
+    }
+}
+
 #[test]
 fn region_growing_camera_tilt_is_32_degrees_and_the_floor_is_the_big_plane() {
     use place_cloud::scene::UpSource;
