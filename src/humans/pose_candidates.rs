@@ -1,7 +1,7 @@
 //! Candidate human poses of a scene, the support of the DP's base distribution P0
 //! (SPEC 3.7): standing types on observed floor, sitting types on seat-height
 //! surfaces with room for the legs, every limb capsule free of the voxel grid and
-//! never in unknown space.
+//! never in unknown space, except the space a sitter's own chair hides.
 //!
 //! Roots: a world-aligned lattice (`floor_spacing` on Floor surfaces, `seat_spacing`
 //! on seats), × `yaws` facing yaws, × the types. Each type keeps a root and yaw only
@@ -91,7 +91,9 @@ impl PoseSet {
 ///   sitting_forward a table under the forearms; standing and sitting_reclined need
 ///   none; sitting_upright may touch a desk under its hands (typing) but needs none.
 /// - Collision: every body capsule clear of occupied and unknown voxels and inside
-///   the grid, except the contacts of [`super::body_capsules`].
+///   the grid, except the contacts of [`super::body_capsules`] and, for sitting
+///   types, the unknown space their own chair hides from the sensor (the chair
+///   shadow rule of [`super::body_capsules`]).
 ///
 /// Order: surfaces in scene order, lattice points row by row, then types in
 /// [`PoseType::ALL`] order, then yaws `2 pi k / yaws`.

@@ -257,10 +257,14 @@ pub fn kind_for(height: f32, area: f32) -> SurfaceKind {
 /// decreasing area, with `id` their index. Unusable settings give no surfaces.
 ///
 /// Two passes: the heights of the whole scan's histogram (one slab per height), then
-/// seat-band regions ([`super::seat_surfaces`]): a chair seat a few centimetres from a
-/// larger surface's height is merged into that surface's histogram peak, so each
-/// connected patch of horizontal evidence 0.30-0.65 m high gets its own heights, and a
-/// seat seen beside its backrest is completed into the backrest's shadow.
+/// seat-band regions. A chair seat a few centimetres from a larger surface's height is
+/// merged into that surface's histogram peak, so each 8-connected patch of horizontal
+/// evidence [`super::SEAT_BAND`] high gets its own histogram heights. A regional
+/// slab (single views only) grows, up to 0.24 m from its observed cells and to at
+/// most twice their number, into cells hidden from the sensor by something
+/// [`super::BACKREST_RISE`] above it within [`super::BACKREST_REACH`] (its backrest;
+/// a surface never hides itself), and is kept only when it has such a shadow (a chair
+/// seen from behind, not a side table) and at least half `min_area` observed.
 pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<Surface> {
     let cell = settings.cell;
     let tol = settings.height_tolerance;
@@ -480,8 +484,8 @@ impl SlabContext<'_> {
             // Give back the observed edge cells the opening shaved off (one ring) and the
             // completed seat cells it shaved off.
             let mut kept = raster.clone();
-            for c in 0..nx * ny {
-                kept.on[c] |= hidden_seat[c];
+            for (k, h) in kept.on.iter_mut().zip(&hidden_seat) {
+                *k |= *h;
             }
             let comp = regrow_edge(&comp, &kept, nx, ny);
             let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
