@@ -2,6 +2,7 @@
 //! `../shared/clouds` skip with a message when that folder is absent.
 
 mod arrange;
+mod batch;
 mod cli;
 mod evaluation;
 mod humans;
@@ -11,6 +12,7 @@ mod model;
 mod objects;
 mod placement;
 mod preprocess;
+mod rate;
 mod readers;
 mod render;
 mod scene;

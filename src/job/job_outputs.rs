@@ -1,0 +1,411 @@
+//! The output folder of one scan (SPEC 6): `arrangement.ply` (the scan with the
+//! boxes and the explaining skeletons drawn in), the pictures, and `arrangement.json`.
+//! Every file is staged to a temporary name and all are renamed together,
+//! `arrangement.json` last, so its presence marks a complete output and an
+//! interrupted run leaves none of its files.
+
+use super::{JobResult, PreparedScan};
+use crate::cloud::{stage_ply, PlyEncoding, PointCloud};
+use crate::humans::Skeleton;
+use crate::humans::{Activity, Joint, PoseType};
+use crate::model::HumanModel;
+use crate::objects::Category;
+use crate::placement::human_context::default_model;
+use crate::placement::Outcome;
+use crate::placement::Variant;
+use crate::render::arrangement_perspective::point_spacing;
+use crate::render::potential_density::standard_pose;
+use crate::render::{
+    render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
+    Canvas, PerspectiveSettings, PictureObject, PlacementHeatmap, PoseHeatmap, Viewpoint,
+};
+use crate::render::{
+    render_placement_heatmap, render_pose_heatmap, render_potential_density, PotentialPicture,
+};
+use crate::report::{arrangement_cloud, ArrangementReport, ARRANGEMENT_FORMAT, OBJECT_COLORS};
+use crate::report::{index_html, INDEX_FILE};
+use crate::scene::OrientedBox;
+use crate::{Error, Result};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// The file whose presence marks a complete output folder.
+pub const ARRANGEMENT_FILE: &str = "arrangement.json";
+
+/// What to write besides arrangement.json.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputSettings {
+    /// The PNG pictures (default true).
+    pub pictures: bool,
+    /// arrangement.ply (default true).
+    pub cloud: bool,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        OutputSettings {
+            pictures: true,
+            cloud: true,
+        }
+    }
+}
+
+/// Whether `dir` holds a complete output: an `arrangement.json` that parses as one.
+pub fn outputs_complete(dir: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(dir.join(ARRANGEMENT_FILE)) else {
+        return false;
+    };
+    serde_json::from_str::<ArrangementReport>(&text)
+        .map(|r| r.format == ARRANGEMENT_FORMAT)
+        .unwrap_or(false)
+}
+
+/// Writes `dir`'s files for `result` on `scan`: all of them or, on any failure,
+/// none (files of an earlier run are replaced only when every new file is ready).
+pub fn write_outputs(
+    dir: &Path,
+    scan: &PreparedScan,
+    result: &JobResult,
+    settings: &OutputSettings,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let json = serde_json::to_string_pretty(&result.report)
+        .map_err(|e| Error::invalid("arrangement", format!("cannot serialise: {e}")))?;
+    let mut canonical = scan.raw.clone();
+    canonical.transform(&scan.room.scene.frame.canonical_from_sensor);
+    let mut staged = Vec::new();
+    if settings.cloud {
+        let cloud = drawn_cloud(scan, result, &canonical);
+        staged.push(stage_ply(
+            &dir.join("arrangement.ply"),
+            &cloud,
+            PlyEncoding::BinaryLittleEndian,
+        )?);
+    }
+    let mut names = Vec::new();
+    if settings.pictures {
+        let encoded: Vec<(String, Result<Vec<u8>>)> = pictures(scan, result, &canonical)
+            .into_par_iter()
+            .map(|(name, canvas)| {
+                let png = canvas.png_bytes();
+                (name, png)
+            })
+            .collect();
+        for (name, png) in encoded {
+            let png = png?;
+            staged.push(crate::atomic::stage(&dir.join(&name), |w| {
+                w.write_all(&png)
+            })?);
+            names.push(name);
+        }
+    }
+    let page = index_html(&result.report, &names);
+    staged.push(crate::atomic::stage(&dir.join(INDEX_FILE), |w| {
+        w.write_all(page.as_bytes())
+    })?);
+    staged.push(crate::atomic::stage(&dir.join(ARRANGEMENT_FILE), |w| {
+        w.write_all(json.as_bytes())?;
+        w.write_all(b"\n")
+    })?);
+    crate::atomic::commit(staged)
+}
+
+/// The scan (canonical) with the placed and given boxes and the explaining skeletons.
+fn drawn_cloud(scan: &PreparedScan, result: &JobResult, canonical: &PointCloud) -> PointCloud {
+    let arr = &result.arrangement;
+    let mut boxes = Vec::new();
+    let mut skeletons: Vec<(Skeleton, [u8; 3])> = Vec::new();
+    for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
+        if let Outcome::Placed { position, yaw, .. } = p.outcome {
+            let color = OBJECT_COLORS[k % OBJECT_COLORS.len()];
+            boxes.push((OrientedBox::new(position, yaw, scan.sizes[k]), color));
+            if let Some(e) = e {
+                if !skeletons.iter().any(|(s, _)| *s == e.pose.skeleton) {
+                    skeletons.push((e.pose.skeleton, color));
+                }
+            }
+        }
+    }
+    for g in &scan.given {
+        boxes.push((g.oriented_box(), [200, 200, 200]));
+    }
+    arrangement_cloud(canonical, &boxes, &skeletons)
+}
+
+/// The placed objects as labelled, coloured boxes (in request order, then the given
+/// objects in grey), and the explaining people with a caption each
+/// (`sitting upright, working`); `PictureObject::person` indexes the people.
+pub fn picture_objects(
+    scan: &PreparedScan,
+    result: &JobResult,
+) -> (Vec<PictureObject>, Vec<(Skeleton, String)>) {
+    let arr = &result.arrangement;
+    let mut people: Vec<(Skeleton, String)> = Vec::new();
+    let mut objects = Vec::new();
+    for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
+        let Outcome::Placed { position, yaw, .. } = p.outcome else {
+            continue;
+        };
+        let person =
+            e.as_ref().map(
+                |e| match people.iter().position(|(s, _)| *s == e.pose.skeleton) {
+                    Some(i) => i,
+                    None => {
+                        let caption =
+                            format!("{}, {}", e.kind.name().replace('_', " "), e.activity.name());
+                        people.push((e.pose.skeleton, caption));
+                        people.len() - 1
+                    }
+                },
+            );
+        let count: usize = scan
+            .request
+            .iter()
+            .filter(|r| r.category == p.category)
+            .map(|r| r.count)
+            .sum();
+        objects.push(PictureObject {
+            label: if count > 1 {
+                format!("{} {}", p.category.name(), p.instance + 1)
+            } else {
+                p.category.name().to_string()
+            },
+            b: OrientedBox::new(position, yaw, scan.sizes[k]),
+            color: OBJECT_COLORS[k % OBJECT_COLORS.len()],
+            person,
+        });
+    }
+    for g in &scan.given {
+        objects.push(PictureObject {
+            label: format!("{} (given)", g.category.name()),
+            b: g.oriented_box(),
+            color: [170, 170, 170],
+            person: None,
+        });
+    }
+    (objects, people)
+}
+
+/// Every picture of `result` on `scan`, by file name (`topdown.png`,
+/// `perspective.png`, `heatmap_<category>.png`, `poses_heatmap.png`,
+/// `potential.png`), as [`write_outputs`] writes them beside arrangement.json.
+pub fn arrangement_pictures(scan: &PreparedScan, result: &JobResult) -> Vec<(String, Canvas)> {
+    let mut canonical = scan.raw.clone();
+    canonical.transform(&scan.room.scene.frame.canonical_from_sensor);
+    pictures(scan, result, &canonical)
+}
+
+/// One picture of [`pictures`].
+#[derive(Debug, Clone, Copy)]
+enum Picture {
+    Topdown,
+    Perspective,
+    /// The placement heatmap of instance `k` (request order).
+    Heat(usize),
+    Poses,
+    Potential,
+}
+
+/// The pictures, by file name, rendered in parallel (each is a pure function of
+/// its inputs, so the result does not depend on the thread count).
+fn pictures(
+    scan: &PreparedScan,
+    result: &JobResult,
+    canonical: &PointCloud,
+) -> Vec<(String, Canvas)> {
+    let report = &result.report;
+    let arr = &result.arrangement;
+    let (objects, people) = picture_objects(scan, result);
+    let placed = report.objects.iter().filter(|o| o.placed).count();
+    let pic = ArrangementPicture {
+        title: format!(
+            "{}: {placed} of {} objects, method {}, seed {}",
+            scan.room.name,
+            report.objects.len(),
+            report.method,
+            report.seed
+        ),
+        cloud: canonical,
+        surfaces: &scan.room.scene.surfaces,
+        objects,
+        people,
+    };
+    let mut jobs = vec![Picture::Topdown, Picture::Perspective];
+    jobs.extend(
+        (0..arr.placements.len())
+            .filter(|&k| arr.heat.get(k).is_some_and(|h| !h.is_empty()))
+            .map(Picture::Heat),
+    );
+    if !arr.pose_heat.is_empty() {
+        jobs.push(Picture::Poses);
+    }
+    jobs.push(Picture::Potential);
+    jobs.par_iter()
+        .filter_map(|job| match *job {
+            Picture::Topdown => Some((
+                "topdown.png".to_string(),
+                render_arrangement_topdown(&pic, 200.0, 1600),
+            )),
+            Picture::Perspective => perspective(scan, &pic),
+            Picture::Heat(k) => Some(placement_heatmap(scan, result, canonical, k)),
+            Picture::Poses => Some(pose_heatmap(scan, result, canonical)),
+            Picture::Potential => potential(scan, result),
+        })
+        .collect()
+}
+
+/// `perspective.png`: from the sensor of a single view, else from a room corner.
+fn perspective(scan: &PreparedScan, pic: &ArrangementPicture<'_>) -> Option<(String, Canvas)> {
+    // what the view is about: the objects and the people who explain them
+    let mut focus: Vec<_> = pic.objects.iter().map(|o| o.b.bottom_center).collect();
+    for (sk, _) in &pic.people {
+        focus.push(sk.joint(Joint::Head));
+    }
+    let scene = &scan.room.scene;
+    let (camera, viewpoint) = scan_camera(
+        scene.sensor,
+        &scene.frame.canonical_from_sensor,
+        pic.cloud,
+        &focus,
+        960,
+    )?;
+    let settings = match viewpoint {
+        Viewpoint::Sensor => PerspectiveSettings::default(),
+        Viewpoint::Corner => PerspectiveSettings {
+            cut_ceiling: true,
+            world_radius: 0.75 * point_spacing(pic.cloud),
+            ..PerspectiveSettings::default()
+        },
+    };
+    let pic = ArrangementPicture {
+        title: format!("{}, {}", pic.title, viewpoint.describe()),
+        ..pic.clone()
+    };
+    Some((
+        "perspective.png".to_string(),
+        render_arrangement_perspective(&pic, &camera, &settings),
+    ))
+}
+
+/// `heatmap_<category>[_<instance + 1>].png` of instance `k`.
+fn placement_heatmap(
+    scan: &PreparedScan,
+    result: &JobResult,
+    canonical: &PointCloud,
+    k: usize,
+) -> (String, Canvas) {
+    let arr = &result.arrangement;
+    let (p, heat) = (&arr.placements[k], &arr.heat[k]);
+    let several = scan
+        .request
+        .iter()
+        .filter(|r| r.category == p.category)
+        .map(|r| r.count)
+        .sum::<usize>()
+        > 1;
+    let (file, label) = if several {
+        (
+            format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1),
+            format!("{} {}", p.category.name(), p.instance + 1),
+        )
+    } else {
+        (
+            format!("heatmap_{}.png", p.category.name()),
+            p.category.name().to_string(),
+        )
+    };
+    let chosen = match p.outcome {
+        Outcome::Placed { position, yaw, .. } => {
+            Some(OrientedBox::new(position, yaw, scan.sizes[k]))
+        }
+        Outcome::Unplaced { .. } => None,
+    };
+    let hm = PlacementHeatmap {
+        title: format!(
+            "{}: where the {label} could go ({} candidates, method {})",
+            scan.room.name,
+            heat.len(),
+            result.report.method
+        ),
+        cloud: canonical,
+        surfaces: &scan.room.scene.surfaces,
+        heat,
+        chosen,
+        label,
+    };
+    (file, render_placement_heatmap(&hm, 200.0, 1400))
+}
+
+/// `poses_heatmap.png`.
+fn pose_heatmap(
+    scan: &PreparedScan,
+    result: &JobResult,
+    canonical: &PointCloud,
+) -> (String, Canvas) {
+    let arr = &result.arrangement;
+    let total: u64 = arr.pose_heat.iter().map(|p| p.count).sum();
+    let ph = PoseHeatmap {
+        title: format!(
+            "{}: the imagined people ({} poses, {total} object samples, method {})",
+            scan.room.name,
+            arr.pose_heat.len(),
+            result.report.method
+        ),
+        cloud: canonical,
+        surfaces: &scan.room.scene.surfaces,
+        poses: &arr.pose_heat,
+        figures: 6,
+    };
+    (
+        "poses_heatmap.png".to_string(),
+        render_pose_heatmap(&ph, 200.0, 1400),
+    )
+}
+
+/// `potential.png`: the requested categories' potentials around the most used pose
+/// (a standard sitting-upright worker when there is none, as for the baselines).
+fn potential(scan: &PreparedScan, result: &JobResult) -> Option<(String, Canvas)> {
+    let report = &result.report;
+    let model = picture_model(&report.method, &report.model)?;
+    let (kind, activity) = result
+        .arrangement
+        .pose_heat
+        .first()
+        .map(|u| (u.pose.kind, u.activity))
+        .unwrap_or((PoseType::SittingUpright, Activity::Working));
+    let mut categories: Vec<Category> = Vec::new();
+    for r in &scan.request {
+        if !categories.contains(&r.category) {
+            categories.push(r.category);
+        }
+    }
+    let pic = PotentialPicture {
+        title: format!(
+            "Psi(object | {}, {}) of Eq. 1, model {}",
+            kind.name().replace('_', " "),
+            activity.name(),
+            report.model
+        ),
+        model: &model,
+        pose: standard_pose(kind),
+        activity,
+        categories,
+    };
+    Some(("potential.png".to_string(), render_potential_density(&pic)))
+}
+
+/// The model whose potential `potential.png` shows: the method's embedded model
+/// (`fmm`'s for fmm, the DP's for every other method, baselines included, as the
+/// reference), or the model file the job used; `None` when that file no longer reads.
+fn picture_model(method: &str, model: &str) -> Option<HumanModel> {
+    if model == "embedded" {
+        let v = if method == "fmm" {
+            Variant::Fmm
+        } else {
+            Variant::Dp
+        };
+        Some(default_model(v))
+    } else {
+        HumanModel::load(Path::new(model)).ok()
+    }
+}
