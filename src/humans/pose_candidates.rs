@@ -1,14 +1,14 @@
 //! Candidate human poses of a scene, the support of the DP's base distribution P0
 //! (SPEC 3.7): standing types on observed floor, sitting types on seat-height
 //! surfaces with room for the legs, every limb capsule free of the voxel grid and
-//! never in unknown space.
+//! never in unknown space, except the space a sitter's own chair hides.
 //!
 //! Roots: a world-aligned lattice (`floor_spacing` on Floor surfaces, `seat_spacing`
 //! on seats), × `yaws` facing yaws, × the types. Each type keeps a root and yaw only
 //! where its context is there ([`super::pose_context`]) and where every body capsule
 //! is clear of the voxel grid ([`super::body_capsules`], contacts excepted).
 
-use super::body_capsules::{body_capsules, capsule_clear};
+use super::body_capsules::{body_capsules, capsule_clear_seated};
 use super::pose_context::{seat_context, use_context, SeatCheck};
 use super::{Body, PoseType, Skeleton};
 use crate::math::Point3;
@@ -91,7 +91,9 @@ impl PoseSet {
 ///   sitting_forward a table under the forearms; standing and sitting_reclined need
 ///   none; sitting_upright may touch a desk under its hands (typing) but needs none.
 /// - Collision: every body capsule clear of occupied and unknown voxels and inside
-///   the grid, except the contacts of [`super::body_capsules`].
+///   the grid, except the contacts of [`super::body_capsules`] and, for sitting
+///   types, the unknown space their own chair hides from the sensor (the chair
+///   shadow rule of [`super::body_capsules`]).
 ///
 /// Order: surfaces in scene order, lattice points row by row, then types in
 /// [`PoseType::ALL`] order, then yaws `2 pi k / yaws`.
@@ -200,7 +202,9 @@ fn poses_at(
                     contacts.push(f);
                 }
                 let f = |v: f32| v.to_bits();
-                let ids = contacts.iter().fold(0usize, |h, s| h * 131 + s.id + 1);
+                let chair = sitting.then_some(surface);
+                let ids = contacts.iter().fold(0usize, |h, s| h * 131 + s.id + 1) * 2
+                    + usize::from(sitting);
                 let key = (
                     [
                         f(c.a.x),
@@ -215,7 +219,7 @@ fn poses_at(
                 );
                 *memo
                     .entry(key)
-                    .or_insert_with(|| capsule_clear(&scene.voxels, c, &contacts))
+                    .or_insert_with(|| capsule_clear_seated(&scene.voxels, c, &contacts, chair))
             });
             if clear {
                 out.push(PoseCandidate {
