@@ -157,7 +157,7 @@ pub fn render_pose_heatmap(pic: &PoseHeatmap<'_>, px_per_m: f32, max_size: u32) 
             x + 16.0,
             y,
             &format!(
-                "{} {} {share:.0}%",
+                "{} {} {share}%",
                 rank + 1,
                 p.pose.kind.name().replace('_', " ")
             ),
