@@ -96,16 +96,7 @@ pub fn ramp(t: f32) -> Rgba {
         [94.0, 201.0, 98.0],
         [253.0, 231.0, 37.0],
     ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let x = t * (STOPS.len() - 1) as f32;
-    let i = (x.floor() as usize).min(STOPS.len() - 2);
-    let f = x - i as f32;
-    let c = |k: usize| (STOPS[i][k] * (1.0 - f) + STOPS[i + 1][k] * f).round() as u8;
-    Rgba::rgb(c(0), c(1), c(2))
+    interpolate(&STOPS, t)
 }
 
 /// The heatmaps' colour ramp for `t` in [0, 1] (clamped): ColorBrewer's YlOrRd,
@@ -120,15 +111,21 @@ pub fn heat_ramp(t: f32) -> Rgba {
         [189.0, 0.0, 38.0],
         [110.0, 0.0, 38.0],
     ];
+    interpolate(&STOPS, t)
+}
+
+/// The colour at `t` in [0, 1] (clamped; non-finite = 0) of a ramp through `stops`
+/// (RGB, 0-255, evenly spaced; at least two).
+fn interpolate(stops: &[[f32; 3]], t: f32) -> Rgba {
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let x = t * (STOPS.len() - 1) as f32;
-    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let x = t * (stops.len() - 1) as f32;
+    let i = (x.floor() as usize).min(stops.len() - 2);
     let f = x - i as f32;
-    let c = |k: usize| (STOPS[i][k] * (1.0 - f) + STOPS[i + 1][k] * f).round() as u8;
+    let c = |k: usize| (stops[i][k] * (1.0 - f) + stops[i + 1][k] * f).round() as u8;
     Rgba::rgb(c(0), c(1), c(2))
 }
 

@@ -39,28 +39,10 @@ const PANEL_W: f32 = 130.0;
 /// The candidates' positions with their summed weight over yaws (positions within
 /// 1 mm are one), sorted by position.
 pub fn heat_by_position(heat: &[HeatPoint]) -> Vec<([f32; 2], f32)> {
-    let mut keyed: Vec<((i64, i64), f32)> = heat
-        .iter()
-        .filter(|h| h.position.x.is_finite() && h.position.y.is_finite())
-        .map(|h| {
-            let k = (
-                (h.position.x * 1000.0).round() as i64,
-                (h.position.y * 1000.0).round() as i64,
-            );
-            (k, h.weight.max(0.0))
-        })
-        .collect();
-    keyed.sort_by_key(|a| a.0);
-    let mut out: Vec<((i64, i64), f32)> = Vec::new();
-    for (k, w) in keyed {
-        match out.last_mut() {
-            Some((q, s)) if *q == k => *s += w,
-            _ => out.push((k, w)),
-        }
-    }
-    out.into_iter()
-        .map(|((x, y), w)| ([x as f32 / 1000.0, y as f32 / 1000.0], w))
-        .collect()
+    super::topdown_map::merge_by_position(
+        heat.iter()
+            .map(|h| ([h.position.x, h.position.y], h.weight.max(0.0))),
+    )
 }
 
 /// The kernel width for points this far apart: 0.6 of the median distance to the

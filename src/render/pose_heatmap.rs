@@ -50,27 +50,12 @@ pub fn pose_points(poses: &[UsedPose]) -> Vec<([f32; 2], f32)> {
     if total <= 0.0 {
         return Vec::new();
     }
-    let mut pts: Vec<((i64, i64), f32)> = poses
-        .iter()
-        .map(|p| {
-            let k = (
-                (p.pose.root.x * 1000.0).round() as i64,
-                (p.pose.root.y * 1000.0).round() as i64,
-            );
-            (k, (p.count as f64 / total) as f32)
-        })
-        .collect();
-    pts.sort_by_key(|a| a.0);
-    let mut out: Vec<((i64, i64), f32)> = Vec::new();
-    for (k, w) in pts {
-        match out.last_mut() {
-            Some((q, s)) if *q == k => *s += w,
-            _ => out.push((k, w)),
-        }
-    }
-    out.into_iter()
-        .map(|((x, y), w)| ([x as f32 / 1000.0, y as f32 / 1000.0], w))
-        .collect()
+    super::topdown_map::merge_by_position(poses.iter().map(|p| {
+        (
+            [p.pose.root.x, p.pose.root.y],
+            (p.count as f64 / total) as f32,
+        )
+    }))
 }
 
 /// The field drawn by [`render_pose_heatmap`] (density of the pelvis per m^2).

@@ -84,6 +84,32 @@ pub fn map_frame(
     }
 }
 
+/// Weighted positions merged where they are within 1 mm (weights summed), sorted
+/// by position; non-finite positions are dropped.
+pub fn merge_by_position(points: impl Iterator<Item = ([f32; 2], f32)>) -> Vec<([f32; 2], f32)> {
+    let mut keyed: Vec<((i64, i64), f32)> = points
+        .filter(|(p, _)| p[0].is_finite() && p[1].is_finite())
+        .map(|(p, w)| {
+            let k = (
+                (p[0] * 1000.0).round() as i64,
+                (p[1] * 1000.0).round() as i64,
+            );
+            (k, w)
+        })
+        .collect();
+    keyed.sort_by_key(|a| a.0);
+    let mut out: Vec<((i64, i64), f32)> = Vec::new();
+    for (k, w) in keyed {
+        match out.last_mut() {
+            Some((q, s)) if *q == k => *s += w,
+            _ => out.push((k, w)),
+        }
+    }
+    out.into_iter()
+        .map(|((x, y), w)| ([x as f32 / 1000.0, y as f32 / 1000.0], w))
+        .collect()
+}
+
 /// The top-most point per pixel in grey, darker the higher it is (floor faint); each
 /// point covers a square as wide as the cloud's point spacing, so sparse fused scans
 /// read as surfaces.
