@@ -265,7 +265,7 @@ pub enum Command {
     /// `batch` (validated by `cli/batch.rs`).
     Batch(Box<super::batch::RawBatch>),
     /// `rate export|summarize` (validated by `cli/rate.rs`).
-    Rate(super::rate::RawRate),
+    Rate(Box<super::rate::RawRate>),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -303,7 +303,7 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
         Some(RawCommand::Eval(r)) => Ok(Command::Eval(r)),
         Some(RawCommand::Train(r)) => Ok(Command::Train(r)),
         Some(RawCommand::Batch(r)) => Ok(Command::Batch(Box::new(r))),
-        Some(RawCommand::Rate(r)) => Ok(Command::Rate(r)),
+        Some(RawCommand::Rate(r)) => Ok(Command::Rate(Box::new(r))),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
             seed: r.seed,

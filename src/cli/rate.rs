@@ -3,7 +3,7 @@
 //! per scan with the arrangements under shuffled letters, the key apart; `summarize`
 //! un-blinds the raters' CSVs into Table 2. The work is [`place_cloud::rating`]'s.
 
-use super::args::{check_out_dir, parse_objects};
+use super::args::{check_out_dir, parse_objects, validate_scan, RawScanFlags};
 use super::progress::Progress;
 use super::{Internal, Usage};
 use anyhow::Context;
@@ -18,7 +18,6 @@ use place_cloud::rating::{
     sheet_names, sheet_objects, shuffled_methods, KeyLetter, KeySheet, RatingKey, SheetArrangement,
     SheetPage, KEY_FORMAT,
 };
-use place_cloud::PerceptionConfig;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -74,9 +73,9 @@ pub enum RawRate {
         /// Seed of every method and of the letter shuffle.
         #[arg(long, value_name = "S", default_value_t = 0)]
         seed: u64,
-        /// Voxel size of the down-sampling, metres.
-        #[arg(long, value_name = "M", default_value_t = PerceptionConfig::default().downsample)]
-        voxel: f32,
+        /// Scan flags shared with the main job (--intrinsics and --color do not apply).
+        #[command(flatten)]
+        scan_flags: RawScanFlags,
     },
     /// Un-blind rating CSVs and print Table 2.
     #[command(after_help = SUMMARIZE_EXAMPLES)]
@@ -103,7 +102,7 @@ pub fn run(raw: &RawRate) -> anyhow::Result<ExitCode> {
             train,
             out,
             seed,
-            voxel,
+            scan_flags,
         } => export(
             scans,
             objects,
@@ -111,7 +110,7 @@ pub fn run(raw: &RawRate) -> anyhow::Result<ExitCode> {
             train.as_deref(),
             out,
             *seed,
-            *voxel,
+            scan_flags,
         ),
         RawRate::Summarize {
             sheet,
@@ -229,18 +228,22 @@ fn export(
     train: Option<&Path>,
     out: &Path,
     seed: u64,
-    voxel: f32,
+    scan_flags: &RawScanFlags,
 ) -> anyhow::Result<ExitCode> {
+    if scan_flags.intrinsics.is_some() || scan_flags.color.is_some() {
+        return Err(Usage(
+            "rate export reads .ply and .pcd scans; --intrinsics and --color apply to one \
+             depth frame"
+                .into(),
+        )
+        .into());
+    }
     let methods = parse_methods(methods, train)?;
     let request = parse_objects(objects)?;
     let scans = expand_scans(scans)?;
     check_out_dir(Some(out))?;
-    if !(voxel.is_finite() && (0.001..=0.5).contains(&voxel)) {
-        return Err(Usage(format!(
-            "--voxel {voxel}: must be between 0.001 and 0.5 metres"
-        ))
-        .into());
-    }
+    // The scan flags are checked as the main job checks them (the path is a stand-in).
+    let scan_args = validate_scan(Path::new("scan.ply"), seed, scan_flags)?;
     let clock = Instant::now();
     let progress = Progress::start();
 
@@ -256,12 +259,9 @@ fn export(
     }
 
     let settings = ScanSettings {
-        config: PerceptionConfig {
-            downsample: voxel,
-            seed,
-            ..PerceptionConfig::default()
-        },
-        ..ScanSettings::default()
+        config: scan_args.config,
+        catalogue: scan_args.catalogue,
+        units_scale: scan_args.units_scale,
     };
     let paths: Vec<&Path> = scans.iter().map(PathBuf::as_path).collect();
     let names = sheet_names(&paths);
