@@ -8,6 +8,7 @@ use super::palette::ramp;
 use super::raster::Pt;
 use super::text::TextStyle;
 use super::topdown::{TopdownView, BACKGROUND};
+use super::topdown_map::{map_frame, MapFrame, MapLayout, CEILING_CUT};
 use crate::cloud::PointCloud;
 use crate::humans::skeleton::bones;
 use crate::humans::{Joint, Skeleton};
@@ -48,8 +49,6 @@ const MARGIN: f32 = 24.0;
 const TITLE_H: f32 = 40.0;
 /// Heights over which the point colour ramp runs, metres.
 const RAMP_TOP: f32 = 2.0;
-/// Points above this are dropped (ceilings), metres.
-const CEILING_CUT: f32 = 2.3;
 
 /// Draws the picture, `px_per_m` pixels per metre, at most `max_size` pixels a side.
 pub fn render_arrangement_topdown(
@@ -58,47 +57,23 @@ pub fn render_arrangement_topdown(
     max_size: u32,
 ) -> Canvas {
     // Extent: every point below the ceiling cut, every object and person.
-    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
-    let mut grow = |x: f32, y: f32| {
-        if x.is_finite() && y.is_finite() {
-            lo = [lo[0].min(x), lo[1].min(y)];
-            hi = [hi[0].max(x), hi[1].max(y)];
-        }
-    };
-    for p in pic.cloud.points.iter().filter(|p| p.z < CEILING_CUT) {
-        grow(p.x, p.y);
-    }
+    let mut extra: Vec<[f32; 2]> = Vec::new();
     for o in &pic.objects {
-        for c in o.b.corners_2d() {
-            grow(c.x, c.y);
-        }
+        extra.extend(o.b.corners_2d().iter().map(|c| [c.x, c.y]));
     }
     for (s, _) in &pic.people {
-        for j in &s.joints {
-            grow(j.x, j.y);
-        }
+        extra.extend(s.joints.iter().map(|j| [j.x, j.y]));
     }
-    if !(lo[0].is_finite() && hi[0] > lo[0] && hi[1] > lo[1]) {
-        lo = [0.0, 0.0];
-        hi = [1.0, 1.0];
-    }
-    let pad = 0.2;
-    let world_min = [lo[0] - pad, lo[1] - pad];
-    let world_max = [hi[0] + pad, hi[1] + pad];
-    let (ex, ey) = (world_max[0] - world_min[0], world_max[1] - world_min[1]);
-    let max = max_size.max(200) as f32;
-    let s = px_per_m
-        .min((max - 2.0 * MARGIN) / ex)
-        .min((max - TITLE_H - 2.0 * MARGIN) / ey)
-        .max(10.0);
-    let view = TopdownView {
-        px_per_m: s,
-        origin: [MARGIN, TITLE_H + MARGIN * 0.5],
-        world_min,
-        world_max,
+    let layout = MapLayout {
+        top: TITLE_H,
+        right: 0.0,
+        margin: MARGIN,
     };
-    let width = (2.0 * MARGIN + ex * s).ceil() as u32;
-    let height = (TITLE_H + 1.5 * MARGIN + ey * s).ceil() as u32;
+    let MapFrame {
+        view,
+        width,
+        height,
+    } = map_frame(pic.cloud, &extra, px_per_m, max_size, &layout);
     let mut canvas = Canvas::new(width, height, BACKGROUND);
 
     draw_points(&mut canvas, &view, pic.cloud);

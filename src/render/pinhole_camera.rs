@@ -36,7 +36,7 @@ pub struct PinholeCamera {
 
 /// Points above this height are left out of views from inside a room (ceilings
 /// would hide everything), metres.
-pub const CEILING_CUT: f32 = 2.3;
+pub const CEILING_CUT: f32 = super::topdown_map::CEILING_CUT;
 
 impl PinholeCamera {
     /// A camera at `eye` looking along `forward`, kept level: image x is horizontal
