@@ -142,6 +142,8 @@ impl RemovalSampler {
 pub(crate) struct PoseTable {
     /// ln P0(h), unnormalised, as the posterior gives it.
     pub ln_p0: Vec<f64>,
+    /// ln sum_h P0(h), so ln P0(h) - ln_total is normalised.
+    pub ln_total: f64,
     cum: Vec<f64>,
     total: f64,
 }
@@ -171,7 +173,14 @@ impl PoseTable {
         let mut cum = ln_p0.clone();
         let total = cumulate_log(&mut cum)
             .ok_or_else(|| crate::Error::invalid("ln_p0", "P0 is zero (-inf) for every pose"))?;
-        Ok(PoseTable { ln_p0, cum, total })
+        let max = ln_p0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let ln_total = max + ln_p0.iter().map(|v| (v - max).exp()).sum::<f64>().ln();
+        Ok(PoseTable {
+            ln_p0,
+            ln_total,
+            cum,
+            total,
+        })
     }
 
     /// Draws a pose from P0.

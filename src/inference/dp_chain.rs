@@ -303,44 +303,111 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         Ok(sample_log(w, &mut self.rng))
     }
 
-    /// The placement jump of free object `j` when it is alone in its component:
-    /// o' from the fixed proposal q, and with it H from P0(h) Psi(o', h), accepted
-    /// with probability min(1, Z(o') q(o) / (Z(o) q(o'))), Z(o) = sum_h P0(h) Psi(o, h)
-    /// (the pose-marginal Metropolis-Hastings ratio). A conflicting o' is rejected.
+    /// The reassignment jump of free object `j`: a Metropolis-Hastings move of
+    /// (c_j, O_j) given everything else, with the pose of a new component
+    /// marginalised. Targets pi(k, o) = n_{-j,k} Psi(o, H_k) for each of the K other
+    /// components and pi(new, o) = alpha Z(o), Z(o) = sum_h P0(h) Psi(o, h) with P0
+    /// normalised (the
+    /// conditional of algorithm 8 before its auxiliary poses are drawn; j alone counts
+    /// as new). The proposal is independent of the state: a new component with
+    /// probability 1/2 (1 when K = 0), else one of the K uniformly, and o' from the
+    /// fixed q; accepted with min(1, pi(x') Q(x) / (pi(x) Q(x'))). A new component
+    /// then draws H from P0(h) Psi(o', h); a conflicting o' is rejected. Lets an
+    /// object that shares its pose leave for a distant surface that the Gibbs steps,
+    /// moving O and c one at a time, would not reach.
     fn jump(&mut self, j: usize) -> crate::Result<()> {
         let sh = self.sh;
         let Some(q) = sh.jumps[j].as_ref() else {
             return Ok(());
         };
-        if self.count[self.c[j]] != 1 {
-            return Ok(());
-        }
+        let post = sh.post;
+        let s = self.c[j];
+        let alone = self.count[s] == 1;
+        let others: Vec<usize> = (0..self.pose.len())
+            .filter(|&t| self.count[t] > 0 && !(alone && t == s))
+            .collect();
+        let p_new = if others.is_empty() { 1.0 } else { 0.5 };
+        let ln_rho = |to: Option<usize>| match to {
+            None => f64::ln(p_new),
+            Some(_) => ((1.0 - p_new) / others.len() as f64).ln(),
+        };
         let o = self.o[j];
         let o2 = q.draw(&mut self.rng);
-        if o2 == o {
+        let to = if others.is_empty() || self.rng.random::<f64>() < p_new {
+            None
+        } else {
+            Some(others[self.rng.random_range(0..others.len())])
+        };
+        let from = if alone { None } else { Some(s) };
+        if to == from && o2 == o {
             return Ok(());
         }
         self.jumps_tried += 1;
-        let post = sh.post;
         let n = post.n_objects();
-        if (0..n).any(|i| i != j && post.conflicts(j, o2, i, self.o[i])) {
+        if o2 != o && (0..n).any(|i| i != j && post.conflicts(j, o2, i, self.o[i])) {
             return Ok(());
         }
-        let z2 = self.cache.ln_evidence(post, j, o2, &sh.p0.ln_p0)?;
-        if z2 == f64::NEG_INFINITY {
+        let alpha = sh.settings.alpha;
+        let ln_pi = |chain: &mut Self, to: Option<usize>, o: usize| -> crate::Result<f64> {
+            Ok(match to {
+                None => {
+                    alpha.ln() + chain.cache.ln_evidence(post, j, o, &sh.p0.ln_p0)? - sh.p0.ln_total
+                }
+                Some(t) => {
+                    let n_t = chain.count[t] - usize::from(chain.c[j] == t);
+                    let psi = row(sh, &mut chain.cache, j, o)?[chain.pose[t]] as f64;
+                    (n_t as f64).ln() + psi
+                }
+            })
+        };
+        let ln_new = ln_pi(self, to, o2)?;
+        if ln_new == f64::NEG_INFINITY {
             return Ok(());
         }
-        let z = self.cache.ln_evidence(post, j, o, &sh.p0.ln_p0)?;
-        let log_a = z2 - z + q.ln_q[o] - q.ln_q[o2];
+        let ln_cur = ln_pi(self, from, o)?;
+        let log_a = ln_new - ln_cur + ln_rho(from) + q.ln_q[o] - ln_rho(to) - q.ln_q[o2];
         if log_a < 0.0 && self.rng.random::<f64>().ln() >= log_a {
             return Ok(());
         }
         self.o[j] = o2;
-        if let Some(h) = self.draw_pose_for(&[j])? {
-            self.pose[self.c[j]] = h;
+        match to {
+            None => {
+                let t = if alone {
+                    s
+                } else {
+                    self.count[s] -= 1;
+                    let t = self.take_slot();
+                    self.c[j] = t;
+                    self.count[t] = 1;
+                    t
+                };
+                if let Some(h) = self.draw_pose_for(&[j])? {
+                    self.pose[t] = h;
+                }
+            }
+            Some(t) => {
+                self.count[s] -= 1;
+                if self.count[s] == 0 {
+                    self.empty.push(s);
+                }
+                self.c[j] = t;
+                self.count[t] += 1;
+            }
         }
         self.jumps_taken += 1;
         Ok(())
+    }
+
+    /// An empty slot for a new component (reused last-in first-out), its count 0.
+    fn take_slot(&mut self) -> usize {
+        match self.empty.pop() {
+            Some(s) => s,
+            None => {
+                self.pose.push(0);
+                self.count.push(0);
+                self.pose.len() - 1
+            }
+        }
     }
 
     /// One sweep: every c_i, then every H_k, then every free O_j, then the jumps.
@@ -416,14 +483,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
                 self.count[s] += 1;
             }
             Some(Choice::Aux(a)) => {
-                let s = match self.empty.pop() {
-                    Some(s) => s,
-                    None => {
-                        self.pose.push(0);
-                        self.count.push(0);
-                        self.pose.len() - 1
-                    }
-                };
+                let s = self.take_slot();
                 self.pose[s] = self.aux[a];
                 self.count[s] = 1;
                 self.c[i] = s;

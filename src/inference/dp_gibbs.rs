@@ -27,10 +27,10 @@ pub struct GibbsSettings {
     pub chains: usize,
     /// Keep every kept state in [`Samples::states`] (tests; default false).
     pub keep_states: bool,
-    /// After each sweep, try a Metropolis jump of every free object alone in its
-    /// component to a placement drawn from a fixed proposal, its pose marginalised
-    /// (see [`crate::inference`]); lets a chain cross between surfaces. Keeps the same
-    /// posterior (default true).
+    /// After each sweep, try a Metropolis-Hastings jump of every free object to a
+    /// placement drawn from a fixed proposal, in a new component (its pose
+    /// marginalised) or another existing one (see [`crate::inference`]); lets a chain
+    /// cross between surfaces. Keeps the same posterior (default true).
     pub jumps: bool,
 }
 

@@ -1,9 +1,10 @@
 //! The fixed proposal of the placement jumps (a Metropolis-Hastings move of a free
-//! object alone in its component, its pose marginalised): per object, a mixture of
-//! half uniform over its placements and half proportional to a Monte Carlo estimate of
-//! the evidence Z(o) = sum_h P0(h) Psi(o, h) from `PROPOSAL_POSES` poses drawn from
-//! P0. Built once per run, shared by the chains. Any fixed proposal with full support
-//! keeps the posterior; a good one only raises the acceptance rate.
+//! object's placement and component, a new component's pose marginalised): per
+//! object, a mixture of half uniform over its placements and half proportional to a
+//! Monte Carlo estimate of the evidence Z(o) = sum_h P0(h) Psi(o, h) from
+//! `PROPOSAL_POSES` poses drawn from P0. Built once per run, shared by the chains.
+//! Any fixed proposal with full support keeps the posterior; a good one only raises
+//! the acceptance rate.
 
 use super::categorical::{cumulate_linear, draw_cumulative, PoseTable};
 use super::psi_rows::bad_psi;

@@ -19,10 +19,13 @@
 //!   unrestricted distribution until one is feasible (a Fenwick tree), and after 256
 //!   infeasible ones
 //!   zeroes every conflicting candidate (cached conflict lists);
-//! - with `jumps`, a Metropolis move of each free object alone in its component: a
-//!   placement o' from a fixed proposal and H from P0(h) Psi(o', h), accepted with
-//!   min(1, Z(o') q(o) / (Z(o) q(o'))), Z(o) = sum_h P0(h) Psi(o, h). Gibbs alone
-//!   moves O and H in small steps and does not cross between distant surfaces.
+//! - with `jumps`, a Metropolis-Hastings move of each free object's (c_j, O_j)
+//!   together, the pose of a new component marginalised: a new component (or one of
+//!   the K others, uniformly) and a placement o' from a fixed proposal, targeting
+//!   n_{-j,k} Psi(o', H_k) for component k and alpha Z(o') for a new one,
+//!   Z(o) = sum_h P0(h) Psi(o, h); a new component then draws H from P0(h) Psi(o', h).
+//!   Gibbs alone moves O and H in small steps: it does not cross between distant
+//!   surfaces, nor take an object away from a pose it shares with others.
 //!
 //! Weights are handled in logs (max subtracted). `-inf` is impossible: a step whose
 //! weights are all `-inf` (only reachable from an impossible start) keeps the
