@@ -8,8 +8,12 @@
 //! `dp+obj` the score is omega * that + (1 - omega) * P_obj(o). Instances are served
 //! in order of their best score (ties: request order); each takes its best-scoring
 //! candidate that overlaps no instance served before it. An instance whose sampled
-//! candidates are all taken falls back to the candidate of highest Psi under its most
-//! used pose; one with no free candidate at all is unplaced, with the reason.
+//! candidates are all taken is then served first (each such instance once), and
+//! that order kept when the product of the scores is larger (1e-9 counted for an
+//! instance off its sampled candidates). One still displaced falls back to its free
+//! candidate of most weight in the whole distribution (before faint candidates were
+//! dropped), then to the candidate of highest Psi under its most used pose; one with
+//! no free candidate at all is unplaced, with the reason.
 
 use crate::inference::Posterior;
 use crate::model::ScenePosterior;
@@ -23,6 +27,10 @@ pub struct Distribution {
     pub poses: Vec<(usize, usize, u32)>,
     /// `dp+obj`: omega and the object context's probability per candidate.
     pub mix: Option<(f64, Vec<f64>)>,
+    /// Per candidate, the whole distribution before `weights` dropped its faint
+    /// candidates (empty when nothing was dropped); where conflicts leave none of
+    /// `weights` free, the free candidate of most weight here is taken.
+    pub tail: Vec<f64>,
 }
 
 /// What an instance got.
@@ -98,39 +106,66 @@ pub fn choose_arrangement(
         top(b).total_cmp(&top(a)).then(a.cmp(&b))
     });
 
-    let mut chosen: Vec<Option<Choice>> = vec![None; dists.len()];
-    let mut taken: Vec<(usize, usize)> = Vec::new(); // (object, placement)
-    for &d in &order {
-        let i = n_given + d;
-        let free = |o: usize, taken: &[(usize, usize)]| {
-            taken.iter().all(|&(j, b)| !post.conflicts(i, o, j, b))
-        };
-        let pick = ranked[d]
-            .iter()
-            .find(|&&(o, _)| free(o, &taken))
-            .map(|&(o, s)| (o, s as f32))
-            .or_else(|| fallback(post, i, &dists[d], &taken).map(|o| (o, 0.0)));
-        chosen[d] = Some(match pick {
-            Some((o, confidence)) => {
-                taken.push((i, o));
-                Choice::Placed {
-                    placement: o,
-                    confidence: confidence.clamp(0.0, 1.0),
-                    pose: explaining_pose(&dists[d], |k| near(i, o, k)),
-                }
+    let serve = |order: &[usize]| -> (Vec<Choice>, f64, Vec<usize>) {
+        let mut chosen: Vec<Option<Choice>> = vec![None; dists.len()];
+        let mut taken: Vec<(usize, usize)> = Vec::new(); // (object, placement)
+        let mut ln_score = 0.0;
+        let mut displaced = Vec::new();
+        for &d in order {
+            let i = n_given + d;
+            let free = |o: usize, taken: &[(usize, usize)]| {
+                taken.iter().all(|&(j, b)| !post.conflicts(i, o, j, b))
+            };
+            let pick = ranked[d]
+                .iter()
+                .find(|&&(o, _)| free(o, &taken))
+                .map(|&(o, s)| (o, s as f32));
+            if pick.is_none() && !ranked[d].is_empty() {
+                displaced.push(d);
             }
-            None => Choice::Unplaced(format!(
-                "all {} candidate places of {} overlap the other placed objects",
-                post.n_placements(i),
-                post.objects[i].category.name()
-            )),
-        });
+            let pick = pick.or_else(|| fallback(post, i, &dists[d], &taken));
+            ln_score += f64::from(pick.map_or(0.0, |p| p.1)).max(FAINT).ln();
+            chosen[d] = Some(match pick {
+                Some((o, confidence)) => {
+                    taken.push((i, o));
+                    Choice::Placed {
+                        placement: o,
+                        confidence: confidence.clamp(0.0, 1.0),
+                        pose: explaining_pose(&dists[d], |k| near(i, o, k)),
+                    }
+                }
+                None => Choice::Unplaced(format!(
+                    "all {} candidate places of {} overlap the other placed objects",
+                    post.n_placements(i),
+                    post.objects[i].category.name()
+                )),
+            });
+        }
+        let chosen = chosen
+            .into_iter()
+            .map(|c| c.expect("every instance served"))
+            .collect();
+        (chosen, ln_score, displaced)
+    };
+    // An instance pushed off all its sampled candidates by those served before it
+    // is served first instead, kept when the product of the scores grows.
+    let (mut best, mut best_ln, mut displaced) = serve(&order);
+    let mut tried = vec![false; dists.len()];
+    while let Some(&d) = displaced.iter().find(|&&d| !tried[d]) {
+        tried[d] = true;
+        let mut again = vec![d];
+        again.extend(order.iter().copied().filter(|&e| e != d));
+        let (c, ln, disp) = serve(&again);
+        if ln > best_ln {
+            (best, best_ln, displaced, order) = (c, ln, disp, again);
+        }
     }
-    chosen
-        .into_iter()
-        .map(|c| c.expect("every instance served"))
-        .collect()
+    best
 }
+
+/// Score counted for an instance placed off its sampled candidates (or unplaced)
+/// when service orders are compared.
+const FAINT: f64 = 1e-9;
 
 /// The free candidate of highest Psi under the instance's most used pose.
 fn fallback(
@@ -138,7 +173,17 @@ fn fallback(
     i: usize,
     dist: &Distribution,
     taken: &[(usize, usize)],
-) -> Option<usize> {
+) -> Option<(usize, f32)> {
+    let free = |o: usize| taken.iter().all(|&(j, b)| !post.conflicts(i, o, j, b));
+    let faint = dist
+        .tail
+        .iter()
+        .enumerate()
+        .filter(|&(o, &w)| w > 0.0 && free(o))
+        .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)));
+    if let Some((o, &w)) = faint {
+        return Some((o, w as f32));
+    }
     let mut per_pose: std::collections::BTreeMap<usize, u64> = Default::default();
     for &(_, h, c) in &dist.poses {
         *per_pose.entry(h).or_default() += c as u64;
@@ -148,10 +193,10 @@ fn fallback(
         .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
         .map(|(&h, _)| h);
     (0..post.n_placements(i))
-        .filter(|&o| taken.iter().all(|&(j, b)| !post.conflicts(i, o, j, b)))
+        .filter(|&o| free(o))
         .map(|o| (o, h.map(|h| post.ln_psi(i, o, h)).unwrap_or(0.0)))
         .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-        .map(|(o, _)| o)
+        .map(|(o, _)| (o, 0.0))
 }
 
 /// The pose with most samples among those at candidates `in_omega`, and its share.
@@ -175,4 +220,92 @@ fn explaining_pose(dist: &Distribution, in_omega: impl Fn(usize) -> bool) -> Opt
         .into_iter()
         .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
         .map(|(h, c)| (h, c as f32 / total.max(1) as f32))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::humans::PoseSet;
+    use crate::math::{Point3, Vector3};
+    use crate::model::{HumanModel, ObjectSlot, SlotPlacement};
+    use crate::objects::Category;
+
+    /// A free slot with candidates at these x (y = 0, yaw 0, surface 1).
+    fn slot(category: Category, size: [f32; 3], xs: &[f32]) -> ObjectSlot {
+        ObjectSlot {
+            category,
+            size: Vector3::new(size[0], size[1], size[2]),
+            given: false,
+            placements: xs
+                .iter()
+                .map(|&x| SlotPlacement {
+                    position: Point3::new(x, 0.0, 0.75),
+                    yaw: 0.0,
+                    surface: 1,
+                })
+                .collect(),
+        }
+    }
+
+    fn dist(weights: &[f64], tail: &[f64]) -> Distribution {
+        Distribution {
+            weights: weights.to_vec(),
+            tail: tail.to_vec(),
+            ..Distribution::default()
+        }
+    }
+
+    fn placed(c: &Choice) -> usize {
+        match c {
+            Choice::Placed { placement, .. } => *placement,
+            Choice::Unplaced(r) => panic!("unplaced: {r}"),
+        }
+    }
+
+    #[test]
+    fn an_instance_pushed_off_its_samples_is_served_first_when_that_scores_more() {
+        let (model, poses) = (HumanModel::prior(), PoseSet::default());
+        // The keyboard's favourite (x = 0, 0.6) overlaps the monitor's only sampled
+        // place; its second (x = 2, 0.4) is free. Served by top score, the keyboard
+        // would take x = 0 and push the monitor to x = 5, never sampled.
+        let objects = vec![
+            slot(Category::Keyboard, [0.45, 0.15, 0.03], &[0.0, 2.0]),
+            slot(Category::Monitor, [0.55, 0.20, 0.45], &[0.1, 5.0]),
+        ];
+        let post = ScenePosterior::new(&model, &poses, objects);
+        let dists = [dist(&[0.6, 0.4], &[]), dist(&[0.5, 0.0], &[0.5, 1e-6])];
+        let c = choose_arrangement(&post, 0, &dists, 0.1);
+        assert_eq!((placed(&c[0]), placed(&c[1])), (1, 0), "{c:?}");
+        // Without the conflict, each takes its mode.
+        let objects = vec![
+            slot(Category::Keyboard, [0.45, 0.15, 0.03], &[0.0, 2.0]),
+            slot(Category::Monitor, [0.55, 0.20, 0.45], &[3.0, 5.0]),
+        ];
+        let post = ScenePosterior::new(&model, &poses, objects);
+        let c = choose_arrangement(&post, 0, &dists, 0.1);
+        assert_eq!((placed(&c[0]), placed(&c[1])), (0, 0), "{c:?}");
+    }
+
+    #[test]
+    fn a_displaced_instance_falls_back_on_its_faint_candidates() {
+        let (model, poses) = (HumanModel::prior(), PoseSet::default());
+        // The monitor's only place (x = 0) overlaps the laptop's sampled one; serving
+        // the laptop first would leave the monitor nowhere, so the monitor keeps x = 0
+        // and the laptop takes the heavier of its faint candidates (x = 4, 0.08).
+        let objects = vec![
+            slot(Category::Monitor, [0.55, 0.20, 0.45], &[0.0]),
+            slot(Category::Laptop, [0.34, 0.24, 0.23], &[0.05, 2.0, 4.0]),
+        ];
+        let post = ScenePosterior::new(&model, &poses, objects);
+        let dists = [
+            dist(&[1.0], &[]),
+            dist(&[0.9, 0.0, 0.0], &[0.9, 0.02, 0.08]),
+        ];
+        let c = choose_arrangement(&post, 0, &dists, 0.1);
+        assert_eq!((placed(&c[0]), placed(&c[1])), (0, 2), "{c:?}");
+        match &c[1] {
+            Choice::Placed { confidence, .. } => assert!((confidence - 0.08).abs() < 1e-6),
+            other => panic!("{other:?}"),
+        }
+    }
 }

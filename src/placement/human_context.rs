@@ -665,11 +665,13 @@ fn dp_distributions(post: &ScenePosterior<'_>, s: &Samples, n_given: usize) -> V
                 .iter()
                 .map(|&c| c / total)
                 .collect();
+            let tail = weights.clone();
             sparsify(&mut weights, SUPPORT_MAX);
             Distribution {
                 weights,
                 poses: s.joint_counts[i].clone(),
                 mix: None,
+                tail,
             }
         })
         .collect()
@@ -723,6 +725,7 @@ fn fmm_distributions(
                 weights,
                 poses,
                 mix: None,
+                tail: Vec::new(),
             }
         })
         .collect()
