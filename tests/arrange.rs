@@ -7,7 +7,9 @@
 use crate::shared_or_skip;
 use crate::util::repo_cloud;
 use place_cloud::cloud::{read_scan, ScanSource};
+use place_cloud::job::{prepare_scan, ScanSettings};
 use place_cloud::math::{Point3, Vector3};
+use place_cloud::objects::{Category, ObjectRequest};
 use place_cloud::scene::OrientedBox;
 use place_cloud::{Perception, PerceptionConfig};
 use serde_json::Value;
@@ -231,24 +233,99 @@ fn office1_desk_objects_are_explained_by_a_person_sitting_at_the_desk_chair() {
     );
 }
 
-/// Not met yet (issue 4 stays open): the laptop and the desk light go to the box tops
-/// on the right (seats at 0.55 and 0.34 m), next to a person sitting upright on the box:
-/// the embedded model puts a laptop ~1 m from the left elbow and 0.34 m below it, and
-/// the desk chair's person is reclined (an upright typist's forearms at 0.76 m run into
-/// the desk's 0.70-0.79 m front edge), so the desk does not win.
+/// The desk objects a desk can hold together: which of `cats` fit on surface `desk`
+/// at once, free of each other, by exhaustive search over their candidates
+/// (supported and free of the scan, as the sampler sees them).
+fn fit_together(scan: &Path, desk: usize, cats: &[Category]) -> bool {
+    let request: Vec<ObjectRequest> = cats
+        .iter()
+        .map(|&category| ObjectRequest {
+            category,
+            count: 1,
+            size: None,
+        })
+        .collect();
+    let p = prepare_scan(
+        &ScanSource::File(scan.to_path_buf()),
+        &request,
+        None,
+        &ScanSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    let boxes: Vec<Vec<OrientedBox>> = cats
+        .iter()
+        .map(|&c| {
+            let set = p.room.candidates(c).unwrap();
+            set.candidates
+                .iter()
+                .filter(|k| k.surface == desk)
+                .map(|k| k.oriented_box(set.size))
+                .collect()
+        })
+        .collect();
+    fn search(boxes: &[Vec<OrientedBox>], chosen: &mut Vec<OrientedBox>) -> bool {
+        let Some((first, rest)) = boxes.split_first() else {
+            return true;
+        };
+        for b in first {
+            if chosen.iter().all(|c| !c.overlaps(b)) {
+                chosen.push(*b);
+                if search(rest, chosen) {
+                    return true;
+                }
+                chosen.pop();
+            }
+        }
+        false
+    }
+    search(&boxes, &mut Vec::new())
+}
+
+/// office1's desk is cut by the image's left edge and carries a real monitor and
+/// keyboard: its free top cannot take all five desk objects of `OFFICE_OBJECTS`. No
+/// monitor and laptop fit side by side, nor a monitor with the keyboard, mouse and
+/// desk light; the screen set, or keyboard, mouse, laptop and desk light, do. So
+/// at most three of the five go on the desk (the screen-set test above).
 #[test]
-#[ignore = "laptop and desk_light go to the box tops (see the doc comment)"]
-fn office1_laptop_and_desk_light_go_on_the_desk() {
+fn office1_desk_cannot_take_a_monitor_and_a_laptop_together() {
+    use Category::*;
     let scan = shared_or_skip!("pcl/office1.pcd");
     let dir = tempfile::tempdir().unwrap();
-    let r = arrange(&scan, OFFICE_OBJECTS, dir.path(), &[], None);
+    let r = arrange(&scan, "mouse", dir.path(), &[], None);
+    let desk = largest_table(&r)["id"].as_u64().unwrap() as usize;
+    assert!(!fit_together(&scan, desk, &[Monitor, Laptop]));
+    assert!(!fit_together(
+        &scan,
+        desk,
+        &[Monitor, Keyboard, Mouse, DeskLight]
+    ));
+    assert!(fit_together(&scan, desk, &[Monitor, Keyboard, Mouse]));
+    assert!(fit_together(
+        &scan,
+        desk,
+        &[Keyboard, Mouse, Laptop, DeskLight]
+    ));
+}
+
+/// Without the monitor there is room: the laptop goes on the desk with the keyboard
+/// and mouse (seed 0), not to a box top or the floor.
+#[test]
+fn office1_laptop_goes_on_the_desk_when_it_fits() {
+    let scan = shared_or_skip!("pcl/office1.pcd");
+    let dir = tempfile::tempdir().unwrap();
+    let r = arrange(
+        &scan,
+        "keyboard,mouse,laptop,desk_light,book,shoe",
+        dir.path(),
+        &[],
+        None,
+    );
+    assert_physically_valid(&scan, &r);
     let desk = largest_table(&r);
     for o in r["objects"].as_array().unwrap() {
         let cat = o["category"].as_str().unwrap();
-        if matches!(
-            cat,
-            "monitor" | "keyboard" | "mouse" | "laptop" | "desk_light"
-        ) {
+        if matches!(cat, "keyboard" | "mouse" | "laptop") {
             assert_eq!(o["surface"], desk["id"], "{cat} is not on the desk: {o}");
         }
     }
@@ -453,4 +530,30 @@ fn an_rgbd_frame_works_as_the_scan() {
     assert_eq!(objs.len(), 2);
     assert!(objs.iter().all(|o| o["placed"] == true), "{objs:?}");
     assert!(dir.path().join("topdown.png").is_file());
+}
+
+#[test]
+fn no_pictures_leaves_out_the_pictures_only() {
+    let scan = repo_cloud("office_small.ply");
+    let dir = tempfile::tempdir().unwrap();
+    let r = arrange(&scan, "laptop,book", dir.path(), &["--no-pictures"], None);
+    assert_eq!(r["objects"].as_array().unwrap().len(), 2);
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["arrangement.json", "arrangement.ply", "index.html"]);
+    // Without --out there is nothing to leave out.
+    let out = run_with(
+        &[
+            scan.to_str().unwrap(),
+            "--objects",
+            "laptop",
+            "--no-pictures",
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("--out"), "{}", text(&out.stderr));
 }

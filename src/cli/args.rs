@@ -59,10 +59,14 @@ pub struct RawArrange {
     /// @FILE with one `name [count] [w d h]` per line.
     #[arg(long, value_name = "LIST")]
     pub objects: Option<String>,
-    /// Output folder: arrangement.json and arrangement.ply (the scan with the boxes and
-    /// the explaining skeletons); nothing is written if any step fails.
+    /// Output folder: arrangement.json, arrangement.ply (the scan with the boxes and
+    /// the explaining skeletons), the pictures and index.html; nothing is written if
+    /// any step fails.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// With --out, leave out the pictures (index.html keeps the placement table).
+    #[arg(long, requires = "out")]
+    pub no_pictures: bool,
     /// Method: dp (default), dp+obj, fmm, or a baseline (open, height, room, obj,
     /// class; baselines and dp+obj's object context learn from --train DIR).
     #[arg(long, value_name = "METHOD", default_value = "dp")]

@@ -29,6 +29,7 @@ struct ArrangeArgs {
     objects: Vec<ObjectRequest>,
     catalogue: Catalogue,
     out: Option<PathBuf>,
+    pictures: bool,
     method: String,
     model: Option<PathBuf>,
     train: Option<PathBuf>,
@@ -62,6 +63,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         objects,
         catalogue: scan.catalogue,
         out: r.out.clone(),
+        pictures: !r.no_pictures,
         method: r.method.clone(),
         model: r.model.clone(),
         train: r.train.clone(),
@@ -118,11 +120,13 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
 
     if let Some(dir) = &a.out {
         progress.stage("drawing and writing");
-        write_outputs(dir, &scan, &result, &OutputSettings::default()).map_err(|source| {
-            Internal {
-                what: format!("writing the results to {}", dir.display()),
-                source,
-            }
+        let settings = OutputSettings {
+            pictures: a.pictures,
+            ..OutputSettings::default()
+        };
+        write_outputs(dir, &scan, &result, &settings).map_err(|source| Internal {
+            what: format!("writing the results to {}", dir.display()),
+            source,
         })?;
     }
     drop(progress);
