@@ -11,7 +11,7 @@ use super::categorical::{
 };
 use super::dp_gibbs::{ChainState, GibbsSettings};
 use super::jump_proposal::JumpProposal;
-use super::psi_rows::{compute_row, ColumnCache, RowCache};
+use super::psi_rows::{bad_psi, compute_row, ColumnCache, RowCache};
 use super::Posterior;
 use rand::Rng;
 use std::collections::{BTreeMap, HashMap};
@@ -355,7 +355,13 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
                 }
                 Some(t) => {
                     let n_t = chain.count[t] - usize::from(chain.c[j] == t);
-                    let psi = row(sh, &mut chain.cache, j, o)?[chain.pose[t]] as f64;
+                    // One value, not the whole row: most of these moves are rejected.
+                    let h = chain.pose[t];
+                    let psi = post.ln_psi(j, o, h);
+                    chain.psi_evals += 1;
+                    if psi.is_nan() || psi == f64::INFINITY {
+                        return Err(bad_psi(j, o, h, psi));
+                    }
                     (n_t as f64).ln() + psi
                 }
             })
