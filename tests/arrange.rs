@@ -282,11 +282,14 @@ fn fit_together(scan: &Path, desk: usize, cats: &[Category]) -> bool {
     search(&boxes, &mut Vec::new())
 }
 
-/// office1's desk is cut by the image's left edge and carries a real monitor and
-/// keyboard: its free top cannot take all five desk objects of `OFFICE_OBJECTS`. No
-/// monitor and laptop fit side by side, nor a monitor with the keyboard, mouse and
-/// desk light; the screen set, or keyboard, mouse, laptop and desk light, do. So
-/// at most three of the five go on the desk (the screen-set test above).
+/// office1's desk is cut by the image's left edge and carries a real monitor, a
+/// keyboard and clutter: its free top cannot take all five desk objects of
+/// `OFFICE_OBJECTS`. No monitor and laptop fit side by side, nor a monitor with the
+/// keyboard, mouse and desk light; the screen set, or keyboard, mouse, laptop and
+/// desk light, do. So at most three of the five go on the desk with the monitor (the
+/// screen-set test above). (All five would fit only over the 2-4 cm clutter: with the
+/// candidates' `lift` at 0.04 m instead of 0.02; the desk's own points lie within
+/// +-0.015 m of their cell's height, so 0.02 m is not too strict.)
 #[test]
 fn office1_desk_cannot_take_a_monitor_and_a_laptop_together() {
     use Category::*;
