@@ -900,3 +900,74 @@ fn rao_blackwellised_placements_match_brute_force() {
         }
     }
 }
+
+/// A given object at cluster A and a free one with placements at A and B (3 m apart,
+/// B's poses ten times likelier under P0), Psi a sharp ring as in [`two_clusters`]:
+/// sharing the given object's pose holds the free one at A, and only the jump that
+/// moves (c, O) together takes it to B in one step. The exact posterior, by hand:
+/// w(o) = S(o) / (1 + alpha) + alpha Z_g Z(o) / (1 + alpha), S(o) = sum_h P0(h)
+/// Psi(g, h) Psi(o, h), Z(o) = sum_h P0(h) Psi(o, h) (P0 normalised).
+#[test]
+fn jumps_take_an_object_away_from_a_shared_pose_exactly() {
+    let mut post = two_clusters();
+    let ring = post.ln_psi[0].clone();
+    // The given object: placement 0 of the free one's (even = cluster A).
+    post.given = vec![true, false];
+    post.ln_psi = vec![vec![ring[0].clone()], ring];
+    let alpha = 1.0;
+    let ln_total = {
+        let m = post.ln_p0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        m + post.ln_p0.iter().map(|v| (v - m).exp()).sum::<f64>().ln()
+    };
+    let p0: Vec<f64> = post.ln_p0.iter().map(|v| (v - ln_total).exp()).collect();
+    let psi = |i: usize, o: usize, h: usize| post.ln_psi[i][o][h].exp();
+    let zg: f64 = p0.iter().enumerate().map(|(h, p)| p * psi(0, 0, h)).sum();
+    let m = post.ln_psi[1].len();
+    let (mut same, mut diff) = (vec![0.0; m], vec![0.0; m]);
+    for o in 0..m {
+        for (h, &p) in p0.iter().enumerate() {
+            same[o] += p * psi(0, 0, h) * psi(1, o, h) / (1.0 + alpha);
+            diff[o] += alpha * zg * p * psi(1, o, h) / (1.0 + alpha);
+        }
+    }
+    let total: f64 = same.iter().sum::<f64>() + diff.iter().sum::<f64>();
+    let exact: Vec<f64> = (0..m).map(|o| (same[o] + diff[o]) / total).collect();
+    let exact_same = same.iter().sum::<f64>() / total;
+    let settings = GibbsSettings {
+        alpha,
+        burn_in: 20,
+        samples: 20_000,
+        chains: 4,
+        keep_states: true,
+        ..GibbsSettings::default()
+    };
+    let s = sample_posterior(&post, &settings, 6).unwrap();
+    let p: Vec<f64> = s.placement_counts[1]
+        .iter()
+        .map(|&c| c as f64 / s.sweeps as f64)
+        .collect();
+    let shared = s
+        .states
+        .iter()
+        .filter(|st| st.assignment[0] == st.assignment[1])
+        .count() as f64
+        / s.states.len() as f64;
+    let b = |p: &[f64]| p.iter().skip(1).step_by(2).sum::<f64>();
+    let d = tv(&p, &exact);
+    eprintln!(
+        "shared pose: exact P(B) {:.3} P(shared) {exact_same:.3}; sampled TV {d:.4} \
+         P(B) {:.3} P(shared) {shared:.3} ({}/{} jumps taken)",
+        b(&exact),
+        b(&p),
+        s.jumps_taken,
+        s.jumps_tried
+    );
+    // Both modes matter, or the test could not fail.
+    assert!(
+        exact_same > 0.05 && b(&exact) > 0.3,
+        "{exact_same} {}",
+        b(&exact)
+    );
+    assert!(d < 0.02, "TV {d}");
+    assert!((shared - exact_same).abs() < 0.01, "P(shared) {shared}");
+}
