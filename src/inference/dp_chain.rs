@@ -307,9 +307,8 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
     /// (c_j, O_j) given everything else, with the pose of a new component
     /// marginalised. Targets pi(k, o) = n_{-j,k} Psi(o, H_k) for each of the K other
     /// components and pi(new, o) = alpha Z(o), Z(o) = sum_h P0(h) Psi(o, h) with P0
-    /// normalised (the
-    /// conditional of algorithm 8 before its auxiliary poses are drawn; j alone counts
-    /// as new). The proposal is independent of the state: a new component with
+    /// normalised (the conditional of algorithm 8 before its auxiliary poses are
+    /// drawn; j alone counts as new). The proposal is independent of the state: a new component with
     /// probability 1/2 (1 when K = 0), else one of the K uniformly, and o' from the
     /// fixed q; accepted with min(1, pi(x') Q(x) / (pi(x) Q(x'))). A new component
     /// then draws H from P0(h) Psi(o', h); a conflicting o' is rejected. Lets an
