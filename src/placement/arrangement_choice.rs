@@ -9,8 +9,9 @@
 //! in order of their best score (ties: request order); each takes its best-scoring
 //! candidate that overlaps no instance served before it. An instance whose sampled
 //! candidates are all taken is then served first (each such instance once), and
-//! that order kept when the product of the scores is larger (1e-9 counted for an
-//! instance off its sampled candidates). One still displaced falls back to its free
+//! that order kept when the product of the scores is larger (an instance off its
+//! sampled candidates counts its fallback's weight, at least 1e-9). One still
+//! displaced falls back to its free
 //! candidate of most weight in the whole distribution (before faint candidates were
 //! dropped), then to the candidate of highest Psi under its most used pose; one with
 //! no free candidate at all is unplaced, with the reason.
@@ -163,11 +164,13 @@ pub fn choose_arrangement(
     best
 }
 
-/// Score counted for an instance placed off its sampled candidates (or unplaced)
-/// when service orders are compared.
+/// Least score counted for an instance placed off its sampled candidates (or
+/// unplaced) when service orders are compared.
 const FAINT: f64 = 1e-9;
 
-/// The free candidate of highest Psi under the instance's most used pose.
+/// For an instance none of whose sampled candidates is free: its free candidate of
+/// most weight in `tail`, else the free candidate of highest Psi under its most used
+/// pose (score 0).
 fn fallback(
     post: &ScenePosterior<'_>,
     i: usize,
