@@ -11,10 +11,10 @@
 //! candidates are all taken is then served first (each such instance once), and
 //! that order kept when the product of the scores is larger (an instance off its
 //! sampled candidates counts its fallback's weight, at least 1e-9). One still
-//! displaced falls back to its free
-//! candidate of most weight in the whole distribution (before faint candidates were
-//! dropped), then to the candidate of highest Psi under its most used pose; one with
-//! no free candidate at all is unplaced, with the reason.
+//! displaced falls back to its free candidate of most weight in the whole
+//! distribution (before faint candidates were dropped), then to the candidate of
+//! highest Psi under its most used pose; one with no free candidate at all is
+//! unplaced, with the reason.
 
 use crate::inference::Posterior;
 use crate::model::ScenePosterior;
