@@ -8,9 +8,8 @@ use super::palette::ramp;
 use super::raster::Pt;
 use super::text::TextStyle;
 use super::topdown::{TopdownView, BACKGROUND};
-use super::topdown_map::{map_frame, MapFrame, MapLayout, CEILING_CUT};
+use super::topdown_map::{draw_skeleton, map_frame, MapFrame, MapLayout, CEILING_CUT};
 use crate::cloud::PointCloud;
-use crate::humans::skeleton::bones;
 use crate::humans::{Joint, Skeleton};
 use crate::scene::{OrientedBox, Surface, SurfaceKind};
 
@@ -197,20 +196,14 @@ fn draw_object(canvas: &mut Canvas, view: &TopdownView, o: &PictureObject) {
 }
 
 fn draw_person(canvas: &mut Canvas, view: &TopdownView, sk: &Skeleton, caption: &str) {
-    for &(a, b) in bones() {
-        let (p, q) = (sk.joint(a), sk.joint(b));
-        canvas.line(
-            view.to_pixel(p.x, p.y),
-            view.to_pixel(q.x, q.y),
-            2.5,
-            PERSON.with_alpha(0.8),
-        );
-    }
-    let h = sk.joint(Joint::Head);
-    canvas.fill_circle(
-        view.to_pixel(h.x, h.y),
-        0.09 * view.px_per_m,
+    draw_skeleton(
+        canvas,
+        view,
+        sk,
+        2.5,
+        PERSON.with_alpha(0.8),
         PERSON.with_alpha(0.85),
+        0.0,
     );
     // facing: from the neck toward the mean of the hands' horizontal offset
     let style = LabelStyle {

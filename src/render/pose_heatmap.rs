@@ -9,7 +9,7 @@ use super::palette::series_color;
 use super::text::TextStyle;
 use super::topdown::TopdownView;
 use super::topdown_map::{
-    draw_colour_bar, draw_grey_scan, map_frame, mass_near, HeatField, MapLayout,
+    draw_colour_bar, draw_grey_scan, draw_skeleton, map_frame, mass_near, HeatField, MapLayout,
 };
 use crate::cloud::PointCloud;
 use crate::humans::skeleton::bones;
@@ -161,7 +161,7 @@ pub fn render_pose_heatmap(pic: &PoseHeatmap<'_>, px_per_m: f32, max_size: u32) 
     canvas
 }
 
-/// A stick figure from above in `color`, the head a disc, a tick along the facing.
+/// A stick figure from above in `color` over a white halo, the head a disc.
 pub fn draw_figure(canvas: &mut Canvas, view: &TopdownView, sk: &Skeleton, color: Rgba) {
     for &(a, b) in bones() {
         let (p, q) = (sk.joint(a), sk.joint(b));
@@ -172,19 +172,6 @@ pub fn draw_figure(canvas: &mut Canvas, view: &TopdownView, sk: &Skeleton, color
             Rgba::WHITE.with_alpha(0.8),
         );
     }
-    for &(a, b) in bones() {
-        let (p, q) = (sk.joint(a), sk.joint(b));
-        canvas.line(
-            view.to_pixel(p.x, p.y),
-            view.to_pixel(q.x, q.y),
-            2.2,
-            color.darker(0.2),
-        );
-    }
-    let h = sk.joint(Joint::Head);
-    canvas.fill_circle(
-        view.to_pixel(h.x, h.y),
-        (0.09 * view.px_per_m).max(3.0),
-        color.darker(0.2).with_alpha(0.9),
-    );
+    let c = color.darker(0.2);
+    draw_skeleton(canvas, view, sk, 2.2, c, c.with_alpha(0.9), 3.0);
 }

@@ -9,6 +9,8 @@ use super::raster::Pt;
 use super::text::TextStyle;
 use super::topdown::TopdownView;
 use crate::cloud::PointCloud;
+use crate::humans::skeleton::bones;
+use crate::humans::{Joint, Skeleton};
 
 /// Points above this are dropped (ceilings), metres.
 pub const CEILING_CUT: f32 = 2.3;
@@ -317,4 +319,32 @@ pub fn draw_colour_bar(
         let ty = y + h + 6.0 + 15.0 * k as f32;
         canvas.text(x, ty, line, &small, Rgba::rgb(96, 96, 104));
     }
+}
+
+/// A skeleton from above: every bone a `width`-pixel line in `bone`, the head a disc
+/// of 0.09 m (at least `min_head_px` pixels) in `head`.
+pub fn draw_skeleton(
+    canvas: &mut Canvas,
+    view: &TopdownView,
+    sk: &Skeleton,
+    width: f32,
+    bone: Rgba,
+    head: Rgba,
+    min_head_px: f32,
+) {
+    for &(a, b) in bones() {
+        let (p, q) = (sk.joint(a), sk.joint(b));
+        canvas.line(
+            view.to_pixel(p.x, p.y),
+            view.to_pixel(q.x, q.y),
+            width,
+            bone,
+        );
+    }
+    let h = sk.joint(Joint::Head);
+    canvas.fill_circle(
+        view.to_pixel(h.x, h.y),
+        (0.09 * view.px_per_m).max(min_head_px),
+        head,
+    );
 }
