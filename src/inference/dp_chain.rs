@@ -322,20 +322,22 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         let post = sh.post;
         let s = self.c[j];
         let alone = self.count[s] == 1;
-        let others: Vec<usize> = (0..self.pose.len())
-            .filter(|&t| self.count[t] > 0 && !(alone && t == s))
-            .collect();
-        let p_new = if others.is_empty() { 1.0 } else { 0.5 };
+        // The other components, in slot order (no allocation on this hot path).
+        let count = &self.count;
+        let other = move |t: &usize| count[*t] > 0 && !(alone && *t == s);
+        let k = (0..self.pose.len()).filter(other).count();
+        let p_new = if k == 0 { 1.0 } else { 0.5 };
         let ln_rho = |to: Option<usize>| match to {
             None => f64::ln(p_new),
-            Some(_) => ((1.0 - p_new) / others.len() as f64).ln(),
+            Some(_) => ((1.0 - p_new) / k as f64).ln(),
         };
         let o = self.o[j];
         let o2 = q.draw(&mut self.rng);
-        let to = if others.is_empty() || self.rng.random::<f64>() < p_new {
+        let to = if k == 0 || self.rng.random::<f64>() < p_new {
             None
         } else {
-            Some(others[self.rng.random_range(0..others.len())])
+            let r = self.rng.random_range(0..k);
+            (0..self.pose.len()).filter(other).nth(r)
         };
         let from = if alone { None } else { Some(s) };
         if to == from && o2 == o {
