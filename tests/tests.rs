@@ -9,6 +9,7 @@ mod humans;
 mod inference;
 mod labels;
 mod model;
+mod never_crash;
 mod objects;
 mod placement;
 mod preprocess;

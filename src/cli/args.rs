@@ -67,6 +67,11 @@ pub struct RawArrange {
     /// With --out, leave out the pictures (index.html keeps the placement table).
     #[arg(long, requires = "out")]
     pub no_pictures: bool,
+    /// Place every object even where its best place is implausible (by default an
+    /// object whose every place scores below the 5th percentile of the training
+    /// placements is reported unplaced, with the place it rejected).
+    #[arg(long)]
+    pub place_anyway: bool,
     /// Method: dp (default), dp+obj, fmm, or a baseline (open, height, room, obj,
     /// class; baselines and dp+obj's object context learn from --train DIR).
     #[arg(long, value_name = "METHOD", default_value = "dp")]
@@ -138,6 +143,9 @@ pub enum RawCommand {
     /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
     #[command(hide = true)]
     MakeClouds(RawMakeClouds),
+    /// Score a benchmark's labelled placements under a model, for plausibility.
+    #[command(hide = true)]
+    Calibrate(super::calibrate::RawCalibrate),
 }
 
 /// Units of the scan's coordinates.
@@ -270,6 +278,8 @@ pub enum Command {
     Batch(Box<super::batch::RawBatch>),
     /// `rate export|summarize` (validated by `cli/rate.rs`).
     Rate(Box<super::rate::RawRate>),
+    /// `calibrate` (hidden).
+    Calibrate(super::calibrate::RawCalibrate),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -308,6 +318,7 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
         Some(RawCommand::Train(r)) => Ok(Command::Train(r)),
         Some(RawCommand::Batch(r)) => Ok(Command::Batch(Box::new(r))),
         Some(RawCommand::Rate(r)) => Ok(Command::Rate(Box::new(r))),
+        Some(RawCommand::Calibrate(r)) => Ok(Command::Calibrate(r)),
         Some(RawCommand::MakeClouds(r)) => Ok(Command::MakeClouds {
             dir: r.dir,
             seed: r.seed,

@@ -30,6 +30,7 @@ struct ArrangeArgs {
     catalogue: Catalogue,
     out: Option<PathBuf>,
     pictures: bool,
+    place_anyway: bool,
     method: String,
     model: Option<PathBuf>,
     train: Option<PathBuf>,
@@ -64,6 +65,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         catalogue: scan.catalogue,
         out: r.out.clone(),
         pictures: !r.no_pictures,
+        place_anyway: r.place_anyway,
         method: r.method.clone(),
         model: r.model.clone(),
         train: r.train.clone(),
@@ -95,7 +97,10 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
     let dataset = load_training(a.train.as_deref())?;
     let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
     progress.stage("fitting the method");
-    let method = FittedMethod::fit(&a.method, model, &examples, a.seed)?;
+    let mut method = FittedMethod::fit(&a.method, model, &examples, a.seed)?;
+    if a.place_anyway {
+        method.set_min_plausibility(None);
+    }
     let model_ms = ms(clock);
 
     let settings = ScanSettings {

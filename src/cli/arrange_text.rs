@@ -1,5 +1,6 @@
 //! The human form of `arrangement.json`: one row per object with its surface,
-//! position, yaw, the imagined person who explains it, and the confidence.
+//! position, yaw, the imagined person who explains it, the
+//! sampler's share of samples there and the place's absolute plausibility.
 
 use place_cloud::report::ArrangementReport;
 use std::fmt::Write;
@@ -29,8 +30,8 @@ pub fn render(r: &ArrangementReport, out: Option<&Path>) -> String {
     );
     let _ = writeln!(
         s,
-        "  {:<14} {:<17} {:>21} {:>5}  {:<38} {:>5}",
-        "object", "surface", "position x, y, z (m)", "yaw°", "explained by", "conf"
+        "  {:<14} {:<17} {:>21} {:>5}  {:<38} {:>5} {:>6}",
+        "object", "surface", "position x, y, z (m)", "yaw°", "explained by", "share", "plaus."
     );
     for o in &r.objects {
         let name = format!("{} {}", o.category, o.instance);
@@ -65,7 +66,7 @@ pub fn render(r: &ArrangementReport, out: Option<&Path>) -> String {
             .unwrap_or_else(|| "-".into());
         let _ = writeln!(
             s,
-            "  {:<14} {:<17} {:>6.2} {:>6.2} {:>6.2} {:>5.0}  {:<38} {:>5.2}",
+            "  {:<14} {:<17} {:>6.2} {:>6.2} {:>6.2} {:>5.0}  {:<38} {:>5.2} {:>6}",
             name,
             surface,
             p[0] + 0.0,
@@ -73,7 +74,10 @@ pub fn render(r: &ArrangementReport, out: Option<&Path>) -> String {
             p[2] + 0.0,
             yaw,
             human,
-            o.confidence.unwrap_or(0.0)
+            o.sample_share.unwrap_or(0.0),
+            o.plausibility
+                .map(|p| format!("{:.0} %", p * 100.0))
+                .unwrap_or_else(|| "-".into())
         );
     }
     let total: f64 = r.timings_ms.total();

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 /// The method names `--methods all` stands for, in Table 1 order.
-const ALL_METHODS: [&str; 8] = place_cloud::placement::METHODS;
+const ALL_METHODS: [&str; 9] = place_cloud::placement::METHODS;
 
 /// The one place that turns a method name into a method: the registry of
 /// `place_cloud::placement` (baselines and the human-context methods).

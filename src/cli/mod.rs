@@ -8,6 +8,7 @@ mod args;
 mod arrange;
 mod arrange_text;
 mod batch;
+mod calibrate;
 mod eval;
 mod inspect;
 mod inspect_text;
@@ -126,6 +127,7 @@ fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
         Parsed::Run(args::Command::Train(a)) => train::run(&a),
         Parsed::Run(args::Command::Batch(a)) => batch::run(&a),
         Parsed::Run(args::Command::Rate(a)) => rate::run(&a),
+        Parsed::Run(args::Command::Calibrate(a)) => calibrate::run(&a),
         Parsed::Run(args::Command::MakeClouds { dir, seed }) => {
             let settings = place_cloud::bench_data::CloudSettings {
                 seed,

@@ -24,10 +24,14 @@ impl std::fmt::Debug for FittedMethod {
     }
 }
 
+/// The main job's least plausibility of a place (a percentile among training
+/// placements): an object whose every feasible place is below it is unplaced.
+pub const MIN_PLAUSIBILITY: f64 = 0.05;
+
 /// Whether method `name` learns from labelled rooms (the baselines, and `dp+obj`'s
 /// object context); `dp` and `fmm` have embedded models.
 pub fn needs_training(name: &str) -> bool {
-    !matches!(name, "dp" | "fmm")
+    !matches!(name, "dp" | "fmm" | "human")
 }
 
 /// Every labelling of every room of `dataset`, as training examples.
@@ -58,6 +62,7 @@ impl FittedMethod {
             "dp" => Some(Variant::Dp),
             "dp+obj" => Some(Variant::DpObj),
             "fmm" => Some(Variant::Fmm),
+            "human" => Some(Variant::Human),
             _ => None,
         };
         if needs_training(name) && examples.is_empty() {
@@ -72,13 +77,30 @@ impl FittedMethod {
         }
         match variant {
             Some(v) => {
+                let default = model.is_none();
                 let model = model.unwrap_or_else(|| Arc::new(default_model(v)));
-                let placer = HumanContext::with_model(v, model).fit_placer(examples, seed)?;
+                let mut context = HumanContext::with_model(v, model);
+                context.settings.min_plausibility = Some(MIN_PLAUSIBILITY);
+                let mut placer = context.fit_placer(examples, seed)?;
+                if default {
+                    // The embedded model's calibration, on the benchmark it was trained on.
+                    placer.calibration =
+                        Some(Arc::new(crate::model::Calibration::embedded().clone()));
+                }
                 Ok(FittedMethod::Human(Box::new(placer)))
             }
             None => Ok(FittedMethod::Baseline(
                 placement::method(name)?.fit(examples, seed)?,
             )),
+        }
+    }
+
+    /// Places objects even where their best place is implausible (`--place-anyway`):
+    /// `floor` None keeps every candidate; the main job's default is
+    /// [`MIN_PLAUSIBILITY`]. Baselines have no plausibility and ignore it.
+    pub fn set_min_plausibility(&mut self, floor: Option<f64>) {
+        if let FittedMethod::Human(p) = self {
+            p.settings.min_plausibility = floor;
         }
     }
 
@@ -111,6 +133,8 @@ impl FittedMethod {
                     pose_candidates: 0,
                     sweeps: 0,
                     timings_ms: vec![("place", clock.elapsed().as_secs_f64() * 1e3)],
+                    warnings: Vec::new(),
+                    plausibility: vec![None; n],
                 })
             }
         }

@@ -183,7 +183,8 @@ impl PreparedScan {
             .iter()
             .zip(&arr.explanations)
             .zip(&self.sizes)
-            .map(|((p, e), size)| {
+            .enumerate()
+            .map(|(k, ((p, e), size))| {
                 let size = [size.x, size.y, size.z].map(|v| r4(v as f64));
                 let mut o = ObjectJson {
                     category: p.category.name().into(),
@@ -195,6 +196,8 @@ impl PreparedScan {
                     pose_sensor: None,
                     surface: None,
                     confidence: None,
+                    sample_share: None,
+                    plausibility: None,
                     human: None,
                     reason: None,
                 };
@@ -211,6 +214,13 @@ impl PreparedScan {
                         o.pose_sensor = Some(pose_sensor(c_from_s, position, *yaw));
                         o.surface = Some(*surface);
                         o.confidence = Some(r4(*confidence as f64));
+                        o.sample_share = o.confidence;
+                        o.plausibility = arr
+                            .plausibility
+                            .get(k)
+                            .copied()
+                            .flatten()
+                            .map(|v| r4(v as f64));
                         o.human = e.as_ref().map(human_json);
                     }
                     Outcome::Unplaced { reason } => o.reason = Some(reason.clone()),
@@ -244,7 +254,13 @@ impl PreparedScan {
             objects,
             poses,
             pose_candidates: arr.pose_candidates,
-            warnings: scene.frame.warnings.clone(),
+            warnings: scene
+                .frame
+                .warnings
+                .iter()
+                .chain(&arr.warnings)
+                .cloned()
+                .collect(),
             timings_ms: timings,
         }
     }

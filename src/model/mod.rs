@@ -18,8 +18,10 @@ pub mod human_model;
 pub mod learning;
 pub mod model_file;
 pub mod normal;
+pub mod plausibility;
 pub mod potential;
 pub mod scene_posterior;
+pub mod support_prior;
 pub mod von_mises;
 
 pub use human_model::{HumanModel, TrainingFacts};
@@ -27,6 +29,8 @@ pub use learning::{
     fit_theta, learn, learn_with, mean_log_likelihood, LearnSettings, Observation, TrainingScene,
 };
 pub use normal::{LogNormal, Normal};
+pub use plausibility::{best_ln_psi, calibrate, Calibration};
 pub use potential::{features, CategoryTheta, Features};
 pub use scene_posterior::{ObjectSlot, ScenePosterior, SlotPlacement};
+pub use support_prior::SupportPrior;
 pub use von_mises::VonMises;

@@ -16,6 +16,7 @@ use super::{Example, Method, Outcome, PlacedObject, Placement, PlacementTask, Pl
 use crate::humans::{Activity, PoseCandidate, PoseSet, PoseSettings, PoseType};
 use crate::inference::{fit_fmm, sample_posterior, FmmSettings, GibbsSettings, Posterior, Samples};
 use crate::math::Point3;
+use crate::model::{best_ln_psi, Calibration, SupportPrior};
 use crate::model::{
     fit_theta, learn, HumanModel, LearnSettings, ObjectSlot, Observation, ScenePosterior,
     SlotPlacement, TrainingScene,
@@ -34,6 +35,9 @@ pub enum Variant {
     DpObj,
     /// `fmm`: K fixed poses fitted by EM (Eq. 5).
     Fmm,
+    /// `human`: `dp` with the support prior of real human judgements (Housekeep)
+    /// beside Psi; an addition to the paper (SPEC 4, "Beyond the paper").
+    Human,
 }
 
 impl Variant {
@@ -43,6 +47,7 @@ impl Variant {
             Variant::Dp => "dp",
             Variant::DpObj => "dp+obj",
             Variant::Fmm => "fmm",
+            Variant::Human => "human",
         }
     }
 }
@@ -64,6 +69,13 @@ pub struct HumanSettings {
     /// Candidates kept per instance, spread evenly over the feasible ones
     /// (default 3000).
     pub max_placements: usize,
+    /// `human`: the exponent beta of the support prior's acceptability in the
+    /// placement score (default 1; chosen on the training rooms when `fit` has them).
+    pub support_weight: f64,
+    /// Candidates whose plausibility (a percentile among training placements, 0-1)
+    /// is below this are not placed at; None (the default, and the paper's methods
+    /// in evaluation) keeps every candidate. The main job uses 0.05.
+    pub min_plausibility: Option<f64>,
 }
 
 impl Default for HumanSettings {
@@ -84,6 +96,8 @@ impl Default for HumanSettings {
             fmm: FmmSettings::default(),
             neighbourhood: 0.20,
             max_placements: 3000,
+            support_weight: 1.0,
+            min_plausibility: None,
         }
     }
 }
@@ -130,13 +144,26 @@ impl HumanContext {
                 _ => train_dp(examples, &self.settings, seed)?,
             }),
         };
+        let calibration = match (&self.model, examples.is_empty()) {
+            (None, false) | (Some(_), false) => Some(Arc::new(crate::model::calibrate(
+                &model,
+                &training_scenes(examples),
+                "the training rooms",
+            ))),
+            (None, true) => Some(Arc::new(Calibration::embedded().clone())),
+            (Some(_), true) => None,
+        };
         let mut placer = HumanPlacer {
             variant: self.variant,
             settings: self.settings,
             model,
             object_context: None,
             omega: 1.0,
+            calibration,
         };
+        if self.variant == Variant::Human && !examples.is_empty() {
+            placer.settings.support_weight = choose_support_weight(&placer, examples, seed)?;
+        }
         if self.variant == Variant::DpObj {
             placer.object_context = Some(ObjectContext.fit_placer(examples));
             placer.omega = choose_omega(&placer, examples, seed)?;
@@ -160,7 +187,7 @@ impl Method for HumanContext {
 pub fn default_model(variant: Variant) -> HumanModel {
     match variant {
         Variant::Fmm => embedded_fmm().clone(),
-        Variant::Dp | Variant::DpObj => HumanModel::embedded(),
+        Variant::Dp | Variant::DpObj | Variant::Human => HumanModel::embedded(),
     }
 }
 
@@ -348,6 +375,13 @@ pub struct Arrangement {
     pub sweeps: usize,
     /// Milliseconds per stage.
     pub timings_ms: Vec<(&'static str, f64)>,
+    /// What a person should know about how the placements were scored.
+    pub warnings: Vec<String>,
+    /// Per placement (request order): its place's plausibility, the percentile of its
+    /// best reach score (Eq. 1's distance and height
+    /// terms) among training placements of its category (0-1; None when
+    /// unplaced, uncalibrated or without candidate poses).
+    pub plausibility: Vec<Option<f32>>,
 }
 
 /// A fitted human-context placer.
@@ -363,6 +397,9 @@ pub struct HumanPlacer {
     pub object_context: Option<ObjectContextPlacer>,
     /// `dp+obj`'s weight of the human part (1 for `dp`).
     pub omega: f64,
+    /// Scores of training placements, for each placement's absolute plausibility
+    /// (None: plausibility is not reported and nothing is refused for it).
+    pub calibration: Option<Arc<Calibration>>,
 }
 
 /// One requested instance with its kept candidates.
@@ -411,7 +448,8 @@ impl HumanPlacer {
         };
         lap("poses", &mut timings);
 
-        let slots = self.slots(task);
+        let mut slots = self.slots(task);
+        self.refuse_implausible(&mut slots, task, poses);
         // The posterior: given objects first, then the instances that can be placed.
         let mut objects: Vec<ObjectSlot> = task.given.iter().map(given_slot).collect();
         let n_given = objects.len();
@@ -439,8 +477,18 @@ impl HumanPlacer {
         }
         let post = ScenePosterior::new(&self.model, poses, objects);
         let mut used = Vec::new();
-        let (dists, sweeps) = if post.n_objects() == n_given || poses.candidates.is_empty() {
+        let mut warnings = Vec::new();
+        let (dists, sweeps) = if post.n_objects() == n_given {
             (Vec::new(), 0)
+        } else if poses.candidates.is_empty() {
+            // No P0 support: Psi scores nothing, so every feasible place is alike.
+            warnings.push(format!(
+                "no place where a person could stand or sit was found in {}, so no human \
+                 context explains the placements: each object goes to the most open \
+                 stretch of its feasible places",
+                task.room.name
+            ));
+            (uniform_distributions(&post, n_given), 0)
         } else if self.variant == Variant::Fmm {
             let fit = fit_fmm(&post, &self.settings.fmm, seed)?;
             lap("fmm", &mut timings);
@@ -461,6 +509,10 @@ impl HumanPlacer {
             (dp_distributions(&post, &samples, n_given), samples.sweeps)
         };
 
+        let mut dists = dists;
+        if self.variant == Variant::Human {
+            self.weigh_support(&mut dists, &slots, &free_index, task);
+        }
         // dp+obj: the object context where a reference object stands.
         let mut obj_probs: Vec<Option<Vec<f64>>> = vec![None; dists.len()];
         if let (Some(obj), Variant::DpObj) = (&self.object_context, self.variant) {
@@ -479,7 +531,39 @@ impl HumanPlacer {
             for (d, p) in dists.iter_mut().zip(&obj_probs) {
                 d.mix = p.clone().map(|p| (omega, p));
             }
-            let chosen = choose_arrangement(&post, n_given, &dists, self.settings.neighbourhood);
+            let mut chosen =
+                choose_arrangement(&post, n_given, &dists, self.settings.neighbourhood);
+            // dp+obj in a room where nothing is given: the object context of an
+            // instance whose reference category is requested is scored against that
+            // reference's chosen place, and the arrangement chosen once more.
+            if let (Some(obj), Variant::DpObj) = (&self.object_context, self.variant) {
+                let placed = placed_objects(&slots, &free_index, &chosen);
+                let ctx = ScoreContext { task, info: &info };
+                let mut changed = false;
+                for (s, slot) in slots.iter().enumerate() {
+                    if free_index[s].is_none() {
+                        continue;
+                    }
+                    let d = free_pos(&free_index, s);
+                    if obj_probs.get(d).is_none_or(|p| p.is_some()) {
+                        continue;
+                    }
+                    let mut context: Vec<PlacedObject> = task.given.to_vec();
+                    context.extend(
+                        placed.iter().filter(|o| {
+                            !(o.category == slot.category && o.instance == slot.instance)
+                        }),
+                    );
+                    if let Some(p) = object_context_probs(obj, &ctx, slot, &context) {
+                        dists[d].mix = Some((omega, p));
+                        changed = true;
+                    }
+                }
+                if changed {
+                    chosen =
+                        choose_arrangement(&post, n_given, &dists, self.settings.neighbourhood);
+                }
+            }
             let mut timings = timings.clone();
             lap("arrangement", &mut timings);
             let mut arrangement = self.finish(
@@ -494,6 +578,8 @@ impl HumanPlacer {
                 timings,
             );
             arrangement.heat = heat_of(&slots, &free_index, &dists);
+            arrangement.warnings = warnings.clone();
+            arrangement.plausibility = self.plausibility_of(&arrangement.placements, poses);
             out.push(arrangement);
         }
         Ok(out)
@@ -518,12 +604,18 @@ impl HumanPlacer {
         for (s, slot) in slots.iter().enumerate() {
             let outcome = match (&slot.reason, free_index[s]) {
                 (Some(r), _) => Outcome::Unplaced { reason: r.clone() },
-                (None, Some(_)) => match &chosen[free_pos(free_index, s)] {
-                    Choice::Placed {
+                (None, Some(_)) => match chosen.get(free_pos(free_index, s)) {
+                    None => Outcome::Unplaced {
+                        reason: format!(
+                            "no distribution was computed for it in {}",
+                            task.room.name
+                        ),
+                    },
+                    Some(Choice::Placed {
                         placement,
                         confidence,
                         pose,
-                    } => {
+                    }) => {
                         let c = slot.candidates[*placement];
                         explanations.push(pose.map(|(h, share)| {
                             let (g, activity) = post.pose_of(h);
@@ -549,7 +641,7 @@ impl HumanPlacer {
                         });
                         continue;
                     }
-                    Choice::Unplaced(reason) => Outcome::Unplaced {
+                    Some(Choice::Unplaced(reason)) => Outcome::Unplaced {
                         reason: format!("{reason} in {}", task.room.name),
                     },
                 },
@@ -573,6 +665,125 @@ impl HumanPlacer {
             pose_candidates: poses.candidates.len(),
             sweeps,
             timings_ms: timings,
+            warnings: Vec::new(),
+            plausibility: Vec::new(),
+        }
+    }
+
+    /// Plausibility (0-1) of each placed object's place, None where not placed, with
+    /// no calibration or no candidate pose.
+    fn plausibility_of(&self, placements: &[Placement], poses: &PoseSet) -> Vec<Option<f32>> {
+        placements
+            .iter()
+            .map(|p| match (&p.outcome, &self.calibration) {
+                (Outcome::Placed { position, yaw, .. }, Some(cal)) => {
+                    let s = best_ln_psi(&self.model, p.category, position, *yaw, poses)?;
+                    cal.percentile(p.category, s).map(|v| v as f32)
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Drops every candidate below `min_plausibility`; a slot left with none is
+    /// unplaced, its reason naming the best place it rejected.
+    fn refuse_implausible(
+        &self,
+        slots: &mut [Slot<'_>],
+        task: &PlacementTask<'_>,
+        poses: &PoseSet,
+    ) {
+        let (Some(floor), Some(cal)) = (self.settings.min_plausibility, &self.calibration) else {
+            return;
+        };
+        if poses.candidates.is_empty() {
+            return;
+        }
+        for slot in slots.iter_mut().filter(|s| s.reason.is_none()) {
+            let scored: Vec<(f64, &Candidate)> = slot
+                .candidates
+                .iter()
+                .filter_map(|c| {
+                    let s = best_ln_psi(&self.model, slot.category, &c.position, c.yaw, poses)?;
+                    Some((cal.percentile(slot.category, s)?, *c))
+                })
+                .collect();
+            if scored.len() < slot.candidates.len() {
+                continue; // no calibration for this category: keep every place
+            }
+            let best = scored
+                .iter()
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|&(p, c)| (p, *c));
+            slot.candidates = scored
+                .into_iter()
+                .filter(|&(p, _)| p >= floor)
+                .map(|(_, c)| c)
+                .collect();
+            if slot.candidates.is_empty() {
+                if let Some((p, c)) = best {
+                    let kind = task
+                        .room
+                        .scene
+                        .surfaces
+                        .get(c.surface)
+                        .map(|s| kind_name(s.kind))
+                        .unwrap_or_else(|| "surface".into());
+                    slot.reason = Some(format!(
+                        "no plausible place for a {} in {}: the best, on the {kind} at {:.2} m, \
+                         has plausibility {:.1} %, below {:.0} % (--place-anyway places it)",
+                        slot.category.name(),
+                        task.room.name,
+                        c.position.z,
+                        p * 100.0,
+                        floor * 100.0
+                    ));
+                }
+            }
+        }
+    }
+
+    /// `human`: each distribution times the support prior's acceptability^beta of the
+    /// candidate's surface kind, renormalised.
+    fn weigh_support(
+        &self,
+        dists: &mut [Distribution],
+        slots: &[Slot<'_>],
+        free_index: &[Option<usize>],
+        task: &PlacementTask<'_>,
+    ) {
+        let beta = self.settings.support_weight;
+        if beta == 0.0 {
+            return;
+        }
+        let prior = SupportPrior::embedded();
+        for (s, slot) in slots.iter().enumerate() {
+            if free_index[s].is_none() {
+                continue;
+            }
+            let Some(d) = dists.get_mut(free_pos(free_index, s)) else {
+                continue;
+            };
+            let factor: Vec<f64> = slot
+                .candidates
+                .iter()
+                .map(|c| {
+                    let kind = task.room.scene.surfaces.get(c.surface).map(|s| s.kind);
+                    kind.map_or(1.0, |k| {
+                        prior.acceptability(slot.category, k).max(1e-3).powf(beta)
+                    })
+                })
+                .collect();
+            for w in [&mut d.weights, &mut d.tail] {
+                if w.len() != factor.len() {
+                    continue;
+                }
+                w.iter_mut().zip(&factor).for_each(|(v, f)| *v *= f);
+                let total: f64 = w.iter().sum();
+                if total > 0.0 {
+                    w.iter_mut().for_each(|v| *v /= total);
+                }
+            }
         }
     }
 
@@ -637,6 +848,93 @@ impl HumanPlacer {
     }
 }
 
+/// The placed instances of `chosen`, as objects standing in the room.
+fn placed_objects(
+    slots: &[Slot<'_>],
+    free_index: &[Option<usize>],
+    chosen: &[Choice],
+) -> Vec<PlacedObject> {
+    slots
+        .iter()
+        .enumerate()
+        .filter(|(s, _)| free_index[*s].is_some())
+        .filter_map(|(s, slot)| match chosen.get(free_pos(free_index, s))? {
+            Choice::Placed { placement, .. } => {
+                let c = slot.candidates[*placement];
+                Some(PlacedObject {
+                    category: slot.category,
+                    instance: slot.instance,
+                    position: c.position,
+                    yaw: c.yaw,
+                    size: slot.size,
+                })
+            }
+            Choice::Unplaced(_) => None,
+        })
+        .collect()
+}
+
+/// A surface kind's name in files (`cabinet_top`).
+fn kind_name(kind: crate::scene::SurfaceKind) -> String {
+    serde_json::to_value(kind)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_default()
+}
+
+/// `human`'s support weight beta, chosen on the training rooms as `dp+obj`'s omega
+/// is: the beta of [`SUPPORT_WEIGHTS`] with the smallest mean location error when each
+/// object is placed with the others given (ties: the larger beta).
+fn choose_support_weight(
+    placer: &HumanPlacer,
+    examples: &[Example<'_>],
+    seed: u64,
+) -> crate::Result<f64> {
+    let mut errors = [0.0f64; SUPPORT_WEIGHTS.len()];
+    let step = (examples.len() / 8).max(1);
+    for (w, &beta) in SUPPORT_WEIGHTS.iter().enumerate() {
+        let mut p = placer.clone();
+        p.settings.support_weight = beta;
+        for (e, ex) in examples.iter().enumerate().step_by(step).take(8) {
+            let objs = ex.arrangement;
+            for (k, target) in objs.iter().enumerate().step_by(2) {
+                let given: Vec<PlacedObject> = objs
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != k)
+                    .map(|(_, o)| *o)
+                    .collect();
+                let request = [crate::objects::ObjectRequest {
+                    category: target.category,
+                    count: 1,
+                    size: None,
+                }];
+                let task = PlacementTask {
+                    room: ex.room,
+                    given: &given,
+                    request: &request,
+                };
+                let mut rng = crate::rng::stream(seed, "support-weight", (e * 1000 + k) as u64);
+                let out = p.arrange(&task, &mut rng)?;
+                errors[w] += match &out.placements[0].outcome {
+                    Outcome::Placed { position, .. } => (position - target.position).norm() as f64,
+                    Outcome::Unplaced { .. } => 5.0,
+                };
+            }
+        }
+    }
+    let mut best = 0;
+    for w in 0..SUPPORT_WEIGHTS.len() {
+        if errors[w] <= errors[best] + 1e-9 {
+            best = w;
+        }
+    }
+    Ok(SUPPORT_WEIGHTS[best])
+}
+
+/// The values of beta tried for `human` on the training rooms.
+pub const SUPPORT_WEIGHTS: [f64; 4] = [0.0, 0.5, 1.0, 2.0];
+
 /// Position of slot `s` among the placeable slots.
 fn free_pos(free_index: &[Option<usize>], s: usize) -> usize {
     free_index[..s].iter().filter(|f| f.is_some()).count()
@@ -672,6 +970,21 @@ fn dp_distributions(post: &ScenePosterior<'_>, s: &Samples, n_given: usize) -> V
                 poses: s.joint_counts[i].clone(),
                 mix: None,
                 tail,
+            }
+        })
+        .collect()
+}
+
+/// Every candidate alike, for a room with no candidate poses (P0 empty): the final
+/// choice then takes the candidate with most candidates of its surface within Omega,
+/// the most open stretch.
+fn uniform_distributions(post: &ScenePosterior<'_>, n_given: usize) -> Vec<Distribution> {
+    (n_given..post.n_objects())
+        .map(|i| {
+            let n = post.n_placements(i);
+            Distribution {
+                weights: vec![1.0 / n.max(1) as f64; n],
+                ..Distribution::default()
             }
         })
         .collect()

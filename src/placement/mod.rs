@@ -159,9 +159,9 @@ pub trait Placer: Send + Sync {
 pub const BASELINES: [&str; 5] = ["open", "height", "room", "obj", "class"];
 
 /// Every method's name, in the paper's Table 1 order: the baselines, then the
-/// human-context methods.
-pub const METHODS: [&str; 8] = [
-    "open", "height", "room", "obj", "class", "fmm", "dp", "dp+obj",
+/// human-context methods, then `human` (the paper's `dp` with a support prior).
+pub const METHODS: [&str; 9] = [
+    "open", "height", "room", "obj", "class", "fmm", "dp", "dp+obj", "human",
 ];
 
 /// The method called `name` (one of [`METHODS`]) with its default settings; the
@@ -177,6 +177,7 @@ pub fn method(name: &str) -> crate::Result<Box<dyn Method>> {
         "fmm" => Box::new(HumanContext::new(Variant::Fmm)),
         "dp" => Box::new(HumanContext::new(Variant::Dp)),
         "dp+obj" => Box::new(HumanContext::new(Variant::DpObj)),
+        "human" => Box::new(HumanContext::new(Variant::Human)),
         _ => {
             return Err(crate::Error::invalid(
                 "method",

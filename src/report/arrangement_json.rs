@@ -61,9 +61,19 @@ pub struct ObjectJson {
     /// Supporting surface id (placed only).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub surface: Option<usize>,
-    /// Share of samples in the chosen neighbourhood (or the method's confidence), 0-1.
+    /// Share of samples in the chosen neighbourhood (or the method's confidence), 0-1;
+    /// the same as `sample_share`, kept under SPEC 6's name.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub confidence: Option<f64>,
+    /// Share of the sampler's samples in the chosen neighbourhood, 0-1: how sure the
+    /// method is of this place among the feasible ones (relative, not absolute).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub sample_share: Option<f64>,
+    /// Absolute plausibility of the place, 0-1: the percentile of its best reach score
+    /// (Eq. 1's distance and height terms, the best pose) among the training placements of its category under their rooms'
+    /// poses. Absent for baselines and where no pose could be imagined.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub plausibility: Option<f64>,
     /// The imagined person who explains it.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub human: Option<HumanJson>,

@@ -92,7 +92,7 @@ pub fn index_html(report: &ArrangementReport, pictures: &[String]) -> String {
     h.push_str(
         "<h2>Placements</h2>\n<table id=\"placements\">\n<tr><th>object</th>\
         <th>surface</th><th>position x, y, z (m)</th><th>yaw (°)</th>\
-        <th>explained by</th><th>confidence</th></tr>\n",
+        <th>explained by</th><th>sample share</th><th>plausibility</th></tr>\n",
     );
     let several = |cat: &str| report.objects.iter().filter(|o| o.category == cat).count() > 1;
     for o in &report.objects {
@@ -143,16 +143,24 @@ pub fn index_html(report: &ArrangementReport, pictures: &[String]) -> String {
                 format!("{}, {}{share}", hu.kind.replace('_', " "), hu.activity)
             })
             .unwrap_or_else(|| "—".into());
-        let conf = o.confidence.map(|c| format!("{c:.2}")).unwrap_or_default();
+        let conf = o
+            .sample_share
+            .map(|c| format!("{c:.2}"))
+            .unwrap_or_default();
+        let plaus = o
+            .plausibility
+            .map(|p| format!("{:.0} %", p * 100.0))
+            .unwrap_or_else(|| "—".into());
         h.push_str(&format!(
             "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td>{}</td><td class=\"num\">{}</td></tr>\n",
+             <td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
             e(&name),
             e(&surface),
             e(&pos),
             e(&yaw),
             e(&human),
-            e(&conf)
+            e(&conf),
+            e(&plaus)
         ));
     }
     h.push_str("</table>\n");

@@ -1,0 +1,56 @@
+//! `place-cloud calibrate BENCH --out FILE [--model M]` (hidden): the scores of a
+//! benchmark's labelled placements under a model, from which each placement's
+//! plausibility is a percentile. `scripts/train_default_model.sh` writes the embedded
+//! one, `src/model/default_calibration.json`.
+
+use super::train::load_training;
+use anyhow::Context as _;
+use clap::Args;
+use place_cloud::job::training_examples;
+use place_cloud::model::{calibrate, HumanModel};
+use place_cloud::placement::human_context::training_scenes;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Raw flags of `calibrate`.
+#[derive(Debug, Args)]
+pub struct RawCalibrate {
+    /// A labelled benchmark written by `place-cloud synth`.
+    #[arg(value_name = "BENCH")]
+    pub bench: PathBuf,
+    /// Output file (JSON, `place-cloud/calibration@1`).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// A model file; the embedded DP model by default.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+}
+
+/// Runs `calibrate`.
+pub fn run(a: &RawCalibrate) -> anyhow::Result<ExitCode> {
+    let model = match &a.model {
+        Some(p) => HumanModel::load(p)?,
+        None => HumanModel::embedded(),
+    };
+    let dataset = load_training(Some(&a.bench))?.context("no benchmark")?;
+    let scenes = training_scenes(&training_examples(&dataset));
+    let source = format!(
+        "{} labelled arrangements of {} rooms of {} under the {} model",
+        scenes.len(),
+        dataset.rooms.len(),
+        a.bench.display(),
+        a.model
+            .as_ref()
+            .map_or("embedded".to_string(), |p| p.display().to_string())
+    );
+    let cal = calibrate(&model, &scenes, &source);
+    let text = serde_json::to_string_pretty(&cal)? + "\n";
+    place_cloud::atomic::write_atomic(&a.out, |w| w.write_all(text.as_bytes()))?;
+    let n: usize = cal.scores.values().map(Vec::len).sum();
+    println!(
+        "{}: {n} placements of {} categories",
+        a.out.display(),
+        cal.scores.len()
+    );
+    Ok(ExitCode::SUCCESS)
+}
