@@ -1,9 +1,9 @@
 //! Absolute plausibility of a placement (issue 12; SPEC 3.9), beside the sampler's
-//! share: how well the best imagined person reaches it, as a percentile among the
+//! share: how well its height suits the best imagined person, as a percentile among the
 //! training placements of its category.
 //!
-//! A placement's score is max over the room's candidate poses H of Eq. 1's distance
-//! and height terms (the reach of the best placed person). [`Calibration`] holds, per category, the sorted
+//! A placement's score is max over the room's candidate poses H of Eq. 1's height
+//! term (how well its height suits the best pose's designated joint). [`Calibration`] holds, per category, the sorted
 //! scores of the labelled placements of a benchmark under their own rooms' poses; the
 //! plausibility of a new placement is the share of those scores at or below its own
 //! (0-1). A laptop on the floor, far below every person's hands, scores under almost
@@ -15,12 +15,13 @@ use crate::math::Point3;
 use crate::objects::Category;
 use std::collections::BTreeMap;
 
-/// The best reach score of an object of `category` at (`position`, `yaw`) over
-/// `poses`: max over H of the distance and height terms of Eq. 1,
-/// ln LogNormal(d) + ln Normal(dz), against the category's designated joint; None
-/// when there is no pose. The bearing, orientation and activity terms are left out:
-/// they say how a person faces an object, which a real room's few poses rarely match
-/// as well as a benchmark's, while reach and height carry over.
+/// The best height score of an object of `category` at (`position`, `yaw`) over
+/// `poses`: max over H of Eq. 1's height term ln Normal(dz), dz the object's height
+/// above the category's designated joint; None when there is no pose. The distance,
+/// bearing, orientation and activity terms are left out: a real single view's few
+/// poses stand farther from the furniture than a fused benchmark room's many, so
+/// those terms score real places far below every training placement, while the
+/// height of a place against a standing or sitting body carries over.
 pub fn best_ln_psi(
     model: &HumanModel,
     category: Category,
@@ -32,7 +33,7 @@ pub fn best_ln_psi(
     let mut best = f64::NEG_INFINITY;
     for pose in &poses.candidates {
         let f = super::features(position, yaw, theta.joint, pose);
-        best = best.max(theta.dist.ln_pdf(f.d) + theta.height.ln_pdf(f.dz));
+        best = best.max(theta.height.ln_pdf(f.dz));
     }
     best.is_finite().then_some(best)
 }

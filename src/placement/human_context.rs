@@ -378,8 +378,7 @@ pub struct Arrangement {
     /// What a person should know about how the placements were scored.
     pub warnings: Vec<String>,
     /// Per placement (request order): its place's plausibility, the percentile of its
-    /// best reach score (Eq. 1's distance and height
-    /// terms) among training placements of its category (0-1; None when
+    /// best height score (Eq. 1's height term) among training placements of its category (0-1; None when
     /// unplaced, uncalibrated or without candidate poses).
     pub plausibility: Vec<Option<f32>>,
 }
@@ -744,7 +743,8 @@ impl HumanPlacer {
     }
 
     /// `human`: each distribution times the support prior's acceptability^beta of the
-    /// candidate's surface kind, renormalised.
+    /// candidate's surface kind and, for floor objects, [`walkway_factor`];
+    /// renormalised.
     fn weigh_support(
         &self,
         dists: &mut [Distribution],
@@ -757,6 +757,8 @@ impl HumanPlacer {
             return;
         }
         let prior = SupportPrior::embedded();
+        let info = RoomInfo::of(task.room);
+        let info = &*info;
         for (s, slot) in slots.iter().enumerate() {
             if free_index[s].is_none() {
                 continue;
@@ -769,9 +771,10 @@ impl HumanPlacer {
                 .iter()
                 .map(|c| {
                     let kind = task.room.scene.surfaces.get(c.surface).map(|s| s.kind);
-                    kind.map_or(1.0, |k| {
+                    let support = kind.map_or(1.0, |k| {
                         prior.acceptability(slot.category, k).max(1e-3).powf(beta)
-                    })
+                    });
+                    support * walkway_factor(info, slot, c, kind)
                 })
                 .collect();
             for w in [&mut d.weights, &mut d.tail] {
@@ -874,6 +877,35 @@ fn placed_objects(
         .collect()
 }
 
+/// Categories that stand on the floor and keep walkways clear.
+const FLOOR_CATEGORIES: [Category; 3] = [Category::Shoe, Category::FloorLight, Category::CleanTool];
+
+/// Distance from a wall or furniture over which a floor object's weight falls by e,
+/// metres (beyond its own half footprint).
+const WALKWAY_FALLOFF: f32 = 0.25;
+
+/// `human`: floor objects keep walkways clear, against walls and furniture. A floor
+/// candidate of a floor category weighs exp(-gap / [`WALKWAY_FALLOFF`]), gap being
+/// the distance from its centre to the nearest obstacle less half its footprint's
+/// smaller side; every other candidate weighs 1.
+fn walkway_factor(
+    info: &RoomInfo,
+    slot: &Slot<'_>,
+    c: &Candidate,
+    kind: Option<crate::scene::SurfaceKind>,
+) -> f64 {
+    if kind != Some(crate::scene::SurfaceKind::Floor) || !FLOOR_CATEGORIES.contains(&slot.category)
+    {
+        return 1.0;
+    }
+    let Some(field) = info.field(c.surface) else {
+        return 1.0;
+    };
+    let half = 0.5 * slot.size.x.min(slot.size.y);
+    let gap = (field.static_distance(c.position.x, c.position.y) - half).max(0.0);
+    f64::from((-gap / WALKWAY_FALLOFF).exp())
+}
+
 /// A surface kind's name in files (`cabinet_top`).
 fn kind_name(kind: crate::scene::SurfaceKind) -> String {
     serde_json::to_value(kind)
@@ -883,7 +915,7 @@ fn kind_name(kind: crate::scene::SurfaceKind) -> String {
 }
 
 /// `human`'s support weight beta, chosen on the training rooms as `dp+obj`'s omega
-/// is: the beta of [`SUPPORT_WEIGHTS`] with the smallest mean location error when each
+/// is (on 4 training arrangements, every other object): the beta of [`SUPPORT_WEIGHTS`] with the smallest mean location error when each
 /// object is placed with the others given (ties: the larger beta).
 fn choose_support_weight(
     placer: &HumanPlacer,
@@ -891,11 +923,11 @@ fn choose_support_weight(
     seed: u64,
 ) -> crate::Result<f64> {
     let mut errors = [0.0f64; SUPPORT_WEIGHTS.len()];
-    let step = (examples.len() / 8).max(1);
+    let step = (examples.len() / 4).max(1);
     for (w, &beta) in SUPPORT_WEIGHTS.iter().enumerate() {
         let mut p = placer.clone();
         p.settings.support_weight = beta;
-        for (e, ex) in examples.iter().enumerate().step_by(step).take(8) {
+        for (e, ex) in examples.iter().enumerate().step_by(step).take(4) {
             let objs = ex.arrangement;
             for (k, target) in objs.iter().enumerate().step_by(2) {
                 let given: Vec<PlacedObject> = objs

@@ -69,8 +69,8 @@ pub struct ObjectJson {
     /// method is of this place among the feasible ones (relative, not absolute).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub sample_share: Option<f64>,
-    /// Absolute plausibility of the place, 0-1: the percentile of its best reach score
-    /// (Eq. 1's distance and height terms, the best pose) among the training placements of its category under their rooms'
+    /// Absolute plausibility of the place, 0-1: the percentile of its best height score
+    /// (Eq. 1's height term, the best pose) among the training placements of its category under their rooms'
     /// poses. Absent for baselines and where no pose could be imagined.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub plausibility: Option<f64>,
