@@ -501,12 +501,31 @@ mod tests {
         assert_eq!(e.categories.len(), 19);
     }
 
-    /// Rewrites `src/model/default_model.json` as the hand-set prior:
-    /// `cargo test --lib model::model_file -- --ignored`.
+    /// Writes the hand-set prior as a model file to `$PLACE_CLOUD_WRITE_PRIOR` (a path
+    /// outside `src/`; nothing is written without it):
+    /// `PLACE_CLOUD_WRITE_PRIOR=/tmp/prior.json cargo test --lib write_the_prior -- --ignored`.
     #[test]
     #[ignore]
-    fn write_the_prior_as_the_default_model() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/model/default_model.json");
-        std::fs::write(path, HumanModel::prior().to_json()).unwrap();
+    fn write_the_prior_as_a_model_file() {
+        let Some(path) = std::env::var_os("PLACE_CLOUD_WRITE_PRIOR") else {
+            eprintln!("skipped: set PLACE_CLOUD_WRITE_PRIOR to the path to write");
+            return;
+        };
+        let path = std::path::PathBuf::from(path);
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let in_src = dir
+            .canonicalize()
+            .unwrap()
+            .starts_with(src.canonicalize().unwrap());
+        assert!(
+            !in_src,
+            "{}: refusing to write into src/ (the shipped model is trained, not the prior)",
+            path.display()
+        );
+        std::fs::write(&path, HumanModel::prior().to_json()).unwrap();
     }
 }

@@ -975,8 +975,10 @@ mod tests {
         }
     }
 
-    /// The AVX-512 filter writes exactly the scalar filter's keys, in the same order
-    /// (skipped on CPUs without AVX-512F).
+    /// Both filter paths (the scalar one, and AVX-512F when this CPU has it) and the
+    /// dispatching `keys_within` write exactly the keys of a brute-force oracle over
+    /// the raw points (squared distance by [`dist2`], `<= r2`, candidate order),
+    /// including a radius of 0 that keeps only the exact duplicates of the query.
     #[test]
     fn vector_filter_equals_scalar_filter() {
         let mut c = Cands::default();
@@ -990,23 +992,60 @@ mod tests {
                 ]
             })
             .collect();
+        let first = 5;
+        let mut checked = 0;
         for len in [0usize, 1, 15, 16, 17, 33, 500, 1000] {
             c.clear();
-            c.push_within(&pts[..len], 5, &[0.0; 3], &[0.0; 3], f32::INFINITY);
+            c.push_within(&pts[..len], first, &[0.0; 3], &[0.0; 3], f32::INFINITY);
+            assert_eq!(c.len(), len);
             for (q, r2) in [
                 ([0.5, 0.5, 0.0], 0.05f32),
                 ([0.1, 0.9, 0.03], 0.3),
                 ([2.0, 2.0, 2.0], 0.0),
+                (pts[0], 0.0),
+                (pts[20], 0.0),
             ] {
-                let (mut d, mut want) = (Vec::new(), Vec::new());
+                let want: Vec<u64> = pts[..len]
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(t, p)| {
+                        let d = dist2(p, &q);
+                        (d <= r2).then(|| ((d.to_bits() as u64) << 32) | (first + t) as u64)
+                    })
+                    .collect();
+                checked += want.len();
+                let (mut d, mut keys) = (Vec::new(), Vec::new());
+                let m = c.keys_within(&q, r2, &mut d, &mut keys);
+                assert_eq!(keys[..m], want[..], "dispatched, len {len} q {q:?} r2 {r2}");
                 c.distances(&q, &mut d);
-                let m = filter_keys(&d, c.positions(), r2, &mut want);
-                let mut got = Vec::new();
-                let mg = c.keys_within(&q, r2, &mut d, &mut got);
-                assert_eq!(mg, m);
-                assert_eq!(got[..mg], want[..m]);
+                let m = filter_keys(&d, c.positions(), r2, &mut keys);
+                assert_eq!(keys[..m], want[..], "scalar, len {len} q {q:?} r2 {r2}");
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    keys.resize(len + 16, 0);
+                    // SAFETY: AVX-512F is present (checked); `keys` has len + 16 slots.
+                    let m = unsafe {
+                        keys_within_avx512(
+                            &c.x[..len],
+                            &c.y[..len],
+                            &c.z[..len],
+                            &c.i[..len],
+                            &q,
+                            r2,
+                            &mut keys,
+                        )
+                    };
+                    assert_eq!(keys[..m], want[..], "avx512, len {len} q {q:?} r2 {r2}");
+                }
             }
         }
+        // The oracle is not empty: the radius-0 queries keep their duplicates.
+        assert!(checked > 500, "{checked} keys checked");
+        #[cfg(target_arch = "x86_64")]
+        eprintln!(
+            "avx512f: {} ({checked} keys checked)",
+            std::arch::is_x86_feature_detected!("avx512f")
+        );
     }
 
     #[test]
