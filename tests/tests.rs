@@ -1,5 +1,6 @@
 //! The one integration-test binary. Topic modules; tests that read real clouds from
-//! `../shared/clouds` skip with a message when that folder is absent.
+//! `../shared/clouds` skip with a message when a file is absent, or fail with
+//! `PLACE_CLOUD_REQUIRE_SHARED=1` (as `.ci/run` sets; see `util.rs`).
 
 mod arrange;
 mod batch;
