@@ -35,7 +35,9 @@ fn dump_planes() {
         "mosd/test50.pcd",
     ];
     for name in names {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let raw = read_pcd(&path).unwrap();
         let c = downsample(&raw, 0.02);
         let (lo, hi) = c.bounds().unwrap();
@@ -109,7 +111,9 @@ const ALL: [&str; 18] = [
 fn dump_frames() {
     use place_cloud::scene::{find_frame_explained, GravitySettings};
     for name in ALL {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let c = downsample(&read_pcd(&path).unwrap(), 0.02);
         let mut rng = place_cloud::rng::stream(0, "gravity", 0);
         let t0 = std::time::Instant::now();
@@ -200,7 +204,9 @@ fn place_cloud_test_path(name: &str) -> Option<std::path::PathBuf> {
 #[ignore]
 fn dump_surfaces() {
     for name in ALL {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let t0 = std::time::Instant::now();
         let (_, ds, frame, surfaces) = perceive(&path);
         println!(
@@ -350,7 +356,9 @@ fn grabber_frames_show_a_floor_not_a_table() {
         "pcl/grabber/frame_20121214T142256.068683.pcd",
         "pcl/grabber/frame_20121214T142256.332395.pcd",
     ] {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let (_, _, frame, _) = perceive(&path);
         assert_eq!(frame.source, UpSource::Floor, "{name}");
         assert!(
@@ -366,10 +374,15 @@ fn pairwise_views_agree_on_the_floor() {
     use place_cloud::scene::UpSource;
     let mut heights = Vec::new();
     for k in 1..=5 {
-        let path = shared_or_skip!(&format!("pcl-data/pairwise/capture000{k}.pcd"));
+        let Some(path) = crate::util::shared_cloud(&format!("pcl-data/pairwise/capture000{k}.pcd")) else {
+            continue;
+        };
         let (_, _, frame, _) = perceive(&path);
         assert_eq!(frame.source, UpSource::Floor, "view {k}");
         heights.push(frame.sensor_height);
+    }
+    if heights.is_empty() {
+        return; // every view skipped (shared_cloud said so)
     }
     let (lo, hi) = heights
         .iter()
@@ -382,7 +395,9 @@ fn pairwise_views_agree_on_the_floor() {
 fn lidar_room_scans_have_z_up() {
     use place_cloud::scene::{SurfaceKind, UpSource};
     for name in ["pcl-data/room_scan1.pcd", "pcl-data/room_scan2.pcd"] {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let (raw, _, frame, surfaces) = perceive(&path);
         assert!(!raw.is_organised());
         assert_eq!(frame.source, UpSource::Floor, "{name}");
@@ -410,7 +425,9 @@ fn tabletop_views_fall_back_to_the_table_with_a_warning() {
         "mosd/test60.pcd",
         "pcl/table_scene_mug_stereo_textured.pcd",
     ] {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let (_, _, frame, surfaces) = perceive(&path);
         assert_eq!(frame.source, UpSource::TableFallback, "{name}");
         assert!(
@@ -442,7 +459,9 @@ fn mosd_support_plane_matches_the_labelled_table() {
         "mosd/test55.pcd",
         "mosd/test60.pcd",
     ] {
-        let _ = shared_or_skip!(name);
+        if crate::util::shared_cloud(name).is_none() {
+            continue;
+        }
         let iou = table_iou(name).expect("a table surface");
         eprintln!("{name}: IoU {iou:.3}");
         assert!(iou >= 0.9, "{name}: IoU {iou:.3}");
@@ -469,7 +488,9 @@ fn surfaces_are_deterministic() {
 fn dump_iou_detail() {
     use place_cloud::scene::SurfaceKind;
     for name in ["mosd/test55.pcd", "mosd/test43.pcd"] {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let (mut raw, _, frame, surfaces) =
             perceive_with(&path, std::env::var("NO_NORMALS").is_err());
         raw.transform(&frame.canonical_from_sensor);
