@@ -205,7 +205,9 @@ fn other_real_clouds_have_floor_poses() {
         "pcl-data/pairwise/capture0001.pcd",
         "pcl-data/room_scan1.pcd",
     ] {
-        let path = shared_or_skip!(name);
+        let Some(path) = crate::util::shared_cloud(name) else {
+            continue;
+        };
         let scene = perceive(&path);
         let set = candidates(name, &scene);
         let floor: f32 = scene
@@ -214,9 +216,12 @@ fn other_real_clouds_have_floor_poses() {
             .filter(|s| s.kind == SurfaceKind::Floor)
             .map(|s| s.area)
             .sum();
-        if floor > 1.0 {
-            assert!(set.type_counts()[PoseType::Standing.index()] > 0, "{name}");
-        }
+        // Every one of these views shows a floor: a missing floor is a failure, not a
+        // reason to skip the standing-pose check.
+        let standing = set.type_counts()[PoseType::Standing.index()];
+        eprintln!("{name}: floor {floor:.2} m2, {standing} standing poses");
+        assert!(floor > 1.0, "{name}: floor area {floor} m2");
+        assert!(standing > 0, "{name}: no standing pose");
         assert!(set.candidates.len() < 6000, "{name}");
         assert_axes_free(&scene, &set);
     }
@@ -455,15 +460,9 @@ fn debug_office_seats() {
 fn mocap_standing_proportions_match_appendix_a() {
     use place_cloud::humans::bvh::read_bvh;
     use place_cloud::humans::skeleton::ratios;
-    let Some(dir) = crate::util::shared_dir() else {
-        eprintln!("skipped: ../shared is absent (the mocap check needs it)");
+    let Some(path) = crate::util::shared_file("data/mocap/scaled_131_01.bvh") else {
         return;
     };
-    let path = dir.join("data/mocap/scaled_131_01.bvh");
-    if !path.exists() {
-        eprintln!("skipped: {} is missing", path.display());
-        return;
-    }
     let bvh = read_bvh(&path).unwrap();
     assert_eq!(bvh.joints.len(), 31);
     assert!(bvh.frames.len() > 500);
