@@ -731,7 +731,7 @@ fn example_picture_of_the_scanned_bench_office() {
 
 /// Real benchmark rooms (the synth generator, scanner and rulebook labellers): every
 /// placement's pixel shows something drawn over the floor, and the picture fits the
-/// size cap. With `$PLACE_CLOUD_RENDER_ROOMS` set to a folder, the pictures of one
+/// size cap; every room type must render. With `$PLACE_CLOUD_RENDER_ROOMS` set to a folder, the pictures of one
 /// kitchen, living room and office at full scan resolution are written there.
 #[test]
 fn synth_rooms_render_their_placements() {
@@ -764,7 +764,7 @@ fn synth_rooms_render_their_placements() {
                 }
             }
         }) else {
-            continue;
+            panic!("no {} room of 3 could be generated", room_type.name());
         };
         rendered += 1;
         let t = std::time::Instant::now();
@@ -806,5 +806,5 @@ fn synth_rooms_render_their_placements() {
                 .unwrap();
         }
     }
-    assert!(rendered >= 1, "no room could be generated");
+    assert_eq!(rendered, RoomType::ALL.len(), "room types rendered");
 }
