@@ -444,8 +444,9 @@ fn millimetre_cloud_is_detected_and_units_mm_reads_it() {
     assert_eq!(v["scan"]["units_scale"], 0.001);
 }
 
-/// Bad input: exit 2, `place-cloud: error:` naming the file and one of `problem`
-/// (lower-case substrings), no panic, and `out` holding no file.
+/// Bad input: exit 2, `place-cloud: error:` naming the file and saying every one of
+/// `problem` (lower-case substrings of the message, all required), no panic, and `out`
+/// holding no file.
 fn assert_bad_input(args: &[&str], file: &Path, problem: &[&str], out: &Path) {
     let o = run(args);
     let se = text(&o.stderr);
@@ -461,7 +462,7 @@ fn assert_bad_input(args: &[&str], file: &Path, problem: &[&str], out: &Path) {
     assert!(se.contains(&*name), "error does not name {name}: {se}");
     let lower = se.to_lowercase();
     assert!(
-        problem.iter().any(|p| lower.contains(p)),
+        problem.iter().all(|p| lower.contains(p)),
         "error does not say {problem:?}: {se}"
     );
     if out.exists() {
@@ -478,7 +479,8 @@ fn assert_bad_input(args: &[&str], file: &Path, problem: &[&str], out: &Path) {
     );
 }
 
-/// Writes `bytes` to DIR/name and checks `inspect` refuses it.
+/// Writes `bytes` to DIR/name and checks `inspect` refuses it, naming the file and
+/// saying every one of `problem` (see [`assert_bad_input`]).
 fn refuse(name: &str, bytes: &[u8], problem: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join(name);
@@ -496,8 +498,8 @@ const PLY_HEAD: &str = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float 
 
 #[test]
 fn bad_input_empty_files() {
-    refuse("empty.ply", b"", &["empty", "no data", "0 bytes"]);
-    refuse("empty.pcd", b"", &["empty", "no data", "0 bytes"]);
+    refuse("empty.ply", b"", &["empty file", "0 bytes"]);
+    refuse("empty.pcd", b"", &["empty file", "0 bytes"]);
 }
 
 #[test]
@@ -506,13 +508,13 @@ fn bad_input_header_promises_more_points() {
     refuse(
         "short.ply",
         ply.as_bytes(),
-        &["10", "expected", "truncat", "end of file", "fewer"],
+        &["declares 10 vertices", "after 3", "truncated"],
     );
     let pcd = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 10\nDATA ascii\n0 0 0\n1 0 0\n";
     refuse(
         "short.pcd",
         pcd.as_bytes(),
-        &["10", "expected", "truncat", "end of file", "fewer"],
+        &["declares 10 points", "after 2", "truncated"],
     );
 }
 
@@ -523,14 +525,14 @@ fn bad_input_truncated_binary_body() {
     refuse(
         "truncated.ply",
         &ply,
-        &["truncat", "expected", "end of file", "short", "bytes"],
+        &["declares 100 vertices", "after 40", "truncated"],
     );
     let mut pcd = b"# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 100\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 100\nDATA binary\n".to_vec();
     pcd.extend(std::iter::repeat_n(0u8, 12 * 40 + 5));
     refuse(
         "truncated.pcd",
         &pcd,
-        &["truncat", "expected", "end of file", "short", "bytes"],
+        &["declares 100 points", "485 bytes", "truncated"],
     );
 }
 
@@ -540,22 +542,34 @@ fn bad_input_nan_and_inf_coordinates() {
     refuse(
         "nan.ply",
         ply.as_bytes(),
-        &["nan", "inf", "finite", "valid"],
+        &["no valid points", "all 3", "nan/inf"],
     );
 }
 
 #[test]
 fn bad_input_unknown_types() {
     let ply = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nproperty float y\nproperty float z\nend_header\n0 0 0\n";
-    refuse("weird_type.ply", ply.as_bytes(), &["type", "float128"]);
+    refuse(
+        "weird_type.ply",
+        ply.as_bytes(),
+        &["unknown ply property type 'float128'"],
+    );
     let ply = "ply\nformat ebcdic 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n";
-    refuse("weird_format.ply", ply.as_bytes(), &["format", "ebcdic"]);
+    refuse(
+        "weird_format.ply",
+        ply.as_bytes(),
+        &["unknown format", "ebcdic"],
+    );
     let pcd = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE Q Q Q\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n0 0 0\n";
-    refuse("weird_type.pcd", pcd.as_bytes(), &["type", "'q'", " q"]);
+    refuse(
+        "weird_type.pcd",
+        pcd.as_bytes(),
+        &["field 'x'", "unknown type q"],
+    );
     refuse(
         "notes.txt",
         b"hello",
-        &["unknown", "extension", "format", "ply", "pcd"],
+        &["unknown scan format", "extension"],
     );
 }
 
@@ -568,7 +582,7 @@ fn bad_input_a_directory() {
     assert_bad_input(
         &["inspect", path_str(&scan), "--out", path_str(&out)],
         &scan,
-        &["director", "folder", "not a file"],
+        &["is a directory"],
         &out,
     );
 }
@@ -581,7 +595,7 @@ fn bad_input_missing_file() {
     assert_bad_input(
         &["inspect", path_str(&scan), "--out", path_str(&out)],
         &scan,
-        &["no such file", "not found", "does not exist"],
+        &["no such file"],
         &out,
     );
 }
@@ -608,7 +622,7 @@ fn bad_input_zero_byte_depth_png() {
             path_str(&out),
         ],
         &depth,
-        &["empty", "png", "0 bytes"],
+        &["empty depth png", "0 bytes"],
         &out,
     );
 }
@@ -630,7 +644,7 @@ fn bad_input_bad_intrinsics_file() {
             path_str(&out),
         ],
         &intr,
-        &["cx", "missing", "intrinsics"],
+        &["intrinsics", "missing field `cx`"],
         &out,
     );
 }
