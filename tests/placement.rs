@@ -600,3 +600,49 @@ fn unknown_method_names_list_the_known_ones() {
         assert_eq!(placement::method(name).unwrap().name(), name);
     }
 }
+
+/// `dp+obj` fitted on the three office_small arrangements (its object context and
+/// omega; the human model is the shipped default for both) places a mouse beside a
+/// given keyboard, 0.33 m to its right within 0.15 m, as the object context says;
+/// `dp` alone has no object context, and its mouse is placed elsewhere.
+#[test]
+fn dp_obj_puts_the_mouse_beside_a_given_keyboard_unlike_dp() {
+    use place_cloud::placement::human_context::default_model;
+    use place_cloud::placement::{HumanContext, Placer, Variant};
+    let f = office_small();
+    let arr = arrangements(f);
+    let ex = examples(f, &arr);
+    let fit = |v: Variant| -> Box<dyn Placer> {
+        let m = std::sync::Arc::new(default_model(v));
+        Box::new(HumanContext::with_model(v, m).fit_placer(&ex, 1).unwrap())
+    };
+    let (dp, dp_obj) = (fit(Variant::Dp), fit(Variant::DpObj));
+    for kx in [1.0, 1.25] {
+        let given = [f.object(Category::Keyboard, 0, kx, 3.0, DESK, PI as f64)];
+        let task = PlacementTask {
+            room: &f.room,
+            given: &given,
+            request: &[req(Category::Mouse, 1)],
+        };
+        let mouse = |p: &dyn Placer| {
+            let a = p
+                .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+                .unwrap();
+            check_valid(&f.room, &given, &a);
+            let w = f.to_world(&placed(&a[0]).expect("a placed mouse").0);
+            let err = ((w[0] - (kx + 0.33)).powi(2) + (w[1] - 3.0).powi(2)).sqrt();
+            (w, err)
+        };
+        let ((w_dp, err_dp), (w_obj, err_obj)) = (mouse(&*dp), mouse(&*dp_obj));
+        eprintln!(
+            "keyboard at x {kx}: dp mouse {w_dp:.3?} ({err_dp:.3} m off), \
+             dp+obj mouse {w_obj:.3?} ({err_obj:.3} m off)"
+        );
+        assert!(err_obj < 0.15, "dp+obj mouse {err_obj} m from the keyboard's spot");
+        assert!((w_obj[2] - DESK).abs() < 0.05, "dp+obj mouse height {}", w_obj[2]);
+        assert!(
+            err_dp > err_obj + 0.10,
+            "dp's mouse ({err_dp} m off) should not follow the keyboard like dp+obj's ({err_obj} m)"
+        );
+    }
+}
