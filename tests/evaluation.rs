@@ -1028,3 +1028,47 @@ fn eval_command_runs_the_baselines_on_the_tiny_benchmark() {
     );
     assert!(res.join("table1.md").is_file() && res.join("eval.json").is_file());
 }
+
+/// A human-context method beats a baseline: on the tiny benchmark (3 offices, 3
+/// folds, new objects), `dp` with the shipped model has an average location error at
+/// least 0.5 m below the `open` baseline's, and places every instance validly.
+#[test]
+fn dp_beats_the_open_area_baseline_on_new_objects() {
+    use place_cloud::placement::human_context::default_model;
+    use place_cloud::placement::{HumanContext, Variant};
+    let (_, data, _) = tiny_benchmark();
+    let model = std::sync::Arc::new(default_model(Variant::Dp));
+    let dp = HumanContext::with_model(Variant::Dp, model);
+    let open = place_cloud::placement::method("open").unwrap();
+    let methods: Vec<&dyn Method> = vec![&*open, &dp];
+    let clock = std::time::Instant::now();
+    let settings = EvalSettings {
+        folds: 3,
+        scenarios: vec![Scenario::NewObjects],
+        seed: 5,
+    };
+    let results =
+        evaluation::evaluate(data, &methods, &settings, &indicatif::ProgressBar::hidden())
+            .unwrap();
+    let block = |m: &str| results.results.iter().find(|r| r.method == m).unwrap();
+    let (o, d) = (block("open"), block("dp"));
+    eprintln!(
+        "tiny benchmark, new objects, {:.1} s: location AVG open {:.3} +- {:.3}, \
+         dp {:.3} +- {:.3} m; dp placed {} of {} ({} invalid)",
+        clock.elapsed().as_secs_f64(),
+        o.location_avg.mean,
+        o.location_avg.stderr,
+        d.location_avg.mean,
+        d.location_avg.stderr,
+        d.placed,
+        d.instances,
+        d.invalid
+    );
+    assert_eq!((d.unplaced, d.invalid, d.failed_tasks), (0, 0, 0));
+    assert!(
+        d.location_avg.mean < o.location_avg.mean - 0.5,
+        "dp {} m vs open {} m",
+        d.location_avg.mean,
+        o.location_avg.mean
+    );
+}
