@@ -1023,7 +1023,7 @@ fn floor_scans_have_floor_candidates_that_hold_no_raw_points() {
             &[Category::Shoe, Category::Book, Category::Laptop],
             true,
         ) else {
-            return;
+            continue;
         };
         eprintln!("{rel}: {total} candidates, {bad} hold raw points");
         assert!(total >= 1000, "{rel}: {total} candidates");
