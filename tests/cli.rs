@@ -566,11 +566,7 @@ fn bad_input_unknown_types() {
         pcd.as_bytes(),
         &["field 'x'", "unknown type q"],
     );
-    refuse(
-        "notes.txt",
-        b"hello",
-        &["unknown scan format", "extension"],
-    );
+    refuse("notes.txt", b"hello", &["unknown scan format", "extension"]);
 }
 
 #[test]

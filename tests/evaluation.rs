@@ -1048,8 +1048,7 @@ fn dp_beats_the_open_area_baseline_on_new_objects() {
         seed: 5,
     };
     let results =
-        evaluation::evaluate(data, &methods, &settings, &indicatif::ProgressBar::hidden())
-            .unwrap();
+        evaluation::evaluate(data, &methods, &settings, &indicatif::ProgressBar::hidden()).unwrap();
     let block = |m: &str| results.results.iter().find(|r| r.method == m).unwrap();
     let (o, d) = (block("open"), block("dp"));
     eprintln!(

@@ -830,7 +830,10 @@ fn placement_jumps_cross_between_modes() {
     // Without jumps the chain stays in the cluster it starts in: P(B) within 0.001 of
     // 0 or 1, so its TV is at least the other cluster's mass (0.094 here) less 0.005.
     let minor = cluster_b(&exact).min(1.0 - cluster_b(&exact));
-    assert!(b_without.min(1.0 - b_without) < 0.001, "P(B) {b_without} without jumps");
+    assert!(
+        b_without.min(1.0 - b_without) < 0.001,
+        "P(B) {b_without} without jumps"
+    );
     assert!(
         without > minor - 0.005,
         "TV {without} without jumps, minor cluster {minor}"

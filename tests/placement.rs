@@ -638,8 +638,15 @@ fn dp_obj_puts_the_mouse_beside_a_given_keyboard_unlike_dp() {
             "keyboard at x {kx}: dp mouse {w_dp:.3?} ({err_dp:.3} m off), \
              dp+obj mouse {w_obj:.3?} ({err_obj:.3} m off)"
         );
-        assert!(err_obj < 0.15, "dp+obj mouse {err_obj} m from the keyboard's spot");
-        assert!((w_obj[2] - DESK).abs() < 0.05, "dp+obj mouse height {}", w_obj[2]);
+        assert!(
+            err_obj < 0.15,
+            "dp+obj mouse {err_obj} m from the keyboard's spot"
+        );
+        assert!(
+            (w_obj[2] - DESK).abs() < 0.05,
+            "dp+obj mouse height {}",
+            w_obj[2]
+        );
         assert!(
             err_dp > err_obj + 0.10,
             "dp's mouse ({err_dp} m off) should not follow the keyboard like dp+obj's ({err_obj} m)"

@@ -374,7 +374,8 @@ fn pairwise_views_agree_on_the_floor() {
     use place_cloud::scene::UpSource;
     let mut heights = Vec::new();
     for k in 1..=5 {
-        let Some(path) = crate::util::shared_cloud(&format!("pcl-data/pairwise/capture000{k}.pcd")) else {
+        let Some(path) = crate::util::shared_cloud(&format!("pcl-data/pairwise/capture000{k}.pcd"))
+        else {
             continue;
         };
         let (_, _, frame, _) = perceive(&path);
