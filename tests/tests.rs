@@ -4,6 +4,7 @@
 mod arrange;
 mod batch;
 mod cli;
+mod density;
 mod evaluation;
 mod humans;
 mod inference;
