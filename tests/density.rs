@@ -32,7 +32,12 @@ impl Face {
 /// The faces of an axis-aligned box: its top and four sides (no bottom).
 fn box_faces(lo: [f32; 3], hi: [f32; 3], noise: f32, out: &mut Vec<Face>) {
     let (dx, dy, dz) = (hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-    let face = |corner, u, v| Face { corner, u, v, noise };
+    let face = |corner, u, v| Face {
+        corner,
+        u,
+        v,
+        noise,
+    };
     out.push(face([lo[0], lo[1], hi[2]], [dx, 0.0, 0.0], [0.0, dy, 0.0]));
     out.push(face(lo, [dx, 0.0, 0.0], [0.0, 0.0, dz]));
     out.push(face([lo[0], hi[1], lo[2]], [dx, 0.0, 0.0], [0.0, 0.0, dz]));
@@ -65,11 +70,21 @@ fn room_faces() -> Vec<Face> {
     }
     // Seat: a 0.45 m cube-ish box; table: a 1.2 x 0.8 m top 4 cm thick on four legs.
     box_faces([-0.2, -0.2, f], [0.25, 0.25, f + 0.45], 0.01, &mut faces);
-    box_faces([-0.6, 0.5, f + 0.71], [0.6, 1.3, f + 0.75], 0.01, &mut faces);
+    box_faces(
+        [-0.6, 0.5, f + 0.71],
+        [0.6, 1.3, f + 0.75],
+        0.01,
+        &mut faces,
+    );
     for (x, y) in [(-0.6, 0.5), (0.55, 0.5), (-0.6, 1.25), (0.55, 1.25)] {
         box_faces([x, y, f], [x + 0.05, y + 0.05, f + 0.71], 0.01, &mut faces);
     }
-    box_faces([1.5, -2.9, f + 1.28], [2.5, -2.55, f + 1.3], 0.01, &mut faces);
+    box_faces(
+        [1.5, -2.9, f + 1.28],
+        [2.5, -2.55, f + 1.3],
+        0.01,
+        &mut faces,
+    );
     faces
 }
 
@@ -122,7 +137,10 @@ fn normal_of(f: &Face) -> [f32; 3] {
 
 /// (kind, height m, area m²) of every surface, in the scene's order.
 fn summary(surfaces: &[Surface]) -> Vec<(SurfaceKind, f32, f32)> {
-    surfaces.iter().map(|s| (s.kind, s.height, s.area)).collect()
+    surfaces
+        .iter()
+        .map(|s| (s.kind, s.height, s.area))
+        .collect()
 }
 
 fn surfaces_of(raw: &PointCloud) -> Vec<(SurfaceKind, f32, f32)> {
@@ -134,12 +152,22 @@ fn surfaces_of(raw: &PointCloud) -> Vec<(SurfaceKind, f32, f32)> {
 
 /// Same count and kinds, each height within 1 cm and each area within 10 %.
 fn assert_same(what: &str, a: &[(SurfaceKind, f32, f32)], b: &[(SurfaceKind, f32, f32)]) {
+    assert_close(what, a, b, 0.1);
+}
+
+/// Same count and kinds, each height within 1 cm and each area within `area_tol`.
+fn assert_close(
+    what: &str,
+    a: &[(SurfaceKind, f32, f32)],
+    b: &[(SurfaceKind, f32, f32)],
+    area_tol: f32,
+) {
     assert_eq!(a.len(), b.len(), "{what}: {a:?} vs {b:?}");
     for (x, y) in a.iter().zip(b) {
         assert_eq!(x.0, y.0, "{what}: {a:?} vs {b:?}");
         assert!((x.1 - y.1).abs() <= 0.01, "{what}: height {x:?} vs {y:?}");
         assert!(
-            (x.2 - y.2).abs() <= 0.1 * y.2,
+            (x.2 - y.2).abs() <= area_tol * y.2,
             "{what}: area {x:?} vs {y:?}"
         );
     }
@@ -188,4 +216,71 @@ fn noisy_room_fixture_matches_its_subsample() {
             "no surface at {h} m: {full:?}"
         );
     }
+}
+
+/// Perception of `raw` with down-sampling at `voxel` metres: its surfaces and warnings.
+fn perceive_at(raw: &PointCloud, voxel: f32) -> (Vec<(SurfaceKind, f32, f32)>, Vec<String>) {
+    let config = PerceptionConfig {
+        downsample: voxel,
+        ..PerceptionConfig::default()
+    };
+    let scene = Perception::new(&config).run(raw).expect("perception");
+    (summary(&scene.surfaces), scene.frame.warnings)
+}
+
+/// A whole-room cloud at ~5 cm spacing (the 200k room down-sampled at 5 cm, as a
+/// sparse fused reconstruction) gives the dense cloud's surfaces: the grid and the
+/// minimum supports follow the measured spacing. No sparse warning at 5 cm. Areas
+/// within 15 %, not 10: at 6.25 cm cells the 0.45 m seat's rim costs it ~12 %
+/// (measured: 0.165 vs 0.187 m²); count, kinds and heights (1 cm) are as strict.
+#[test]
+fn room_at_5cm_spacing_keeps_its_surfaces() {
+    let raw = room_cloud(200_000, 7);
+    let dense = surfaces_of(&raw);
+    let sparse = cloud::voxel_downsample(&raw, 0.05);
+    let spacing = place_cloud::scene::point_spacing(&sparse.points).unwrap();
+    assert!((0.035..0.06).contains(&spacing), "spacing {spacing}");
+    let (s, warnings) = perceive_at(&sparse, 0.02);
+    assert_close("5 cm spacing vs 200k", &s, &dense, 0.15);
+    assert!(
+        !warnings.iter().any(|w| w.contains("sparse")),
+        "{warnings:?}"
+    );
+}
+
+/// `--voxel 0.06` on the room (gravity failed there: its 15 cm patches held too few
+/// points) finds the floor, seat and table at their heights.
+#[test]
+fn voxel_6cm_finds_floor_seat_and_table() {
+    let raw = room_cloud(200_000, 7);
+    let (s, _) = perceive_at(&raw, 0.06);
+    for (kind, h) in [
+        (SurfaceKind::Floor, 0.0),
+        (SurfaceKind::Seat, 0.45),
+        (SurfaceKind::Table, 0.75),
+    ] {
+        assert!(
+            s.iter().any(|x| x.0 == kind && (x.1 - h).abs() <= 0.01),
+            "no {kind:?} at {h} m: {s:?}"
+        );
+    }
+}
+
+/// Below the trusted density (12 cm voxels: spacing above 8 cm) a warning names the
+/// measured spacing and what to do.
+#[test]
+fn too_sparse_cloud_warns_with_its_spacing() {
+    let raw = room_cloud(200_000, 7);
+    let (_, warnings) = perceive_at(&raw, 0.12);
+    let w = warnings
+        .iter()
+        .find(|w| w.contains("sparse"))
+        .unwrap_or_else(|| panic!("no sparse warning: {warnings:?}"));
+    assert!(w.contains("cm") && w.contains("denser"), "{w}");
+    let spacing =
+        place_cloud::scene::point_spacing(&cloud::voxel_downsample(&raw, 0.12).points).unwrap();
+    assert!(
+        w.contains(&format!("{:.1} cm", spacing * 100.0)),
+        "{w} (spacing {spacing})"
+    );
 }
