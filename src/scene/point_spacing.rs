@@ -13,8 +13,8 @@ const SAMPLES: usize = 4096;
 pub const SPARSE_SPACING: f32 = 0.08;
 
 /// Median distance from a point to its nearest other point, metres, over up to
-/// [`SAMPLES`] evenly strided points; `None` for fewer than 2 points. Coincident
-/// points count as 0. Cost: one KD-tree build, O(n log n), and [`SAMPLES`] queries.
+/// 4096 evenly strided points; `None` for fewer than 2 points. Coincident
+/// points count as 0. Cost: one KD-tree build, O(n log n), and up to 4096 queries.
 pub fn point_spacing(points: &[Point3]) -> Option<f32> {
     if points.len() < 2 {
         return None;
