@@ -21,7 +21,7 @@ pub const VIEW_COLOR_NAME: &str = "office_view_rgb.png";
 pub const VIEW_INTRINSICS_NAME: &str = "office_view_intrinsics.json";
 
 /// Settings of the committed clouds.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct CloudSettings {
     /// Seed of the room and every scan (default 2012).
     pub seed: u64,
@@ -49,7 +49,7 @@ impl Default for CloudSettings {
 }
 
 /// What the generator knows about a cloud it wrote (the `.scene.json` beside it).
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct SceneFacts {
     /// "place-cloud/generated-scene@1".
     pub format: String,
@@ -81,7 +81,7 @@ pub struct SceneFacts {
 }
 
 /// A box of the room, for the facts file.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct PartRecord {
     /// What it belongs to.
     pub kind: super::room::PartKind,

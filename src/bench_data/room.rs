@@ -9,7 +9,9 @@ use crate::scene::OrientedBox;
 use rand::Rng;
 
 /// What a box belongs to; decides its colour and, later, the labellers' rules.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PartKind {
     /// The floor slab (top face at z = 0).
@@ -97,7 +99,7 @@ pub struct Room {
 }
 
 /// Ground truth of the generator, in the world frame (never read by the pipeline).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct RoomFacts {
     /// Room type ("office").
     pub room_type: String,

@@ -10,6 +10,7 @@ use rand::Rng;
 /// What a furniture piece is; the rulebook's vocabulary.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+    schemars::JsonSchema,
 )]
 #[serde(rename_all = "snake_case")]
 #[allow(missing_docs)]
@@ -51,13 +52,14 @@ impl FurnitureKind {
 /// A flat rectangle an object may rest on, world frame: its centre (z = the top
 /// height), yaw, extent (w along the piece's local x, d along local y) and the free
 /// height above it, metres.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct SupportRegion {
     /// Region name within its piece: `top`, `seat`, `arm_left`, `arm_right`,
     /// `board_0` (lowest) .., `stove`, `sink`, `counter` (a plain counter section; a
     /// counter has several, in order along its local x).
     pub name: String,
     /// Centre of the rectangle; z is its height above the floor.
+    #[schemars(with = "[f32; 3]")]
     pub center: Point3,
     /// Yaw about +z, radians (the piece's yaw).
     pub yaw: f32,
@@ -66,6 +68,7 @@ pub struct SupportRegion {
     /// Free height above the rectangle, metres (`f32::INFINITY` if open to the ceiling;
     /// `null` in JSON).
     #[serde(with = "headroom_json")]
+    #[schemars(with = "Option<f32>")]
     pub headroom: f32,
 }
 

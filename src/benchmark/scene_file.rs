@@ -16,7 +16,7 @@ use super::room::RoomType;
 pub const SCENE_FORMAT: &str = "place-cloud/scene@1";
 
 /// `scene.json`.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
     /// Always [`SCENE_FORMAT`].
@@ -49,7 +49,7 @@ pub struct SceneFile {
 }
 
 /// One organised RGB-D view of the room, file names relative to `scene.json`.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrameFiles {
     /// 16-bit depth PNG.
@@ -63,7 +63,7 @@ pub struct FrameFiles {
 }
 
 /// One furniture piece as stored (world frame).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FurnitureRecord {
     /// Index in the list.
@@ -85,7 +85,7 @@ pub struct FurnitureRecord {
 }
 
 /// One line of the object list: a category and how many.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectEntry {
     /// The category.
@@ -95,7 +95,7 @@ pub struct ObjectEntry {
 }
 
 /// One labeller's arrangement of the whole list.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Labelling {
     /// Labeller index within the room (0..).
@@ -107,7 +107,7 @@ pub struct Labelling {
 }
 
 /// A labeller's personal traits (SPEC Appendix B).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LabellerTraits {
     /// Right-handed (85 %).
@@ -123,7 +123,7 @@ pub struct LabellerTraits {
 }
 
 /// One object instance as a labeller placed it, world frame.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LabelledPlacement {
     /// The category.

@@ -459,7 +459,7 @@ pub fn write_room(dir: &Path, room: &SynthRoom, settings: &SynthSettings) -> Res
 }
 
 /// `index.json`: what a benchmark folder holds.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BenchmarkIndex {
     /// Always [`INDEX_FORMAT`].
@@ -473,7 +473,7 @@ pub struct BenchmarkIndex {
 }
 
 /// One room of the index.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IndexEntry {
     /// Folder name.

@@ -138,6 +138,17 @@ pub enum RawCommand {
     /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
     #[command(hide = true)]
     MakeClouds(RawMakeClouds),
+    /// Regenerate the JSON Schemas of the output files in docs/schemas/.
+    #[command(hide = true)]
+    Schemas(RawSchemas),
+}
+
+/// Raw flags of `schemas`.
+#[derive(Debug, Args)]
+pub struct RawSchemas {
+    /// Output folder.
+    #[arg(value_name = "DIR", default_value = "docs/schemas")]
+    pub dir: PathBuf,
 }
 
 /// Units of the scan's coordinates.
@@ -277,6 +288,8 @@ pub enum Command {
         /// Seed.
         seed: u64,
     },
+    /// `schemas`: the output folder.
+    Schemas(PathBuf),
 }
 
 /// Validated arguments of `inspect`.
@@ -312,6 +325,7 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
             dir: r.dir,
             seed: r.seed,
         }),
+        Some(RawCommand::Schemas(r)) => Ok(Command::Schemas(r.dir)),
         None => match raw.arrange.scan {
             Some(_) => Ok(Command::Arrange(Box::new(raw.arrange))),
             None => Err(Usage(

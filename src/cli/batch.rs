@@ -14,6 +14,7 @@ use place_cloud::job::{
     OutputSettings, ScanOutcome, ScanSettings, Shard,
 };
 use place_cloud::model::HumanModel;
+use place_cloud::report::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -192,21 +193,7 @@ fn progress_bar(len: usize) -> ProgressBar {
     b
 }
 
-/// The batch summary, JSON and CSV.
-#[derive(serde::Serialize)]
-struct Summary<'a> {
-    format: &'static str,
-    method: &'a str,
-    seed: u64,
-    objects: Vec<String>,
-    shard: [usize; 2],
-    scans: usize,
-    done: usize,
-    skipped: usize,
-    failed: usize,
-    outcomes: &'a [ScanOutcome],
-}
-
+/// Writes the batch summary, JSON and CSV.
 fn write_summary(
     out: &Path,
     stem: &str,
@@ -216,8 +203,8 @@ fn write_summary(
     outcomes: &[ScanOutcome],
 ) -> anyhow::Result<()> {
     let count = |s: &str| outcomes.iter().filter(|o| o.status == s).count();
-    let summary = Summary {
-        format: "place-cloud/batch-summary@1",
+    let summary = BatchSummary {
+        format: BATCH_SUMMARY_FORMAT,
         method: &raw.method,
         seed: raw.seed,
         objects: request

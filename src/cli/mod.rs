@@ -138,5 +138,11 @@ fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Parsed::Run(args::Command::Schemas(dir)) => {
+            for p in place_cloud::report::write_schemas(&dir)? {
+                println!("{}", p.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }

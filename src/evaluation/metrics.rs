@@ -2,12 +2,14 @@
 //! over categories (Table 1's AVG row).
 
 /// Mean, standard error of the mean and sample count of some errors, metres.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize)]
 pub struct Summary {
-    /// Mean.
+    /// Mean (`null` in JSON when n = 0).
+    #[schemars(with = "Option<f64>")]
     pub mean: f64,
     /// Standard error of the mean: sample standard deviation (n - 1) / sqrt(n);
-    /// 0 when n < 2.
+    /// 0 when n < 2 (`null` in JSON when n = 0).
+    #[schemars(with = "Option<f64>")]
     pub stderr: f64,
     /// Samples.
     pub n: usize,

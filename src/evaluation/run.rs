@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// The two placing scenarios of the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, schemars::JsonSchema, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scenario {
     /// For each test room, labeller and category: that labeller's placements of every
@@ -61,7 +61,7 @@ impl Scenario {
 }
 
 /// Settings of an evaluation run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize)]
 pub struct EvalSettings {
     /// Cross-validation folds (default 5), 2..=rooms.
     pub folds: usize,
@@ -82,7 +82,7 @@ impl Default for EvalSettings {
 }
 
 /// One category's errors for one scenario and method.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize)]
 pub struct CategoryResult {
     /// The category.
     pub category: Category,
@@ -95,7 +95,7 @@ pub struct CategoryResult {
 }
 
 /// One scenario x method block of Table 1.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize)]
 pub struct MethodResult {
     /// The scenario.
     pub scenario: Scenario,
@@ -127,7 +127,7 @@ pub struct MethodResult {
 }
 
 /// Everything an evaluation produced.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, schemars::JsonSchema, serde::Serialize)]
 pub struct EvalResults {
     /// The settings.
     pub settings: EvalSettings,

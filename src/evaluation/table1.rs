@@ -194,6 +194,133 @@ pub struct RunFacts {
     pub load_wall_ms: f64,
 }
 
+/// The `format` field of `eval.json`.
+pub const EVAL_FORMAT: &str = "place-cloud/eval@1";
+
+/// `eval.json` (`place-cloud/eval@1`): the settings, rooms, folds, unplaced counts,
+/// timings and every scenario x method block of Table 1.
+#[derive(Debug, Clone, serde::Serialize, schemars::JsonSchema)]
+pub struct EvalFile<'a> {
+    /// `place-cloud/eval@1`.
+    pub format: &'static str,
+    /// The benchmark folder.
+    pub benchmark: &'a Path,
+    /// Folds, scenarios and seed.
+    pub settings: &'a super::run::EvalSettings,
+    /// Room names, in dataset order.
+    pub rooms: &'a [String],
+    /// Rooms left out because they failed to load.
+    pub skipped: Vec<SkippedRoom<'a>>,
+    /// Each room's fold, parallel to `rooms`.
+    pub folds: &'a [usize],
+    /// Methods, in the order given.
+    pub methods: &'a [String],
+    /// Unplaced and invalid counts per scenario x method.
+    pub unplaced: Vec<UnplacedCounts<'a>>,
+    /// Wall and per-stage times, milliseconds.
+    pub timings_ms: EvalTimings<'a>,
+    /// One block per scenario x method, scenario-major.
+    pub results: &'a [MethodResult],
+}
+
+/// A room left out of an evaluation.
+#[derive(Debug, Clone, serde::Serialize, schemars::JsonSchema)]
+pub struct SkippedRoom<'a> {
+    /// Its scene.json.
+    pub scene: &'a Path,
+    /// Why it failed to load.
+    pub error: &'a str,
+}
+
+/// Unplaced and invalid counts of one scenario x method.
+#[derive(Debug, Clone, serde::Serialize, schemars::JsonSchema)]
+pub struct UnplacedCounts<'a> {
+    /// `new-objects` or `empty-room`.
+    pub scenario: Scenario,
+    /// The method.
+    pub method: &'a str,
+    /// Scored labelled instances left unplaced.
+    pub unplaced: usize,
+    /// Scored labelled instances.
+    pub instances: usize,
+    /// Instances placed.
+    pub placed: usize,
+    /// Placed instances that break the placer contract.
+    pub invalid: usize,
+    /// Tasks where the method returned an error.
+    pub failed_tasks: usize,
+    /// The first of those errors.
+    pub first_failure: Option<&'a str>,
+    /// Unplaced instances per category (categories with none left out).
+    pub by_category: std::collections::BTreeMap<&'static str, usize>,
+}
+
+/// Times of an evaluation, milliseconds.
+#[derive(Debug, Clone, serde::Serialize, schemars::JsonSchema)]
+pub struct EvalTimings<'a> {
+    /// Loading the benchmark (wall).
+    pub load_wall: f64,
+    /// Per room: (name, load ms).
+    pub rooms: &'a [(String, f64)],
+    /// Per method: (name, fit ms summed over folds).
+    pub fit: &'a [(String, f64)],
+    /// Per `scenario/method`: placing ms summed over tasks and threads.
+    pub place: Vec<(String, f64)>,
+    /// The fits and tasks (wall).
+    pub eval_wall: f64,
+}
+
+impl<'a> EvalFile<'a> {
+    /// The file of `results` and `facts`.
+    pub fn of(results: &'a EvalResults, facts: &'a RunFacts) -> Self {
+        EvalFile {
+            format: EVAL_FORMAT,
+            benchmark: &facts.benchmark,
+            settings: &results.settings,
+            rooms: &results.rooms,
+            skipped: results
+                .skipped
+                .iter()
+                .map(|(p, e)| SkippedRoom { scene: p, error: e })
+                .collect(),
+            folds: &results.folds,
+            methods: &results.methods,
+            unplaced: results
+                .results
+                .iter()
+                .map(|r| UnplacedCounts {
+                    scenario: r.scenario,
+                    method: &r.method,
+                    unplaced: r.unplaced,
+                    instances: r.instances,
+                    placed: r.placed,
+                    invalid: r.invalid,
+                    failed_tasks: r.failed_tasks,
+                    first_failure: r.first_failure.as_deref(),
+                    by_category: r
+                        .categories
+                        .iter()
+                        .filter(|c| c.unplaced > 0)
+                        .map(|c| (c.category.name(), c.unplaced))
+                        .collect(),
+                })
+                .collect(),
+            timings_ms: EvalTimings {
+                load_wall: facts.load_wall_ms,
+                rooms: &facts.room_load_ms,
+                fit: &results.fit_ms,
+                place: results
+                    .results
+                    .iter()
+                    .map(|r| (format!("{}/{}", r.scenario.name(), r.method), r.place_ms))
+                    .collect(),
+                eval_wall: results.wall_ms,
+            },
+            results: &results.results,
+        }
+    }
+}
+
 /// Writes `table1.csv`, `table1.md` and `eval.json` into `dir` (created if missing),
 /// each atomically; returns the paths written.
 pub fn write_results(dir: &Path, results: &EvalResults, facts: &RunFacts) -> Result<Vec<PathBuf>> {
@@ -205,35 +332,9 @@ pub fn write_results(dir: &Path, results: &EvalResults, facts: &RunFacts) -> Res
     let text = markdown(results);
     crate::atomic::write_atomic(&md_path, |w| w.write_all(text.as_bytes()))?;
     let json_path = dir.join("eval.json");
-    let value = serde_json::json!({
-        "format": "place-cloud/eval@1",
-        "benchmark": facts.benchmark,
-        "settings": results.settings,
-        "rooms": results.rooms,
-        "skipped": results.skipped.iter().map(|(p, e)| serde_json::json!({"scene": p, "error": e})).collect::<Vec<_>>(),
-        "folds": results.folds,
-        "methods": results.methods,
-        "unplaced": results.results.iter().map(|r| serde_json::json!({
-            "scenario": r.scenario.name(),
-            "method": r.method,
-            "unplaced": r.unplaced,
-            "instances": r.instances,
-            "placed": r.placed,
-            "invalid": r.invalid,
-            "failed_tasks": r.failed_tasks,
-            "first_failure": r.first_failure,
-            "by_category": r.categories.iter().filter(|c| c.unplaced > 0)
-                .map(|c| (c.category.name(), c.unplaced)).collect::<std::collections::BTreeMap<_, _>>(),
-        })).collect::<Vec<_>>(),
-        "timings_ms": {
-            "load_wall": facts.load_wall_ms,
-            "rooms": facts.room_load_ms,
-            "fit": results.fit_ms,
-            "place": results.results.iter().map(|r| (format!("{}/{}", r.scenario.name(), r.method), r.place_ms)).collect::<Vec<_>>(),
-            "eval_wall": results.wall_ms,
-        },
-        "results": results.results,
-    });
+    // a Value first: its keys come out sorted, as before the typed file
+    let value = serde_json::to_value(EvalFile::of(results, facts))
+        .map_err(|e| crate::Error::invalid("eval.json", format!("cannot serialise: {e}")))?;
     crate::atomic::write_atomic(&json_path, |w| {
         serde_json::to_writer_pretty(&mut *w, &value).map_err(std::io::Error::other)?;
         w.write_all(b"\n")

@@ -188,7 +188,7 @@ pub struct BatchSettings<'a> {
 }
 
 /// What happened to one scan.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize)]
 pub struct ScanOutcome {
     /// The scan's name in the batch.
     pub scan: String,

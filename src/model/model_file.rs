@@ -402,6 +402,17 @@ impl<T: Serialize> Serialize for Ordered<T> {
     }
 }
 
+impl<T: schemars::JsonSchema> schemars::JsonSchema for Ordered<T> {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        format!("Map_of_{}", T::schema_name()).into()
+    }
+
+    fn json_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let value = g.subschema_for::<T>();
+        schemars::json_schema!({"type": "object", "additionalProperties": value})
+    }
+}
+
 fn activity_row(row: &[f64; 5]) -> Ordered<f64> {
     Ordered(
         Activity::ALL
@@ -411,24 +422,46 @@ fn activity_row(row: &[f64; 5]) -> Ordered<f64> {
     )
 }
 
-#[derive(Serialize)]
+/// Theta of one category (Eq. 1): the joint it relates to and its four factors.
+#[derive(Serialize, schemars::JsonSchema)]
 struct ThetaOut<'a> {
+    /// The skeleton joint the object relates to (`left_hand`, ...).
     joint: &'static str,
+    /// Distance from the joint to the object, metres: log-normal.
     dist: &'a LogNormal,
+    /// Bearing of the object seen from the pose's root, minus the pose's yaw,
+    /// radians: von Mises.
     rel: &'a VonMises,
+    /// The object's yaw relative to the pose's, radians: von Mises.
     ori: &'a VonMises,
+    /// Object height minus the joint's height, metres: normal.
     height: &'a Normal,
+    /// Weight of each activity (`working`, ...) for this category.
     activity: Ordered<f64>,
 }
 
-#[derive(Serialize)]
+/// The model file `place-cloud/model@1`: Theta per category, the P0 priors, alpha
+/// and the training facts.
+#[derive(Serialize, schemars::JsonSchema)]
+#[schemars(rename = "ModelFile")]
 struct FileOut<'a> {
+    /// `place-cloud/model@1`.
     format: &'static str,
+    /// Concentration of the Dirichlet process (Eqs. 2-3).
     alpha: f64,
+    /// Theta per category (the 19 category names).
     categories: Ordered<ThetaOut<'a>>,
+    /// Per pose type: the probability of each activity.
     pose_activity: Ordered<Ordered<f64>>,
+    /// P0's prior over the six pose types.
     type_prior: Ordered<f64>,
+    /// How it was trained.
     training: &'a TrainingFacts,
+}
+
+/// The JSON Schema of the model file.
+pub fn model_file_schema() -> schemars::Schema {
+    schemars::schema_for!(FileOut<'static>)
 }
 
 /// The model as pretty JSON, `format` first, everything in index order.

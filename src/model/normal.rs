@@ -34,14 +34,14 @@ fn moments(xs: impl Iterator<Item = (f64, f64)>) -> Option<(f64, f64)> {
 }
 
 /// The stored form: `{"mu": .., "sigma": ..}`, validated when read.
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 struct Params {
     mu: f64,
     sigma: f64,
 }
 
 /// A normal distribution N(mu, sigma^2).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "Params", into = "Params")]
 pub struct Normal {
     mu: f64,
@@ -100,7 +100,7 @@ impl Normal {
 }
 
 /// A log-normal distribution: ln d ~ N(mu, sigma^2), d > 0.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "Params", into = "Params")]
 pub struct LogNormal {
     mu: f64,

@@ -10,7 +10,7 @@ pub const KAPPA_MAX: f64 = 400.0;
 
 /// A von Mises distribution: mean direction `mu` (radians) and concentration `kappa`
 /// (0 = uniform on the circle).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "Params", into = "Params")]
 pub struct VonMises {
     mu: f64,
@@ -19,7 +19,7 @@ pub struct VonMises {
 }
 
 /// The stored form: `{"mu": .., "kappa": ..}`, validated when read.
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 struct Params {
     mu: f64,
     kappa: f64,

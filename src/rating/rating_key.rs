@@ -11,7 +11,7 @@ pub const KEY_FORMAT: &str = "place-cloud/rating-key@1";
 pub const KEY_FILE: &str = "key.json";
 
 /// One requested object instance, as the sheets list them.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, schemars::JsonSchema, Serialize, Deserialize)]
 pub struct KeyObject {
     /// Category name (`book`).
     pub category: String,
@@ -20,7 +20,7 @@ pub struct KeyObject {
 }
 
 /// One letter of one sheet.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, schemars::JsonSchema, Serialize, Deserialize)]
 pub struct KeyLetter {
     /// The anonymous letter (`A`).
     pub letter: String,
@@ -29,7 +29,7 @@ pub struct KeyLetter {
 }
 
 /// One sheet: one scan.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, Serialize, Deserialize)]
 pub struct KeySheet {
     /// The sheet's name (the scan's file stem), as in the CSV's `sheet` column.
     pub sheet: String,
@@ -44,7 +44,7 @@ pub struct KeySheet {
 }
 
 /// The whole key.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, Serialize, Deserialize)]
 pub struct RatingKey {
     /// [`KEY_FORMAT`].
     pub format: String,

@@ -11,7 +11,7 @@ use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// One method on one scene (or averaged over scenes).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct TableCell {
     /// % of the (rater, object) labels that say semantically correct; `None` unrated.
     pub co: Option<f64>,
@@ -24,7 +24,7 @@ pub struct TableCell {
 }
 
 /// How much the raters agree.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Agreement {
     /// Objects (sheet, letter, object) labelled by at least two raters.
     pub label_items: usize,
@@ -43,7 +43,7 @@ pub struct Agreement {
 }
 
 /// Table 2 of an export's ratings.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct RatingTable {
     /// Scenes (sheets) in export order: the columns.
     pub scenes: Vec<String>,

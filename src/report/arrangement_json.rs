@@ -10,7 +10,7 @@ use crate::math::{row_major, Matrix4, Point3, Rigid};
 pub const ARRANGEMENT_FORMAT: &str = "place-cloud/arrangement@1";
 
 /// The whole file.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct ArrangementReport {
     /// [`ARRANGEMENT_FORMAT`].
     pub format: String,
@@ -38,7 +38,7 @@ pub struct ArrangementReport {
 }
 
 /// One requested instance.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct ObjectJson {
     /// Category name.
     pub category: String,
@@ -73,7 +73,7 @@ pub struct ObjectJson {
 }
 
 /// A human pose: `type`, `activity`, `root`, `yaw` (SPEC 6).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct HumanJson {
     /// Skeleton type (`sitting_upright`, ...).
     #[serde(rename = "type")]
@@ -90,7 +90,7 @@ pub struct HumanJson {
 }
 
 /// One of the most used poses.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct PoseJson {
     /// The pose.
     #[serde(flatten)]

@@ -12,7 +12,7 @@ use serde::ser::SerializeMap;
 pub const INSPECT_FORMAT: &str = "place-cloud/inspect@1";
 
 /// Everything `inspect` found.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct InspectReport {
     /// [`INSPECT_FORMAT`].
     pub format: String,
@@ -34,7 +34,7 @@ pub struct InspectReport {
 }
 
 /// The scan as read.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct ScanJson {
     /// The file (the depth PNG for RGB-D frames).
     pub path: String,
@@ -84,7 +84,7 @@ impl ScanJson {
 }
 
 /// How up was decided (SPEC 3.3).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct FrameJson {
     /// `floor`, `table_fallback` or `hint`.
     pub up_source: String,
@@ -112,7 +112,7 @@ impl FrameJson {
 }
 
 /// Feasible candidates of one requested category.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct CandidateCount {
     /// Canonical category name.
     pub category: String,
@@ -127,7 +127,7 @@ pub struct CandidateCount {
 }
 
 /// Candidates of a category on one surface.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceCount {
     /// Surface id.
     pub surface: usize,
@@ -158,6 +158,20 @@ impl serde::Serialize for Timings {
             m.serialize_entry(k, v)?;
         }
         m.end()
+    }
+}
+
+impl schemars::JsonSchema for Timings {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Timings".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "Milliseconds per stage (stage name: ms), in run order.",
+            "type": "object",
+            "additionalProperties": {"type": "number", "minimum": 0}
+        })
     }
 }
 

@@ -6,7 +6,7 @@ use crate::scene::{Frame, Surface, SurfaceKind};
 use crate::Scene;
 
 /// `canonical_from_sensor`, `floor` and `surfaces`: flatten this into a result file.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct SceneFields {
     /// Maps scan coordinates to the canonical frame (z up, floor z = 0): 4x4, row-major.
     pub canonical_from_sensor: [f64; 16],
@@ -17,7 +17,7 @@ pub struct SceneFields {
 }
 
 /// `floor` {`normal_sensor`, `sensor_height`} (SPEC 6), plus what decided it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct FloorJson {
     /// Up (the floor normal) in sensor coordinates, unit.
     pub normal_sensor: [f64; 3],
@@ -27,7 +27,7 @@ pub struct FloorJson {
 
 /// One support surface: `id`, `kind`, `height`, `area`, `polygon` (SPEC 6), plus
 /// headroom and support facts.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceJson {
     /// Index in the scene's surface list.
     pub id: usize,
@@ -46,7 +46,7 @@ pub struct SurfaceJson {
 }
 
 /// Free space above a surface's cells, metres.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct HeadroomJson {
     /// Smallest finite headroom (`null` when nothing was seen above any cell).
     pub min: Option<f64>,
