@@ -17,5 +17,6 @@ mod readers;
 mod render;
 mod render_arrangement;
 mod scene;
+mod schemas;
 mod synth;
 mod util;

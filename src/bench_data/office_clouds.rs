@@ -21,7 +21,9 @@ pub const VIEW_COLOR_NAME: &str = "office_view_rgb.png";
 pub const VIEW_INTRINSICS_NAME: &str = "office_view_intrinsics.json";
 
 /// Settings of the committed clouds.
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 pub struct CloudSettings {
     /// Seed of the room and every scan (default 2012).
     pub seed: u64,

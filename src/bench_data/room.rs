@@ -10,7 +10,15 @@ use rand::Rng;
 
 /// What a box belongs to; decides its colour and, later, the labellers' rules.
 #[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    schemars::JsonSchema,
+    serde::Serialize,
+    serde::Deserialize,
 )]
 #[serde(rename_all = "snake_case")]
 pub enum PartKind {

@@ -9,7 +9,9 @@ use crate::math::{Point3, Real, Vector3};
 use rand::Rng;
 
 /// Pinhole intrinsics, range window and noise model of a depth sensor.
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 pub struct DepthSensor {
     /// Image width, pixels.
     pub width: u32,
@@ -67,7 +69,9 @@ impl DepthSensor {
 }
 
 /// Where a sensor stands and what it looks at, world frame (z up).
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 pub struct Viewpoint {
     /// Optical centre, metres.
     pub eye: [Real; 3],

@@ -85,7 +85,9 @@ pub struct FurnitureRecord {
 }
 
 /// One line of the object list: a category and how many.
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectEntry {
     /// The category.

@@ -23,7 +23,9 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// The two placing scenarios of the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, schemars::JsonSchema, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, schemars::JsonSchema, serde::Serialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scenario {
     /// For each test room, labeller and category: that labeller's placements of every

@@ -5,7 +5,7 @@
 //! interrupted run leaves none of its files.
 
 use super::{JobResult, PreparedScan};
-use crate::cloud::{stage_ply, PlyEncoding, PointCloud};
+use crate::cloud::PointCloud;
 use crate::humans::Skeleton;
 use crate::humans::{Activity, Joint, PoseType};
 use crate::model::HumanModel;
@@ -23,6 +23,8 @@ use crate::render::{
 };
 use crate::report::{arrangement_cloud, ArrangementReport, ARRANGEMENT_FORMAT, OBJECT_COLORS};
 use crate::report::{index_html, INDEX_FILE};
+use crate::report::{write_arrangement_ply, write_objects_mesh, Drawing, TriangleMesh};
+use crate::report::{GIVEN_ID_BASE, OBJECTS_MESH_FILE, SKELETON_ID_BASE};
 use crate::scene::OrientedBox;
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -74,12 +76,15 @@ pub fn write_outputs(
     canonical.transform(&scan.room.scene.frame.canonical_from_sensor);
     let mut staged = Vec::new();
     if settings.cloud {
-        let cloud = drawn_cloud(scan, result, &canonical);
-        staged.push(stage_ply(
-            &dir.join("arrangement.ply"),
-            &cloud,
-            PlyEncoding::BinaryLittleEndian,
-        )?);
+        let drawing = drawing(scan, result);
+        let cloud = arrangement_cloud(&canonical, &drawing);
+        staged.push(crate::atomic::stage(&dir.join("arrangement.ply"), |w| {
+            write_arrangement_ply(w, &cloud)
+        })?);
+        let mesh = TriangleMesh::of(&drawing);
+        staged.push(crate::atomic::stage(&dir.join(OBJECTS_MESH_FILE), |w| {
+            write_objects_mesh(w, &mesh)
+        })?);
     }
     let mut names = Vec::new();
     if settings.pictures {
@@ -109,26 +114,33 @@ pub fn write_outputs(
     crate::atomic::commit(staged)
 }
 
-/// The scan (canonical) with the placed and given boxes and the explaining skeletons.
-fn drawn_cloud(scan: &PreparedScan, result: &JobResult, canonical: &PointCloud) -> PointCloud {
+/// The placed and given boxes and the explaining skeletons, with their colours and
+/// `object_id`s (object k: k; its person: 1000 + k; given object g: 2000 + g).
+fn drawing(scan: &PreparedScan, result: &JobResult) -> Drawing {
     let arr = &result.arrangement;
-    let mut boxes = Vec::new();
-    let mut skeletons: Vec<(Skeleton, [u8; 3])> = Vec::new();
+    let mut d = Drawing::default();
     for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
         if let Outcome::Placed { position, yaw, .. } = p.outcome {
             let color = OBJECT_COLORS[k % OBJECT_COLORS.len()];
-            boxes.push((OrientedBox::new(position, yaw, scan.sizes[k]), color));
+            let id = k as i32 + 1;
+            d.boxes
+                .push((OrientedBox::new(position, yaw, scan.sizes[k]), color, id));
             if let Some(e) = e {
-                if !skeletons.iter().any(|(s, _)| *s == e.pose.skeleton) {
-                    skeletons.push((e.pose.skeleton, color));
+                if !d.skeletons.iter().any(|(s, _, _)| *s == e.pose.skeleton) {
+                    d.skeletons
+                        .push((e.pose.skeleton, color, SKELETON_ID_BASE + id));
                 }
             }
         }
     }
-    for g in &scan.given {
-        boxes.push((g.oriented_box(), [200, 200, 200]));
+    for (g, given) in scan.given.iter().enumerate() {
+        d.boxes.push((
+            given.oriented_box(),
+            [200, 200, 200],
+            GIVEN_ID_BASE + g as i32 + 1,
+        ));
     }
-    arrangement_cloud(canonical, &boxes, &skeletons)
+    d
 }
 
 /// The placed objects as labelled, coloured boxes (in request order, then the given

@@ -236,6 +236,7 @@ impl PreparedScan {
             .collect();
         ArrangementReport {
             format: ARRANGEMENT_FORMAT.into(),
+            conventions: Default::default(),
             scan: ScanJson::of(&self.raw, scene, self.units_scale),
             method: method.into(),
             seed,

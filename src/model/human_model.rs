@@ -64,7 +64,9 @@ const PRIOR_POSE_ACTIVITY: [[f64; 5]; 6] = [
 ];
 
 /// What a model was trained on.
-#[derive(Debug, Clone, Default, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Default, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 pub struct TrainingFacts {
     /// Training rooms.
     pub rooms: usize,

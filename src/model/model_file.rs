@@ -424,6 +424,7 @@ fn activity_row(row: &[f64; 5]) -> Ordered<f64> {
 
 /// Theta of one category (Eq. 1): the joint it relates to and its four factors.
 #[derive(Serialize, schemars::JsonSchema)]
+#[schemars(rename = "CategoryTheta")]
 struct ThetaOut<'a> {
     /// The skeleton joint the object relates to (`left_hand`, ...).
     joint: &'static str,

@@ -41,7 +41,9 @@ struct Params {
 }
 
 /// A normal distribution N(mu, sigma^2).
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 #[serde(try_from = "Params", into = "Params")]
 pub struct Normal {
     mu: f64,
@@ -100,7 +102,9 @@ impl Normal {
 }
 
 /// A log-normal distribution: ln d ~ N(mu, sigma^2), d > 0.
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 #[serde(try_from = "Params", into = "Params")]
 pub struct LogNormal {
     mu: f64,

@@ -10,7 +10,9 @@ pub const KAPPA_MAX: f64 = 400.0;
 
 /// A von Mises distribution: mean direction `mu` (radians) and concentration `kappa`
 /// (0 = uniform on the circle).
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 #[serde(try_from = "Params", into = "Params")]
 pub struct VonMises {
     mu: f64,

@@ -8,7 +8,8 @@ use super::palette::ramp;
 use super::raster::Pt;
 use super::text::TextStyle;
 use super::topdown::{TopdownView, BACKGROUND};
-use super::topdown_map::{draw_skeleton, map_frame, MapFrame, MapLayout, CEILING_CUT};
+use super::topdown_map::{draw_map_scale, draw_skeleton, map_frame, HeightLegend, MapFrame};
+use super::topdown_map::{MapLayout, CEILING_CUT};
 use crate::cloud::PointCloud;
 use crate::humans::{Joint, Skeleton};
 use crate::scene::{OrientedBox, Surface, SurfaceKind};
@@ -105,6 +106,11 @@ pub fn render_arrangement_topdown(
     };
     let w = title.text.width(&pic.title);
     canvas.label([MARGIN + w * 0.5, TITLE_H * 0.5 + 4.0], &pic.title, &title);
+    let heights = HeightLegend {
+        top: RAMP_TOP,
+        ramp: &|z| ramp(z / RAMP_TOP).lighter(0.2),
+    };
+    draw_map_scale(&mut canvas, &view, Some(&heights));
     canvas
 }
 

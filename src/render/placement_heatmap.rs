@@ -185,5 +185,6 @@ fn draw_heatmap(pic: &PlacementHeatmap<'_>, frame: &MapFrame, mut canvas: Canvas
         ],
         "placement",
     );
+    super::topdown_map::draw_map_scale(&mut canvas, &frame.view, None);
     canvas
 }

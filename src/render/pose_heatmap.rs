@@ -158,6 +158,7 @@ pub fn render_pose_heatmap(pic: &PoseHeatmap<'_>, px_per_m: f32, max_size: u32) 
         );
         y += 32.0;
     }
+    super::topdown_map::draw_map_scale(&mut canvas, &view, None);
     canvas
 }
 

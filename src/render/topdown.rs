@@ -123,7 +123,7 @@ const INK: Rgba = Rgba::rgb(34, 34, 38);
 const MUTED: Rgba = Rgba::rgb(96, 96, 104);
 const MARGIN: f32 = 24.0;
 const TITLE_H: f32 = 58.0;
-const BOTTOM_H: f32 = 44.0;
+const BOTTOM_H: f32 = 52.0;
 const PANEL_W: f32 = 330.0;
 /// World margin around the room, metres (walls, door leaves).
 const ROOM_PAD: f32 = 0.25;
@@ -551,7 +551,8 @@ fn draw_title(canvas: &mut Canvas, scene: &SceneFile, scan: &PointCloud, shown: 
 }
 
 fn draw_scale(canvas: &mut Canvas, view: &TopdownView, map_h: f32) {
-    let y = view.origin[1] + map_h + 18.0;
+    super::topdown_map::draw_axis_ticks(canvas, view);
+    let y = view.origin[1] + map_h + 36.0;
     let x0 = view.origin[0];
     let x1 = x0 + view.px_per_m;
     canvas.line([x0, y], [x1, y], 3.0, INK);

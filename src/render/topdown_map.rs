@@ -1,7 +1,8 @@
 //! The common ground of the top-down heatmaps: a map frame sized to the scan (and
 //! anything else to show), the scan in grey from above, a continuous field splatted
 //! from weighted points with a Gaussian kernel, drawn through a colour ramp with its
-//! colour bar.
+//! colour bar; under every map a 1 m scale bar, metre ticks of canonical x and y, and
+//! (where points are coloured by height) the height legend.
 
 use super::canvas::{Canvas, Rgba};
 use super::palette::heat_ramp;
@@ -14,6 +15,10 @@ use crate::humans::{Joint, Skeleton};
 
 /// Points above this are dropped (ceilings), metres.
 pub const CEILING_CUT: f32 = 2.3;
+
+/// Height of the band under a map for the x ticks, the scale bar and the height
+/// legend, pixels.
+pub const SCALE_BAND: f32 = 46.0;
 
 /// A map and the picture around it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +77,7 @@ pub fn map_frame(
     let m = layout.margin;
     let s = px_per_m
         .min((max - 2.0 * m - layout.right) / ex)
-        .min((max - layout.top - 2.0 * m) / ey)
+        .min((max - layout.top - 2.0 * m - SCALE_BAND) / ey)
         .max(10.0);
     MapFrame {
         view: TopdownView {
@@ -82,7 +87,7 @@ pub fn map_frame(
             world_max,
         },
         width: (2.0 * m + layout.right + ex * s).ceil() as u32,
-        height: (layout.top + 1.5 * m + ey * s).ceil() as u32,
+        height: (layout.top + 1.5 * m + ey * s + SCALE_BAND).ceil() as u32,
     }
 }
 
@@ -347,4 +352,86 @@ pub fn draw_skeleton(
         (0.09 * view.px_per_m).max(min_head_px),
         head,
     );
+}
+
+/// Metres between axis ticks: 1 m unless that is under 45 pixels, then 2 or 5 m.
+pub fn tick_step(px_per_m: f32) -> f32 {
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .find(|s| s * px_per_m >= 45.0)
+        .unwrap_or(10.0)
+}
+
+/// Ticks every [`tick_step`] metres of canonical x under the map's bottom edge and of
+/// canonical y left of its left edge, each labelled in metres.
+pub fn draw_axis_ticks(canvas: &mut Canvas, view: &TopdownView) {
+    let ink = Rgba::rgb(34, 34, 38);
+    let small = TextStyle::regular(11.0);
+    let step = tick_step(view.px_per_m);
+    let [x0, y0] = view.to_pixel(view.world_min[0], view.world_min[1]);
+    let [x1, y1] = view.to_pixel(view.world_max[0], view.world_max[1]);
+    let label = |v: f32| format!("{}", (v / step).round() * step);
+    let mut v = (view.world_min[0] / step).ceil() * step;
+    while v <= view.world_max[0] {
+        let x = view.to_pixel(v, 0.0)[0];
+        canvas.line([x, y0], [x, y0 + 5.0], 1.0, ink);
+        let t = label(v);
+        canvas.text(x - small.width(&t) * 0.5, y0 + 6.0, &t, &small, ink);
+        v += step;
+    }
+    let mut v = (view.world_min[1] / step).ceil() * step;
+    while v <= view.world_max[1] {
+        let y = view.to_pixel(0.0, v)[1];
+        canvas.line([x0 - 5.0, y], [x0, y], 1.0, ink);
+        let t = label(v);
+        canvas.text(x0 - 6.0 - small.width(&t), y - 6.0, &t, &small, ink);
+        v += step;
+    }
+    canvas.text(x1 + 3.0, y0 + 6.0, "x", &small, ink);
+    canvas.text(x0 - 10.0, y1 - 14.0, "y", &small, ink);
+}
+
+/// The colours of a height legend: `ramp(z)` for z in 0..`top` metres.
+pub struct HeightLegend<'a> {
+    /// Top of the ramp, metres.
+    pub top: f32,
+    /// Colour of a height, metres.
+    pub ramp: &'a dyn Fn(f32) -> Rgba,
+}
+
+/// Under a map made by [`map_frame`]: the axis ticks ([`draw_axis_ticks`]), a 1 m
+/// scale bar, the note that x and y are canonical metres, and the height legend when
+/// points are coloured by height.
+pub fn draw_map_scale(canvas: &mut Canvas, view: &TopdownView, heights: Option<&HeightLegend>) {
+    let ink = Rgba::rgb(34, 34, 38);
+    let small = TextStyle::regular(12.0);
+    draw_axis_ticks(canvas, view);
+    let y = view.to_pixel(0.0, view.world_min[1])[1] + 30.0;
+    let x0 = view.origin[0];
+    let x1 = x0 + view.px_per_m;
+    canvas.line([x0, y], [x1, y], 3.0, ink);
+    canvas.line([x0, y - 5.0], [x0, y + 5.0], 1.5, ink);
+    canvas.line([x1, y - 5.0], [x1, y + 5.0], 1.5, ink);
+    let mut x = x1 + 6.0;
+    x += canvas.text(x, y - 7.0, "1 m", &small, ink) + 16.0;
+    x += canvas.text(x, y - 7.0, "x, y: canonical frame, m", &small, ink) + 24.0;
+    if let Some(h) = heights {
+        x += canvas.text(x, y - 7.0, "height 0", &small, ink) + 4.0;
+        let w = 120.0;
+        for k in 0..w as u32 {
+            let z = (k as f32 + 0.5) / w * h.top;
+            canvas.fill_rect(x + k as f32, y - 6.0, 1.0, 12.0, (h.ramp)(z));
+        }
+        canvas.outline_polygon(
+            &[
+                [x, y - 6.0],
+                [x + w, y - 6.0],
+                [x + w, y + 6.0],
+                [x, y + 6.0],
+            ],
+            1.0,
+            Rgba::rgb(120, 120, 128),
+        );
+        canvas.text(x + w + 4.0, y - 7.0, &format!("{} m", h.top), &small, ink);
+    }
 }

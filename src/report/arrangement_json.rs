@@ -14,6 +14,9 @@ pub const ARRANGEMENT_FORMAT: &str = "place-cloud/arrangement@1";
 pub struct ArrangementReport {
     /// [`ARRANGEMENT_FORMAT`].
     pub format: String,
+    /// Units, frames, matrix layout and joint names: what the numbers below mean.
+    #[serde(flatten)]
+    pub conventions: Conventions,
     /// What was read.
     pub scan: ScanJson,
     /// The method (`dp`, `dp+obj`, `fmm`, or a baseline).
@@ -35,6 +38,62 @@ pub struct ArrangementReport {
     pub warnings: Vec<String>,
     /// Milliseconds per stage, in order.
     pub timings_ms: Timings,
+}
+
+/// What the file's numbers mean, stated in the file (`units`, `angle_units`,
+/// `frames`, `matrix_layout`, `yaw_convention`, `joint_names`). Missing in files of
+/// earlier versions, which read with these defaults.
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct Conventions {
+    /// Unit of every length and position: `metres`.
+    pub units: String,
+    /// Unit of every angle (yaws): `radians`.
+    pub angle_units: String,
+    /// The two frames positions and matrices refer to.
+    pub frames: FramesJson,
+    /// Layout of every 4x4 matrix (`canonical_from_sensor`, `pose_sensor`):
+    /// `row-major`, 16 numbers, the last row `0 0 0 1`.
+    pub matrix_layout: String,
+    /// How a yaw turns a box or a person.
+    pub yaw_convention: String,
+    /// Names of the 15 joints, in the order of each pose's `joints`.
+    pub joint_names: Vec<String>,
+}
+
+/// The frames' names and definitions.
+#[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+pub struct FramesJson {
+    /// The canonical frame (positions, polygons, roots, joints).
+    pub canonical: String,
+    /// The scan file's own frame (`pose_sensor`, `floor.normal_sensor`).
+    pub sensor: String,
+}
+
+impl Default for Conventions {
+    fn default() -> Self {
+        Conventions {
+            units: "metres".into(),
+            angle_units: "radians".into(),
+            frames: FramesJson {
+                canonical: "z up, floor at z = 0, x and y horizontal (a rigid map of the \
+                            sensor frame: canonical_from_sensor)"
+                    .into(),
+                sensor: "the scan file's own coordinates, scaled to metres by \
+                         scan.units_scale"
+                    .into(),
+            },
+            matrix_layout: "row-major".into(),
+            yaw_convention: "counter-clockwise about +z seen from above; yaw t faces \
+                             (-sin t, cos t); an object's front is its local +y, its \
+                             size is (w along local x, d along local y, h along z)"
+                .into(),
+            joint_names: crate::humans::Joint::ALL
+                .iter()
+                .map(|j| crate::model::model_file::joint_name_of(*j).to_string())
+                .collect(),
+        }
+    }
 }
 
 /// One requested instance.
@@ -97,7 +156,7 @@ pub struct PoseJson {
     pub human: HumanJson,
     /// Share of all object-samples assigned to it, 0-1.
     pub usage: f64,
-    /// Its 15 joints, canonical frame, metres (Kinect order).
+    /// Its 15 joints, canonical frame, metres, in the order of `joint_names`.
     pub joints: Vec<[f64; 3]>,
 }
 

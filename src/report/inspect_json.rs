@@ -127,7 +127,9 @@ pub struct CandidateCount {
 }
 
 /// Candidates of a category on one surface.
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 pub struct SurfaceCount {
     /// Surface id.
     pub surface: usize,

@@ -6,20 +6,27 @@ mod arrangement_ply;
 mod batch_summary;
 mod index_html;
 mod inspect_json;
+mod objects_mesh_ply;
 mod scene_json;
 mod schemas;
 mod surfaces_ply;
 
 pub use arrangement_json::{
-    p3, pose_sensor, r4, ArrangementReport, HumanJson, ObjectJson, PoseJson, ARRANGEMENT_FORMAT,
+    p3, pose_sensor, r4, ArrangementReport, Conventions, FramesJson, HumanJson, ObjectJson,
+    PoseJson, ARRANGEMENT_FORMAT,
 };
 pub use arrangement_ply::{
-    arrangement_cloud, box_edge_points, skeleton_points, write_arrangement_ply, OBJECT_COLORS,
+    arrangement_cloud, box_edge_points, skeleton_points, write_arrangement_ply, LabelledCloud,
+    OBJECT_COLORS,
 };
 pub use batch_summary::{BatchSummary, BATCH_SUMMARY_FORMAT};
 pub use index_html::{html_escape, index_html, picture_caption, INDEX_FILE};
 pub use inspect_json::{
     CandidateCount, FrameJson, InspectReport, ScanJson, SurfaceCount, Timings, INSPECT_FORMAT,
+};
+pub use objects_mesh_ply::{
+    write_objects_mesh, Drawing, TriangleMesh, GIVEN_ID_BASE, LIMB_THICKNESS, OBJECTS_MESH_FILE,
+    SKELETON_ID_BASE,
 };
 pub use scene_json::{FloorJson, HeadroomJson, SceneFields, SurfaceJson};
 pub use schemas::{file_schemas, schema_text, write_schemas, FileSchema};

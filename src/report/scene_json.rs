@@ -46,7 +46,9 @@ pub struct SurfaceJson {
 }
 
 /// Free space above a surface's cells, metres.
-#[derive(Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize,
+)]
 pub struct HeadroomJson {
     /// Smallest finite headroom (`null` when nothing was seen above any cell).
     pub min: Option<f64>,

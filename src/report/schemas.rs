@@ -65,7 +65,9 @@ pub fn file_schemas() -> Vec<FileSchema> {
         entry(
             "eval.schema.json",
             "RESULTS/eval.json of `eval`",
-            of(schemars::schema_for!(crate::evaluation::table1::EvalFile<'static>)),
+            of(schemars::schema_for!(
+                crate::evaluation::table1::EvalFile<'static>
+            )),
             Some(crate::evaluation::table1::EVAL_FORMAT),
         ),
         entry(
