@@ -546,7 +546,15 @@ fn no_pictures_leaves_out_the_pictures_only() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["arrangement.json", "arrangement.ply", "index.html"]);
+    assert_eq!(
+        names,
+        [
+            "arrangement.json",
+            "arrangement.ply",
+            "arrangement_objects.ply",
+            "index.html"
+        ]
+    );
     // Without --out there is nothing to leave out.
     let out = run_with(
         &[
