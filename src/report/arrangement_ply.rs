@@ -67,7 +67,7 @@ pub fn skeleton_points(s: &Skeleton, spacing: f32) -> Vec<Point3> {
 
 /// The drawn scan: points with colours and, per point, its `label` (0 = scan point,
 /// otherwise the `object_id` of what the point draws, as in
-/// [`super::objects_mesh_ply`]).
+/// `arrangement_objects.ply`: k, [`SKELETON_ID_BASE`] + k or [`GIVEN_ID_BASE`] + g).
 #[derive(Debug, Clone)]
 pub struct LabelledCloud {
     /// Points (canonical frame) and colours.
