@@ -146,6 +146,17 @@ pub enum RawCommand {
     /// Score a benchmark's labelled placements under a model, for plausibility.
     #[command(hide = true)]
     Calibrate(super::calibrate::RawCalibrate),
+    /// Regenerate the JSON Schemas of the output files in docs/schemas/.
+    #[command(hide = true)]
+    Schemas(RawSchemas),
+}
+
+/// Raw flags of `schemas`.
+#[derive(Debug, Args)]
+pub struct RawSchemas {
+    /// Output folder.
+    #[arg(value_name = "DIR", default_value = "docs/schemas")]
+    pub dir: PathBuf,
 }
 
 /// Units of the scan's coordinates.
@@ -287,6 +298,8 @@ pub enum Command {
         /// Seed.
         seed: u64,
     },
+    /// `schemas`: the output folder.
+    Schemas(PathBuf),
 }
 
 /// Validated arguments of `inspect`.
@@ -323,6 +336,7 @@ pub fn validate(raw: RawCli) -> anyhow::Result<Command> {
             dir: r.dir,
             seed: r.seed,
         }),
+        Some(RawCommand::Schemas(r)) => Ok(Command::Schemas(r.dir)),
         None => match raw.arrange.scan {
             Some(_) => Ok(Command::Arrange(Box::new(raw.arrange))),
             None => Err(Usage(
