@@ -220,10 +220,9 @@ fn glob_match(pattern: &str, name: &str) -> bool {
 /// exist, or it is a folder of plain files that holds `kind.marker` or only
 /// `kind.files` (an empty folder included); temporary files of ours don't count.
 pub fn check_replaceable(target: &Path, kind: &FolderKind) -> Result<()> {
-    let meta = match std::fs::symlink_metadata(target) {
-        Ok(m) => m,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(Error::io(target, e)),
+    let Ok(meta) = std::fs::symlink_metadata(target) else {
+        // Absent, or not reachable: writing it will say why.
+        return Ok(());
     };
     let refuse = |why: String| {
         Err(Error::content(

@@ -340,3 +340,42 @@ fn bad_batch_arguments_are_usage_errors() {
     assert!(text(&r.stderr).contains("no scans"), "{}", text(&r.stderr));
     assert!(!out.exists(), "a refused batch writes nothing");
 }
+
+#[test]
+fn a_folder_missing_a_file_is_redone_not_counted_done() {
+    // Issue 14: a failed save left arrangement.json without the PLY and the batch
+    // counted the folder as done. A scan is skipped only when every file is there.
+    let dir = tempfile::tempdir().unwrap();
+    let list = dir.path().join("list.txt");
+    std::fs::copy(
+        repo_cloud("office_small.ply"),
+        dir.path().join("office_small.ply"),
+    )
+    .unwrap();
+    std::fs::write(&list, "office_small.ply\n").unwrap();
+    let out = dir.path().join("out");
+    let first = batch(&list, &out, &["--no-pictures"]);
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    let scan = out.join("office_small_ply");
+    std::fs::remove_file(scan.join("arrangement.ply")).unwrap();
+    let again = batch(&list, &out, &["--no-pictures"]);
+    let stdout = text(&again.stdout);
+    assert!(stdout.contains("1 scans: 1 done, 0 skipped"), "{stdout}");
+    assert_eq!(
+        files(&scan),
+        ["arrangement.json", "arrangement.ply", "index.html"]
+    );
+    // Asking for pictures now: the folder without them is redone, with them.
+    let third = batch(&list, &out, &[]);
+    assert!(text(&third.stdout).contains("1 done, 0 skipped"));
+    assert!(scan.join("topdown.png").is_file());
+    let fourth = batch(&list, &out, &[]);
+    assert!(text(&fourth.stdout).contains("0 done, 1 skipped"));
+    // Nothing staged is left beside the scan folders.
+    let mut beside: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    beside.sort();
+    assert_eq!(beside, ["office_small_ply", "summary.csv", "summary.json"]);
+}

@@ -540,7 +540,7 @@ fn export_names_the_methods_that_need_training() {
 }
 
 #[test]
-fn a_bad_scan_leaves_no_sheet_behind() {
+fn a_bad_scan_is_reported_and_the_other_sheets_are_written() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("sheet");
     let bad = tmp.path().join("broken.ply");
@@ -563,10 +563,33 @@ fn a_bad_scan_leaves_no_sheet_behind() {
         "--out",
         out.to_str().unwrap(),
     ]);
+    // Each scan is isolated (issue 14): the bad one is reported, the good one's
+    // sheet and the key are written, and the exit status says one failed.
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("broken.ply"), "{err}");
+    assert!(text(&o.stdout).contains("failed: "), "{}", text(&o.stdout));
+    let mut left: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["README.txt", "key.json", "office_small.html"]);
+    let key: Value = serde_json::from_slice(&std::fs::read(out.join("key.json")).unwrap()).unwrap();
+    assert_eq!(key["sheets"].as_array().unwrap().len(), 1);
+    // With no good scan, nothing is written.
+    let o = run(&[
+        "rate",
+        "export",
+        "--scans",
+        bad.to_str().unwrap(),
+        "--objects",
+        "laptop",
+        "--methods",
+        "dp",
+        "--out",
+        tmp.path().join("none").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains("broken.ply"));
-    let left: Vec<_> = std::fs::read_dir(&out)
-        .map(|d| d.filter_map(|e| e.ok()).collect())
-        .unwrap_or_default();
-    assert!(left.is_empty(), "{left:?}");
+    assert!(!tmp.path().join("none").exists());
 }

@@ -10,6 +10,7 @@ mod inference;
 mod labels;
 mod model;
 mod objects;
+mod outputs;
 mod placement;
 mod preprocess;
 mod rate;

@@ -10,9 +10,11 @@ use super::progress::Progress;
 use super::train::load_training;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
+use place_cloud::atomic::check_replaceable;
 use place_cloud::cloud::ScanSource;
 use place_cloud::job::{
     prepare_scan, training_examples, write_outputs, FittedMethod, OutputSettings, ScanSettings,
+    JOB_FOLDER,
 };
 use place_cloud::model::HumanModel;
 use place_cloud::objects::{Catalogue, ObjectRequest};
@@ -58,6 +60,10 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
     };
     check_method(&r.method, r.train.as_deref())?;
     check_out_dir(r.out.as_deref())?;
+    if let Some(out) = &r.out {
+        // Refused before any work: the folder is replaced as a whole.
+        check_replaceable(out, &JOB_FOLDER).map_err(|e| Usage(format!("--out {e}")))?;
+    }
     Ok(ArrangeArgs {
         source: scan.source,
         objects,
@@ -118,13 +124,14 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
         .0
         .insert(0, ("model".into(), model_ms));
 
+    let mut written = Vec::new();
     if let Some(dir) = &a.out {
         progress.stage("drawing and writing");
         let settings = OutputSettings {
             pictures: a.pictures,
             ..OutputSettings::default()
         };
-        write_outputs(dir, &scan, &result, &settings).map_err(|source| Internal {
+        written = write_outputs(dir, &scan, &result, &settings).map_err(|source| Internal {
             what: format!("writing the results to {}", dir.display()),
             source,
         })?;
@@ -135,7 +142,8 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
             serde_json::to_string_pretty(&result.report).context("serialising the arrangement")?;
         println!("{json}");
     } else {
-        print!("{}", arrange_text::render(&result.report, a.out.as_deref()));
+        let out = a.out.as_deref().map(|d| (d, written.as_slice()));
+        print!("{}", arrange_text::render(&result.report, out));
     }
     Ok(ExitCode::SUCCESS)
 }

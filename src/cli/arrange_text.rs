@@ -12,8 +12,30 @@ fn kind_name<T: serde::Serialize>(kind: &T) -> String {
         .unwrap_or_default()
 }
 
-/// Renders the report for a terminal. `out` is the `--out` folder, when given.
-pub fn render(r: &ArrangementReport, out: Option<&Path>) -> String {
+/// What a folder holds, in words: `arrangement.json, arrangement.ply, index.html
+/// and 6 pictures` (PNGs counted, the other files named).
+fn written(files: &[String]) -> String {
+    let pngs = files.iter().filter(|f| f.ends_with(".png")).count();
+    let mut parts: Vec<String> = files
+        .iter()
+        .filter(|f| !f.ends_with(".png"))
+        .cloned()
+        .collect();
+    match pngs {
+        0 => {}
+        1 => parts.push("1 picture".into()),
+        n => parts.push(format!("{n} pictures")),
+    }
+    match parts.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        Some((last, _)) => last.clone(),
+        None => "nothing".into(),
+    }
+}
+
+/// Renders the report for a terminal. `out` is the `--out` folder with the files
+/// written in it, when given.
+pub fn render(r: &ArrangementReport, out: Option<(&Path, &[String])>) -> String {
     let mut s = String::new();
     let placed = r.objects.iter().filter(|o| o.placed).count();
     let _ = writeln!(
@@ -78,11 +100,13 @@ pub fn render(r: &ArrangementReport, out: Option<&Path>) -> String {
     }
     let total: f64 = r.timings_ms.total();
     let _ = writeln!(s, "  took {:.2} s", total / 1e3);
-    if let Some(dir) = out {
+    if let Some((dir, files)) = out {
         let _ = writeln!(
             s,
-            "  wrote {0}/arrangement.json, arrangement.ply and the pictures; open {0}/index.html",
-            dir.display()
+            "  wrote {}: {}; open {}",
+            dir.display(),
+            written(files),
+            dir.join("index.html").display()
         );
     }
     for w in &r.warnings {

@@ -7,6 +7,7 @@ use super::args::InspectArgs;
 use super::progress::Progress;
 use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
+use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::cloud::{self, PointCloud, ReadOptions, ScanSource, Units};
 use place_cloud::math::Vector3;
 use place_cloud::objects::{
@@ -17,12 +18,23 @@ use place_cloud::report::{
     SceneFields, SurfaceCount, Timings, INSPECT_FORMAT,
 };
 use place_cloud::{Perception, Scene};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
+/// `inspect --out`'s folder, for [`StagedDir`].
+const INSPECT_FOLDER: FolderKind = FolderKind {
+    what: "inspect --out",
+    marker: "inspect.json",
+    files: &["surfaces.ply"],
+};
+
 /// Runs `inspect`.
 pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
+    if let Some(out) = &a.out {
+        // Refused before any work: the folder is replaced as a whole.
+        check_replaceable(out, &INSPECT_FOLDER).map_err(|e| Usage(format!("--out {e}")))?;
+    }
     let progress = Progress::start();
     let mut timings = Timings::default();
 
@@ -147,26 +159,29 @@ fn count_candidates(
         .collect())
 }
 
-/// Writes DIR/surfaces.ply and DIR/inspect.json, each atomically; if the second fails
-/// the first is removed, so a failed run leaves no output file.
+/// Writes DIR/surfaces.ply and DIR/inspect.json (last) to a staging folder that
+/// then replaces DIR as a whole, so a failed run leaves the previous DIR as it was.
 fn write_outputs(dir: &Path, colored: &PointCloud, json: &str) -> anyhow::Result<()> {
-    let internal = |what: String| move |source| Internal { what, source };
-    std::fs::create_dir_all(dir)
-        .map_err(|e| place_cloud::Error::io(dir, e))
-        .map_err(internal(format!(
-            "creating the output folder {}",
-            dir.display()
-        )))?;
-    let ply: PathBuf = dir.join("surfaces.ply");
-    write_surfaces_ply(&ply, colored).map_err(internal(format!("writing {}", ply.display())))?;
-    let path = dir.join("inspect.json");
-    let r = place_cloud::atomic::write_atomic(&path, |w| {
-        w.write_all(json.as_bytes())?;
-        w.write_all(b"\n")
-    });
-    if let Err(e) = r {
-        let _ = std::fs::remove_file(&ply);
-        return Err(internal(format!("writing {}", path.display()))(e).into());
-    }
+    let internal = |source| Internal {
+        what: format!("writing the results to {}", dir.display()),
+        source,
+    };
+    let staged = StagedDir::create(dir, &INSPECT_FOLDER).map_err(internal)?;
+    write_surfaces_ply(&staged.path().join("surfaces.ply"), colored)
+        .map_err(|e| match e {
+            // Name the file asked for, not the staging one.
+            place_cloud::Error::Io { source, .. } => {
+                place_cloud::Error::io(dir.join("surfaces.ply"), source)
+            }
+            e => e,
+        })
+        .map_err(internal)?;
+    staged
+        .write("inspect.json", |w| {
+            w.write_all(json.as_bytes())?;
+            w.write_all(b"\n")
+        })
+        .map_err(internal)?;
+    staged.commit().map_err(internal)?;
     Ok(())
 }

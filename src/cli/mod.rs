@@ -2,7 +2,9 @@
 //!
 //! `main` = `run(parse())`: raw flags are parsed by clap, validated into high-level
 //! arguments ([`args`]), and run; errors print as `place-cloud: error: <chain>` with
-//! exit status 2 for usage and input errors and 1 for internal failures.
+//! exit status 2 for usage and input errors and 1 for internal failures. A closed
+//! stdout or stderr (`place-cloud ... --json | head -1`) ends the program quietly
+//! with status 0, as ripgrep does.
 
 mod args;
 mod arrange;
@@ -42,13 +44,40 @@ const EXIT_INTERNAL: u8 = 1;
 
 /// Parses the command line, runs it, and maps errors to a message and exit code.
 pub fn main() -> ExitCode {
-    match parse().and_then(run) {
+    quiet_broken_pipes();
+    let ran = std::panic::catch_unwind(|| match parse().and_then(run) {
         Ok(code) => code,
         Err(err) => {
             eprintln!("place-cloud: error: {}", message(&err));
             ExitCode::from(exit_status(&err))
         }
+    });
+    match ran {
+        Ok(code) => code,
+        // The reader went away: what it wanted was written, so this is no failure.
+        Err(payload) if is_broken_pipe(&*payload) => ExitCode::SUCCESS,
+        Err(payload) => std::panic::resume_unwind(payload),
     }
+}
+
+/// Whether a panic is `print!`'s on a closed stdout or stderr (EPIPE, os error 32).
+fn is_broken_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    let text = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("");
+    text.starts_with("failed printing to std") && text.contains("os error 32")
+}
+
+/// Makes the panic hook silent for [`is_broken_pipe`] panics (the others still print).
+fn quiet_broken_pipes() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_broken_pipe(info.payload()) {
+            previous(info);
+        }
+    }));
 }
 
 /// The error chain joined by `: `, skipping a cause whose text the message already

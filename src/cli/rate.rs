@@ -8,9 +8,10 @@ use super::progress::Progress;
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Subcommand;
+use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::cloud::ScanSource;
 use place_cloud::job::{
-    needs_training, prepare_scan, training_examples, FittedMethod, ScanSettings,
+    isolated, needs_training, prepare_scan, training_examples, FittedMethod, ScanSettings,
 };
 use place_cloud::placement;
 use place_cloud::rating::{
@@ -43,6 +44,13 @@ Co = % of objects rated semantically correct (every rater's labels pooled), Sc =
 overall score 0-5, Average = mean over the scenes. Agreement: Krippendorff's alpha
 (nominal) of the correct labels, Fleiss' kappa when each object has the same number of
 raters, and the mean pairwise Spearman rho (and Pearson r) of the scores.";
+
+/// `rate export --out`'s folder, for [`StagedDir`].
+const SHEET_FOLDER: FolderKind = FolderKind {
+    what: "rate export",
+    marker: rating::KEY_FILE,
+    files: &["*.html", "README.txt"],
+};
 
 /// The default methods of `rate export` (the paper's Table 2 rows we have).
 const DEFAULT_METHODS: &str = "dp,dp+obj,height,obj,open";
@@ -242,6 +250,8 @@ fn export(
     let request = parse_objects(objects)?;
     let scans = expand_scans(scans)?;
     check_out_dir(Some(out))?;
+    // Refused before any work: the folder is replaced as a whole.
+    check_replaceable(out, &SHEET_FOLDER).map_err(|e| Usage(format!("--out {e}")))?;
     // The scan flags are checked as the main job checks them (the path is a stand-in).
     let scan_args = validate_scan(Path::new("scan.ply"), seed, scan_flags)?;
     let clock = Instant::now();
@@ -287,69 +297,101 @@ fn export(
         sheets: Vec::new(),
     };
     let mut sheets = Vec::new();
+    let mut failed: Vec<(String, String)> = Vec::new();
     for (i, (path, name)) in scans.iter().zip(&names).enumerate() {
-        let source = ScanSource::File(path.clone());
-        let scan = prepare_scan(&source, &request, None, &settings, &|s| progress.stage(s))
-            .with_context(|| format!("scan {}", path.display()))?;
-        debug_assert_eq!(sheet_objects(&scan), objects);
-        let canonical = canonical_cloud(&scan);
-        let order = shuffled_methods(methods.len(), seed, i);
-        let mut results = Vec::new();
-        for (m, method) in fitted.iter().enumerate() {
-            progress.stage(&format!("{name}: arranging with method {}", m + 1));
-            results.push(
-                scan.arrange(method, seed, "embedded")
-                    .with_context(|| format!("scan {}: method {}", path.display(), methods[m]))?,
-            );
-        }
-        progress.stage(&format!("{name}: drawing"));
-        let camera = sheet_camera(&scan, &canonical, &results);
-        let mut arrangements = Vec::new();
-        let mut letters = Vec::new();
-        for (k, &m) in order.iter().enumerate() {
-            let l = letter(k);
-            let pictures = blind_pictures(&scan, &results[m], &canonical, &l, camera.as_ref())
-                .map_err(|source| Internal {
-                    what: format!("drawing {name}'s arrangement {l}"),
-                    source,
-                })?;
-            arrangements.push(SheetArrangement {
-                letter: l.clone(),
-                pictures,
-                rows: placement_rows(&scan, &results[m]),
-            });
-            letters.push(KeyLetter {
-                letter: l,
-                method: methods[m].clone(),
-            });
-        }
-        let page = SheetPage {
-            sheet: name.clone(),
-            export: export.clone(),
-            objects: objects.clone(),
-            arrangements,
-        };
-        let file = format!("{name}.html");
-        sheets.push((file.clone(), rating::render_sheet(&page)));
-        key.sheets.push(KeySheet {
-            sheet: name.clone(),
-            file,
-            scan: path.display().to_string(),
-            letters,
-            objects: objects.clone(),
+        // Each scan isolated: one that fails, even by a panic, is reported and the
+        // other sheets are still written.
+        let sheet = isolated(path, || -> anyhow::Result<(String, String, KeySheet)> {
+            let source = ScanSource::File(path.clone());
+            let scan = prepare_scan(&source, &request, None, &settings, &|s| progress.stage(s))
+                .with_context(|| format!("scan {}", path.display()))?;
+            debug_assert_eq!(sheet_objects(&scan), objects);
+            let canonical = canonical_cloud(&scan);
+            let order = shuffled_methods(methods.len(), seed, i);
+            let mut results = Vec::new();
+            for (m, method) in fitted.iter().enumerate() {
+                progress.stage(&format!("{name}: arranging with method {}", m + 1));
+                results.push(
+                    scan.arrange(method, seed, "embedded").with_context(|| {
+                        format!("scan {}: method {}", path.display(), methods[m])
+                    })?,
+                );
+            }
+            progress.stage(&format!("{name}: drawing"));
+            let camera = sheet_camera(&scan, &canonical, &results);
+            let mut arrangements = Vec::new();
+            let mut letters = Vec::new();
+            for (k, &m) in order.iter().enumerate() {
+                let l = letter(k);
+                let pictures = blind_pictures(&scan, &results[m], &canonical, &l, camera.as_ref())
+                    .map_err(|source| Internal {
+                        what: format!("drawing {name}'s arrangement {l}"),
+                        source,
+                    })?;
+                arrangements.push(SheetArrangement {
+                    letter: l.clone(),
+                    pictures,
+                    rows: placement_rows(&scan, &results[m]),
+                });
+                letters.push(KeyLetter {
+                    letter: l,
+                    method: methods[m].clone(),
+                });
+            }
+            let page = SheetPage {
+                sheet: name.clone(),
+                export: export.clone(),
+                objects: objects.clone(),
+                arrangements,
+            };
+            let file = format!("{name}.html");
+            let key_sheet = KeySheet {
+                sheet: name.clone(),
+                file: file.clone(),
+                scan: path.display().to_string(),
+                letters,
+                objects: objects.clone(),
+            };
+            Ok((file, rating::render_sheet(&page), key_sheet))
         });
-        eprintln!(
-            "{name}: {} arrangements of {} objects ({:.1} s so far)",
-            methods.len(),
-            objects.len(),
-            clock.elapsed().as_secs_f64()
-        );
+        match sheet {
+            Ok((file, html, key_sheet)) => {
+                sheets.push((file, html));
+                key.sheets.push(key_sheet);
+                eprintln!(
+                    "{name}: {} arrangements of {} objects ({:.1} s so far)",
+                    methods.len(),
+                    objects.len(),
+                    clock.elapsed().as_secs_f64()
+                );
+            }
+            Err(e) => {
+                let why = format!("{e:#}");
+                eprintln!("place-cloud: rate export: {}: {why}", path.display());
+                failed.push((path.display().to_string(), why));
+            }
+        }
+    }
+    if sheets.is_empty() {
+        return Err(Usage(format!(
+            "no scan could be arranged, so no sheet was written: {}",
+            failed
+                .iter()
+                .map(|(_, why)| why.as_str())
+                .collect::<Vec<_>>()
+                .join("; ")
+        ))
+        .into());
     }
     progress.stage("writing the sheets");
-    rating::write_export(out, &sheets, &key).map_err(|source| Internal {
+    // The sheet folder is written whole beside OUT and swapped in.
+    let internal = |source| Internal {
         what: format!("writing the sheets to {}", out.display()),
         source,
-    })?;
+    };
+    let staged = StagedDir::create(out, &SHEET_FOLDER).map_err(internal)?;
+    rating::write_export(staged.path(), &sheets, &key).map_err(internal)?;
+    staged.commit().map_err(internal)?;
     drop(progress);
     for (file, html) in &sheets {
         println!(
@@ -369,7 +411,14 @@ fn export(
         methods.len(),
         clock.elapsed().as_secs_f64()
     );
-    Ok(ExitCode::SUCCESS)
+    for (scan, why) in &failed {
+        println!("  failed: {scan}: {why}");
+    }
+    Ok(if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
 }
 
 fn summarize(sheet: &Path, ratings: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {

@@ -3,6 +3,7 @@
 //! writes it as a versioned JSON file (SPEC 6), atomically.
 
 use super::args::RawTrain;
+use super::progress::Progress;
 use super::{Internal, Usage};
 use anyhow::Context;
 use indicatif::ProgressBar;
@@ -34,8 +35,11 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
         .into());
     }
     let clock = Instant::now();
+    let reading = Progress::start();
+    reading.stage(&format!("reading the benchmark {}", a.dir.display()));
     let dataset = load_benchmark(&a.dir, &ProgressBar::hidden())
         .with_context(|| format!("reading the benchmark {}", a.dir.display()))?;
+    drop(reading);
     let examples = place_cloud::job::training_examples(&dataset);
     if examples.is_empty() {
         return Err(Usage(format!(
@@ -53,10 +57,23 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
     );
     let mut settings = HumanSettings::default();
     settings.learn.iterations = a.iterations;
+    // A spinner on a terminal; the lines above and below otherwise.
+    let progress = Progress::start();
+    progress.stage(&format!(
+        "learning {} ({}), at most {} iterations",
+        a.method,
+        if a.method == "fmm" {
+            "Eq. 5, EM"
+        } else {
+            "Eq. 4"
+        },
+        a.iterations
+    ));
     let mut model = match a.method.as_str() {
         "fmm" => train_fmm(&examples, &settings, a.seed)?,
         _ => train_dp(&examples, &settings, a.seed)?,
     };
+    drop(progress);
     model.training.source = format!(
         "{} trained on {} ({} rooms, {} arrangements) with seed {}",
         a.method,

@@ -1,9 +1,9 @@
 //! Many scans through the main job (`place-cloud batch`): list the scans, take this
 //! shard's share, skip scans whose output is complete, run the rest in parallel, and
-//! summarise what happened to every scan. A scan that fails is reported and the
-//! batch goes on.
+//! summarise what happened to every scan. A scan that fails for any reason, a panic
+//! included ([`isolated`]), is reported and the batch goes on.
 
-use super::{outputs_complete, prepare_scan, write_outputs, FittedMethod, OutputSettings};
+use super::{folder_complete, prepare_scan, write_outputs, FittedMethod, OutputSettings};
 use super::{ScanSettings, ARRANGEMENT_FILE};
 use crate::cloud::ScanSource;
 use crate::objects::ObjectRequest;
@@ -11,6 +11,8 @@ use crate::report::ArrangementReport;
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// File extensions a batch folder is searched for (case-insensitive).
@@ -255,13 +257,13 @@ fn run_one(scan: &BatchScan, out: &Path, settings: &BatchSettings<'_>) -> ScanOu
             return outcome;
         }
     }
-    let result = (|| -> Result<ArrangementReport> {
+    let result = isolated(&scan.path, || -> Result<ArrangementReport> {
         let source = ScanSource::File(scan.path.clone());
         let prepared = prepare_scan(&source, settings.request, None, &settings.scan, &|_| {})?;
         let result = prepared.arrange(settings.method, settings.seed, settings.model_name)?;
         write_outputs(&dir, &prepared, &result, &settings.outputs)?;
         Ok(result.report)
-    })();
+    });
     match result {
         Ok(r) => fill(&mut outcome, &r),
         Err(e) => {
@@ -273,10 +275,89 @@ fn run_one(scan: &BatchScan, out: &Path, settings: &BatchSettings<'_>) -> ScanOu
     outcome
 }
 
-/// The report in `dir` if it is complete and answers this batch's question (same
-/// method, seed and objects); otherwise the scan is run again.
+/// Isolating sections running now; while any runs, the panic hook records
+/// panics instead of printing them.
+static ISOLATING: AtomicUsize = AtomicUsize::new(0);
+/// Recent panics seen by the hook while isolating: (message, `file:line`).
+static PANICS: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+
+/// The text of a panic payload (`panic!`'s message, or a stand-in).
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "a panic with no message".to_string()
+    }
+}
+
+/// Installs, once, a panic hook that records panics (message and place) while an
+/// [`isolated`] section runs, and otherwise calls the previous hook.
+fn install_panic_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if ISOLATING.load(Ordering::SeqCst) == 0 {
+                return previous(info);
+            }
+            let place = info
+                .location()
+                .map(|l| format!("{}:{}", l.file(), l.line()))
+                .unwrap_or_default();
+            if let Ok(mut v) = PANICS.lock() {
+                v.push((panic_text(info.payload()), place));
+                let excess = v.len().saturating_sub(64);
+                v.drain(..excess);
+            }
+        }));
+    });
+}
+
+/// Runs one scan's `work` so that nothing it does ends the caller: an error is
+/// returned as is, and a panic (in `work` or in the rayon tasks it spawns) becomes
+/// an error naming `scan`, the panic's message and where it happened. The batch
+/// and `rate export` run each scan through it (issue 14: a panicking scan must not
+/// take the batch or its summary down).
+pub fn isolated<T, E: From<Error>>(
+    scan: &Path,
+    work: impl FnOnce() -> std::result::Result<T, E>,
+) -> std::result::Result<T, E> {
+    install_panic_hook();
+    ISOLATING.fetch_add(1, Ordering::SeqCst);
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+    ISOLATING.fetch_sub(1, Ordering::SeqCst);
+    match caught {
+        Ok(r) => r,
+        Err(payload) => {
+            let text = panic_text(&*payload);
+            let place = PANICS
+                .lock()
+                .ok()
+                .and_then(|v| {
+                    v.iter()
+                        .rev()
+                        .find(|(m, _)| *m == text)
+                        .map(|(_, p)| p.clone())
+                })
+                .filter(|p| !p.is_empty())
+                .map(|p| format!(" at {p}"))
+                .unwrap_or_default();
+            Err(Error::content(
+                scan,
+                format!("internal error{place}: {text} (a bug in place-cloud; please report it)"),
+            )
+            .into())
+        }
+    }
+}
+
+/// The report in `dir` if it is complete (every file this batch's settings write
+/// is there) and answers this batch's question (same method, seed and objects);
+/// otherwise the scan is run again.
 fn complete_report(dir: &Path, settings: &BatchSettings<'_>) -> Option<ArrangementReport> {
-    if !outputs_complete(dir) {
+    if !folder_complete(dir, &settings.outputs) {
         return None;
     }
     let text = std::fs::read_to_string(dir.join(ARRANGEMENT_FILE)).ok()?;
@@ -406,6 +487,46 @@ mod tests {
             PathBuf::from("/o/etc/x_ply")
         );
         assert_eq!(output_dir(out, "/abs/x.ply"), PathBuf::from("/o/abs/x_ply"));
+    }
+
+    #[test]
+    fn a_panicking_scan_becomes_an_error_naming_it() {
+        let scan = Path::new("rooms/bad.ply");
+        let e = isolated(scan, || -> Result<()> {
+            let v: Vec<u32> = Vec::new();
+            let k = v.len() + 3;
+            std::hint::black_box(v[k]); // index out of bounds
+            Ok(())
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("rooms/bad.ply: internal error at src/job/batch_run.rs:"),
+            "{e}"
+        );
+        assert!(e.contains("index out of bounds"), "{e}");
+        // A panic in a rayon task the work spawns is caught as well.
+        let e = isolated(scan, || -> Result<u32> {
+            Ok((0..64u32)
+                .into_par_iter()
+                .map(|i| {
+                    if i == 40 {
+                        panic!("chain {i} broke")
+                    } else {
+                        i
+                    }
+                })
+                .sum())
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("chain 40 broke"), "{e}");
+        // Errors and results pass through unchanged.
+        assert_eq!(isolated(scan, || Ok::<_, Error>(7)).unwrap(), 7);
+        let e = isolated(scan, || -> Result<()> {
+            Err(Error::content(scan, "no floor"))
+        });
+        assert_eq!(e.unwrap_err().to_string(), "rooms/bad.ply: no floor");
     }
 
     #[test]

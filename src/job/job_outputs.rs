@@ -1,11 +1,12 @@
 //! The output folder of one scan (SPEC 6): `arrangement.ply` (the scan with the
 //! boxes and the explaining skeletons drawn in), the pictures, and `arrangement.json`.
-//! Every file is staged to a temporary name and all are renamed together,
-//! `arrangement.json` last, so its presence marks a complete output and an
-//! interrupted run leaves none of its files.
+//! The folder is written whole under a staging name beside it and swapped in
+//! ([`crate::atomic::StagedDir`]), so a reused folder holds only the new run's
+//! files, and a failed or interrupted run leaves the previous one as it was.
 
 use super::{JobResult, PreparedScan};
-use crate::cloud::{stage_ply, PlyEncoding, PointCloud};
+use crate::atomic::{FolderKind, StagedDir};
+use crate::cloud::{write_ply, PlyEncoding, PointCloud};
 use crate::humans::Skeleton;
 use crate::humans::{Activity, Joint, PoseType};
 use crate::model::HumanModel;
@@ -30,6 +31,20 @@ use std::path::Path;
 
 /// The file whose presence marks a complete output folder.
 pub const ARRANGEMENT_FILE: &str = "arrangement.json";
+
+/// The main job's output folder, for [`StagedDir`]: replaced as a whole when it
+/// holds `arrangement.json` or only these files. Add a file here when the job
+/// starts writing it.
+pub const JOB_FOLDER: FolderKind = FolderKind {
+    what: "the main job's output",
+    marker: ARRANGEMENT_FILE,
+    files: &[
+        "arrangement.ply",
+        "arrangement_objects.ply",
+        "index.html",
+        "*.png",
+    ],
+};
 
 /// What to write besides arrangement.json.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,54 +74,74 @@ pub fn outputs_complete(dir: &Path) -> bool {
         .unwrap_or(false)
 }
 
+/// Whether `dir` holds everything a run with `settings` writes: a complete
+/// [`outputs_complete`] `arrangement.json`, `index.html`, `arrangement.ply` when
+/// `settings.cloud` and `topdown.png` when `settings.pictures`. With the folder
+/// swap a folder is whole or absent; this also catches folders from older runs.
+pub fn folder_complete(dir: &Path, settings: &OutputSettings) -> bool {
+    let has = |f: &str| dir.join(f).is_file();
+    outputs_complete(dir)
+        && has(INDEX_FILE)
+        && (!settings.cloud || has("arrangement.ply"))
+        && (!settings.pictures || has("topdown.png"))
+}
+
 /// Writes `dir`'s files for `result` on `scan`: all of them or, on any failure,
-/// none (files of an earlier run are replaced only when every new file is ready).
+/// none. They go to a staging folder beside `dir` that replaces `dir` as a whole
+/// (so no file of an earlier run survives), `arrangement.json` last. Returns the
+/// names of the files written, in order.
 pub fn write_outputs(
     dir: &Path,
     scan: &PreparedScan,
     result: &JobResult,
     settings: &OutputSettings,
-) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+) -> Result<Vec<String>> {
     let json = serde_json::to_string_pretty(&result.report)
         .map_err(|e| Error::invalid("arrangement", format!("cannot serialise: {e}")))?;
     let mut canonical = scan.raw.clone();
     canonical.transform(&scan.room.scene.frame.canonical_from_sensor);
-    let mut staged = Vec::new();
-    if settings.cloud {
-        let cloud = drawn_cloud(scan, result, &canonical);
-        staged.push(stage_ply(
-            &dir.join("arrangement.ply"),
-            &cloud,
-            PlyEncoding::BinaryLittleEndian,
-        )?);
-    }
-    let mut names = Vec::new();
-    if settings.pictures {
-        let encoded: Vec<(String, Result<Vec<u8>>)> = pictures(scan, result, &canonical)
+    // Drawn before the folder is touched.
+    let encoded: Vec<(String, Result<Vec<u8>>)> = if settings.pictures {
+        pictures(scan, result, &canonical)
             .into_par_iter()
             .map(|(name, canvas)| {
                 let png = canvas.png_bytes();
                 (name, png)
             })
-            .collect();
-        for (name, png) in encoded {
-            let png = png?;
-            staged.push(crate::atomic::stage(&dir.join(&name), |w| {
-                w.write_all(&png)
-            })?);
-            names.push(name);
-        }
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let staged = StagedDir::create(dir, &JOB_FOLDER)?;
+    if settings.cloud {
+        let cloud = drawn_cloud(scan, result, &canonical);
+        let path = staged.path().join("arrangement.ply");
+        write_ply(&path, &cloud, PlyEncoding::BinaryLittleEndian).map_err(|e| match e {
+            // Name the file the user asked for, not the staging one.
+            Error::Io { source, .. } => Error::io(dir.join("arrangement.ply"), source),
+            e => e,
+        })?;
+    }
+    let mut names = Vec::new();
+    for (name, png) in encoded {
+        let png = png?;
+        staged.write(&name, |w| w.write_all(&png))?;
+        names.push(name);
     }
     let page = index_html(&result.report, &names);
-    staged.push(crate::atomic::stage(&dir.join(INDEX_FILE), |w| {
-        w.write_all(page.as_bytes())
-    })?);
-    staged.push(crate::atomic::stage(&dir.join(ARRANGEMENT_FILE), |w| {
+    staged.write(INDEX_FILE, |w| w.write_all(page.as_bytes()))?;
+    staged.write(ARRANGEMENT_FILE, |w| {
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
-    })?);
-    crate::atomic::commit(staged)
+    })?;
+    staged.commit()?;
+    let mut files = vec![ARRANGEMENT_FILE.to_string()];
+    if settings.cloud {
+        files.push("arrangement.ply".into());
+    }
+    files.push(INDEX_FILE.into());
+    files.extend(names);
+    Ok(files)
 }
 
 /// The scan (canonical) with the placed and given boxes and the explaining skeletons.

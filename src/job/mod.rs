@@ -5,7 +5,7 @@
 //! 1. [`prepare_scan`]: read, perceive, find placement candidates (once per scan);
 //! 2. [`FittedMethod::fit`]: a method fitted once, used for any number of scans;
 //! 3. [`PreparedScan::arrange`]: place and explain, giving a [`JobResult`];
-//! 4. [`write_outputs`]: the output folder, every file atomic, `arrangement.json` last;
+//! 4. [`write_outputs`]: the output folder, written whole beside it and swapped in;
 //! 5. [`run_batch`]: many scans, sharded, resumable, a failed scan reported and skipped.
 
 mod batch_run;
@@ -15,13 +15,13 @@ mod job_outputs;
 mod scan_job;
 
 pub use batch_run::{
-    list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings, ScanOutcome, Shard,
-    SCAN_EXTENSIONS,
+    isolated, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings,
+    ScanOutcome, Shard, SCAN_EXTENSIONS,
 };
 pub use existing_objects::read_existing;
 pub use fitted_method::{needs_training, training_examples, FittedMethod};
 pub use job_outputs::{
-    arrangement_pictures, outputs_complete, picture_objects, write_outputs, OutputSettings,
-    ARRANGEMENT_FILE,
+    arrangement_pictures, folder_complete, outputs_complete, picture_objects, write_outputs,
+    OutputSettings, ARRANGEMENT_FILE, JOB_FOLDER,
 };
 pub use scan_job::{prepare_scan, JobResult, PreparedScan, ScanSettings};
