@@ -312,9 +312,18 @@ impl StagedDir {
             created,
             committed: false,
         };
-        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+        // Retried: a failed sibling (another batch scan) may remove a parent it
+        // created between the two calls.
+        let mut tries = 0;
+        loop {
+            std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+            match std::fs::create_dir(&dir.staging) {
+                Ok(()) => break,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound && tries < 3 => tries += 1,
+                Err(e) => return Err(Error::io(target, e)),
+            }
+        }
         remove_leftovers(&parent);
-        std::fs::create_dir(&dir.staging).map_err(|e| Error::io(target, e))?;
         Ok(dir)
     }
 

@@ -379,3 +379,40 @@ fn a_folder_missing_a_file_is_redone_not_counted_done() {
     beside.sort();
     assert_eq!(beside, ["office_small_ply", "summary.csv", "summary.json"]);
 }
+
+#[test]
+fn a_panicking_scan_is_failed_and_the_summary_is_written() {
+    // Issue 14: `--up 1,0,0` on the office panicked in HumanPlacer::finish and took
+    // the batch down (exit 101, no summary). Each scan is now isolated: whether
+    // the cause is fixed (done, or a clean error) or not (a caught panic), both
+    // scans are in the summary and nothing panics out.
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["a.ply", "b.ply"] {
+        std::fs::copy(repo_cloud("office_small.ply"), dir.path().join(name)).unwrap();
+    }
+    let list = dir.path().join("list.txt");
+    std::fs::write(&list, "a.ply\nb.ply\n").unwrap();
+    let out = dir.path().join("out");
+    let o = batch(&list, &out, &["--no-pictures", "--up", "1,0,0"]);
+    let err = text(&o.stderr);
+    assert!(matches!(o.status.code(), Some(0) | Some(2)), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let summary = read_json(&out.join("summary.json"));
+    for scan in ["a.ply", "b.ply"] {
+        let x = outcome(&summary, scan);
+        match x["status"].as_str() {
+            Some("done") => assert!(out
+                .join(scan.replace('.', "_"))
+                .join("arrangement.json")
+                .is_file()),
+            Some("failed") => {
+                let e = x["error"].as_str().unwrap();
+                assert!(e.contains(scan), "{e}");
+                assert!(!out.join(scan.replace('.', "_")).exists());
+            }
+            s => panic!("{scan}: {s:?}"),
+        }
+    }
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+}

@@ -214,15 +214,28 @@ fn kill_9_at_random_points_never_leaves_a_mixed_or_stale_folder() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
     let (mut completed, mut leftovers, mut missing) = (0, 0, 0);
     for round in 0..20 {
-        // Uniform over 20 % to 110 % of a full run: reading, Gibbs and the writes.
-        let delay = full.mul_f64(rng.random_range(0.2..1.1));
         let mut child = bin()
             .args(arrange_args(&out, "book,shoe", "1"))
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(delay);
+        if round % 2 == 0 {
+            // Uniform over 20 % to 110 % of a full run: reading, Gibbs, the writes.
+            std::thread::sleep(full.mul_f64(rng.random_range(0.2..1.1)));
+        } else {
+            // Aimed at the writes: 0-40 ms after the staging folder appears.
+            let clock = Instant::now();
+            while !names(tmp.path())
+                .iter()
+                .any(|n| n.starts_with(".out.staged-"))
+                && child.try_wait().unwrap().is_none()
+                && clock.elapsed() < full * 10
+            {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            std::thread::sleep(std::time::Duration::from_millis(rng.random_range(0..40)));
+        }
         let _ = child.kill(); // SIGKILL
         let status = child.wait().unwrap();
         if status.success() {
@@ -241,7 +254,7 @@ fn kill_9_at_random_points_never_leaves_a_mixed_or_stale_folder() {
             let files = names(&out);
             assert!(
                 complete_files(&files, &["book", "shoe"]),
-                "round {round}: a mixed folder after {delay:?}: {files:?}"
+                "round {round}: a mixed folder: {files:?}"
             );
             assert_eq!(categories(&out), ["book", "shoe"], "round {round}");
             new_states.push(now.clone());
