@@ -13,6 +13,7 @@ mod labels;
 mod model;
 mod never_crash;
 mod objects;
+mod outputs;
 mod placement;
 mod preprocess;
 mod rate;
