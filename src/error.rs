@@ -1,7 +1,17 @@
 //! The library's error type. Every variant names the file or setting at fault and
-//! what was expected, so the CLI can print it as is.
+//! what was expected, so the CLI can print it as is. Text that came from a file (a
+//! token, a header line, a name, the path itself) is escaped when shown
+//! ([`escape_text`]), so a hostile file cannot put control bytes on a terminal.
 
 use std::path::PathBuf;
+
+/// Longest message part shown, characters (a file's text beyond it is cut, `...`).
+const MAX_SHOWN: usize = 2000;
+
+/// A path as shown in messages: escaped, at most 500 characters.
+fn shown_path(path: &std::path::Path) -> String {
+    escape_text(&path.display().to_string(), 500)
+}
 
 /// Result alias for the library.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
@@ -10,7 +20,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The OS refused to read or write a file.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {}", shown_path(path), escape_text(&source.to_string(), MAX_SHOWN))]
     Io {
         /// The file.
         path: PathBuf,
@@ -19,7 +29,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A file's bytes do not follow its format (header, body, type).
-    #[error("{}: {problem}", path.display())]
+    #[error("{}: {}", shown_path(path), escape_text(problem, MAX_SHOWN))]
     Format {
         /// The file.
         path: PathBuf,
@@ -27,7 +37,7 @@ pub enum Error {
         problem: String,
     },
     /// The file parses but its content is unusable (no valid points, millimetres, ...).
-    #[error("{}: {problem}", path.display())]
+    #[error("{}: {}", shown_path(path), escape_text(problem, MAX_SHOWN))]
     Content {
         /// The file.
         path: PathBuf,
@@ -35,7 +45,7 @@ pub enum Error {
         problem: String,
     },
     /// A setting or argument breaks a precondition.
-    #[error("invalid {name}: {problem}")]
+    #[error("invalid {name}: {}", escape_text(problem, MAX_SHOWN))]
     Invalid {
         /// The setting.
         name: &'static str,
@@ -43,7 +53,7 @@ pub enum Error {
         problem: String,
     },
     /// An object name that is not a category nor an alias.
-    #[error("unknown object category '{name}'{}", suggestion.as_ref().map(|s| format!("; did you mean '{s}'?")).unwrap_or_default())]
+    #[error("unknown object category '{}'{}", escape_text(name, 80), suggestion.as_ref().map(|s| format!("; did you mean '{s}'?")).unwrap_or_default())]
     UnknownCategory {
         /// The name given.
         name: String,
@@ -51,7 +61,7 @@ pub enum Error {
         suggestion: Option<String>,
     },
     /// A stage could not produce its result on this scan.
-    #[error("{stage}: {problem}")]
+    #[error("{stage}: {}", escape_text(problem, MAX_SHOWN))]
     Stage {
         /// The pipeline stage.
         stage: &'static str,
@@ -103,5 +113,52 @@ impl Error {
             name,
             problem: problem.into(),
         }
+    }
+}
+
+/// Text taken from a file, made safe to print in a message: control bytes (and
+/// DEL, and C1 controls) become `\n`, `\t`, `\r`, `\0` or `\xNN` / `\u{NNNN}`, so a
+/// hostile file cannot move the cursor or recolour the terminal; at most `max_chars`
+/// characters are kept (then `...`).
+pub fn escape_text(text: &str, max_chars: usize) -> String {
+    let mut out = String::with_capacity(text.len().min(max_chars) + 3);
+    for (k, c) in text.chars().enumerate() {
+        if k == max_chars {
+            out.push_str("...");
+            break;
+        }
+        match c {
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            '\r' => out.push_str("\\r"),
+            '\0' => out.push_str("\\0"),
+            c if (c as u32) < 0x80 && c.is_control() => {
+                out.push_str(&format!("\\x{:02x}", c as u32))
+            }
+            c if c.is_control() => out.push_str(&format!("\\u{{{:04x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// [`escape_text`] on bytes that may not be UTF-8 (invalid bytes become U+FFFD).
+pub fn escape_bytes(bytes: &[u8], max_chars: usize) -> String {
+    escape_text(&String::from_utf8_lossy(bytes), max_chars)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_bytes_are_escaped() {
+        assert_eq!(
+            escape_text("a\x1b[31mb\n\x7f\u{85}", 80),
+            "a\\x1b[31mb\\n\\x7f\\u{0085}"
+        );
+        assert_eq!(escape_bytes(b"ok\xff\x00", 80), "ok\u{fffd}\\0");
+        assert_eq!(escape_text("abcdef", 3), "abc...");
+        assert_eq!(escape_text("métres", 80), "métres");
     }
 }

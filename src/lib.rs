@@ -50,6 +50,7 @@ pub mod error;
 pub mod evaluation;
 pub mod humans;
 pub mod inference;
+pub mod input_file;
 pub mod job;
 pub mod math;
 pub mod model;

@@ -905,6 +905,7 @@ fn bad_cloud_in_millimetres_is_detected_and_can_be_converted() {
     assert_names(&e, "room_mm.ply", "rescale by 0.001");
     let opts = ReadOptions {
         units: Units::Millimetres,
+        ..ReadOptions::default()
     };
     let c = read_scan_with(&scan(&p), &opts).unwrap();
     let want = room(1.0);

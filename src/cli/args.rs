@@ -116,6 +116,10 @@ pub struct RawScanFlags {
     /// Voxel size of the down-sampling, metres.
     #[arg(long, value_name = "M", default_value_t = 0.02)]
     pub voxel: f32,
+    /// Most points a scan may declare; a larger scan is refused (the file may hold 32
+    /// bytes a point). About 45 bytes of memory a point at the peak.
+    #[arg(long, value_name = "N", default_value_t = place_cloud::cloud::DEFAULT_MAX_POINTS)]
+    pub max_points: usize,
 }
 
 /// The raw subcommands.
@@ -297,6 +301,8 @@ pub struct InspectArgs {
     pub units_scale: Option<f64>,
     /// Perception settings (seed, voxel, up hint).
     pub config: PerceptionConfig,
+    /// `--max-points`: most points a scan may declare.
+    pub max_points: usize,
 }
 
 /// Validates raw flags into a command.
@@ -335,6 +341,8 @@ pub struct ScanArgs {
     pub units_scale: Option<f64>,
     /// Perception settings (seed, voxel, up hint).
     pub config: PerceptionConfig,
+    /// `--max-points`: most points a scan may declare.
+    pub max_points: usize,
 }
 
 /// Validates the scan flags shared by `inspect` and the main job.
@@ -360,6 +368,9 @@ pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result
             ScanSource::File(scan.to_path_buf())
         }
     };
+    if f.max_points == 0 {
+        return Err(Usage("--max-points 0: must be at least 1".into()).into());
+    }
     if !(f.voxel.is_finite() && (0.001..=0.5).contains(&f.voxel)) {
         return Err(Usage(format!(
             "--voxel {}: must be between 0.001 and 0.5 metres",
@@ -387,6 +398,7 @@ pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result
             Some(Units::Mm) => Some(0.001),
         },
         config,
+        max_points: f.max_points,
     })
 }
 
@@ -438,6 +450,7 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
         json: r.json,
         out: r.out,
         units_scale: scan.units_scale,
+        max_points: scan.max_points,
         config: scan.config,
     })
 }

@@ -38,6 +38,7 @@ struct ArrangeArgs {
     json: bool,
     units_scale: Option<f64>,
     config: PerceptionConfig,
+    max_points: usize,
 }
 
 fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
@@ -72,6 +73,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         json: r.json,
         units_scale: scan.units_scale,
         config: scan.config,
+        max_points: scan.max_points,
     })
 }
 
@@ -102,6 +104,7 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
         config: a.config,
         catalogue: a.catalogue.clone(),
         units_scale: a.units_scale,
+        max_points: a.max_points,
     };
     let scan = prepare_scan(
         &a.source,

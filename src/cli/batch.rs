@@ -115,6 +115,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
             config: scan_args.config,
             catalogue: scan_args.catalogue,
             units_scale: scan_args.units_scale,
+            max_points: scan_args.max_points,
         },
         method: &method,
         model_name: &model_name,

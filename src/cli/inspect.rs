@@ -28,7 +28,7 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
 
     progress.stage("reading the scan");
     let clock = Instant::now();
-    let raw = read(&a.source, a.units_scale)?;
+    let raw = read(&a.source, a.units_scale, a.max_points)?;
     timings.push("read", ms(clock));
 
     progress.stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
@@ -93,7 +93,11 @@ pub(super) fn scan_path(source: &ScanSource) -> &Path {
 }
 
 /// Reads the scan; `units_scale` 0.001 (`--units mm`) scales millimetres to metres.
-pub(super) fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Result<PointCloud> {
+pub(super) fn read(
+    source: &ScanSource,
+    units_scale: Option<f64>,
+    max_points: usize,
+) -> anyhow::Result<PointCloud> {
     let units = match units_scale {
         Some(_) => {
             if matches!(source, ScanSource::Rgbd { .. }) {
@@ -107,7 +111,10 @@ pub(super) fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Res
         }
         None => Units::Metres,
     };
-    Ok(cloud::read_scan_with(source, &ReadOptions { units })?)
+    Ok(cloud::read_scan_with(
+        source,
+        &ReadOptions { units, max_points },
+    )?)
 }
 
 /// Feasible candidates per requested category and surface (SPEC 3.6): one search for

@@ -138,8 +138,11 @@ fn expand_scans(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
         let text = g.to_string_lossy();
         if let Some(list) = text.strip_prefix('@') {
             let list = Path::new(list);
-            let body = std::fs::read_to_string(list)
-                .map_err(|e| Usage(format!("--scans @{}: {e}", list.display())))?;
+            let body = place_cloud::input_file::read_text_file(
+                list,
+                place_cloud::input_file::MAX_TEXT_BYTES,
+            )
+            .map_err(|e| Usage(format!("--scans @{e}")))?;
             let base = list.parent().unwrap_or(Path::new(""));
             for line in body.lines().map(str::trim) {
                 if line.is_empty() || line.starts_with('#') {
@@ -262,6 +265,7 @@ fn export(
         config: scan_args.config,
         catalogue: scan_args.catalogue,
         units_scale: scan_args.units_scale,
+        max_points: scan_args.max_points,
     };
     let paths: Vec<&Path> = scans.iter().map(PathBuf::as_path).collect();
     let names = sheet_names(&paths);

@@ -19,7 +19,10 @@ pub use kdtree::{KdTree, Neighbours};
 pub use normals::{estimate_normals, normals_with_curvature, NormalSettings, Orientation};
 pub use pcd::{read_pcd, read_pcd_bytes};
 pub use ply::{read_ply, read_ply_bytes, stage_ply, write_ply, PlyEncoding};
-pub use read::{read_scan, read_scan_with, ReadOptions, ScanSource, Units};
+pub use read::{
+    read_scan, read_scan_with, scan_byte_cap, ReadOptions, ScanSource, Units, DEFAULT_MAX_POINTS,
+    MAX_COORDINATE_M,
+};
 pub use rgbd::{read_rgbd, read_rgbd_with, Intrinsics};
 
 use crate::math::{Point3, Vector3};

@@ -8,18 +8,36 @@ use rayon::prelude::*;
 use std::borrow::Cow;
 use std::path::Path;
 
-/// Reads a PCD file.
+/// Reads a PCD file (a regular file, checked before it is opened, of at most
+/// [`super::read::scan_byte_cap`] bytes for the default point limit).
 pub fn read_pcd(path: &Path) -> Result<PointCloud> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    read_pcd_bytes(&bytes, path)
+    let max = super::read::DEFAULT_MAX_POINTS;
+    let bytes = crate::input_file::read_regular_file(path, super::read::scan_byte_cap(max))?;
+    read_pcd_bytes_limited(&bytes, path, max)
 }
 
 /// Reads PCD data from memory; `path` is only used in messages and provenance.
 pub fn read_pcd_bytes(bytes: &[u8], path: &Path) -> Result<PointCloud> {
+    read_pcd_bytes_limited(bytes, path, super::read::DEFAULT_MAX_POINTS)
+}
+
+/// [`read_pcd_bytes`] refusing a header that declares more than `max_points` points.
+pub(super) fn read_pcd_bytes_limited(
+    bytes: &[u8],
+    path: &Path,
+    max_points: usize,
+) -> Result<PointCloud> {
     if bytes.is_empty() {
         return Err(Error::format(path, "empty file (0 bytes)"));
     }
     let header = Header::parse(bytes).map_err(|p| Error::format(path, p))?;
+    if header.points > max_points {
+        return Err(super::read::too_many_points(
+            path,
+            header.points,
+            max_points,
+        ));
+    }
     let body = &bytes[header.body_offset..];
     let columns = match header.data {
         DataKind::Ascii => Columns::ascii(&header, body),
@@ -91,6 +109,40 @@ impl Scalar {
             Scalar::I64 => i64::from_le_bytes(b[..8].try_into().unwrap()) as f64,
             Scalar::U64 => u64::from_le_bytes(b[..8].try_into().unwrap()) as f64,
             Scalar::F64 => f64::from_le_bytes(b[..8].try_into().unwrap()),
+        }
+    }
+
+    /// True when an ascii value `v` is a value of this type: integers whole and in
+    /// range, floats within their range (NaN and inf allowed).
+    fn fits(self, v: f64) -> bool {
+        let int = |lo: f64, hi: f64| v.fract() == 0.0 && (lo..=hi).contains(&v);
+        match self {
+            Scalar::I8 => int(i8::MIN as f64, i8::MAX as f64),
+            Scalar::I16 => int(i16::MIN as f64, i16::MAX as f64),
+            Scalar::I32 => int(i32::MIN as f64, i32::MAX as f64),
+            Scalar::I64 => int(i64::MIN as f64, i64::MAX as f64),
+            Scalar::U8 => int(0.0, u8::MAX as f64),
+            Scalar::U16 => int(0.0, u16::MAX as f64),
+            Scalar::U32 => int(0.0, u32::MAX as f64),
+            Scalar::U64 => int(0.0, u64::MAX as f64),
+            Scalar::F32 => !v.is_finite() || (v as f32).is_finite(),
+            Scalar::F64 => true,
+        }
+    }
+
+    /// The PCD TYPE and SIZE of this type, e.g. `U 1`.
+    fn name(self) -> &'static str {
+        match self {
+            Scalar::I8 => "I 1",
+            Scalar::I16 => "I 2",
+            Scalar::I32 => "I 4",
+            Scalar::I64 => "I 8",
+            Scalar::U8 => "U 1",
+            Scalar::U16 => "U 2",
+            Scalar::U32 => "U 4",
+            Scalar::U64 => "U 8",
+            Scalar::F32 => "F 4",
+            Scalar::F64 => "F 8",
         }
     }
 
@@ -359,10 +411,13 @@ impl<'a> Columns<'a> {
         let text = std::str::from_utf8(body).map_err(|_| "ascii body is not text")?;
         let width: usize = h.fields.iter().map(|f| f.count).sum();
         let mut offsets = Vec::with_capacity(h.fields.len());
+        // The field of each value of a line, for the type check.
+        let mut field_of = Vec::with_capacity(width);
         let mut off = 0;
-        for f in &h.fields {
+        for (fi, f) in h.fields.iter().enumerate() {
             offsets.push(off);
             off += f.count;
+            field_of.extend(std::iter::repeat_n(fi, f.count));
         }
         // The packed colour is the first value of the first rgb/rgba field.
         let colour_at = h
@@ -387,10 +442,20 @@ impl<'a> Columns<'a> {
                 if k >= width {
                     return Err(format!("ascii point {i} has more than {width} values"));
                 }
+                let shown = || crate::error::escape_text(w, 40);
                 let v = parse_ascii(w)
-                    .ok_or_else(|| format!("ascii point {i}: '{w}' is not a number"))?;
+                    .ok_or_else(|| format!("ascii point {i}: '{}' is not a number", shown()))?;
+                let f = &h.fields[field_of[k]];
                 if Some(k) == colour_at {
+                    // A packed colour may be its bits as an integer (see packed_bits).
                     bits.push(packed_bits(w, v));
+                } else if !f.scalar.fits(v) {
+                    return Err(format!(
+                        "ascii point {i}: '{}' is not a value of field '{}' (TYPE {})",
+                        shown(),
+                        f.name,
+                        f.scalar.name()
+                    ));
                 }
                 values.push(v);
                 n += 1;

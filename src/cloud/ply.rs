@@ -29,11 +29,14 @@ pub enum PlyEncoding {
 /// [`super::read_scan`] rejects that.
 pub fn read_ply(path: &Path) -> Result<PointCloud> {
     let io = |e: std::io::Error| Error::io(path, e);
+    // Refuse FIFOs and devices before opening (a FIFO with no writer blocks).
+    crate::input_file::regular_file_len(path)?;
     let mut file = std::fs::File::open(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
-    if meta.is_dir() {
-        return Err(Error::format(path, "is a directory, not a PLY file"));
+    if !meta.is_file() {
+        return Err(Error::format(path, "is not a regular file"));
     }
+    let max_points = super::read::DEFAULT_MAX_POINTS;
     // Read the first 64 KiB: the header is almost always within it. A binary body
     // of fixed-size records is then streamed; anything else is read whole.
     let mut head = Vec::with_capacity(HEAD_BYTES);
@@ -42,6 +45,7 @@ pub fn read_ply(path: &Path) -> Result<PointCloud> {
         .read_to_end(&mut head)
         .map_err(io)?;
     if let Ok(header) = parse_header(&head, path) {
+        check_vertex_count(&header, path, max_points)?;
         let body_len = meta.len().saturating_sub(header.body_offset as u64);
         let mut src = (&head[header.body_offset..]).chain(&mut file);
         if let Some(cloud) = decode_stream(&header, &mut src, body_len, path)? {
@@ -49,8 +53,19 @@ pub fn read_ply(path: &Path) -> Result<PointCloud> {
         }
     }
     // decode_stream read nothing when it declined: the file is at head.len().
-    file.read_to_end(&mut head).map_err(io)?;
-    read_ply_bytes(&head, path)
+    let cap = super::read::scan_byte_cap(max_points);
+    (&mut file)
+        .take(cap.saturating_sub(head.len() as u64).saturating_add(1))
+        .read_to_end(&mut head)
+        .map_err(io)?;
+    if head.len() as u64 > cap {
+        return Err(super::read::too_many_bytes(
+            path,
+            head.len() as u64,
+            max_points,
+        ));
+    }
+    read_ply_bytes_limited(&head, path, max_points)
 }
 
 /// How much `read_ply` reads to find the header before deciding how to read the body.
@@ -58,8 +73,29 @@ const HEAD_BYTES: usize = 64 << 10;
 
 /// Reads a PLY file held in memory; `name` is the file named in errors and provenance.
 pub fn read_ply_bytes(bytes: &[u8], name: &Path) -> Result<PointCloud> {
+    read_ply_bytes_limited(bytes, name, super::read::DEFAULT_MAX_POINTS)
+}
+
+/// [`read_ply_bytes`] refusing a file that declares more than `max_points` vertices.
+pub(super) fn read_ply_bytes_limited(
+    bytes: &[u8],
+    name: &Path,
+    max_points: usize,
+) -> Result<PointCloud> {
     let header = parse_header(bytes, name)?;
+    check_vertex_count(&header, name, max_points)?;
     decode_vertices(&header, bytes, name)
+}
+
+fn check_vertex_count(
+    header: &super::ply_header::PlyHeader,
+    path: &Path,
+    max: usize,
+) -> Result<()> {
+    match header.elements.iter().find(|e| e.name == "vertex") {
+        Some(el) if el.count > max => Err(super::read::too_many_points(path, el.count, max)),
+        _ => Ok(()),
+    }
 }
 
 fn check_len<T>(attr: &Option<Vec<T>>, n: usize, what: &str) -> Result<()> {

@@ -496,6 +496,8 @@ fn decode_binary<const BE: bool>(
             let got = rest.len().checked_div(stride).unwrap_or(0);
             return Err(truncated(path, "vertices", n, got));
         }
+        // Everything the header declares after the vertices must be there too.
+        check_rest::<BE>(header, body, vi + 1, pos + n * stride, path)?;
         let mut acc = Accum::new(plan, n);
         if stride == 0 {
             // Unreachable in practice: x, y and z take bytes.
@@ -527,8 +529,41 @@ fn decode_binary<const BE: bool>(
             });
             at = next;
         }
+        check_rest::<BE>(header, body, vi + 1, pos + at, path)?;
         Ok(acc.finish(path, n))
     }
+}
+
+/// Checks that the elements from `first` on (those after the vertices) are all in
+/// `body` from byte `pos`: a header declaring 4 billion faces the file does not hold
+/// is an error, not silently accepted. Records with lists are walked (each takes at
+/// least one byte, so the walk is bounded by the file).
+fn check_rest<const BE: bool>(
+    header: &PlyHeader,
+    body: &[u8],
+    first: usize,
+    mut pos: usize,
+    path: &Path,
+) -> Result<()> {
+    let mut starts = Vec::new();
+    for el in &header.elements[first..] {
+        let left = body.len().saturating_sub(pos);
+        if let Some(stride) = el.fixed_stride() {
+            match el.count.checked_mul(stride).filter(|&b| b <= left) {
+                Some(b) => pos += b,
+                None => {
+                    let got = left.checked_div(stride).unwrap_or(0);
+                    return Err(truncated(path, &plural(el), el.count, got));
+                }
+            }
+        } else {
+            for i in 0..el.count {
+                pos = walk_record::<BE>(body, pos, el, &mut starts)
+                    .ok_or_else(|| truncated(path, &plural(el), el.count, i))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Whitespace-separated tokens of an ascii body, one element per line.
@@ -584,6 +619,23 @@ fn parse_number(tok: &[u8]) -> Option<f64> {
     std::str::from_utf8(tok).ok()?.parse::<f64>().ok()
 }
 
+/// True when an ascii value `v` is a value of type `ty`: integers whole and in
+/// range (an `int8` of 1.52 or a `uchar` of 300 is not), floats within their range
+/// (NaN and inf allowed: such points are dropped as invalid).
+pub(super) fn fits(v: f64, ty: Scalar) -> bool {
+    let int = |lo: f64, hi: f64| v.fract() == 0.0 && (lo..=hi).contains(&v);
+    match ty {
+        Scalar::I8 => int(i8::MIN as f64, i8::MAX as f64),
+        Scalar::U8 => int(0.0, u8::MAX as f64),
+        Scalar::I16 => int(i16::MIN as f64, i16::MAX as f64),
+        Scalar::U16 => int(0.0, u16::MAX as f64),
+        Scalar::I32 => int(i32::MIN as f64, i32::MAX as f64),
+        Scalar::U32 => int(0.0, u32::MAX as f64),
+        Scalar::F32 => !v.is_finite() || (v as f32).is_finite(),
+        Scalar::F64 => true,
+    }
+}
+
 fn decode_ascii(
     header: &PlyHeader,
     body: &[u8],
@@ -598,7 +650,18 @@ fn decode_ascii(
             format!(
                 "{} {i}: cannot read '{}' as a number (property '{prop}')",
                 el.name,
-                String::from_utf8_lossy(&tok[..tok.len().min(40)])
+                crate::error::escape_bytes(tok, 40)
+            ),
+        )
+    };
+    let misfit = |el: &ElementSpec, i: usize, prop: &str, tok: &[u8], ty: Scalar| {
+        Error::format(
+            path,
+            format!(
+                "{} {i}: '{}' is not a value of type {} (property '{prop}')",
+                el.name,
+                crate::error::escape_bytes(tok, 40),
+                ty.name()
             ),
         )
     };
@@ -614,7 +677,10 @@ fn decode_ascii(
         ),
     };
     let mut values: Vec<f64> = Vec::new();
-    for (ei, el) in header.elements[..=vi].iter().enumerate() {
+    let mut cloud = None;
+    // Every element, the ones after the vertices too: what the header declares must
+    // be in the file.
+    for (ei, el) in header.elements.iter().enumerate() {
         let is_vertex = ei == vi;
         if el.props.is_empty() {
             // An element with no properties takes no tokens, whatever its count.
@@ -628,14 +694,21 @@ fn decode_ascii(
                 let tok = toks.next(!first).map_err(|m| missing(el, i, m))?;
                 first = false;
                 let v = parse_number(tok).ok_or_else(|| bad(el, i, &p.name, tok))?;
+                let ty = match p.kind {
+                    PropKind::Scalar(t) => t,
+                    PropKind::List { count, .. } => count,
+                };
+                if !fits(v, ty) {
+                    return Err(misfit(el, i, &p.name, tok, ty));
+                }
                 values.push(v);
-                if let PropKind::List { .. } = p.kind {
-                    if !(v >= 0.0 && v.fract() == 0.0) {
-                        return Err(bad(el, i, &p.name, tok));
-                    }
+                if let PropKind::List { item, .. } = p.kind {
                     for _ in 0..v as u64 {
                         let t = toks.next(true).map_err(|m| missing(el, i, m))?;
-                        parse_number(t).ok_or_else(|| bad(el, i, &p.name, t))?;
+                        let x = parse_number(t).ok_or_else(|| bad(el, i, &p.name, t))?;
+                        if !fits(x, item) {
+                            return Err(misfit(el, i, &p.name, t, item));
+                        }
                     }
                 }
             }
@@ -654,10 +727,10 @@ fn decode_ascii(
             }
         }
         if let Some(acc) = acc {
-            return Ok(acc.finish(path, el.count));
+            cloud = Some(acc.finish(path, el.count));
         }
     }
-    unreachable!("the vertex element index is within the element list")
+    cloud.ok_or_else(|| Error::format(path, "PLY vertex element has no properties"))
 }
 
 /// Bytes read per step when streaming a binary body (rounded down to whole records).
@@ -697,9 +770,23 @@ pub(super) fn decode_stream(
     let Some(stride) = el.fixed_stride().filter(|&s| s > 0) else {
         return Ok(None);
     };
+    // What follows the vertices must be fixed-size records too, all in the file
+    // (else the whole-file path walks them and reports what is missing).
+    let mut after = 0usize;
+    for el in &header.elements[vi + 1..] {
+        match el
+            .fixed_stride()
+            .and_then(|s| s.checked_mul(el.count))
+            .and_then(|b| after.checked_add(b))
+        {
+            Some(t) => after = t,
+            None => return Ok(None),
+        }
+    }
     let fits = n
         .checked_mul(stride)
         .and_then(|b| b.checked_add(skip))
+        .and_then(|b| b.checked_add(after))
         .is_some_and(|need| need as u64 <= body_len);
     if !fits {
         return Ok(None);

@@ -30,6 +30,20 @@ impl Scalar {
         }
     }
 
+    /// The PLY name of the type.
+    pub(super) fn name(self) -> &'static str {
+        match self {
+            Scalar::I8 => "char (int8)",
+            Scalar::U8 => "uchar (uint8)",
+            Scalar::I16 => "short (int16)",
+            Scalar::U16 => "ushort (uint16)",
+            Scalar::I32 => "int (int32)",
+            Scalar::U32 => "uint (uint32)",
+            Scalar::F32 => "float (float32)",
+            Scalar::F64 => "double (float64)",
+        }
+    }
+
     /// True for float and double.
     pub(super) fn is_float(self) -> bool {
         matches!(self, Scalar::F32 | Scalar::F64)
@@ -209,9 +223,12 @@ pub(super) fn parse_header(bytes: &[u8], path: &Path) -> Result<PlyHeader> {
     let header = parser.read_header(&mut reader).map_err(|e| {
         let problem = match e.line() {
             Some(n) if n >= 1 && n <= lines.len() => {
-                let text = String::from_utf8_lossy(lines[n - 1]);
-                let text = text.trim();
-                format!("PLY header line {n} '{text}': {}", diagnose_line(text))
+                let raw = String::from_utf8_lossy(lines[n - 1]);
+                let text = crate::error::escape_text(raw.trim(), 200);
+                format!(
+                    "PLY header line {n} '{text}': {}",
+                    diagnose_line(raw.trim())
+                )
             }
             _ => format!(
                 "PLY header: {}",

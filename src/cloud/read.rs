@@ -58,10 +58,68 @@ impl std::str::FromStr for Units {
 }
 
 /// How to read a scan.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ReadOptions {
     /// Units of the file's coordinates (default metres).
     pub units: Units,
+    /// Most points a scan may declare (default [`DEFAULT_MAX_POINTS`]); a scan file
+    /// may also hold at most [`scan_byte_cap`] bytes.
+    #[serde(default = "default_max_points")]
+    pub max_points: usize,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            units: Units::Metres,
+            max_points: DEFAULT_MAX_POINTS,
+        }
+    }
+}
+
+fn default_max_points() -> usize {
+    DEFAULT_MAX_POINTS
+}
+
+/// Default of `--max-points`: 200 million. The main job peaks at about 45 bytes per
+/// point on a 10M-point binary PLY (read + perception + placement, measured with
+/// `cargo bench --bench peak_memory` and `/usr/bin/time -v`), so 200M points with
+/// the file held in memory (at most [`BYTES_PER_ALLOWED_POINT`] a point) stay
+/// well under 24 GiB.
+pub const DEFAULT_MAX_POINTS: usize = 200_000_000;
+
+/// File bytes allowed per allowed point (a binary x y z rgb record is 15-16 bytes,
+/// an ascii line 30-40).
+pub const BYTES_PER_ALLOWED_POINT: u64 = 32;
+
+/// Largest scan file read for a `max_points` limit: 32 bytes per point, at least
+/// 1 GiB.
+pub fn scan_byte_cap(max_points: usize) -> u64 {
+    (max_points as u64)
+        .saturating_mul(BYTES_PER_ALLOWED_POINT)
+        .max(1 << 30)
+}
+
+/// The error for a scan that declares more points than the limit.
+pub(super) fn too_many_points(path: &Path, declared: usize, max_points: usize) -> Error {
+    Error::content(
+        path,
+        format!(
+            "declares {declared} points, more than the limit of {max_points} (raise it with --max-points N)"
+        ),
+    )
+}
+
+/// The error for a scan file larger than [`scan_byte_cap`].
+pub(super) fn too_many_bytes(path: &Path, bytes: u64, max_points: usize) -> Error {
+    Error::content(
+        path,
+        format!(
+            "is {bytes} bytes ({}), more than the {} read for the limit of {max_points} points ({BYTES_PER_ALLOWED_POINT} bytes a point; raise it with --max-points N)",
+            crate::input_file::human_bytes(bytes),
+            crate::input_file::human_bytes(scan_byte_cap(max_points))
+        ),
+    )
 }
 
 /// A file format recognised by content or name.
@@ -103,16 +161,15 @@ fn detect(bytes: &[u8], path: &Path) -> Option<Detected> {
     }
 }
 
-/// Reads a file that must exist, be a file and not be empty.
-fn read_nonempty(path: &Path) -> Result<Vec<u8>> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if meta.is_dir() {
-        return Err(Error::format(
-            path,
-            "is a directory; expected a PLY or PCD file (or a depth PNG with --intrinsics)",
-        ));
+/// Reads a scan file that must be a regular file (checked before it is opened), not
+/// empty and at most [`scan_byte_cap`] bytes.
+fn read_nonempty(path: &Path, max_points: usize) -> Result<Vec<u8>> {
+    let len = crate::input_file::regular_file_len(path)?;
+    let cap = scan_byte_cap(max_points);
+    if len > cap {
+        return Err(too_many_bytes(path, len, max_points));
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input_file::read_regular_file(path, cap)?;
     if bytes.is_empty() {
         return Err(Error::format(path, "empty file (0 bytes)"));
     }
@@ -131,10 +188,11 @@ pub fn read_scan(source: &ScanSource) -> Result<PointCloud> {
 pub fn read_scan_with(source: &ScanSource, options: &ReadOptions) -> Result<PointCloud> {
     let mut cloud = match source {
         ScanSource::File(path) => {
-            let bytes = read_nonempty(path)?;
+            let max = options.max_points;
+            let bytes = read_nonempty(path, max)?;
             match detect(&bytes, path) {
-                Some(Detected::Ply) => super::ply::read_ply_bytes(&bytes, path)?,
-                Some(Detected::Pcd) => super::pcd::read_pcd_bytes(&bytes, path)?,
+                Some(Detected::Ply) => super::ply::read_ply_bytes_limited(&bytes, path, max)?,
+                Some(Detected::Pcd) => super::pcd::read_pcd_bytes_limited(&bytes, path, max)?,
                 Some(Detected::Png) => {
                     return Err(Error::format(
                         path,
@@ -154,15 +212,22 @@ pub fn read_scan_with(source: &ScanSource, options: &ReadOptions) -> Result<Poin
             intrinsics,
             color,
         } => {
+            // Each must be a regular file, checked before anything is opened.
             for p in [Some(depth), Some(intrinsics), color.as_ref()]
                 .into_iter()
                 .flatten()
             {
-                if p.is_dir() {
-                    return Err(Error::format(p, "is a directory, not a file"));
-                }
+                crate::input_file::regular_file_len(p)?;
             }
-            super::rgbd::read_rgbd(depth, intrinsics, color.as_deref())?
+            let cloud = super::rgbd::read_rgbd(depth, intrinsics, color.as_deref())?;
+            if cloud.provenance.declared > options.max_points {
+                return Err(too_many_points(
+                    depth,
+                    cloud.provenance.declared,
+                    options.max_points,
+                ));
+            }
+            cloud
         }
     };
     if options.units == Units::Millimetres {
@@ -208,6 +273,35 @@ fn size_stats(points: &[Point3]) -> (f32, [f32; 3]) {
     (median, extent)
 }
 
+/// Farthest a coordinate may be from the origin, metres (after units): beyond it
+/// the file is corrupt (10 flipped bytes in a binary body give 1e20 m), and the
+/// voxel grid and the floor search downstream would fail with a misleading message.
+pub const MAX_COORDINATE_M: f32 = 1e5;
+
+/// The cloud's extent if some coordinate is beyond [`MAX_COORDINATE_M`].
+fn absurd_extent(points: &[Point3]) -> Option<(Point3, Point3, usize)> {
+    use rayon::prelude::*;
+    let far = |p: &Point3| p.iter().any(|c| c.abs() > MAX_COORDINATE_M);
+    let n_far = points.par_iter().filter(|p| far(p)).count();
+    if n_far == 0 {
+        return None;
+    }
+    let first = points[0];
+    let (lo, hi) = points
+        .iter()
+        .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    Some((lo, hi, n_far))
+}
+
+/// A coordinate for messages: `1.25`, or `1.0e20` when large.
+fn metres(v: f32) -> String {
+    if v.abs() < 1e5 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
 fn check_usable(cloud: &PointCloud, path: &Path, units: Units) -> Result<()> {
     if cloud.points.is_empty() {
         let p = &cloud.provenance;
@@ -222,6 +316,16 @@ fn check_usable(cloud: &PointCloud, path: &Path, units: Units) -> Result<()> {
             )
         };
         return Err(Error::content(path, format!("no valid points: {why}")));
+    }
+    if let Some((lo, hi, n_far)) = absurd_extent(&cloud.points) {
+        return Err(Error::content(
+            path,
+            format!(
+                "{n_far} of {} points lie beyond {MAX_COORDINATE_M:e} m from the origin: the cloud spans x {} to {}, y {} to {}, z {} to {} m, not a room (corrupt data?)",
+                cloud.points.len(),
+                metres(lo.x), metres(hi.x), metres(lo.y), metres(hi.y), metres(lo.z), metres(hi.z)
+            ),
+        ));
     }
     let (median, extent) = size_stats(&cloud.points);
     let big_extent = extent.iter().any(|&e| e > MAX_EXTENT_M);

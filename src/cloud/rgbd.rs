@@ -35,7 +35,7 @@ impl Intrinsics {
     /// or from a PCL grabber XML (its `<depth>` section: `focal_length_x/y`,
     /// `principal_point_x/y`, `z_multiplication_factor`).
     pub fn read(path: &Path) -> Result<Intrinsics> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::input_file::read_regular_file(path, crate::input_file::MAX_TEXT_BYTES)?;
         Intrinsics::parse(&bytes, path)
     }
 
@@ -238,11 +238,12 @@ fn decode_color(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
     })
 }
 
+/// Largest PNG read, bytes (the decoder also caps an image at 64 MiB decoded).
+const MAX_PNG_BYTES: u64 = 256 << 20;
+
 fn read_file(path: &Path) -> Result<Vec<u8>> {
-    if path.is_dir() {
-        return Err(Error::format(path, "is a directory, not a PNG file"));
-    }
-    std::fs::read(path).map_err(|e| Error::io(path, e))
+    // A regular file, checked before opening (FIFOs, devices and folders refused).
+    crate::input_file::read_regular_file(path, MAX_PNG_BYTES)
 }
 
 /// Back-projects a depth PNG into an organised cloud in the camera frame (x right,

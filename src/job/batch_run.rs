@@ -80,7 +80,7 @@ pub fn list_scans(input: &Path) -> Result<Vec<BatchScan>> {
     if input.is_dir() {
         walk(input, input, &mut scans)?;
     } else {
-        let text = std::fs::read_to_string(input).map_err(|e| Error::io(input, e))?;
+        let text = crate::input_file::read_text_file(input, crate::input_file::MAX_TEXT_BYTES)?;
         let base = input.parent().unwrap_or(Path::new("."));
         for (k, line) in text.lines().enumerate() {
             let line = line.trim();

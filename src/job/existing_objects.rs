@@ -15,7 +15,7 @@ pub fn read_existing(
     catalogue: &Catalogue,
 ) -> Result<Vec<PlacedObject>> {
     let bad = |msg: String| Error::format(path, msg);
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input_file::read_text_file(path, crate::input_file::MAX_TEXT_BYTES)?;
     let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
     let is_arrangement = v.get("format").and_then(|f| f.as_str()) == Some(ARRANGEMENT_FORMAT);

@@ -26,6 +26,9 @@ pub struct ScanSettings {
     pub catalogue: Catalogue,
     /// 0.001 when the file's coordinates are millimetres; None for metres.
     pub units_scale: Option<f64>,
+    /// Most points the scan may declare (`--max-points`, default
+    /// [`crate::cloud::DEFAULT_MAX_POINTS`]).
+    pub max_points: usize,
 }
 
 /// A scan read, perceived, with its placement candidates: ready for any method.
@@ -82,7 +85,13 @@ pub fn prepare_scan(
         Some(_) => Units::Millimetres,
         None => Units::Metres,
     };
-    let raw = read_scan_with(source, &ReadOptions { units })?;
+    let raw = read_scan_with(
+        source,
+        &ReadOptions {
+            units,
+            max_points: settings.max_points,
+        },
+    )?;
     timings.push("read", ms(clock));
 
     stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");

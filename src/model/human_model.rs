@@ -177,7 +177,7 @@ impl HumanModel {
 
     /// Reads and validates a model file; errors name the file and the problem.
     pub fn load(path: &Path) -> crate::Result<HumanModel> {
-        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io(path, e))?;
+        let text = crate::input_file::read_text_file(path, crate::input_file::MAX_TEXT_BYTES)?;
         HumanModel::from_json(&text, path)
     }
 

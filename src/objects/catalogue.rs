@@ -363,7 +363,7 @@ impl Catalogue {
     /// Errors name the file and the key: unknown names, sizes that are not three
     /// positive finite numbers, two keys meaning one category.
     pub fn from_file(path: &Path) -> Result<Catalogue> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::input_file::read_text_file(path, crate::input_file::MAX_TEXT_BYTES)?;
         Catalogue::from_json(&text, path)
     }
 
@@ -503,7 +503,8 @@ fn parse_count(s: &str) -> Option<usize> {
 /// `#` starts a comment, blank lines are skipped. Names may contain spaces
 /// (`remote control 2`). Errors name the file and the line.
 pub fn parse_object_file(path: &Path) -> Result<Vec<ObjectRequest>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    // A regular file of at most 64 MiB: `@/dev/zero` or a FIFO is refused unopened.
+    let text = crate::input_file::read_text_file(path, crate::input_file::MAX_TEXT_BYTES)?;
     parse_object_text(&text, path)
 }
 
