@@ -5,6 +5,8 @@ mod arrange;
 mod batch;
 mod cli;
 mod evaluation;
+mod fuzz_mutants;
+mod hostile;
 mod humans;
 mod inference;
 mod labels;

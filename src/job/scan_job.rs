@@ -18,7 +18,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// How a scan is read and perceived.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ScanSettings {
     /// Perception (down-sampling 0.02 m, seed 0, gravity hint none by default).
     pub config: PerceptionConfig,
@@ -29,6 +29,17 @@ pub struct ScanSettings {
     /// Most points the scan may declare (`--max-points`, default
     /// [`crate::cloud::DEFAULT_MAX_POINTS`]).
     pub max_points: usize,
+}
+
+impl Default for ScanSettings {
+    fn default() -> Self {
+        ScanSettings {
+            config: PerceptionConfig::default(),
+            catalogue: Catalogue::default(),
+            units_scale: None,
+            max_points: crate::cloud::DEFAULT_MAX_POINTS,
+        }
+    }
 }
 
 /// A scan read, perceived, with its placement candidates: ready for any method.
