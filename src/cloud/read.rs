@@ -81,11 +81,10 @@ fn default_max_points() -> usize {
     DEFAULT_MAX_POINTS
 }
 
-/// Default of `--max-points`: 200 million. The main job peaks at about 45 bytes per
-/// point on a 10M-point binary PLY (read + perception + placement, measured with
-/// `cargo bench --bench peak_memory` and `/usr/bin/time -v`), so 200M points with
-/// the file held in memory (at most [`BYTES_PER_ALLOWED_POINT`] a point) stay
-/// well under 24 GiB.
+/// Default of `--max-points`: 200 million. The main job peaks at 42-49 bytes a
+/// point on 10M-point binary PLYs (read + perception + placement; `/usr/bin/time -v`
+/// and `cargo bench --bench peak_memory`), so 200M points (~10 GiB) with the file
+/// held in memory (at most 32 bytes a point, 6 GiB) stay under 24 GiB.
 pub const DEFAULT_MAX_POINTS: usize = 200_000_000;
 
 /// File bytes allowed per allowed point (a binary x y z rgb record is 15-16 bytes,
