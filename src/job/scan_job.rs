@@ -18,7 +18,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// How a scan is read and perceived.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ScanSettings {
     /// Perception (down-sampling 0.02 m, seed 0, gravity hint none by default).
     pub config: PerceptionConfig,
@@ -26,6 +26,20 @@ pub struct ScanSettings {
     pub catalogue: Catalogue,
     /// 0.001 when the file's coordinates are millimetres; None for metres.
     pub units_scale: Option<f64>,
+    /// Most points the scan may declare (`--max-points`, default
+    /// [`crate::cloud::DEFAULT_MAX_POINTS`]).
+    pub max_points: usize,
+}
+
+impl Default for ScanSettings {
+    fn default() -> Self {
+        ScanSettings {
+            config: PerceptionConfig::default(),
+            catalogue: Catalogue::default(),
+            units_scale: None,
+            max_points: crate::cloud::DEFAULT_MAX_POINTS,
+        }
+    }
 }
 
 /// A scan read, perceived, with its placement candidates: ready for any method.
@@ -82,7 +96,13 @@ pub fn prepare_scan(
         Some(_) => Units::Millimetres,
         None => Units::Metres,
     };
-    let raw = read_scan_with(source, &ReadOptions { units })?;
+    let raw = read_scan_with(
+        source,
+        &ReadOptions {
+            units,
+            max_points: settings.max_points,
+        },
+    )?;
     timings.push("read", ms(clock));
 
     stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
