@@ -26,6 +26,10 @@ pub struct PerceptionConfig {
     pub voxels: VoxelSettings,
     /// Seed of every random choice (RANSAC).
     pub seed: u64,
+    /// `--single-view X,Y,Z`: an unorganised cloud that is one view from this origin
+    /// (scan frame, metres), perceived as an organised view is (default none).
+    #[serde(default)]
+    pub single_view: Option<[f32; 3]>,
 }
 
 impl Default for PerceptionConfig {
@@ -38,6 +42,7 @@ impl Default for PerceptionConfig {
             surfaces: SurfaceSettings::default(),
             voxels: VoxelSettings::default(),
             seed: 0,
+            single_view: None,
         }
     }
 }
@@ -90,17 +95,20 @@ impl Perception {
         lap("downsample", &mut timings);
         cloud = cloud::remove_statistical_outliers(&cloud, &c.outliers);
         lap("outliers", &mut timings);
-        let orientation = match raw.sensor_origin {
-            Some(o) => Orientation::Toward(o),
-            None => Orientation::Toward(Point3::origin()),
-        };
+        // A single view (organised, or `single_view`) is seen from its sensor: normals
+        // face it, free space is ray-cast from it, seats are completed behind backrests.
+        let single_view = raw.is_organised() || c.single_view.is_some();
+        if let Some(o) = c.single_view {
+            cloud.sensor_origin = Some(Point3::new(o[0], o[1], o[2]));
+        }
+        let orientation = Orientation::Toward(cloud.sensor_origin.unwrap_or(Point3::origin()));
         cloud::estimate_normals(&mut cloud, &c.normals, orientation);
         lap("normals", &mut timings);
 
         let mut rng = crate::rng::stream(c.seed, "gravity", 0);
         let frame = scene::find_frame(&cloud, &c.gravity, &mut rng)?;
         cloud.transform(&frame.canonical_from_sensor);
-        if !raw.is_organised() {
+        if !single_view {
             // Fused scans have no single viewpoint: orient normals up (SPEC 3.2).
             if let Some(normals) = &mut cloud.normals {
                 for n in normals.iter_mut().filter(|n| n.z < 0.0) {
@@ -113,7 +121,7 @@ impl Perception {
         let surfaces = scene::extract_surfaces(&cloud, &c.surfaces);
         lap("surfaces", &mut timings);
 
-        let sensor = if raw.is_organised() {
+        let sensor = if single_view {
             Some(cloud.sensor_origin.unwrap_or(Point3::from(
                 frame.canonical_from_sensor.translation.vector.cast::<f32>(),
             )))

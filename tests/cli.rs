@@ -329,6 +329,9 @@ fn inspect_organised_depth_png_view() {
         path_str(&rgb),
         "--objects",
         "laptop",
+        // Every valid pixel, as the generator counts them (the default drops >= 3 m).
+        "--depth-trunc",
+        "10",
     ]);
     assert_scene_fields(&v);
     assert_eq!(v["scan"]["organised"], true);

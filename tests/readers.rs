@@ -850,6 +850,7 @@ fn bad_directory_instead_of_a_file() {
         depth: d.clone(),
         intrinsics: d.clone(),
         color: None,
+        depth_settings: Default::default(),
     })
     .unwrap_err()
     .to_string();
@@ -871,6 +872,7 @@ fn bad_zero_byte_depth_png() {
         depth: depth.clone(),
         intrinsics: intr,
         color: None,
+        depth_settings: Default::default(),
     })
     .unwrap_err()
     .to_string();

@@ -4,7 +4,7 @@
 use super::Usage;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use place_cloud::cloud::ScanSource;
+use place_cloud::cloud::{DepthSettings, ScanSource, DEFAULT_DEPTH_TRUNC_M};
 use place_cloud::objects::{self, Catalogue, ObjectRequest};
 use place_cloud::PerceptionConfig;
 use std::path::{Path, PathBuf};
@@ -104,12 +104,26 @@ pub struct RawScanFlags {
     /// Up in the scan's own frame, overriding gravity detection (e.g. 0,-1,0).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub up: Option<String>,
-    /// Intrinsics of a depth PNG: JSON {fx, fy, cx, cy, depth_scale} or PCL grabber XML.
+    /// Intrinsics of a depth PNG: Open3D's PinholeCameraIntrinsic JSON, JSON {fx, fy,
+    /// cx, cy, depth_scale (metres per unit)}, ROS/TUM camera_info YAML, or PCL grabber XML.
     #[arg(long, value_name = "FILE")]
     pub intrinsics: Option<PathBuf>,
-    /// Colour PNG of a depth frame (needs --intrinsics).
+    /// Colour PNG or JPEG of a depth frame (needs --intrinsics).
     #[arg(long, value_name = "FILE", requires = "intrinsics")]
     pub color: Option<PathBuf>,
+    /// Depth units per metre of a depth PNG, Open3D's depth_scale [default: the
+    /// intrinsics file's own, else 1000 (millimetres)].
+    #[arg(long, value_name = "N")]
+    pub depth_scale: Option<f64>,
+    /// Depths at or beyond this are dropped, metres (Open3D's depth_trunc) [default: 3].
+    #[arg(long, value_name = "M")]
+    pub depth_trunc: Option<f64>,
+    /// The (unorganised) cloud is one view from this origin, scan frame, metres
+    /// [default: 0,0,0]: perceived like an organised view (normals toward the sensor,
+    /// unseen space unknown, seats completed behind backrests).
+    #[arg(long, value_name = "X,Y,Z", num_args = 0..=1, default_missing_value = "0,0,0",
+          allow_hyphen_values = true)]
+    pub single_view: Option<String>,
     /// Units of the scan's coordinates [default: m].
     #[arg(long, value_enum, value_name = "UNITS")]
     pub units: Option<Units>,
@@ -337,29 +351,28 @@ pub struct ScanArgs {
     pub config: PerceptionConfig,
 }
 
-/// Validates the scan flags shared by `inspect` and the main job.
-pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanArgs> {
-    let source = match &f.intrinsics {
-        Some(intrinsics) => ScanSource::Rgbd {
-            depth: scan.to_path_buf(),
-            intrinsics: intrinsics.clone(),
-            color: f.color.clone(),
-        },
-        None => {
-            let ext = scan
-                .extension()
-                .map(|e| e.to_string_lossy().to_ascii_lowercase())
-                .unwrap_or_default();
-            if ext == "png" {
-                return Err(Usage(format!(
-                    "{}: a depth PNG needs --intrinsics FILE (JSON {{fx, fy, cx, cy, depth_scale}} or grabber XML)",
-                    scan.display()
-                ))
-                .into());
-            }
-            ScanSource::File(scan.to_path_buf())
-        }
-    };
+/// The scan flags checked, for a scan not yet known (batch, rate export, a manifest
+/// line).
+#[derive(Debug, Clone)]
+pub struct ScanFlags {
+    /// Object sizes (defaults, or `--sizes`).
+    pub catalogue: Catalogue,
+    /// Scale from file units to metres (0.001 for `--units mm`), `None` for metres.
+    pub units_scale: Option<f64>,
+    /// Perception settings (seed, voxel, up hint, single view).
+    pub config: PerceptionConfig,
+    /// `--intrinsics`, `--color`.
+    pub intrinsics: Option<PathBuf>,
+    /// `--color`.
+    pub color: Option<PathBuf>,
+    /// `--depth-scale`, `--depth-trunc`.
+    pub depth: DepthSettings,
+    /// Whether `--depth-scale` or `--depth-trunc` was given.
+    pub depth_given: bool,
+}
+
+/// Checks the scan flags on their own.
+pub fn validate_scan_flags(seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanFlags> {
     if !(f.voxel.is_finite() && (0.001..=0.5).contains(&f.voxel)) {
         return Err(Usage(format!(
             "--voxel {}: must be between 0.001 and 0.5 metres",
@@ -375,18 +388,78 @@ pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result
     if let Some(up) = &f.up {
         config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
     }
+    if let Some(v) = &f.single_view {
+        config.single_view = Some(parse_point(v).with_context(|| {
+            format!("--single-view {v} (write --single-view=X,Y,Z, or put the flag after the scan)")
+        })?);
+    }
+    let depth = DepthSettings {
+        units_per_metre: f.depth_scale,
+        trunc: f.depth_trunc.unwrap_or(DEFAULT_DEPTH_TRUNC_M),
+    };
+    depth.validate().map_err(|e| Usage(e.to_string()))?;
     let catalogue = match &f.sizes {
         Some(p) => Catalogue::from_file(p)?,
         None => Catalogue::default(),
     };
-    Ok(ScanArgs {
-        source,
+    Ok(ScanFlags {
         catalogue,
         units_scale: match f.units {
             None | Some(Units::M) => None,
             Some(Units::Mm) => Some(0.001),
         },
         config,
+        intrinsics: f.intrinsics.clone(),
+        color: f.color.clone(),
+        depth,
+        depth_given: f.depth_scale.is_some() || f.depth_trunc.is_some(),
+    })
+}
+
+impl ScanFlags {
+    /// The source of `scan` under these flags: an RGB-D frame with `--intrinsics`,
+    /// else a file (a PNG without intrinsics, or depth flags on a PLY/PCD, is an error).
+    pub fn source(&self, scan: &Path) -> anyhow::Result<ScanSource> {
+        if let Some(intrinsics) = &self.intrinsics {
+            return Ok(ScanSource::Rgbd {
+                depth: scan.to_path_buf(),
+                intrinsics: intrinsics.clone(),
+                color: self.color.clone(),
+                depth_settings: self.depth,
+            });
+        }
+        let ext = scan
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if ext == "png" {
+            return Err(Usage(format!(
+                "{}: a depth PNG needs --intrinsics FILE (Open3D or {{fx, fy, cx, cy}} JSON, camera_info YAML or grabber XML)",
+                scan.display()
+            ))
+            .into());
+        }
+        if self.depth_given {
+            return Err(Usage(format!(
+                "{}: --depth-scale and --depth-trunc apply to depth PNGs (with --intrinsics); \
+                 for a cloud in millimetres use --units mm",
+                scan.display()
+            ))
+            .into());
+        }
+        Ok(ScanSource::File(scan.to_path_buf()))
+    }
+}
+
+/// Validates the scan flags shared by `inspect` and the main job.
+pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanArgs> {
+    let flags = validate_scan_flags(seed, f)?;
+    let source = flags.source(scan)?;
+    Ok(ScanArgs {
+        source,
+        catalogue: flags.catalogue,
+        units_scale: flags.units_scale,
+        config: flags.config,
     })
 }
 
@@ -444,6 +517,16 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
 
 /// Parses `x,y,z` into a unit vector.
 pub fn parse_up(s: &str) -> anyhow::Result<[f32; 3]> {
+    let v = parse_point(s)?;
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if n < 1e-6 {
+        return Err(Usage("the up vector must not be zero".into()).into());
+    }
+    Ok(v.map(|x| x / n))
+}
+
+/// Parses `x,y,z` into three finite numbers.
+pub fn parse_point(s: &str) -> anyhow::Result<[f32; 3]> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(Usage(format!(
@@ -460,11 +543,7 @@ pub fn parse_up(s: &str) -> anyhow::Result<[f32; 3]> {
             .filter(|x| x.is_finite())
             .ok_or_else(|| Usage(format!("'{p}' is not a finite number")))?;
     }
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if n < 1e-6 {
-        return Err(Usage("the up vector must not be zero".into()).into());
-    }
-    Ok(v.map(|x| x / n))
+    Ok(v)
 }
 
 /// Parses `--objects`: a list `name[:count],...` (categories or aliases), or `@FILE`

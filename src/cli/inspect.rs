@@ -98,7 +98,8 @@ pub(super) fn read(source: &ScanSource, units_scale: Option<f64>) -> anyhow::Res
         Some(_) => {
             if matches!(source, ScanSource::Rgbd { .. }) {
                 return Err(Usage(
-                    "--units does not apply to depth PNGs: their intrinsics give the depth scale"
+                    "--units does not apply to a depth PNG: give its depth units per metre with \
+                     --depth-scale N (Open3D's meaning; 1000 for millimetres, the default)"
                         .into(),
                 )
                 .into());

@@ -2,6 +2,7 @@
 //! preprocessing stages (voxel down-sampling, outlier removal, normals).
 
 mod filter;
+mod intrinsics_files;
 pub(crate) mod kdtree;
 mod lzf;
 mod normals;
@@ -20,7 +21,10 @@ pub use normals::{estimate_normals, normals_with_curvature, NormalSettings, Orie
 pub use pcd::{read_pcd, read_pcd_bytes};
 pub use ply::{read_ply, read_ply_bytes, stage_ply, write_ply, PlyEncoding};
 pub use read::{read_scan, read_scan_with, ReadOptions, ScanSource, Units};
-pub use rgbd::{read_rgbd, read_rgbd_with, Intrinsics};
+pub use rgbd::{
+    read_rgbd, read_rgbd_frame, read_rgbd_with, CameraFile, DepthSettings, Intrinsics,
+    DEFAULT_DEPTH_TRUNC_M, DEFAULT_UNITS_PER_METRE,
+};
 
 use crate::math::{Point3, Vector3};
 use std::path::PathBuf;

@@ -15,10 +15,12 @@ pub enum ScanSource {
     Rgbd {
         /// 16-bit depth PNG.
         depth: PathBuf,
-        /// JSON or grabber XML.
+        /// Open3D or flat JSON, camera_info YAML, or grabber XML.
         intrinsics: PathBuf,
-        /// Colour PNG.
+        /// Colour PNG or JPEG.
         color: Option<PathBuf>,
+        /// Depth units per metre and truncation (Open3D's defaults 1000 and 3 m).
+        depth_settings: super::DepthSettings,
     },
 }
 
@@ -153,6 +155,7 @@ pub fn read_scan_with(source: &ScanSource, options: &ReadOptions) -> Result<Poin
             depth,
             intrinsics,
             color,
+            depth_settings,
         } => {
             for p in [Some(depth), Some(intrinsics), color.as_ref()]
                 .into_iter()
@@ -162,10 +165,20 @@ pub fn read_scan_with(source: &ScanSource, options: &ReadOptions) -> Result<Poin
                     return Err(Error::format(p, "is a directory, not a file"));
                 }
             }
-            super::rgbd::read_rgbd(depth, intrinsics, color.as_deref())?
+            super::rgbd::read_rgbd_frame(depth, intrinsics, color.as_deref(), depth_settings)?
         }
     };
     if options.units == Units::Millimetres {
+        if matches!(source, ScanSource::Rgbd { .. }) {
+            return Err(Error::invalid(
+                "units",
+                format!(
+                    "{}: --units does not apply to a depth PNG; give its depth units per metre with \
+                     --depth-scale N (Open3D's meaning: 1000 for millimetres, the default)",
+                    source.path().display()
+                ),
+            ));
+        }
         scale(&mut cloud, 0.001);
     }
     check_usable(&cloud, source.path(), options.units)?;
@@ -225,6 +238,18 @@ fn check_usable(cloud: &PointCloud, path: &Path, units: Units) -> Result<()> {
     }
     let (median, extent) = size_stats(&cloud.points);
     let big_extent = extent.iter().any(|&e| e > MAX_EXTENT_M);
+    if units == Units::Metres
+        && (median > MAX_MEDIAN_RANGE_M || big_extent)
+        && cloud.provenance.format == SourceFormat::Rgbd
+    {
+        return Err(Error::content(
+            path,
+            format!(
+                "depths look like millimetres read as metres (median distance {median:.1} m): give the \
+                 depth units per metre with --depth-scale N (Open3D's meaning; 1000 for millimetres)"
+            ),
+        ));
+    }
     if units == Units::Metres && (median > MAX_MEDIAN_RANGE_M || big_extent) {
         return Err(Error::content(
             path,

@@ -30,50 +30,121 @@ pub struct Intrinsics {
     pub depth_scale: f64,
 }
 
-impl Intrinsics {
-    /// Reads intrinsics from JSON `{"fx","fy","cx","cy","depth_scale"}` (all required)
-    /// or from a PCL grabber XML (its `<depth>` section: `focal_length_x/y`,
-    /// `principal_point_x/y`, `z_multiplication_factor`).
-    pub fn read(path: &Path) -> Result<Intrinsics> {
+/// Smallest and largest plausible focal length, pixels (any real camera is inside).
+const FOCAL_RANGE_PX: (f64, f64) = (1.0, 1.0e6);
+/// Largest plausible metres per depth unit (1 m per unit; Open3D's 1000 units per
+/// metre written here would be 1000 m per unit).
+const MAX_METRES_PER_UNIT: f64 = 1.0;
+
+/// Open3D's default `depth_scale`: depth units per metre (millimetre PNGs).
+pub const DEFAULT_UNITS_PER_METRE: f64 = 1000.0;
+/// Open3D's default `depth_trunc` of `RGBDImage.create_from_color_and_depth`, metres:
+/// depths at or beyond it are dropped.
+pub const DEFAULT_DEPTH_TRUNC_M: f64 = 3.0;
+
+/// How raw depth values become metres: Open3D's `depth_scale` and `depth_trunc`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthSettings {
+    /// Depth units per metre (Open3D's meaning; 1000 for millimetre PNGs). `None`: the
+    /// intrinsics file's own scale, else [`DEFAULT_UNITS_PER_METRE`].
+    pub units_per_metre: Option<f64>,
+    /// Depths at or beyond this many metres are dropped (default 3.0, as Open3D).
+    pub trunc: f64,
+}
+
+impl Default for DepthSettings {
+    fn default() -> Self {
+        DepthSettings {
+            units_per_metre: None,
+            trunc: DEFAULT_DEPTH_TRUNC_M,
+        }
+    }
+}
+
+impl DepthSettings {
+    /// Checks the values: a positive finite scale and a positive truncation.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(s) = self.units_per_metre {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(Error::invalid(
+                    "depth-scale",
+                    format!("{s}: must be positive depth units per metre (1000 for millimetres)"),
+                ));
+            }
+        }
+        if !(self.trunc > 0.0) || self.trunc.is_nan() {
+            return Err(Error::invalid(
+                "depth-trunc",
+                format!("{}: must be a positive distance in metres", self.trunc),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What an intrinsics file says, before the depth scale is settled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraFile {
+    /// Focal length x, pixels.
+    pub fx: f64,
+    /// Focal length y, pixels.
+    pub fy: f64,
+    /// Principal point x, pixels.
+    pub cx: f64,
+    /// Principal point y, pixels.
+    pub cy: f64,
+    /// Image width and height, pixels, when the file gives them.
+    pub size: Option<[u32; 2]>,
+    /// Metres per depth unit, when the file gives one (the flat JSON's `depth_scale`,
+    /// the grabber XML's `z_multiplication_factor`).
+    pub metres_per_unit: Option<f64>,
+}
+
+impl CameraFile {
+    /// Reads an intrinsics file: Open3D's PinholeCameraIntrinsic JSON, the flat JSON
+    /// `{"fx","fy","cx","cy"[,"depth_scale"]}`, a ROS/TUM `camera_info` YAML or a PCL
+    /// grabber XML. Validated: see [`CameraFile::parse`].
+    pub fn read(path: &Path) -> Result<CameraFile> {
+        if path.is_dir() {
+            return Err(Error::format(path, "is a directory, not an intrinsics file"));
+        }
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        Intrinsics::parse(&bytes, path)
+        CameraFile::parse(&bytes, path)
     }
 
-    /// Parses intrinsics text (JSON or grabber XML); `name` is used in errors.
-    pub fn parse(bytes: &[u8], name: &Path) -> Result<Intrinsics> {
+    /// Parses intrinsics text; `name` is used in errors. The focal lengths must be
+    /// 1 to 1e6 pixels, the principal point finite (and inside the image when the
+    /// file gives its size), a depth scale positive and at most 1 m per unit.
+    pub fn parse(bytes: &[u8], name: &Path) -> Result<CameraFile> {
         let text = std::str::from_utf8(bytes)
             .map_err(|_| Error::format(name, "intrinsics file is not text (invalid UTF-8)"))?;
         let trimmed = text.trim_start_matches('\u{feff}').trim_start();
-        let intr = if trimmed.is_empty() {
+        let cam = if trimmed.is_empty() {
             return Err(Error::format(name, "empty intrinsics file"));
         } else if trimmed.starts_with('{') {
-            serde_json::from_str::<Intrinsics>(trimmed).map_err(|e| {
-                Error::format(
-                    name,
-                    format!(
-                        "intrinsics JSON: {e} (expected {{\"fx\", \"fy\", \"cx\", \"cy\", \"depth_scale\"}})"
-                    ),
-                )
-            })?
+            super::intrinsics_files::parse_json(trimmed, name)?
         } else if trimmed.starts_with('<') {
             parse_grabber_xml(trimmed, name)?
+        } else if trimmed.contains(':') {
+            super::intrinsics_files::parse_yaml(trimmed, name)?
         } else {
             return Err(Error::format(
                 name,
-                "intrinsics file is neither JSON (starting with '{') nor XML (starting with '<')",
+                "intrinsics file is neither JSON ('{'), camera_info YAML ('key: value') nor grabber XML ('<')",
             ));
         };
-        intr.validate(name)?;
-        Ok(intr)
+        cam.validate(name)?;
+        Ok(cam)
     }
 
     fn validate(&self, name: &Path) -> Result<()> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !(pos(self.fx) && pos(self.fy)) {
+        let (lo, hi) = FOCAL_RANGE_PX;
+        let focal_ok = |v: f64| v.is_finite() && (lo..=hi).contains(&v);
+        if !(focal_ok(self.fx) && focal_ok(self.fy)) {
             return Err(Error::content(
                 name,
                 format!(
-                    "focal lengths must be positive (fx = {}, fy = {})",
+                    "implausible focal lengths fx = {}, fy = {} (pixels; a camera has {lo} to {hi:e})",
                     self.fx, self.fy
                 ),
             ));
@@ -81,16 +152,115 @@ impl Intrinsics {
         if !(self.cx.is_finite() && self.cy.is_finite()) {
             return Err(Error::content(name, "principal point is not finite"));
         }
-        if !pos(self.depth_scale) {
+        if let Some([w, h]) = self.size {
+            if w == 0 || h == 0 {
+                return Err(Error::content(name, format!("image size {w}x{h} is empty")));
+            }
+            self.check_size(name, w, h)?;
+        }
+        if let Some(s) = self.metres_per_unit {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(Error::content(
+                    name,
+                    format!("depth_scale must be positive metres per depth unit (got {s})"),
+                ));
+            }
+            if s > MAX_METRES_PER_UNIT {
+                return Err(Error::content(
+                    name,
+                    format!(
+                        "depth_scale {s} here means metres per depth unit, and {s} m per unit is no depth camera; \
+                         if it is Open3D's depth units per metre, remove depth_scale from this file and pass \
+                         --depth-scale {s} (or write depth_scale: {})",
+                        1.0 / s
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The principal point lies inside a `w x h` image and the field of view is under
+    /// ~175 degrees (fx >= w / 25).
+    fn check_size(&self, name: &Path, w: u32, h: u32) -> Result<()> {
+        let (wf, hf) = (w as f64, h as f64);
+        if !((0.0..=wf).contains(&self.cx) && (0.0..=hf).contains(&self.cy)) {
             return Err(Error::content(
                 name,
                 format!(
-                    "depth_scale must be positive metres per unit (got {})",
-                    self.depth_scale
+                    "principal point ({}, {}) lies outside the {w}x{h} image",
+                    self.cx, self.cy
+                ),
+            ));
+        }
+        if self.fx < wf / 25.0 || self.fy < hf / 25.0 {
+            return Err(Error::content(
+                name,
+                format!(
+                    "focal lengths fx = {}, fy = {} are implausibly short for a {w}x{h} image",
+                    self.fx, self.fy
                 ),
             ));
         }
         Ok(())
+    }
+
+    /// The intrinsics with the depth scale settled: `--depth-scale` (units per metre)
+    /// if given, else the file's own (metres per unit), else 1000 units per metre.
+    /// Both given and disagreeing (by more than 1e-6 relative) is an error naming
+    /// `name`.
+    pub fn resolve(&self, depth: &DepthSettings, name: &Path) -> Result<Intrinsics> {
+        depth.validate()?;
+        let metres_per_unit = match (depth.units_per_metre, self.metres_per_unit) {
+            (Some(upm), Some(mpu)) => {
+                if ((1.0 / upm) - mpu).abs() > 1e-6 * mpu {
+                    return Err(Error::content(
+                        name,
+                        format!(
+                            "depth_scale {mpu} (metres per unit) disagrees with --depth-scale {upm} \
+                             (units per metre, i.e. {} m per unit); give one of them",
+                            1.0 / upm
+                        ),
+                    ));
+                }
+                mpu
+            }
+            (Some(upm), None) => 1.0 / upm,
+            (None, Some(mpu)) => mpu,
+            (None, None) => 1.0 / DEFAULT_UNITS_PER_METRE,
+        };
+        Ok(Intrinsics {
+            fx: self.fx,
+            fy: self.fy,
+            cx: self.cx,
+            cy: self.cy,
+            depth_scale: metres_per_unit,
+        })
+    }
+}
+
+impl Intrinsics {
+    /// Reads intrinsics from any file [`CameraFile::read`] takes; the depth scale is
+    /// the file's own, else 1000 units per metre.
+    pub fn read(path: &Path) -> Result<Intrinsics> {
+        CameraFile::read(path)?.resolve(&DepthSettings::default(), path)
+    }
+
+    /// Parses intrinsics text (see [`CameraFile::parse`]); `name` is used in errors.
+    pub fn parse(bytes: &[u8], name: &Path) -> Result<Intrinsics> {
+        CameraFile::parse(bytes, name)?.resolve(&DepthSettings::default(), name)
+    }
+
+    fn validate(&self, name: &Path) -> Result<()> {
+        CameraFile {
+            fx: self.fx,
+            fy: self.fy,
+            cx: self.cx,
+            cy: self.cy,
+            size: None,
+            metres_per_unit: Some(self.depth_scale),
+        }
+        .validate(name)
     }
 }
 
@@ -103,7 +273,7 @@ fn xml_element<'a>(xml: &'a str, tag: &str) -> Option<&'a str> {
     Some(&xml[start..end])
 }
 
-fn parse_grabber_xml(xml: &str, name: &Path) -> Result<Intrinsics> {
+fn parse_grabber_xml(xml: &str, name: &Path) -> Result<CameraFile> {
     // PCL's ImageGrabber writes an <rgb> and a <depth> section; depth is what we need.
     let section = xml_element(xml, "depth").unwrap_or(xml);
     let num = |tag: &str| -> Result<f64> {
@@ -120,12 +290,13 @@ fn parse_grabber_xml(xml: &str, name: &Path) -> Result<Intrinsics> {
             )
         })
     };
-    Ok(Intrinsics {
+    Ok(CameraFile {
         fx: num("focal_length_x")?,
         fy: num("focal_length_y")?,
         cx: num("principal_point_x")?,
         cy: num("principal_point_y")?,
-        depth_scale: num("z_multiplication_factor")?,
+        size: None,
+        metres_per_unit: Some(num("z_multiplication_factor")?),
     })
 }
 
@@ -196,9 +367,43 @@ fn decode_depth(bytes: &[u8], path: &Path) -> Result<Image<u16>> {
     })
 }
 
-/// Decodes an 8-bit colour PNG (gray, gray+alpha, RGB, RGBA, palette; 16-bit is
-/// reduced to 8).
+/// Decodes a colour image: JPEG (by its first bytes) or PNG.
 fn decode_color(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
+    if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        decode_jpeg(bytes, path)
+    } else {
+        decode_color_png(bytes, path)
+    }
+}
+
+/// Decodes a baseline or progressive JPEG to 8-bit RGB (zune-jpeg; grey and CMYK are
+/// converted by the decoder).
+fn decode_jpeg(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
+    use zune_jpeg::zune_core::{bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions};
+    let options = DecoderOptions::default().jpeg_set_out_colorspace(ColorSpace::RGB);
+    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
+    let data = dec
+        .decode()
+        .map_err(|e| Error::format(path, format!("not a readable colour JPEG: {e:?}")))?;
+    let (w, h) = dec
+        .dimensions()
+        .ok_or_else(|| Error::format(path, "colour JPEG has no image size"))?;
+    if data.len() != w * h * 3 {
+        return Err(Error::format(
+            path,
+            format!("colour JPEG decoded to {} bytes, expected {w}x{h}x3", data.len()),
+        ));
+    }
+    Ok(Image {
+        width: w as u32,
+        height: h as u32,
+        pixels: data.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+    })
+}
+
+/// Decodes an 8- or 16-bit colour PNG (gray, gray+alpha, RGB, RGBA, palette; 16-bit
+/// is reduced to 8).
+fn decode_color_png(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
     let mut reader = png_reader(bytes, path, "colour")?;
     let (buf, info) = decode_frame(&mut reader, path, "colour")?;
     let ch = match info.color_type {
@@ -240,7 +445,7 @@ fn decode_color(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
 
 fn read_file(path: &Path) -> Result<Vec<u8>> {
     if path.is_dir() {
-        return Err(Error::format(path, "is a directory, not a PNG file"));
+        return Err(Error::format(path, "is a directory, not an image file"));
     }
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
@@ -248,54 +453,103 @@ fn read_file(path: &Path) -> Result<Vec<u8>> {
 /// Back-projects a depth PNG into an organised cloud in the camera frame (x right,
 /// y down, z forward, metres), with colour from `color` when given (same size as the
 /// depth image). Zero depths are dropped and counted; `sensor_origin` is the origin.
+/// The depth scale is the intrinsics file's own (else 1000 units per metre), and depths
+/// at or beyond 3 m are dropped, as Open3D's defaults: see [`read_rgbd_frame`].
 pub fn read_rgbd(depth: &Path, intrinsics: &Path, color: Option<&Path>) -> Result<PointCloud> {
-    let intr = Intrinsics::read(intrinsics)?;
-    read_rgbd_with(depth, &intr, color)
+    read_rgbd_frame(depth, intrinsics, color, &DepthSettings::default())
 }
 
-/// [`read_rgbd`] with intrinsics already in hand.
+/// [`read_rgbd`] with Open3D's `depth_scale` (units per metre) and `depth_trunc`
+/// (metres) in `settings`. The intrinsics are checked against the depth image: the
+/// file's image size (if it gives one) must match, and the principal point must lie
+/// inside the image; errors name the intrinsics file.
+pub fn read_rgbd_frame(
+    depth: &Path,
+    intrinsics: &Path,
+    color: Option<&Path>,
+    settings: &DepthSettings,
+) -> Result<PointCloud> {
+    let cam = CameraFile::read(intrinsics)?;
+    let intr = cam.resolve(settings, intrinsics)?;
+    let d = decode_depth(&read_file(depth)?, depth)?;
+    match cam.size {
+        Some([w, h]) if (w, h) != (d.width, d.height) => {
+            return Err(Error::content(
+                intrinsics,
+                format!(
+                    "intrinsics are for a {w}x{h} image but the depth image {} is {}x{}",
+                    depth.display(),
+                    d.width,
+                    d.height
+                ),
+            ))
+        }
+        Some(_) => {}
+        None => cam.check_size(intrinsics, d.width, d.height)?,
+    }
+    let c = read_matching_color(color, &d, depth)?;
+    back_project(&d, &intr, settings.trunc, c.as_ref(), depth)
+}
+
+/// [`read_rgbd`] with intrinsics already in hand and no truncation.
 pub fn read_rgbd_with(depth: &Path, intr: &Intrinsics, color: Option<&Path>) -> Result<PointCloud> {
     intr.validate(depth)?;
     let d = decode_depth(&read_file(depth)?, depth)?;
-    let c = match color {
-        Some(cp) => {
-            let c = decode_color(&read_file(cp)?, cp)?;
-            if (c.width, c.height) != (d.width, d.height) {
-                return Err(Error::content(
-                    cp,
-                    format!(
-                        "colour image is {}x{} but the depth image {} is {}x{}; they must match pixel for pixel",
-                        c.width,
-                        c.height,
-                        depth.display(),
-                        d.width,
-                        d.height
-                    ),
-                ));
-            }
-            Some(c)
-        }
-        None => None,
-    };
-    Ok(back_project(&d, intr, c.as_ref(), depth))
+    let c = read_matching_color(color, &d, depth)?;
+    back_project(&d, intr, f64::INFINITY, c.as_ref(), depth)
 }
 
+fn read_matching_color(
+    color: Option<&Path>,
+    d: &Image<u16>,
+    depth: &Path,
+) -> Result<Option<Image<[u8; 3]>>> {
+    let Some(cp) = color else {
+        return Ok(None);
+    };
+    let c = decode_color(&read_file(cp)?, cp)?;
+    if (c.width, c.height) != (d.width, d.height) {
+        return Err(Error::content(
+            cp,
+            format!(
+                "colour image is {}x{} but the depth image {} is {}x{}; they must match pixel for pixel",
+                c.width,
+                c.height,
+                depth.display(),
+                d.width,
+                d.height
+            ),
+        ));
+    }
+    Ok(Some(c))
+}
+
+/// Pinhole back-projection; a depth is dropped when zero, or when `raw / units per
+/// metre` in f32 is at or beyond `trunc` metres (Open3D's `ConvertDepthToFloatImage`).
 fn back_project(
     d: &Image<u16>,
     intr: &Intrinsics,
+    trunc: f64,
     c: Option<&Image<[u8; 3]>>,
     path: &Path,
-) -> PointCloud {
+) -> Result<PointCloud> {
     let (w, h) = (d.width as usize, d.height as usize);
     let mut points = Vec::with_capacity(w * h);
     let mut pixels = Vec::with_capacity(w * h);
     let mut colors = c.map(|_| Vec::with_capacity(w * h));
     let (ifx, ify) = (1.0 / intr.fx, 1.0 / intr.fy);
+    let units_per_metre = (1.0 / intr.depth_scale) as f32;
+    let (mut truncated, mut deepest) = (0usize, 0u16);
     for v in 0..h {
         for u in 0..w {
             let i = v * w + u;
             let raw = d.pixels[i];
             if raw == 0 {
+                continue;
+            }
+            if (raw as f32 / units_per_metre) as f64 >= trunc {
+                truncated += 1;
+                deepest = deepest.max(raw);
                 continue;
             }
             let z = raw as f64 * intr.depth_scale;
@@ -308,8 +562,20 @@ fn back_project(
             }
         }
     }
+    if points.is_empty() && truncated > 0 {
+        return Err(Error::content(
+            path,
+            format!(
+                "every depth is at or beyond --depth-trunc {trunc} m ({truncated} pixels, the deepest \
+                 raw value {deepest} = {:.1} m at {} depth units per metre): check --depth-scale \
+                 (depth units per metre, 1000 for millimetre PNGs) or raise --depth-trunc",
+                deepest as f64 * intr.depth_scale,
+                1.0 / intr.depth_scale
+            ),
+        ));
+    }
     let dropped = w * h - points.len();
-    PointCloud {
+    Ok(PointCloud {
         points,
         colors,
         normals: None,
@@ -326,7 +592,7 @@ fn back_project(
             declared: w * h,
             invalid_dropped: dropped,
         },
-    }
+    })
 }
 
 #[cfg(test)]
@@ -431,13 +697,10 @@ mod tests {
         let i = Intrinsics::parse(j, Path::new("i.json")).unwrap();
         assert_eq!(i.fy, 526.5);
         assert_eq!(i.depth_scale, 0.0002);
-        let e = Intrinsics::parse(
-            br#"{"fx": 1, "fy": 1, "cx": 0, "cy": 0}"#,
-            Path::new("i.json"),
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("depth_scale"), "{e}");
+        // No depth scale in the file: Open3D's 1000 units per metre.
+        let i = Intrinsics::parse(br#"{"fx": 1, "fy": 1, "cx": 0, "cy": 0}"#, Path::new("i.json"))
+            .unwrap();
+        assert_eq!(i.depth_scale, 0.001);
         let x = b"<?xml version=\"1.0\"?>\n<rgb><focal_length_x>1</focal_length_x></rgb>\n<depth>\n<focal_length_x>525</focal_length_x>\n<focal_length_y>525</focal_length_y>\n<principal_point_x>320</principal_point_x>\n<principal_point_y>240</principal_point_y>\n<z_multiplication_factor>0.001</z_multiplication_factor>\n</depth>";
         let i = Intrinsics::parse(x, Path::new("g.xml")).unwrap();
         assert_eq!(
@@ -460,6 +723,102 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("positive"), "{e}");
+        assert!(e.contains("i.json") && e.contains("implausible focal"), "{e}");
+        let e = Intrinsics::parse(
+            br#"{"fx": 1e-30, "fy": 525, "cx": 320, "cy": 240}"#,
+            Path::new("i.json"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("i.json") && e.contains("fx = 0.000"), "{e}");
+    }
+
+    #[test]
+    fn depth_scale_conventions_and_ambiguity() {
+        let name = Path::new("cam.json");
+        let open3d = CameraFile::parse(
+            br#"{"width": 3, "height": 2, "intrinsic_matrix": [2, 0, 0, 0, 4, 0, 1, 0.5, 1]}"#,
+            name,
+        )
+        .unwrap();
+        let s = |upm| DepthSettings {
+            units_per_metre: upm,
+            trunc: 3.0,
+        };
+        assert_eq!(open3d.resolve(&s(None), name).unwrap().depth_scale, 0.001);
+        assert_eq!(open3d.resolve(&s(Some(5000.0)), name).unwrap().depth_scale, 0.0002);
+        // The flat JSON's depth_scale is metres per unit; agreeing with the flag is fine.
+        let flat = CameraFile::parse(
+            br#"{"fx": 2, "fy": 4, "cx": 1, "cy": 0.5, "depth_scale": 0.001}"#,
+            name,
+        )
+        .unwrap();
+        assert_eq!(flat.resolve(&s(Some(1000.0)), name).unwrap().depth_scale, 0.001);
+        let e = flat.resolve(&s(Some(5000.0)), name).unwrap_err().to_string();
+        assert!(e.contains("cam.json") && e.contains("disagrees with --depth-scale 5000"), "{e}");
+        // Open3D's 1000 written into the flat JSON is refused, pointing at the flag.
+        let e = CameraFile::parse(br#"{"fx": 2, "fy": 4, "cx": 1, "cy": 0.5, "depth_scale": 1000}"#, name)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--depth-scale 1000") && e.contains("0.001"), "{e}");
+        let e = DepthSettings {
+            units_per_metre: Some(0.0),
+            trunc: 3.0,
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("depth-scale"), "{e}");
+    }
+
+    #[test]
+    fn truncation_and_jpeg_colour() {
+        let dir = tempfile::tempdir().unwrap();
+        let dp = dir.path().join("d.png");
+        // 3x2 depth, mm: 2999 kept, 3000 dropped (at the 3 m truncation), 0 no reading.
+        let depth: [u16; 6] = [1000, 0, 2999, 3000, 4000, 500];
+        let bytes: Vec<u8> = depth.iter().flat_map(|v| v.to_be_bytes()).collect();
+        write_png(&dp, 3, 2, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes);
+        let ip = dir.path().join("cam.json");
+        std::fs::write(
+            &ip,
+            r#"{"width": 3, "height": 2, "intrinsic_matrix": [2, 0, 0, 0, 4, 0, 1, 0.5, 1]}"#,
+        )
+        .unwrap();
+        let c = read_rgbd_frame(&dp, &ip, None, &DepthSettings::default()).unwrap();
+        assert_eq!(c.len(), 3);
+        assert_eq!(c.provenance.invalid_dropped, 3);
+        let wide = DepthSettings {
+            units_per_metre: None,
+            trunc: 10.0,
+        };
+        assert_eq!(read_rgbd_frame(&dp, &ip, None, &wide).unwrap().len(), 5);
+        // Depth units read as metres: every depth is beyond 3 m, and the flag is named.
+        let metres = DepthSettings {
+            units_per_metre: Some(1.0),
+            trunc: 3.0,
+        };
+        let e = read_rgbd_frame(&dp, &ip, None, &metres).unwrap_err().to_string();
+        assert!(e.contains("d.png") && e.contains("--depth-scale"), "{e}");
+        // A 4x2 image does not match intrinsics for 3x2: the intrinsics file is named.
+        let d4 = dir.path().join("d4.png");
+        write_png(&d4, 4, 2, png::ColorType::Grayscale, png::BitDepth::Sixteen, &[0, 1].repeat(8));
+        let e = read_rgbd_frame(&d4, &ip, None, &DepthSettings::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cam.json") && e.contains("3x2") && e.contains("4x2"), "{e}");
+        // Without a size in the file, the principal point must lie in the image.
+        let far = dir.path().join("far.json");
+        std::fs::write(&far, r#"{"fx": 2, "fy": 4, "cx": 100, "cy": 0.5}"#).unwrap();
+        let e = read_rgbd_frame(&dp, &far, None, &DepthSettings::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("far.json") && e.contains("outside the 3x2"), "{e}");
+        // A JPEG of the wrong size is refused by name; its decoder is reached.
+        let e = decode_color(&[0xFF, 0xD8, 0xFF, 0xE0, 0, 0], Path::new("c.jpg"))
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("c.jpg") && e.contains("JPEG"), "{e}");
     }
 }

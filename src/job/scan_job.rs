@@ -18,7 +18,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// How a scan is read and perceived.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ScanSettings {
     /// Perception (down-sampling 0.02 m, seed 0, gravity hint none by default).
     pub config: PerceptionConfig,
@@ -76,7 +76,8 @@ pub fn prepare_scan(
         Some(_) if matches!(source, ScanSource::Rgbd { .. }) => {
             return Err(Error::invalid(
                 "units",
-                "millimetres do not apply to depth PNGs: their intrinsics give the depth scale",
+                "--units does not apply to a depth PNG: give its depth units per metre with \
+                 --depth-scale N (Open3D's meaning; 1000 for millimetres, the default)",
             ))
         }
         Some(_) => Units::Millimetres,
