@@ -16,6 +16,7 @@ mod rate;
 mod readers;
 mod render;
 mod render_arrangement;
+mod rgbd_sets;
 mod scene;
 mod synth;
 mod util;

@@ -3,15 +3,15 @@
 //! across machines. A bad scan is reported and the others go on; the exit status is
 //! 2 when any scan failed.
 
-use super::args::{check_method, check_out_dir, parse_objects, validate_scan, RawScanFlags};
+use super::args::{check_method, check_out_dir, parse_objects, validate_scan_flags, RawScanFlags};
 use super::train::load_training;
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use place_cloud::job::{
-    list_scans, run_batch, summary_csv, training_examples, BatchSettings, FittedMethod,
-    OutputSettings, ScanOutcome, ScanSettings, Shard,
+    list_batch, run_batch, summary_csv, training_examples, BatchSettings, FittedMethod,
+    OutputSettings, ScanDefaults, ScanOutcome, ScanSettings, Shard,
 };
 use place_cloud::model::HumanModel;
 use std::io::IsTerminal;
@@ -25,6 +25,8 @@ use std::sync::Arc;
 Examples:
   place-cloud batch scans/ --objects laptop,mouse,book:3 --out results/
   place-cloud batch list.txt --objects @objects.txt --out results/ --jobs 2
+  place-cloud batch manifest.txt --out results/     (each line: PATH [--objects LIST] [flags])
+  place-cloud batch rgbd/ --objects laptop,book --out results/  (depth/ and color/ frames)
   place-cloud batch scans/ --objects monitor,keyboard --out results/ --shard $SLURM_ARRAY_TASK_ID/8
 
 Each scan gets OUT/<its path, with the extension's dot made _>/ holding arrangement.json,
@@ -33,13 +35,16 @@ arrangement.ply and the pictures; OUT/summary.json and OUT/summary.csv (summary-
 complete and was made with the same method, model, seed and objects (--force redoes them).
 Exit status: 0 when every scan succeeded, 2 when any failed (the others are still done).")]
 pub struct RawBatch {
-    /// A folder of scans (searched recursively for .ply and .pcd files), or a text file
-    /// listing one scan per line (relative to the list's folder; # comments).
-    #[arg(value_name = "DIR|LIST")]
+    /// A folder of scans (searched recursively for .ply and .pcd files), an RGB-D frame
+    /// set (a folder with depth/ and color/, frames matched by file stem), or a manifest:
+    /// one scan per line, `PATH [flags]`, or `depth color` associations (relative to
+    /// its folder; # comments).
+    #[arg(value_name = "DIR|MANIFEST")]
     pub scans: PathBuf,
-    /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE.
+    /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE; a
+    /// manifest line's own --objects wins.
     #[arg(long, value_name = "LIST")]
-    pub objects: String,
+    pub objects: Option<String>,
     /// Output folder: one sub-folder per scan, and the summary.
     #[arg(long, value_name = "OUT")]
     pub out: PathBuf,
@@ -68,22 +73,25 @@ pub struct RawBatch {
     /// Write only arrangement.json and arrangement.ply, no pictures.
     #[arg(long)]
     pub no_pictures: bool,
-    /// Scan flags shared with the main job (--intrinsics and --color do not apply).
+    /// Scan flags shared with the main job (--intrinsics for frame sets and depth PNGs).
     #[command(flatten)]
     pub scan_flags: RawScanFlags,
 }
 
 /// Runs `batch`.
 pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
-    if raw.scan_flags.intrinsics.is_some() || raw.scan_flags.color.is_some() {
+    if raw.scan_flags.color.is_some() {
         return Err(Usage(
-            "batch reads .ply and .pcd scans; --intrinsics and --color apply to one depth \
-             frame: run the main job on each frame instead"
+            "--color names one frame's colour image: a frame set pairs colour by file stem, \
+             and a manifest line takes its own --color"
                 .into(),
         )
         .into());
     }
-    let request = parse_objects(&raw.objects)?;
+    let request = match &raw.objects {
+        Some(list) => parse_objects(list)?,
+        None => Vec::new(),
+    };
     check_method(&raw.method, raw.train.as_deref())?;
     let shard = match &raw.shard {
         Some(s) => Shard::parse(s).map_err(|e| Usage(format!("--shard: {e}")))?,
@@ -93,9 +101,27 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
         return Err(Usage("--jobs 0: give at least 1".into()).into());
     }
     check_out_dir(Some(&raw.out))?;
-    // The scan flags are checked as the main job checks them (the path is a stand-in).
-    let scan_args = validate_scan(Path::new("scan.ply"), raw.seed, &raw.scan_flags)?;
-    let all = list_scans(&raw.scans)?;
+    let flags = validate_scan_flags(raw.seed, &raw.scan_flags)?;
+    let scan_settings = ScanSettings {
+        config: flags.config,
+        catalogue: flags.catalogue,
+        units_scale: flags.units_scale,
+    };
+    let defaults = ScanDefaults {
+        settings: scan_settings.clone(),
+        intrinsics: flags.intrinsics,
+        color: None,
+        depth: flags.depth,
+        has_objects: raw.objects.is_some(),
+    };
+    if !raw.scans.is_file() && raw.objects.is_none() {
+        return Err(Usage(format!(
+            "{}: --objects LIST is needed (only a manifest's lines can carry their own)",
+            raw.scans.display()
+        ))
+        .into());
+    }
+    let all = list_batch(&raw.scans, &defaults)?;
     let total = all.len();
     let scans = shard.select(all);
 
@@ -111,11 +137,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
     let method = FittedMethod::fit(&raw.method, model, &examples, raw.seed)?;
     let settings = BatchSettings {
         request: &request,
-        scan: ScanSettings {
-            config: scan_args.config,
-            catalogue: scan_args.catalogue,
-            units_scale: scan_args.units_scale,
-        },
+        scan: scan_settings,
         method: &method,
         model_name: &model_name,
         seed: raw.seed,

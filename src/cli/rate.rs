@@ -3,14 +3,14 @@
 //! per scan with the arrangements under shuffled letters, the key apart; `summarize`
 //! un-blinds the raters' CSVs into Table 2. The work is [`place_cloud::rating`]'s.
 
-use super::args::{check_out_dir, parse_objects, validate_scan, RawScanFlags};
+use super::args::{check_out_dir, parse_objects, validate_scan_flags, RawScanFlags, ScanFlags};
 use super::progress::Progress;
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Subcommand;
-use place_cloud::cloud::ScanSource;
 use place_cloud::job::{
-    needs_training, prepare_scan, training_examples, FittedMethod, ScanSettings,
+    is_frame_set, list_batch, needs_training, prepare_scan, training_examples, BatchScan,
+    FittedMethod, ScanDefaults, ScanSettings,
 };
 use place_cloud::placement;
 use place_cloud::rating::{
@@ -29,8 +29,9 @@ Examples:
   place-cloud rate export --scans scans/ --objects @objects.txt --methods dp,fmm --out sheets/
   place-cloud rate export --scans @scans.txt --objects laptop,mouse --train bench/ --out sheets/
 
---scans takes .ply/.pcd files, folders (their .ply and .pcd files, sorted) and @FILE lists
-(one scan per line, relative to the list's folder). Writes SHEET/<scan>.html per scan,
+--scans takes .ply/.pcd files, depth PNGs (with --intrinsics), folders (their .ply and .pcd
+files, sorted), RGB-D frame sets (folders with depth/ and color/) and @FILE lists; --manifest
+FILE takes batch's manifest (one scan per line with its own flags, relative to its folder). Writes SHEET/<scan>.html per scan,
 SHEET/README.txt (how to rate, the CSV format) and SHEET/key.json (which letter is which
 method: keep it from the raters), all or nothing.";
 
@@ -53,9 +54,14 @@ pub enum RawRate {
     /// Run each method on each scan and write one blind rating sheet per scan.
     #[command(after_help = EXPORT_EXAMPLES)]
     Export {
-        /// The scans: .ply/.pcd files, folders of them, or @FILE lists.
-        #[arg(long, value_name = "SCAN", num_args = 1.., required = true)]
+        /// The scans: .ply/.pcd files, depth PNGs, folders of them, RGB-D frame sets, or
+        /// @FILE lists.
+        #[arg(long, value_name = "SCAN", num_args = 1.., required_unless_present = "manifest")]
         scans: Vec<PathBuf>,
+        /// A manifest as `batch` takes: one scan per line, `PATH [flags]` (a line's
+        /// --objects is refused: every sheet rates the same objects).
+        #[arg(long, value_name = "FILE")]
+        manifest: Option<PathBuf>,
         /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE.
         #[arg(long, value_name = "LIST")]
         objects: String,
@@ -73,7 +79,7 @@ pub enum RawRate {
         /// Seed of every method and of the letter shuffle.
         #[arg(long, value_name = "S", default_value_t = 0)]
         seed: u64,
-        /// Scan flags shared with the main job (--intrinsics and --color do not apply).
+        /// Scan flags shared with the main job (--intrinsics for depth PNGs and frame sets).
         #[command(flatten)]
         scan_flags: RawScanFlags,
     },
@@ -97,6 +103,7 @@ pub fn run(raw: &RawRate) -> anyhow::Result<ExitCode> {
     match raw {
         RawRate::Export {
             scans,
+            manifest,
             objects,
             methods,
             train,
@@ -105,6 +112,7 @@ pub fn run(raw: &RawRate) -> anyhow::Result<ExitCode> {
             scan_flags,
         } => export(
             scans,
+            manifest.as_deref(),
             objects,
             methods,
             train.as_deref(),
@@ -131,27 +139,29 @@ fn is_scan(p: &Path) -> bool {
         .unwrap_or(false)
 }
 
-/// Expands `--scans`: files as they are, folders to their scans, @FILE lists.
-fn expand_scans(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+/// Expands `--scans` and `--manifest`: files as they are, folders to their scans,
+/// frame sets to their frames, @FILE lists and the manifest to their lines.
+fn expand_scans(
+    given: &[PathBuf],
+    manifest: Option<&Path>,
+    flags: &ScanFlags,
+    settings: &ScanSettings,
+) -> anyhow::Result<Vec<BatchScan>> {
+    let defaults = ScanDefaults {
+        settings: settings.clone(),
+        intrinsics: flags.intrinsics.clone(),
+        color: flags.color.clone(),
+        depth: flags.depth,
+        has_objects: true,
+    };
     let mut out = Vec::new();
+    let mut lists: Vec<PathBuf> = manifest.map(Path::to_path_buf).into_iter().collect();
     for g in given {
         let text = g.to_string_lossy();
         if let Some(list) = text.strip_prefix('@') {
-            let list = Path::new(list);
-            let body = std::fs::read_to_string(list)
-                .map_err(|e| Usage(format!("--scans @{}: {e}", list.display())))?;
-            let base = list.parent().unwrap_or(Path::new(""));
-            for line in body.lines().map(str::trim) {
-                if line.is_empty() || line.starts_with('#') {
-                    continue;
-                }
-                let p = Path::new(line);
-                out.push(if p.is_absolute() {
-                    p.to_path_buf()
-                } else {
-                    base.join(p)
-                });
-            }
+            lists.push(PathBuf::from(list));
+        } else if g.is_dir() && is_frame_set(g) {
+            out.extend(list_batch(g, &defaults)?);
         } else if g.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(g)
                 .map_err(|e| Usage(format!("--scans {}: {e}", g.display())))?
@@ -166,25 +176,45 @@ fn expand_scans(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
                 ))
                 .into());
             }
-            out.extend(found);
+            for p in found {
+                out.push(one_scan(&p, flags)?);
+            }
         } else {
-            out.push(g.clone());
+            if !g.is_file() {
+                return Err(Usage(format!("--scans: {} is not a file", g.display())).into());
+            }
+            out.push(one_scan(g, flags)?);
         }
     }
-    for p in &out {
-        if !p.is_file() {
-            return Err(Usage(format!("--scans: {} is not a file", p.display())).into());
+    for list in lists {
+        if !list.is_file() {
+            return Err(Usage(format!("{}: no such manifest file", list.display())).into());
         }
-        if !is_scan(p) {
+        let scans = list_batch(&list, &defaults)?;
+        if let Some(s) = scans.iter().find(|s| s.request.is_some()) {
             return Err(Usage(format!(
-                "--scans: {} is not a .ply or .pcd scan (depth PNGs: convert them with \
-                 `place-cloud inspect --out` first)",
-                p.display()
+                "{}: {} has its own --objects, but every rating sheet rates the same objects: \
+                 give them once with --objects",
+                list.display(),
+                s.name
             ))
             .into());
         }
+        out.extend(scans);
     }
     Ok(out)
+}
+
+/// A scan named on the command line, read with the command line's flags.
+fn one_scan(p: &Path, flags: &ScanFlags) -> anyhow::Result<BatchScan> {
+    let source = flags.source(p)?;
+    Ok(BatchScan {
+        path: p.to_path_buf(),
+        name: p.display().to_string(),
+        source,
+        request: None,
+        settings: None,
+    })
 }
 
 /// Validates `--methods`: known, no repeats; and whether --train is there when needed.
@@ -221,8 +251,10 @@ fn parse_methods(list: &str, train: Option<&Path>) -> anyhow::Result<Vec<String>
     Ok(methods)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn export(
     scans: &[PathBuf],
+    manifest: Option<&Path>,
     objects: &str,
     methods: &str,
     train: Option<&Path>,
@@ -230,20 +262,16 @@ fn export(
     seed: u64,
     scan_flags: &RawScanFlags,
 ) -> anyhow::Result<ExitCode> {
-    if scan_flags.intrinsics.is_some() || scan_flags.color.is_some() {
-        return Err(Usage(
-            "rate export reads .ply and .pcd scans; --intrinsics and --color apply to one \
-             depth frame"
-                .into(),
-        )
-        .into());
-    }
     let methods = parse_methods(methods, train)?;
     let request = parse_objects(objects)?;
-    let scans = expand_scans(scans)?;
     check_out_dir(Some(out))?;
-    // The scan flags are checked as the main job checks them (the path is a stand-in).
-    let scan_args = validate_scan(Path::new("scan.ply"), seed, scan_flags)?;
+    let flags = validate_scan_flags(seed, scan_flags)?;
+    let settings = ScanSettings {
+        config: flags.config,
+        catalogue: flags.catalogue.clone(),
+        units_scale: flags.units_scale,
+    };
+    let scans = expand_scans(scans, manifest, &flags, &settings)?;
     let clock = Instant::now();
     let progress = Progress::start();
 
@@ -258,12 +286,7 @@ fn export(
         fitted.push(FittedMethod::fit(m, None, &examples, seed)?);
     }
 
-    let settings = ScanSettings {
-        config: scan_args.config,
-        catalogue: scan_args.catalogue,
-        units_scale: scan_args.units_scale,
-    };
-    let paths: Vec<&Path> = scans.iter().map(PathBuf::as_path).collect();
+    let paths: Vec<&Path> = scans.iter().map(|s| s.path.as_path()).collect();
     let names = sheet_names(&paths);
     let objects = {
         // Every sheet lists the same objects: the request, one per instance.
@@ -287,10 +310,13 @@ fn export(
         sheets: Vec::new(),
     };
     let mut sheets = Vec::new();
-    for (i, (path, name)) in scans.iter().zip(&names).enumerate() {
-        let source = ScanSource::File(path.clone());
-        let scan = prepare_scan(&source, &request, None, &settings, &|s| progress.stage(s))
-            .with_context(|| format!("scan {}", path.display()))?;
+    for (i, (listed, name)) in scans.iter().zip(&names).enumerate() {
+        let path = &listed.path;
+        let scan_settings = listed.settings.as_deref().unwrap_or(&settings);
+        let scan = prepare_scan(&listed.source, &request, None, scan_settings, &|s| {
+            progress.stage(s)
+        })
+        .with_context(|| format!("scan {}", path.display()))?;
         debug_assert_eq!(sheet_objects(&scan), objects);
         let canonical = canonical_cloud(&scan);
         let order = shuffled_methods(methods.len(), seed, i);

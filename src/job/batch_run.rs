@@ -4,6 +4,7 @@
 //! batch goes on.
 
 use super::{outputs_complete, prepare_scan, write_outputs, FittedMethod, OutputSettings};
+use super::scan_manifest::{is_frame_set, list_frame_set, read_manifest, ScanDefaults};
 use super::{ScanSettings, ARRANGEMENT_FILE};
 use crate::cloud::ScanSource;
 use crate::objects::ObjectRequest;
@@ -17,13 +18,20 @@ use std::time::Instant;
 pub const SCAN_EXTENSIONS: [&str; 2] = ["ply", "pcd"];
 
 /// One scan of a batch and where its outputs go.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BatchScan {
-    /// The scan file.
+    /// The scan file (the depth PNG of an RGB-D frame).
     pub path: PathBuf,
     /// Its name in the batch: the path relative to the batch folder (or as listed),
     /// which also names its output folder.
     pub name: String,
+    /// What to read: the file, or the RGB-D frame with its intrinsics and colour.
+    pub source: ScanSource,
+    /// Its own objects (a manifest line's `--objects`), else the batch's.
+    pub request: Option<Vec<ObjectRequest>>,
+    /// Its own reading and perception settings (a manifest line's flags over the
+    /// command line's), else the batch's.
+    pub settings: Option<Box<ScanSettings>>,
 }
 
 /// This machine's part of a batch split across machines: scans whose index in the
@@ -72,35 +80,29 @@ impl Shard {
     }
 }
 
-/// The scans of `input`: a folder searched recursively for `.ply` and `.pcd` files,
-/// or a text file with one scan path per line (relative to the list's folder; blank
-/// lines and `#` comments skipped). Sorted by name, names unique.
+/// The scans of `input` with the default scan flags; see [`list_batch`].
 pub fn list_scans(input: &Path) -> Result<Vec<BatchScan>> {
+    list_batch(
+        input,
+        &ScanDefaults {
+            has_objects: true,
+            ..ScanDefaults::default()
+        },
+    )
+}
+
+/// The scans of `input`: an RGB-D frame set (a folder with `depth/` and `color/`), a
+/// folder searched recursively for `.ply` and `.pcd` files, or a manifest (one scan
+/// per line with its own flags, or depth/colour associations; see
+/// [`read_manifest`]). Sorted by name, names unique.
+pub fn list_batch(input: &Path, defaults: &ScanDefaults) -> Result<Vec<BatchScan>> {
     let mut scans = Vec::new();
-    if input.is_dir() {
+    if input.is_dir() && is_frame_set(input) {
+        scans = list_frame_set(input, defaults)?;
+    } else if input.is_dir() {
         walk(input, input, &mut scans)?;
     } else {
-        let text = std::fs::read_to_string(input).map_err(|e| Error::io(input, e))?;
-        let base = input.parent().unwrap_or(Path::new("."));
-        for (k, line) in text.lines().enumerate() {
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') {
-                continue;
-            }
-            if line.contains('\0') {
-                return Err(Error::format(input, format!("line {}: not a path", k + 1)));
-            }
-            let p = Path::new(line);
-            let path = if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                base.join(p)
-            };
-            scans.push(BatchScan {
-                name: line.trim_start_matches("./").to_string(),
-                path,
-            });
-        }
+        scans = read_manifest(input, defaults)?;
     }
     scans.sort_by(|a, b| a.name.cmp(&b.name));
     for w in scans.windows(2) {
@@ -114,7 +116,8 @@ pub fn list_scans(input: &Path) -> Result<Vec<BatchScan>> {
     if scans.is_empty() {
         return Err(Error::content(
             input,
-            "no scans: give a folder with .ply or .pcd files, or a file listing one scan per line",
+            "no scans: give a folder with .ply or .pcd files, an RGB-D frame set (depth/ and \
+             color/), or a file listing one scan per line",
         ));
     }
     Ok(scans)
@@ -143,6 +146,9 @@ fn walk(root: &Path, dir: &Path, out: &mut Vec<BatchScan>) -> Result<()> {
             out.push(BatchScan {
                 name: rel.to_string_lossy().replace('\\', "/"),
                 path: p.clone(),
+                source: ScanSource::File(p.clone()),
+                request: None,
+                settings: None,
             });
         }
     }
@@ -248,7 +254,7 @@ fn run_one(scan: &BatchScan, out: &Path, settings: &BatchSettings<'_>) -> ScanOu
         wall_ms: 0.0,
     };
     if !settings.force {
-        if let Some(r) = complete_report(&dir, settings) {
+        if let Some(r) = complete_report(&dir, scan, settings) {
             outcome.status = "skipped";
             fill(&mut outcome, &r);
             outcome.wall_ms = clock.elapsed().as_secs_f64() * 1e3;
@@ -256,8 +262,9 @@ fn run_one(scan: &BatchScan, out: &Path, settings: &BatchSettings<'_>) -> ScanOu
         }
     }
     let result = (|| -> Result<ArrangementReport> {
-        let source = ScanSource::File(scan.path.clone());
-        let prepared = prepare_scan(&source, settings.request, None, &settings.scan, &|_| {})?;
+        let scan_settings = scan.settings.as_deref().unwrap_or(&settings.scan);
+        let request = scan.request.as_deref().unwrap_or(settings.request);
+        let prepared = prepare_scan(&scan.source, request, None, scan_settings, &|_| {})?;
         let result = prepared.arrange(settings.method, settings.seed, settings.model_name)?;
         write_outputs(&dir, &prepared, &result, &settings.outputs)?;
         Ok(result.report)
@@ -275,14 +282,20 @@ fn run_one(scan: &BatchScan, out: &Path, settings: &BatchSettings<'_>) -> ScanOu
 
 /// The report in `dir` if it is complete and answers this batch's question (same
 /// method, seed and objects); otherwise the scan is run again.
-fn complete_report(dir: &Path, settings: &BatchSettings<'_>) -> Option<ArrangementReport> {
+fn complete_report(
+    dir: &Path,
+    scan: &BatchScan,
+    settings: &BatchSettings<'_>,
+) -> Option<ArrangementReport> {
     if !outputs_complete(dir) {
         return None;
     }
     let text = std::fs::read_to_string(dir.join(ARRANGEMENT_FILE)).ok()?;
     let r: ArrangementReport = serde_json::from_str(&text).ok()?;
-    let wanted: Vec<&str> = settings
+    let wanted: Vec<&str> = scan
         .request
+        .as_deref()
+        .unwrap_or(settings.request)
         .iter()
         .flat_map(|q| std::iter::repeat_n(q.category.name(), q.count))
         .collect();
@@ -366,6 +379,9 @@ mod tests {
             .map(|k| BatchScan {
                 path: PathBuf::from(format!("s{k:02}.ply")),
                 name: format!("s{k:02}.ply"),
+                source: ScanSource::File(PathBuf::from(format!("s{k:02}.ply"))),
+                request: None,
+                settings: None,
             })
             .collect()
     }

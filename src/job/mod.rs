@@ -13,9 +13,10 @@ mod existing_objects;
 mod fitted_method;
 mod job_outputs;
 mod scan_job;
+mod scan_manifest;
 
 pub use batch_run::{
-    list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings, ScanOutcome, Shard,
+    list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings, ScanOutcome, Shard,
     SCAN_EXTENSIONS,
 };
 pub use existing_objects::read_existing;
@@ -25,3 +26,6 @@ pub use job_outputs::{
     ARRANGEMENT_FILE,
 };
 pub use scan_job::{prepare_scan, JobResult, PreparedScan, ScanSettings};
+pub use scan_manifest::{
+    find_intrinsics, is_frame_set, list_frame_set, read_manifest, ScanDefaults, MANIFEST_FLAGS,
+};
