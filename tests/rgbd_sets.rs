@@ -54,7 +54,12 @@ fn surfaces(v: &Value) -> Vec<(String, f64)> {
         .as_array()
         .unwrap()
         .iter()
-        .map(|x| (x["kind"].as_str().unwrap().to_string(), x["height"].as_f64().unwrap()))
+        .map(|x| {
+            (
+                x["kind"].as_str().unwrap().to_string(),
+                x["height"].as_f64().unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -112,7 +117,10 @@ fn open3d_rgbd_frame_with_its_camera_json_and_jpeg_colour() {
     })
     .unwrap();
     let colors = cloud.colors.unwrap();
-    assert!(colors.iter().any(|c| c[0] != c[1] || c[1] != c[2]), "JPEG colour read");
+    assert!(
+        colors.iter().any(|c| c[0] != c[1] || c[1] != c[2]),
+        "JPEG colour read"
+    );
     // --units mm on a depth PNG leads to --depth-scale.
     let o = run(&[
         "inspect",
@@ -154,7 +162,11 @@ fn batch_over_the_open3d_frame_set_and_a_manifest() {
         "--no-pictures",
     ]);
     let so = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{so}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{so}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(so.contains("5 done"), "{so}");
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -198,26 +210,47 @@ fn batch_over_the_open3d_frame_set_and_a_manifest() {
         "--no-pictures",
     ]);
     let so = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{so}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{so}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(so.contains("2 done"), "{so}");
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(out2.join("summary.json")).unwrap()).unwrap();
     let outs = summary["outcomes"].as_array().unwrap();
     let report = |k: usize| -> Value {
         let dir = outs[k]["out"].as_str().unwrap();
-        serde_json::from_str(&std::fs::read_to_string(Path::new(dir).join("arrangement.json")).unwrap())
-            .unwrap()
+        serde_json::from_str(
+            &std::fs::read_to_string(Path::new(dir).join("arrangement.json")).unwrap(),
+        )
+        .unwrap()
     };
     let (r0, r1) = (report(0), report(1));
     let cats = |r: &Value| -> Vec<String> {
-        r["objects"].as_array().unwrap().iter().map(|o| o["category"].as_str().unwrap().to_string()).collect()
+        r["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| o["category"].as_str().unwrap().to_string())
+            .collect()
     };
     assert_eq!(cats(&r0), ["book"]);
     assert_eq!(cats(&r1), ["laptop"]);
-    assert!(r0["scan"]["points"].as_u64().unwrap() < 267129, "depth-trunc 2 drops points");
+    assert!(
+        r0["scan"]["points"].as_u64().unwrap() < 267129,
+        "depth-trunc 2 drops points"
+    );
     // A bad line names the manifest and the line.
     std::fs::write(&manifest, "# ok\nscan.ply --voxel x\n").unwrap();
-    let o = run(&["batch", s(&manifest), "--objects", "book", "--out", s(&out2)]);
+    let o = run(&[
+        "batch",
+        s(&manifest),
+        "--objects",
+        "book",
+        "--out",
+        s(&out2),
+    ]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("frames.txt") && e.contains("line 2"), "{e}");

@@ -121,8 +121,8 @@ pub struct RawScanFlags {
     /// The (unorganised) cloud is one view from this origin, scan frame, metres
     /// [default: 0,0,0]: perceived like an organised view (normals toward the sensor,
     /// unseen space unknown, seats completed behind backrests).
-    #[arg(long, value_name = "X,Y,Z", num_args = 0..=1, default_missing_value = "0,0,0",
-          allow_hyphen_values = true)]
+    /// Write `--single-view=X,Y,Z` when X is negative.
+    #[arg(long, value_name = "X,Y,Z", num_args = 0..=1, default_missing_value = "0,0,0")]
     pub single_view: Option<String>,
     /// Units of the scan's coordinates [default: m].
     #[arg(long, value_enum, value_name = "UNITS")]

@@ -178,7 +178,10 @@ fn yaml_entries(text: &str, name: &Path) -> Result<Vec<YamlEntry>> {
     if let Some(i) = open {
         return Err(Error::format(
             name,
-            format!("camera_info YAML line {}: list '[' is never closed", out[i].line),
+            format!(
+                "camera_info YAML line {}: list '[' is never closed",
+                out[i].line
+            ),
         ));
     }
     Ok(out)
@@ -249,7 +252,10 @@ pub(super) fn parse_yaml(text: &str, name: &Path) -> Result<CameraFile> {
     let width = find(&["image_width", "width"]).map(number).transpose()?;
     let height = find(&["image_height", "height"]).map(number).transpose()?;
     let size = match (width, height) {
-        (Some(w), Some(h)) => Some([pixels(w, "image_width", name)?, pixels(h, "image_height", name)?]),
+        (Some(w), Some(h)) => Some([
+            pixels(w, "image_width", name)?,
+            pixels(h, "image_height", name)?,
+        ]),
         _ => None,
     };
     let metres_per_unit = find(&["depth_scale"]).map(number).transpose()?;
@@ -273,7 +279,9 @@ mod tests {
         assert_eq!(c.metres_per_unit, None);
         // Row-major by mistake: cx lands in the last row.
         let j = r#"{"width": 640, "height": 480, "intrinsic_matrix": [525, 0, 319.5, 0, 525, 239.5, 0, 0, 1]}"#;
-        let e = parse_json(j, Path::new("cam.json")).unwrap_err().to_string();
+        let e = parse_json(j, Path::new("cam.json"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("cam.json") && e.contains("not a pinhole"), "{e}");
         let e = parse_json(r#"{"width": 640}"#, Path::new("cam.json"))
             .unwrap_err()
@@ -293,7 +301,10 @@ mod tests {
         let e = parse_yaml("K: [1, 2, 3]\n", Path::new("tum.yaml"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("tum.yaml") && e.contains("line 1") && e.contains("3 numbers"), "{e}");
+        assert!(
+            e.contains("tum.yaml") && e.contains("line 1") && e.contains("3 numbers"),
+            "{e}"
+        );
         let e = parse_yaml("K: [1, 0, 3,\n", Path::new("tum.yaml"))
             .unwrap_err()
             .to_string();

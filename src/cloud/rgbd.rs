@@ -72,7 +72,7 @@ impl DepthSettings {
                 ));
             }
         }
-        if !(self.trunc > 0.0) || self.trunc.is_nan() {
+        if self.trunc.is_nan() || self.trunc <= 0.0 {
             return Err(Error::invalid(
                 "depth-trunc",
                 format!("{}: must be a positive distance in metres", self.trunc),
@@ -106,7 +106,10 @@ impl CameraFile {
     /// grabber XML. Validated: see [`CameraFile::parse`].
     pub fn read(path: &Path) -> Result<CameraFile> {
         if path.is_dir() {
-            return Err(Error::format(path, "is a directory, not an intrinsics file"));
+            return Err(Error::format(
+                path,
+                "is a directory, not an intrinsics file",
+            ));
         }
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         CameraFile::parse(&bytes, path)
@@ -379,7 +382,9 @@ fn decode_color(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
 /// Decodes a baseline or progressive JPEG to 8-bit RGB (zune-jpeg; grey and CMYK are
 /// converted by the decoder).
 fn decode_jpeg(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
-    use zune_jpeg::zune_core::{bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions};
+    use zune_jpeg::zune_core::{
+        bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions,
+    };
     let options = DecoderOptions::default().jpeg_set_out_colorspace(ColorSpace::RGB);
     let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
     let data = dec
@@ -391,7 +396,10 @@ fn decode_jpeg(bytes: &[u8], path: &Path) -> Result<Image<[u8; 3]>> {
     if data.len() != w * h * 3 {
         return Err(Error::format(
             path,
-            format!("colour JPEG decoded to {} bytes, expected {w}x{h}x3", data.len()),
+            format!(
+                "colour JPEG decoded to {} bytes, expected {w}x{h}x3",
+                data.len()
+            ),
         ));
     }
     Ok(Image {
@@ -698,8 +706,11 @@ mod tests {
         assert_eq!(i.fy, 526.5);
         assert_eq!(i.depth_scale, 0.0002);
         // No depth scale in the file: Open3D's 1000 units per metre.
-        let i = Intrinsics::parse(br#"{"fx": 1, "fy": 1, "cx": 0, "cy": 0}"#, Path::new("i.json"))
-            .unwrap();
+        let i = Intrinsics::parse(
+            br#"{"fx": 1, "fy": 1, "cx": 0, "cy": 0}"#,
+            Path::new("i.json"),
+        )
+        .unwrap();
         assert_eq!(i.depth_scale, 0.001);
         let x = b"<?xml version=\"1.0\"?>\n<rgb><focal_length_x>1</focal_length_x></rgb>\n<depth>\n<focal_length_x>525</focal_length_x>\n<focal_length_y>525</focal_length_y>\n<principal_point_x>320</principal_point_x>\n<principal_point_y>240</principal_point_y>\n<z_multiplication_factor>0.001</z_multiplication_factor>\n</depth>";
         let i = Intrinsics::parse(x, Path::new("g.xml")).unwrap();
@@ -723,7 +734,10 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("i.json") && e.contains("implausible focal"), "{e}");
+        assert!(
+            e.contains("i.json") && e.contains("implausible focal"),
+            "{e}"
+        );
         let e = Intrinsics::parse(
             br#"{"fx": 1e-30, "fy": 525, "cx": 320, "cy": 240}"#,
             Path::new("i.json"),
@@ -746,21 +760,39 @@ mod tests {
             trunc: 3.0,
         };
         assert_eq!(open3d.resolve(&s(None), name).unwrap().depth_scale, 0.001);
-        assert_eq!(open3d.resolve(&s(Some(5000.0)), name).unwrap().depth_scale, 0.0002);
+        assert_eq!(
+            open3d.resolve(&s(Some(5000.0)), name).unwrap().depth_scale,
+            0.0002
+        );
         // The flat JSON's depth_scale is metres per unit; agreeing with the flag is fine.
         let flat = CameraFile::parse(
             br#"{"fx": 2, "fy": 4, "cx": 1, "cy": 0.5, "depth_scale": 0.001}"#,
             name,
         )
         .unwrap();
-        assert_eq!(flat.resolve(&s(Some(1000.0)), name).unwrap().depth_scale, 0.001);
-        let e = flat.resolve(&s(Some(5000.0)), name).unwrap_err().to_string();
-        assert!(e.contains("cam.json") && e.contains("disagrees with --depth-scale 5000"), "{e}");
-        // Open3D's 1000 written into the flat JSON is refused, pointing at the flag.
-        let e = CameraFile::parse(br#"{"fx": 2, "fy": 4, "cx": 1, "cy": 0.5, "depth_scale": 1000}"#, name)
+        assert_eq!(
+            flat.resolve(&s(Some(1000.0)), name).unwrap().depth_scale,
+            0.001
+        );
+        let e = flat
+            .resolve(&s(Some(5000.0)), name)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("--depth-scale 1000") && e.contains("0.001"), "{e}");
+        assert!(
+            e.contains("cam.json") && e.contains("disagrees with --depth-scale 5000"),
+            "{e}"
+        );
+        // Open3D's 1000 written into the flat JSON is refused, pointing at the flag.
+        let e = CameraFile::parse(
+            br#"{"fx": 2, "fy": 4, "cx": 1, "cy": 0.5, "depth_scale": 1000}"#,
+            name,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("--depth-scale 1000") && e.contains("0.001"),
+            "{e}"
+        );
         let e = DepthSettings {
             units_per_metre: Some(0.0),
             trunc: 3.0,
@@ -778,7 +810,14 @@ mod tests {
         // 3x2 depth, mm: 2999 kept, 3000 dropped (at the 3 m truncation), 0 no reading.
         let depth: [u16; 6] = [1000, 0, 2999, 3000, 4000, 500];
         let bytes: Vec<u8> = depth.iter().flat_map(|v| v.to_be_bytes()).collect();
-        write_png(&dp, 3, 2, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes);
+        write_png(
+            &dp,
+            3,
+            2,
+            png::ColorType::Grayscale,
+            png::BitDepth::Sixteen,
+            &bytes,
+        );
         let ip = dir.path().join("cam.json");
         std::fs::write(
             &ip,
@@ -798,22 +837,37 @@ mod tests {
             units_per_metre: Some(1.0),
             trunc: 3.0,
         };
-        let e = read_rgbd_frame(&dp, &ip, None, &metres).unwrap_err().to_string();
+        let e = read_rgbd_frame(&dp, &ip, None, &metres)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("d.png") && e.contains("--depth-scale"), "{e}");
         // A 4x2 image does not match intrinsics for 3x2: the intrinsics file is named.
         let d4 = dir.path().join("d4.png");
-        write_png(&d4, 4, 2, png::ColorType::Grayscale, png::BitDepth::Sixteen, &[0, 1].repeat(8));
+        write_png(
+            &d4,
+            4,
+            2,
+            png::ColorType::Grayscale,
+            png::BitDepth::Sixteen,
+            &[0, 1].repeat(8),
+        );
         let e = read_rgbd_frame(&d4, &ip, None, &DepthSettings::default())
             .unwrap_err()
             .to_string();
-        assert!(e.contains("cam.json") && e.contains("3x2") && e.contains("4x2"), "{e}");
+        assert!(
+            e.contains("cam.json") && e.contains("3x2") && e.contains("4x2"),
+            "{e}"
+        );
         // Without a size in the file, the principal point must lie in the image.
         let far = dir.path().join("far.json");
         std::fs::write(&far, r#"{"fx": 2, "fy": 4, "cx": 100, "cy": 0.5}"#).unwrap();
         let e = read_rgbd_frame(&dp, &far, None, &DepthSettings::default())
             .unwrap_err()
             .to_string();
-        assert!(e.contains("far.json") && e.contains("outside the 3x2"), "{e}");
+        assert!(
+            e.contains("far.json") && e.contains("outside the 3x2"),
+            "{e}"
+        );
         // A JPEG of the wrong size is refused by name; its decoder is reached.
         let e = decode_color(&[0xFF, 0xD8, 0xFF, 0xE0, 0, 0], Path::new("c.jpg"))
             .err()

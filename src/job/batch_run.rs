@@ -3,8 +3,8 @@
 //! summarise what happened to every scan. A scan that fails is reported and the
 //! batch goes on.
 
-use super::{outputs_complete, prepare_scan, write_outputs, FittedMethod, OutputSettings};
 use super::scan_manifest::{is_frame_set, list_frame_set, read_manifest, ScanDefaults};
+use super::{outputs_complete, prepare_scan, write_outputs, FittedMethod, OutputSettings};
 use super::{ScanSettings, ARRANGEMENT_FILE};
 use crate::cloud::ScanSource;
 use crate::objects::ObjectRequest;

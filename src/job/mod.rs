@@ -16,8 +16,8 @@ mod scan_job;
 mod scan_manifest;
 
 pub use batch_run::{
-    list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings, ScanOutcome, Shard,
-    SCAN_EXTENSIONS,
+    list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings,
+    ScanOutcome, Shard, SCAN_EXTENSIONS,
 };
 pub use existing_objects::read_existing;
 pub use fitted_method::{needs_training, training_examples, FittedMethod};

@@ -310,18 +310,20 @@ fn manifest_scan(
         base.join(p)
     };
     let request = match &flags.objects {
-        Some(list) => Some(match list.strip_prefix('@') {
-            Some(file) => {
-                let f = Path::new(file);
-                parse_object_file(&if f.is_absolute() {
-                    f.to_path_buf()
-                } else {
-                    base.join(f)
-                })
+        Some(list) => Some(
+            match list.strip_prefix('@') {
+                Some(file) => {
+                    let f = Path::new(file);
+                    parse_object_file(&if f.is_absolute() {
+                        f.to_path_buf()
+                    } else {
+                        base.join(f)
+                    })
+                }
+                None => parse_object_list(list),
             }
-            None => parse_object_list(list),
-        }
-        .map_err(|e| format!("--objects: {e}"))?),
+            .map_err(|e| format!("--objects: {e}"))?,
+        ),
         None if defaults.has_objects => None,
         None => {
             return Err(
@@ -376,7 +378,10 @@ fn manifest_scan(
                 "{path_word} is a depth PNG: give --intrinsics FILE on the line or the command line"
             ))
         }
-        _ if flags.depth_scale.is_some() || flags.depth_trunc.is_some() || flags.color.is_some() => {
+        _ if flags.depth_scale.is_some()
+            || flags.depth_trunc.is_some()
+            || flags.color.is_some() =>
+        {
             return Err(
                 "--depth-scale, --depth-trunc and --color apply to depth PNGs; for a cloud in \
                  millimetres use --units mm"
@@ -466,7 +471,10 @@ pub fn read_manifest(file: &Path, defaults: &ScanDefaults) -> Result<Vec<BatchSc
             continue;
         }
         if w[0].starts_with("--") {
-            return Err(at(format!("starts with the flag {}; a line is PATH [flags]", w[0])));
+            return Err(at(format!(
+                "starts with the flag {}; a line is PATH [flags]",
+                w[0]
+            )));
         }
         let flags = parse_flags(&w[1..], base).map_err(at)?;
         out.push(manifest_scan(&w[0], flags, base, defaults).map_err(at)?);
@@ -538,7 +546,10 @@ mod tests {
                 intrinsics, color, ..
             } => {
                 assert_eq!(intrinsics, &dir.path().join("camera.json"));
-                assert_eq!(color.as_deref(), Some(dir.path().join("color/0.jpg").as_path()));
+                assert_eq!(
+                    color.as_deref(),
+                    Some(dir.path().join("color/0.jpg").as_path())
+                );
             }
             other => panic!("{other:?}"),
         }
@@ -552,7 +563,11 @@ mod tests {
             ("a.ply --frobnicate 3\n", "line 1", "not a scan flag"),
             ("\na.ply --up 0,0\n", "line 2", "--up"),
             ("a.ply --voxel\n", "line 1", "needs a value"),
-            ("a.ply --depth-scale 1000\n", "line 1", "apply to depth PNGs"),
+            (
+                "a.ply --depth-scale 1000\n",
+                "line 1",
+                "apply to depth PNGs",
+            ),
             ("d.png\n", "line 1", "--intrinsics"),
             ("--objects book\n", "line 1", "PATH [flags]"),
             ("a.ply --objects labtop\n", "line 1", "laptop"),
@@ -560,7 +575,10 @@ mod tests {
         for (text, line, what) in cases {
             std::fs::write(&m, text).unwrap();
             let e = read_manifest(&m, &defaults()).unwrap_err().to_string();
-            assert!(e.contains("m.txt") && e.contains(line) && e.contains(what), "{text}: {e}");
+            assert!(
+                e.contains("m.txt") && e.contains(line) && e.contains(what),
+                "{text}: {e}"
+            );
         }
         std::fs::write(&m, "a.ply\n").unwrap();
         let no_objects = ScanDefaults::default();
