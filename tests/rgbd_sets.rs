@@ -255,3 +255,51 @@ fn batch_over_the_open3d_frame_set_and_a_manifest() {
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("frames.txt") && e.contains("line 2"), "{e}");
 }
+
+#[test]
+fn rate_export_takes_a_manifest_of_rgbd_frames() {
+    let depth = shared_or_skip!("open3d/rgbd/depth/00000.png");
+    let color = shared_or_skip!("open3d/rgbd/color/00000.jpg");
+    let camera = shared_or_skip!("open3d/camera_primesense.json");
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = dir.path().join("m.txt");
+    std::fs::write(
+        &manifest,
+        format!(
+            "# one frame\n\"{}\" --intrinsics \"{}\" --color \"{}\"\n",
+            s(&depth),
+            s(&camera),
+            s(&color)
+        ),
+    )
+    .unwrap();
+    let sheets = dir.path().join("sheets");
+    let args = |m: &Path, out: &Path| {
+        run(&[
+            "rate",
+            "export",
+            "--manifest",
+            s(m),
+            "--methods",
+            "dp",
+            "--objects",
+            "book",
+            "--out",
+            s(out),
+        ])
+    };
+    let o = args(&manifest, &sheets);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let key: Value =
+        serde_json::from_str(&std::fs::read_to_string(sheets.join("key.json")).unwrap()).unwrap();
+    let listed = key["sheets"].as_array().unwrap();
+    assert_eq!(listed.len(), 1);
+    assert_eq!(listed[0]["sheet"], "00000");
+    assert!(sheets.join("00000.html").is_file());
+    // Every sheet rates the same objects: a line's own --objects is refused.
+    std::fs::write(&manifest, "x.ply --objects book\n").unwrap();
+    let o = args(&manifest, &dir.path().join("sheets2"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("m.txt") && e.contains("--objects"), "{e}");
+}

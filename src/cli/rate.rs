@@ -50,6 +50,7 @@ const DEFAULT_METHODS: &str = "dp,dp+obj,height,obj,open";
 
 /// Raw flags of `rate`.
 #[derive(Debug, Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once; boxing would not help a reader
 pub enum RawRate {
     /// Run each method on each scan and write one blind rating sheet per scan.
     #[command(after_help = EXPORT_EXAMPLES)]
