@@ -21,7 +21,9 @@
 //! counted and printed, not failed; any other panic fails.
 
 use crate::util::{repo_cloud, shared_dir};
-use place_cloud::cloud::{read_scan, write_ply, PlyEncoding, PointCloud, ScanSource};
+use place_cloud::cloud::{
+    read_scan, write_ply, DepthSettings, PlyEncoding, PointCloud, ScanSource,
+};
 use place_cloud::job::{prepare_scan, FittedMethod, ScanSettings};
 use place_cloud::objects::{Category, ObjectRequest};
 use place_cloud::{Perception, PerceptionConfig};
@@ -516,6 +518,7 @@ fn source_for(kind: &Kind, path: &Path) -> ScanSource {
             depth: path.to_path_buf(),
             intrinsics: intrinsics.clone(),
             color: None,
+            depth_settings: DepthSettings::default(),
         },
     }
 }

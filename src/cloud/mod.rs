@@ -2,6 +2,7 @@
 //! preprocessing stages (voxel down-sampling, outlier removal, normals).
 
 mod filter;
+mod intrinsics_files;
 pub(crate) mod kdtree;
 mod lzf;
 mod normals;
@@ -23,7 +24,10 @@ pub use read::{
     read_scan, read_scan_with, scan_byte_cap, ReadOptions, ScanSource, Units, DEFAULT_MAX_POINTS,
     MAX_COORDINATE_M,
 };
-pub use rgbd::{read_rgbd, read_rgbd_with, Intrinsics};
+pub use rgbd::{
+    read_rgbd, read_rgbd_frame, read_rgbd_with, CameraFile, DepthSettings, Intrinsics,
+    DEFAULT_DEPTH_TRUNC_M, DEFAULT_UNITS_PER_METRE,
+};
 
 use crate::math::{Point3, Vector3};
 use std::path::PathBuf;
