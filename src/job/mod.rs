@@ -24,4 +24,4 @@ pub use job_outputs::{
     arrangement_pictures, outputs_complete, picture_objects, write_outputs, OutputSettings,
     ARRANGEMENT_FILE,
 };
-pub use scan_job::{prepare_scan, JobResult, PreparedScan, ScanSettings};
+pub use scan_job::{prepare_cloud, prepare_scan, JobResult, PreparedScan, ScanSettings};

@@ -59,8 +59,8 @@ pub struct JobResult {
 }
 
 /// Reads `source`, perceives it and finds the candidates of every requested
-/// category. `existing` is an `--existing` file; `stage` hears each stage's name as
-/// it starts (for a progress line).
+/// category ([`prepare_cloud`] after reading). `existing` is an `--existing` file;
+/// `stage` hears each stage's name as it starts (for a progress line).
 pub fn prepare_scan(
     source: &ScanSource,
     request: &[ObjectRequest],
@@ -68,7 +68,6 @@ pub fn prepare_scan(
     settings: &ScanSettings,
     stage: &dyn Fn(&str),
 ) -> Result<PreparedScan> {
-    let mut timings = Timings::default();
     let path = source.path().to_path_buf();
     stage("reading the scan");
     let clock = Instant::now();
@@ -83,14 +82,44 @@ pub fn prepare_scan(
         None => Units::Metres,
     };
     let raw = read_scan_with(source, &ReadOptions { units })?;
-    timings.push("read", ms(clock));
+    let read_ms = ms(clock);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string());
+    let mut scan = prepare_cloud(raw, &name, request, existing, settings, stage)?;
+    scan.source = source.clone();
+    let mut timings = Timings::default();
+    timings.push("read", read_ms);
+    timings.0.append(&mut scan.timings.0);
+    scan.timings = timings;
+    Ok(scan)
+}
 
+/// [`prepare_scan`] for a cloud already in memory (sensor frame, metres, finite
+/// points; e.g. from Python): perceives it and finds the candidates. `name` names
+/// the scan in errors and the room; `settings.units_scale` is only recorded, the
+/// cloud is not scaled.
+pub fn prepare_cloud(
+    raw: PointCloud,
+    name: &str,
+    request: &[ObjectRequest],
+    existing: Option<&Path>,
+    settings: &ScanSettings,
+    stage: &dyn Fn(&str),
+) -> Result<PreparedScan> {
+    let mut timings = Timings::default();
+    let path = raw.provenance.path.clone();
     stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
-    let scene = Perception::new(&settings.config)
-        .run(&raw)
-        .map_err(|e| e.in_file(&path))?;
-    for (name, t) in &scene.timings_ms {
-        timings.push(name, *t);
+    let scene = Perception::new(&settings.config).run(&raw).map_err(|e| {
+        e.in_file(if path.as_os_str().is_empty() {
+            Path::new(name)
+        } else {
+            &path
+        })
+    })?;
+    for (step, t) in &scene.timings_ms {
+        timings.push(step, *t);
     }
     let given = match existing {
         Some(p) => read_existing(p, &scene.frame.canonical_from_sensor, &settings.catalogue)?,
@@ -113,10 +142,7 @@ pub fn prepare_scan(
     )?;
     timings.push("candidates", ms(clock));
     let room = RoomContext {
-        name: path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| path.display().to_string()),
+        name: name.to_string(),
         scene,
         candidate_sets,
     };
@@ -131,7 +157,7 @@ pub fn prepare_scan(
         })
         .collect();
     Ok(PreparedScan {
-        source: source.clone(),
+        source: ScanSource::File(path),
         raw,
         room,
         given,
