@@ -1,7 +1,7 @@
 //! `place_cloud`, the Python module: the main job ([`arrange`]), the inspect report
 //! ([`inspect`]) and the scan readers ([`read`]) of the `place-cloud` crate, on numpy
 //! arrays. Reports are arrangement.json / inspect.json as Python dicts, with every
-//! array of numbers a numpy array ([`to_python`]). The work runs with the GIL
+//! array of numbers a numpy array (`report_objects`). The work runs with the GIL
 //! released; library errors become `ValueError` (bad input, the CLI's exit 2) or
 //! `OSError` (a file the OS refused), with the CLI's message.
 

@@ -15,8 +15,11 @@ def test_read_and_arrays_give_the_file_arrangement():
     assert s["points"].ndim == 2 and s["points"].shape[1] == 3
     assert s["organised"] is None and s["format"] == "ply"
     a = place_cloud.arrange(SMALL, objects="laptop,mouse", seed=2)
-    for pts in (s["points"], s["points"].astype(np.float64), s["points"][::-1][::-1]):
-        b = place_cloud.arrange(pts, s["colors"], objects="laptop,mouse", seed=2)
+    # float32, float64, a strided view; objects as a list.
+    variants = (s["points"], s["points"].astype(np.float64), np.hstack([s["points"], s["points"]])[:, :3])
+    for k, pts in enumerate(variants):
+        objects = ["laptop", "mouse"] if k == 2 else "laptop,mouse"
+        b = place_cloud.arrange(pts, s["colors"], objects=objects, seed=2)
         for x, y in zip(a["objects"], b["objects"]):
             assert x["placed"] == y["placed"]
             if x["placed"]:

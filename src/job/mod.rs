@@ -3,6 +3,7 @@
 //! main job, `batch` and `rate export` all run it.
 //!
 //! 1. [`prepare_scan`]: read, perceive, find placement candidates (once per scan);
+//!    [`prepare_cloud`] the same for a cloud already in memory (the Python module);
 //! 2. [`FittedMethod::fit`]: a method fitted once, used for any number of scans;
 //! 3. [`PreparedScan::arrange`]: place and explain, giving a [`JobResult`];
 //! 4. [`write_outputs`]: the output folder, every file atomic, `arrangement.json` last;
