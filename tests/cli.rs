@@ -643,7 +643,7 @@ fn bad_input_bad_intrinsics_file() {
             path_str(&out),
         ],
         &intr,
-        &["intrinsics", "missing field `cx`"],
+        &["intrinsics", "missing field 'cx'"],
         &out,
     );
 }
