@@ -850,6 +850,7 @@ fn bad_directory_instead_of_a_file() {
         depth: d.clone(),
         intrinsics: d.clone(),
         color: None,
+        depth_settings: Default::default(),
     })
     .unwrap_err()
     .to_string();
@@ -871,6 +872,7 @@ fn bad_zero_byte_depth_png() {
         depth: depth.clone(),
         intrinsics: intr,
         color: None,
+        depth_settings: Default::default(),
     })
     .unwrap_err()
     .to_string();
@@ -905,6 +907,7 @@ fn bad_cloud_in_millimetres_is_detected_and_can_be_converted() {
     assert_names(&e, "room_mm.ply", "rescale by 0.001");
     let opts = ReadOptions {
         units: Units::Millimetres,
+        ..ReadOptions::default()
     };
     let c = read_scan_with(&scan(&p), &opts).unwrap();
     let want = room(1.0);

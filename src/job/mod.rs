@@ -3,6 +3,7 @@
 //! main job, `batch` and `rate export` all run it.
 //!
 //! 1. [`prepare_scan`]: read, perceive, find placement candidates (once per scan);
+//!    [`prepare_cloud`] the same for a cloud already in memory (the Python module);
 //! 2. [`FittedMethod::fit`]: a method fitted once, used for any number of scans;
 //! 3. [`PreparedScan::arrange`]: place and explain, giving a [`JobResult`];
 //! 4. [`write_outputs`]: the output folder, written whole beside it and swapped in;
@@ -13,9 +14,11 @@ mod existing_objects;
 mod fitted_method;
 mod job_outputs;
 mod scan_job;
+mod scan_manifest;
 
 pub use batch_run::{
-    isolated, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings,
+    isolated, list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan,
+    BatchSettings,
     ScanOutcome, Shard, SCAN_EXTENSIONS,
 };
 pub use existing_objects::read_existing;
@@ -24,4 +27,7 @@ pub use job_outputs::{
     arrangement_pictures, folder_complete, outputs_complete, picture_objects, write_outputs,
     OutputSettings, ARRANGEMENT_FILE, JOB_FOLDER,
 };
-pub use scan_job::{prepare_scan, JobResult, PreparedScan, ScanSettings};
+pub use scan_job::{prepare_cloud, prepare_scan, JobResult, PreparedScan, ScanSettings};
+pub use scan_manifest::{
+    find_intrinsics, is_frame_set, list_frame_set, read_manifest, ScanDefaults, MANIFEST_FLAGS,
+};

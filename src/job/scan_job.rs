@@ -18,7 +18,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// How a scan is read and perceived.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ScanSettings {
     /// Perception (down-sampling 0.02 m, seed 0, gravity hint none by default).
     pub config: PerceptionConfig,
@@ -26,6 +26,20 @@ pub struct ScanSettings {
     pub catalogue: Catalogue,
     /// 0.001 when the file's coordinates are millimetres; None for metres.
     pub units_scale: Option<f64>,
+    /// Most points the scan may declare (`--max-points`, default
+    /// [`crate::cloud::DEFAULT_MAX_POINTS`]).
+    pub max_points: usize,
+}
+
+impl Default for ScanSettings {
+    fn default() -> Self {
+        ScanSettings {
+            config: PerceptionConfig::default(),
+            catalogue: Catalogue::default(),
+            units_scale: None,
+            max_points: crate::cloud::DEFAULT_MAX_POINTS,
+        }
+    }
 }
 
 /// A scan read, perceived, with its placement candidates: ready for any method.
@@ -59,8 +73,8 @@ pub struct JobResult {
 }
 
 /// Reads `source`, perceives it and finds the candidates of every requested
-/// category. `existing` is an `--existing` file; `stage` hears each stage's name as
-/// it starts (for a progress line).
+/// category ([`prepare_cloud`] after reading). `existing` is an `--existing` file;
+/// `stage` hears each stage's name as it starts (for a progress line).
 pub fn prepare_scan(
     source: &ScanSource,
     request: &[ObjectRequest],
@@ -68,7 +82,6 @@ pub fn prepare_scan(
     settings: &ScanSettings,
     stage: &dyn Fn(&str),
 ) -> Result<PreparedScan> {
-    let mut timings = Timings::default();
     let path = source.path().to_path_buf();
     stage("reading the scan");
     let clock = Instant::now();
@@ -76,21 +89,58 @@ pub fn prepare_scan(
         Some(_) if matches!(source, ScanSource::Rgbd { .. }) => {
             return Err(Error::invalid(
                 "units",
-                "millimetres do not apply to depth PNGs: their intrinsics give the depth scale",
+                "--units does not apply to a depth PNG: give its depth units per metre with \
+                 --depth-scale N (Open3D's meaning; 1000 for millimetres, the default)",
             ))
         }
         Some(_) => Units::Millimetres,
         None => Units::Metres,
     };
-    let raw = read_scan_with(source, &ReadOptions { units })?;
-    timings.push("read", ms(clock));
+    let raw = read_scan_with(
+        source,
+        &ReadOptions {
+            units,
+            max_points: settings.max_points,
+        },
+    )?;
+    let read_ms = ms(clock);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string());
+    let mut scan = prepare_cloud(raw, &name, request, existing, settings, stage)?;
+    scan.source = source.clone();
+    let mut timings = Timings::default();
+    timings.push("read", read_ms);
+    timings.0.append(&mut scan.timings.0);
+    scan.timings = timings;
+    Ok(scan)
+}
 
+/// [`prepare_scan`] for a cloud already in memory (sensor frame, metres, finite
+/// points; e.g. from Python): perceives it and finds the candidates. `name` names
+/// the scan in errors and the room; `settings.units_scale` is only recorded, the
+/// cloud is not scaled.
+pub fn prepare_cloud(
+    raw: PointCloud,
+    name: &str,
+    request: &[ObjectRequest],
+    existing: Option<&Path>,
+    settings: &ScanSettings,
+    stage: &dyn Fn(&str),
+) -> Result<PreparedScan> {
+    let mut timings = Timings::default();
+    let path = raw.provenance.path.clone();
     stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
-    let scene = Perception::new(&settings.config)
-        .run(&raw)
-        .map_err(|e| e.in_file(&path))?;
-    for (name, t) in &scene.timings_ms {
-        timings.push(name, *t);
+    let scene = Perception::new(&settings.config).run(&raw).map_err(|e| {
+        e.in_file(if path.as_os_str().is_empty() {
+            Path::new(name)
+        } else {
+            &path
+        })
+    })?;
+    for (step, t) in &scene.timings_ms {
+        timings.push(step, *t);
     }
     let given = match existing {
         Some(p) => read_existing(p, &scene.frame.canonical_from_sensor, &settings.catalogue)?,
@@ -113,10 +163,7 @@ pub fn prepare_scan(
     )?;
     timings.push("candidates", ms(clock));
     let room = RoomContext {
-        name: path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| path.display().to_string()),
+        name: name.to_string(),
         scene,
         candidate_sets,
     };
@@ -131,7 +178,7 @@ pub fn prepare_scan(
         })
         .collect();
     Ok(PreparedScan {
-        source: source.clone(),
+        source: ScanSource::File(path),
         raw,
         room,
         given,
