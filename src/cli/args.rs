@@ -67,9 +67,14 @@ pub struct RawArrange {
     /// With --out, leave out the pictures (index.html keeps the placement table).
     #[arg(long, requires = "out")]
     pub no_pictures: bool,
-    /// Place every object even where its best place is implausible (by default an
-    /// object whose every place scores below the 5th percentile of the training
-    /// placements is reported unplaced, with the place it rejected).
+    /// Refuse places less plausible than P percent (a percentile of the place's height
+    /// score among the training placements of its category): an object whose every
+    /// place is below it is reported unplaced, naming the place it rejected. Off by
+    /// default; 5 is a strict choice.
+    #[arg(long, value_name = "P")]
+    pub min_plausibility: Option<f64>,
+    /// Place every object even where its best place is implausible (overrides
+    /// --min-plausibility).
     #[arg(long)]
     pub place_anyway: bool,
     /// Method: dp (default), dp+obj, fmm, or a baseline (open, height, room, obj,

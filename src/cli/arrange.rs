@@ -32,7 +32,7 @@ struct ArrangeArgs {
     catalogue: Catalogue,
     out: Option<PathBuf>,
     pictures: bool,
-    place_anyway: bool,
+    min_plausibility: Option<f64>,
     method: String,
     model: Option<PathBuf>,
     train: Option<PathBuf>,
@@ -72,7 +72,16 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         catalogue: scan.catalogue,
         out: r.out.clone(),
         pictures: !r.no_pictures,
-        place_anyway: r.place_anyway,
+        min_plausibility: match (r.place_anyway, r.min_plausibility) {
+            (true, _) | (false, None) => None,
+            (false, Some(p)) if (0.0..=100.0).contains(&p) => Some(p / 100.0),
+            (false, Some(p)) => {
+                return Err(Usage(format!(
+                    "--min-plausibility {p}: give a percentage from 0 to 100"
+                ))
+                .into())
+            }
+        },
         method: r.method.clone(),
         model: r.model.clone(),
         train: r.train.clone(),
@@ -106,9 +115,7 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
     let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
     progress.stage("fitting the method");
     let mut method = FittedMethod::fit(&a.method, model, &examples, a.seed)?;
-    if a.place_anyway {
-        method.set_min_plausibility(None);
-    }
+    method.set_min_plausibility(a.min_plausibility);
     let model_ms = ms(clock);
 
     let settings = ScanSettings {

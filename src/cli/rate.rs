@@ -10,8 +10,8 @@ use anyhow::Context;
 use clap::Subcommand;
 use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::job::{
-    is_frame_set, isolated, list_batch, needs_training, prepare_scan, training_examples,
-    BatchScan, FittedMethod, ScanDefaults, ScanSettings,
+    is_frame_set, isolated, list_batch, needs_training, prepare_scan, training_examples, BatchScan,
+    FittedMethod, ScanDefaults, ScanSettings,
 };
 use place_cloud::placement;
 use place_cloud::rating::{

@@ -24,10 +24,6 @@ impl std::fmt::Debug for FittedMethod {
     }
 }
 
-/// The main job's least plausibility of a place (a percentile among training
-/// placements): an object whose every feasible place is below it is unplaced.
-pub const MIN_PLAUSIBILITY: f64 = 0.05;
-
 /// Whether method `name` learns from labelled rooms (the baselines, and `dp+obj`'s
 /// object context); `dp` and `fmm` have embedded models.
 pub fn needs_training(name: &str) -> bool {
@@ -79,8 +75,7 @@ impl FittedMethod {
             Some(v) => {
                 let default = model.is_none();
                 let model = model.unwrap_or_else(|| Arc::new(default_model(v)));
-                let mut context = HumanContext::with_model(v, model);
-                context.settings.min_plausibility = Some(MIN_PLAUSIBILITY);
+                let context = HumanContext::with_model(v, model);
                 let mut placer = context.fit_placer(examples, seed)?;
                 if default {
                     // The embedded model's calibration, on the benchmark it was trained on.
@@ -95,9 +90,9 @@ impl FittedMethod {
         }
     }
 
-    /// Places objects even where their best place is implausible (`--place-anyway`):
-    /// `floor` None keeps every candidate; the main job's default is
-    /// [`MIN_PLAUSIBILITY`]. Baselines have no plausibility and ignore it.
+    /// Refuses places whose plausibility is below `floor` (`--min-plausibility`);
+    /// None (the default, and `--place-anyway`) keeps every candidate. Baselines
+    /// have no plausibility and ignore it.
     pub fn set_min_plausibility(&mut self, floor: Option<f64>) {
         if let FittedMethod::Human(p) = self {
             p.settings.min_plausibility = floor;

@@ -17,8 +17,7 @@ mod scan_job;
 mod scan_manifest;
 
 pub use batch_run::{
-    isolated, list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan,
-    BatchSettings,
+    isolated, list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings,
     ScanOutcome, Shard, SCAN_EXTENSIONS,
 };
 pub use existing_objects::read_existing;
