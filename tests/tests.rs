@@ -5,7 +5,6 @@
 mod arrange;
 mod batch;
 mod cli;
-mod density;
 mod evaluation;
 mod fuzz_mutants;
 mod hostile;
