@@ -19,7 +19,7 @@ import open3d as o3d
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SET = os.path.join(ROOT, "scripts", "real_scans")
-BIN = os.path.join(ROOT, "target", "release", "place-cloud")
+BIN = os.environ.get("PLACE_CLOUD_BIN", os.path.join(ROOT, "target", "release", "place-cloud"))
 DESK = {"monitor", "keyboard", "mouse", "laptop", "pen", "phone", "dishware", "book"}
 
 

@@ -363,7 +363,12 @@ fn a_folder_missing_a_file_is_redone_not_counted_done() {
     assert!(stdout.contains("1 scans: 1 done, 0 skipped"), "{stdout}");
     assert_eq!(
         files(&scan),
-        ["arrangement.json", "arrangement.ply", "index.html"]
+        [
+            "arrangement.json",
+            "arrangement.ply",
+            "arrangement_objects.ply",
+            "index.html"
+        ]
     );
     // Asking for pictures now: the folder without them is redone, with them.
     let third = batch(&list, &out, &[]);

@@ -81,6 +81,7 @@ fn complete_files(files: &[String], heatmaps: &[&str]) -> bool {
     let mut must: Vec<String> = [
         "arrangement.json",
         "arrangement.ply",
+        "arrangement_objects.ply",
         "index.html",
         "topdown.png",
     ]
