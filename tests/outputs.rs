@@ -168,7 +168,9 @@ fn a_reused_out_holds_only_the_new_runs_files() {
     assert_eq!(names(tmp.path()), ["out"]);
     let said = text(&second.stdout);
     let pngs = now.iter().filter(|f| f.ends_with(".png")).count();
-    let wrote = format!("arrangement.json, arrangement.ply, index.html and {pngs} pictures");
+    let wrote = format!(
+        "arrangement.json, arrangement.ply, arrangement_objects.ply, index.html and {pngs} pictures"
+    );
     assert!(said.contains(&wrote), "{said}");
 
     // --no-pictures replaces the folder too, and says what it wrote.
@@ -178,12 +180,19 @@ fn a_reused_out_holds_only_the_new_runs_files() {
     assert!(third.status.success(), "{}", text(&third.stderr));
     assert_eq!(
         names(&out),
-        ["arrangement.json", "arrangement.ply", "index.html"]
+        [
+            "arrangement.json",
+            "arrangement.ply",
+            "arrangement_objects.ply",
+            "index.html"
+        ]
     );
     let said = text(&third.stdout);
     assert!(
         said.contains("wrote ")
-            && said.contains(": arrangement.json, arrangement.ply and index.html;"),
+            && said.contains(
+                ": arrangement.json, arrangement.ply, arrangement_objects.ply and index.html;"
+            ),
         "{said}"
     );
     assert!(!said.contains("picture"), "{said}");
