@@ -77,7 +77,9 @@ pub struct RawArrange {
     /// --min-plausibility).
     #[arg(long)]
     pub place_anyway: bool,
-    /// Method: dp (default), dp+obj, fmm, or a baseline (open, height, room, obj,
+    /// Method: dp (default; the paper's), human (dp with a support prior from real
+    /// human judgements and clear walkways: this project's addition), dp+obj, fmm, or a
+    /// baseline (open, height, room, obj,
     /// class; baselines and dp+obj's object context learn from --train DIR).
     #[arg(long, value_name = "METHOD", default_value = "dp")]
     pub method: String,

@@ -56,7 +56,9 @@ pub struct RawBatch {
     /// for a Slurm array, a Kubernetes indexed job or GNU parallel.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Method: dp (default), dp+obj, fmm, or a baseline (which needs --train).
+    /// Method: dp (default; the paper's), human (dp with a support prior from real
+    /// human judgements and clear walkways: this project's addition), dp+obj, fmm, or a
+    /// baseline (which needs --train).
     #[arg(long, value_name = "METHOD", default_value = "dp")]
     pub method: String,
     /// A model file from `place-cloud train` instead of the embedded default model.
