@@ -923,37 +923,14 @@ fn choose_support_weight(
     seed: u64,
 ) -> crate::Result<f64> {
     let mut errors = [0.0f64; SUPPORT_WEIGHTS.len()];
-    let step = (examples.len() / 4).max(1);
     for (w, &beta) in SUPPORT_WEIGHTS.iter().enumerate() {
         let mut p = placer.clone();
         p.settings.support_weight = beta;
-        for (e, ex) in examples.iter().enumerate().step_by(step).take(4) {
-            let objs = ex.arrangement;
-            for (k, target) in objs.iter().enumerate().step_by(2) {
-                let given: Vec<PlacedObject> = objs
-                    .iter()
-                    .enumerate()
-                    .filter(|&(j, _)| j != k)
-                    .map(|(_, o)| *o)
-                    .collect();
-                let request = [crate::objects::ObjectRequest {
-                    category: target.category,
-                    count: 1,
-                    size: None,
-                }];
-                let task = PlacementTask {
-                    room: ex.room,
-                    given: &given,
-                    request: &request,
-                };
-                let mut rng = crate::rng::stream(seed, "support-weight", (e * 1000 + k) as u64);
-                let out = p.arrange(&task, &mut rng)?;
-                errors[w] += match &out.placements[0].outcome {
-                    Outcome::Placed { position, .. } => (position - target.position).norm() as f64,
-                    Outcome::Unplaced { .. } => 5.0,
-                };
-            }
-        }
+        for_each_held_out(examples, 4, |task, k, target| {
+            let mut rng = crate::rng::stream(seed, "support-weight", k);
+            errors[w] += held_out_error(&p.arrange(task, &mut rng)?, target);
+            Ok(())
+        })?;
     }
     let mut best = 0;
     for w in 0..SUPPORT_WEIGHTS.len() {
@@ -1189,15 +1166,18 @@ fn object_context_probs(
     Some(p)
 }
 
-/// `dp+obj`'s omega, chosen on the training rooms: for up to 8 training
-/// arrangements, each object in turn is placed with the others given; the omega of
-/// [`OMEGAS`] with the smallest mean location error wins (ties: the larger omega).
-/// The model was trained on these same rooms, which favours the human part a little.
-fn choose_omega(placer: &HumanPlacer, examples: &[Example<'_>], seed: u64) -> crate::Result<f64> {
-    let mut errors = [0.0f64; OMEGAS.len()];
-    let mut n = 0usize;
-    let step = (examples.len() / 8).max(1);
-    for (e, ex) in examples.iter().enumerate().step_by(step).take(8) {
+/// Held-out tasks of the training rooms, for choosing a weight on them: every other
+/// object of up to `max` arrangements (evenly spread), placed alone with the rest of
+/// its arrangement given. `place(task, k, target)` gets each task, a per-task index
+/// for its RNG stream and the labelled object.
+fn for_each_held_out(
+    examples: &[Example<'_>],
+    max: usize,
+    mut place: impl FnMut(&PlacementTask<'_>, u64, &PlacedObject) -> crate::Result<()>,
+) -> crate::Result<usize> {
+    let mut n = 0;
+    let step = (examples.len() / max).max(1);
+    for (e, ex) in examples.iter().enumerate().step_by(step).take(max) {
         let objs = ex.arrangement;
         for (k, target) in objs.iter().enumerate().step_by(2) {
             let given: Vec<PlacedObject> = objs
@@ -1216,17 +1196,35 @@ fn choose_omega(placer: &HumanPlacer, examples: &[Example<'_>], seed: u64) -> cr
                 given: &given,
                 request: &request,
             };
-            let mut rng = crate::rng::stream(seed, "omega", (e * 1000 + k) as u64);
-            let outs = placer.arrange_with(&task, &mut rng, &OMEGAS)?;
-            for (w, out) in outs.iter().enumerate() {
-                errors[w] += match &out.placements[0].outcome {
-                    Outcome::Placed { position, .. } => (position - target.position).norm() as f64,
-                    Outcome::Unplaced { .. } => 5.0,
-                };
-            }
+            place(&task, (e * 1000 + k) as u64, target)?;
             n += 1;
         }
     }
+    Ok(n)
+}
+
+/// Location error of a held-out placement, metres (5 when unplaced).
+fn held_out_error(out: &Arrangement, target: &PlacedObject) -> f64 {
+    match &out.placements[0].outcome {
+        Outcome::Placed { position, .. } => (position - target.position).norm() as f64,
+        Outcome::Unplaced { .. } => 5.0,
+    }
+}
+
+/// `dp+obj`'s omega, chosen on the training rooms: for up to 8 training
+/// arrangements, each object in turn is placed with the others given; the omega of
+/// [`OMEGAS`] with the smallest mean location error wins (ties: the larger omega).
+/// The model was trained on these same rooms, which favours the human part a little.
+fn choose_omega(placer: &HumanPlacer, examples: &[Example<'_>], seed: u64) -> crate::Result<f64> {
+    let mut errors = [0.0f64; OMEGAS.len()];
+    let n = for_each_held_out(examples, 8, |task, k, target| {
+        let mut rng = crate::rng::stream(seed, "omega", k);
+        let outs = placer.arrange_with(task, &mut rng, &OMEGAS)?;
+        for (w, out) in outs.iter().enumerate() {
+            errors[w] += held_out_error(out, target);
+        }
+        Ok(())
+    })?;
     if n == 0 {
         return Ok(0.5);
     }
