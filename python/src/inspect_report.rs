@@ -4,11 +4,9 @@
 
 use place_cloud::cloud::PointCloud;
 use place_cloud::job::ScanSettings;
-use place_cloud::math::Vector3;
-use place_cloud::objects::{find_sized_candidates, CandidateSettings, Category, ObjectRequest};
+use place_cloud::objects::ObjectRequest;
 use place_cloud::report::{
-    CandidateCount, FrameJson, InspectReport, ScanJson, SceneFields, SurfaceCount, Timings,
-    INSPECT_FORMAT,
+    FrameJson, InspectReport, ScanJson, SceneFields, Timings, INSPECT_FORMAT,
 };
 use place_cloud::Perception;
 use std::path::Path;
@@ -32,33 +30,8 @@ pub fn inspect(
         timings.push(stage, *t);
     }
     let clock = Instant::now();
-    let mut candidates = Vec::new();
+    let candidates = place_cloud::report::count_candidates(&scene, objects, &settings.catalogue)?;
     if !objects.is_empty() {
-        let sized: Vec<(Category, Vector3)> = objects
-            .iter()
-            .map(|r| (r.category, settings.catalogue.size_of(r)))
-            .collect();
-        let sets = find_sized_candidates(
-            &scene.surfaces,
-            &scene.voxels,
-            &sized,
-            &CandidateSettings::default(),
-        )?;
-        candidates = objects
-            .iter()
-            .zip(&sets)
-            .map(|(req, set)| CandidateCount {
-                category: req.category.name().to_string(),
-                count: req.count,
-                size: [set.size.x, set.size.y, set.size.z].map(|v| v as f64),
-                total: set.candidates.len(),
-                per_surface: set
-                    .per_surface(&scene.surfaces)
-                    .into_iter()
-                    .map(|(surface, count)| SurfaceCount { surface, count })
-                    .collect(),
-            })
-            .collect();
         timings.push("candidates", clock.elapsed().as_secs_f64() * 1e3);
     }
     Ok(InspectReport {

@@ -9,13 +9,10 @@ use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
 use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::cloud::{self, PointCloud, ReadOptions, ScanSource, Units};
-use place_cloud::math::Vector3;
-use place_cloud::objects::{
-    find_sized_candidates, CandidateSettings, Catalogue, Category, ObjectRequest,
-};
+use place_cloud::objects::{Catalogue, ObjectRequest};
 use place_cloud::report::{
     color_surfaces, write_surfaces_ply, CandidateCount, FrameJson, InspectReport, ScanJson,
-    SceneFields, SurfaceCount, Timings, INSPECT_FORMAT,
+    SceneFields, Timings, INSPECT_FORMAT,
 };
 use place_cloud::{Perception, Scene};
 use std::path::Path;
@@ -130,41 +127,16 @@ pub(super) fn read(
     )?)
 }
 
-/// Feasible candidates per requested category and surface (SPEC 3.6): one search for
-/// all categories, sizes from the request or the catalogue.
+/// Feasible candidates per requested category and surface (the library's
+/// [`place_cloud::report::count_candidates`]).
 fn count_candidates(
     scene: &Scene,
     objects: &[ObjectRequest],
     catalogue: &Catalogue,
 ) -> anyhow::Result<Vec<CandidateCount>> {
-    if objects.is_empty() {
-        return Ok(Vec::new());
-    }
-    let sized: Vec<(Category, Vector3)> = objects
-        .iter()
-        .map(|r| (r.category, catalogue.size_of(r)))
-        .collect();
-    let sets = find_sized_candidates(
-        &scene.surfaces,
-        &scene.voxels,
-        &sized,
-        &CandidateSettings::default(),
-    )?;
-    Ok(objects
-        .iter()
-        .zip(&sets)
-        .map(|(req, set)| CandidateCount {
-            category: req.category.name().to_string(),
-            count: req.count,
-            size: [set.size.x, set.size.y, set.size.z].map(|v| v as f64),
-            total: set.candidates.len(),
-            per_surface: set
-                .per_surface(&scene.surfaces)
-                .into_iter()
-                .map(|(surface, count)| SurfaceCount { surface, count })
-                .collect(),
-        })
-        .collect())
+    Ok(place_cloud::report::count_candidates(
+        scene, objects, catalogue,
+    )?)
 }
 
 /// Writes DIR/surfaces.ply and DIR/inspect.json (last) to a staging folder that

@@ -200,6 +200,43 @@ impl<'de> serde::Deserialize<'de> for Timings {
     }
 }
 
+/// Feasible candidates per requested category and surface (SPEC 3.6), as inspect.json
+/// lists them: one search for all categories, sizes from the request or `catalogue`.
+pub fn count_candidates(
+    scene: &crate::Scene,
+    objects: &[crate::objects::ObjectRequest],
+    catalogue: &crate::objects::Catalogue,
+) -> crate::Result<Vec<CandidateCount>> {
+    if objects.is_empty() {
+        return Ok(Vec::new());
+    }
+    let sized: Vec<(crate::objects::Category, crate::math::Vector3)> = objects
+        .iter()
+        .map(|r| (r.category, catalogue.size_of(r)))
+        .collect();
+    let sets = crate::objects::find_sized_candidates(
+        &scene.surfaces,
+        &scene.voxels,
+        &sized,
+        &crate::objects::CandidateSettings::default(),
+    )?;
+    Ok(objects
+        .iter()
+        .zip(&sets)
+        .map(|(req, set)| CandidateCount {
+            category: req.category.name().to_string(),
+            count: req.count,
+            size: [set.size.x, set.size.y, set.size.z].map(|v| v as f64),
+            total: set.candidates.len(),
+            per_surface: set
+                .per_surface(&scene.surfaces)
+                .into_iter()
+                .map(|(surface, count)| SurfaceCount { surface, count })
+                .collect(),
+        })
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

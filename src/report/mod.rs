@@ -21,6 +21,7 @@ pub use arrangement_ply::{
 };
 pub use batch_summary::{BatchSummary, BATCH_SUMMARY_FORMAT};
 pub use index_html::{html_escape, index_html, picture_caption, INDEX_FILE};
+pub use inspect_json::count_candidates;
 pub use inspect_json::{
     CandidateCount, FrameJson, InspectReport, ScanJson, SurfaceCount, Timings, INSPECT_FORMAT,
 };
