@@ -6,7 +6,7 @@ use super::HumanModel;
 use crate::humans::{Activity, PoseSet, PoseType};
 use crate::math::{Point3, Vector3};
 use crate::objects::Category;
-use crate::scene::{boxes_overlap, OrientedBox};
+use crate::scene::{boxes_overlap, OrientedBox, STACK_GAP};
 use std::f64::consts::TAU;
 
 /// A candidate placement of one object.
@@ -327,10 +327,13 @@ impl crate::inference::Posterior for ScenePosterior<'_> {
         }
         let p = &self.fast.objects[i].1[a];
         let q = &self.fast.objects[j].1[b];
-        for k in 0..3 {
+        for k in 0..2 {
             if p.hi[k] <= q.lo[k] || q.hi[k] <= p.lo[k] {
                 return false;
             }
+        }
+        if p.hi[2] + STACK_GAP <= q.lo[2] || q.hi[2] + STACK_GAP <= p.lo[2] {
+            return false;
         }
         boxes_overlap(&p.bx, &q.bx)
     }

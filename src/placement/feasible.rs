@@ -11,7 +11,7 @@ use super::room_info::RoomInfo;
 use super::{Outcome, PlacedObject, Placement, PlacementTask};
 use crate::math::Vector3;
 use crate::objects::{Candidate, CandidateSet, Category};
-use crate::scene::OrientedBox;
+use crate::scene::{boxes_overlap, OrientedBox, STACK_GAP};
 use rand::Rng as _;
 
 /// A candidate's score: higher is better.
@@ -93,7 +93,7 @@ impl Blocker {
     /// True when `c` (a box of `size`, footprint within `r` of its centre) overlaps it.
     fn blocks(&self, c: &Candidate, size: Vector3, r: f32) -> bool {
         let p = c.position;
-        if p.z >= self.hi[2] || p.z + size.z <= self.lo[2] {
+        if p.z >= self.hi[2] + STACK_GAP || p.z + size.z + STACK_GAP <= self.lo[2] {
             return false;
         }
         if p.x + r <= self.lo[0]
@@ -103,7 +103,7 @@ impl Blocker {
         {
             return false;
         }
-        self.b.overlaps(&c.oriented_box(size))
+        boxes_overlap(&self.b, &c.oriented_box(size))
     }
 }
 

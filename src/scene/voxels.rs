@@ -24,7 +24,7 @@
 mod oriented_box;
 mod raycast;
 
-pub use oriented_box::{boxes_overlap, Footprint, OrientedBox};
+pub use oriented_box::{boxes_overlap, Footprint, OrientedBox, STACK_GAP};
 
 use crate::cloud::PointCloud;
 use crate::math::{Point3, Vector3};

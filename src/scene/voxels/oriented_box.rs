@@ -224,10 +224,27 @@ impl Footprint {
     }
 }
 
-/// True when two object boxes overlap with positive volume (see
-/// [`OrientedBox::overlaps`]), for conflict resolution between placed objects.
+/// Vertical gap under which two object boxes whose footprints overlap conflict:
+/// one would rest on or hover just over the other, metres (0.10).
+pub const STACK_GAP: f32 = 0.10;
+
+/// True when two placed objects' boxes conflict: their footprints overlap with
+/// positive area and their height ranges overlap or are less than [`STACK_GAP`]
+/// apart (a laptop 1 cm above a book on the floor would stand on it). For conflict
+/// resolution between placed objects; scan points use [`OrientedBox::overlaps`].
 pub fn boxes_overlap(a: &OrientedBox, b: &OrientedBox) -> bool {
-    a.overlaps(b)
+    let ((a0, a1), (b0, b1)) = (a.z_range(), b.z_range());
+    if a0 >= b1 + STACK_GAP || b0 >= a1 + STACK_GAP {
+        return false;
+    }
+    // Both boxes over one common height range: the test is then on footprints.
+    let (z0, z1) = (a0.min(b0), a1.max(b1));
+    let column = |x: &OrientedBox| OrientedBox {
+        bottom_center: Point3::new(x.bottom_center.x, x.bottom_center.y, z0),
+        yaw: x.yaw,
+        size: Vector3::new(x.size.x, x.size.y, z1 - z0),
+    };
+    column(a).overlaps(&column(b))
 }
 
 #[cfg(test)]
@@ -248,6 +265,19 @@ mod tests {
         assert!((lo.y - 1.8).abs() < 1e-5 && (hi.y - 2.2).abs() < 1e-5);
         assert!(b.contains(&Point3::new(1.0, 2.15, 0.05)));
         assert!(!b.contains(&Point3::new(1.15, 2.0, 0.05)));
+    }
+
+    #[test]
+    fn objects_conflict_when_one_would_rest_on_the_other() {
+        let a = bx(0.0, 0.0, 0.0, 0.3, 0.3); // 0.1 m high, on z = 0
+        let mut over = bx(0.1, 0.0, 0.7, 0.3, 0.3);
+        over.bottom_center.z = 0.11; // 1 cm above a's top
+        assert!(!a.overlaps(&over), "as volumes they are apart");
+        assert!(boxes_overlap(&a, &over) && boxes_overlap(&over, &a));
+        over.bottom_center.z = 0.1 + STACK_GAP + 0.01; // a shelf above
+        assert!(!boxes_overlap(&a, &over));
+        over.bottom_center = Point3::new(0.4, 0.0, 0.11); // beside, not above
+        assert!(!boxes_overlap(&a, &over));
     }
 
     #[test]
