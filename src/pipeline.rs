@@ -118,7 +118,7 @@ impl Perception {
         }
         lap("gravity", &mut timings);
 
-        let surfaces = scene::extract_surfaces(&cloud, &c.surfaces);
+        let mut surfaces = scene::extract_surfaces(&cloud, &c.surfaces);
         lap("surfaces", &mut timings);
 
         let sensor = if single_view {
@@ -132,6 +132,11 @@ impl Perception {
         let raw_canonical = transform_points(&raw.points, &frame.canonical_from_sensor);
         let voxels = VoxelGrid::from_points(&raw_canonical, sensor, &c.voxels);
         lap("voxels", &mut timings);
+
+        // What each surface is (bed, sofa, counter, cabinet top...): an addition to the
+        // paper, read by the `human` method and the reports.
+        scene::classify_surfaces(&mut surfaces, &cloud, &voxels);
+        lap("furniture", &mut timings);
 
         Ok(Scene {
             cloud,

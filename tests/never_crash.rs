@@ -17,7 +17,7 @@ use proptest::prelude::*;
 use std::process::Command;
 
 /// A box resting on z = `z0`: centre (x, y), size (w, d, h).
-fn solid(kind: PartKind, x: f32, y: f32, z0: f32, size: [f32; 3]) -> Part {
+pub(crate) fn solid(kind: PartKind, x: f32, y: f32, z0: f32, size: [f32; 3]) -> Part {
     Part {
         kind,
         shape: OrientedBox::new(
@@ -39,7 +39,7 @@ fn room(parts: Vec<Part>, floor: bool) -> Room {
 }
 
 /// One organised view of `room` from `eye` looking at `target`, in the camera frame.
-fn view(room: &Room, eye: [f32; 3], target: [f32; 3], w: u32, h: u32) -> PointCloud {
+pub(crate) fn view(room: &Room, eye: [f32; 3], target: [f32; 3], w: u32, h: u32) -> PointCloud {
     let sensor = DepthSensor::kinect(w, h);
     let frame = scan(
         room,

@@ -145,6 +145,8 @@ fn surface_from_points(
     Surface {
         id,
         kind,
+        furniture: place_cloud::scene::Furniture::from_kind(kind),
+        furniture_confidence: 0.55,
         height,
         area,
         grid,

@@ -6,6 +6,7 @@ mod arrange;
 mod batch;
 mod cli;
 mod evaluation;
+mod furniture;
 mod fuzz_mutants;
 mod hostile;
 mod humans;

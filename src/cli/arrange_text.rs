@@ -69,7 +69,7 @@ pub fn render(r: &ArrangementReport, out: Option<(&Path, &[String])>) -> String 
         let surface = o
             .surface
             .and_then(|id| r.scene.surfaces.iter().find(|x| x.id == id))
-            .map(|x| format!("{} {} {:.2} m", x.id, kind_name(&x.kind), x.height))
+            .map(|x| format!("{} {} {:.2} m", x.id, kind_name(&x.furniture), x.height))
             .unwrap_or_default();
         let p = o.position.unwrap_or_default();
         let yaw = o.yaw.unwrap_or(0.0).to_degrees().rem_euclid(360.0);

@@ -85,8 +85,8 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
     if !r.scene.surfaces.is_empty() {
         let _ = writeln!(
             s,
-            "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6} {:>7}",
-            "id", "kind", "height", "area", "headroom", "(m)", "open", "points"
+            "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6} {:>7}  {}",
+            "id", "kind", "height", "area", "headroom", "(m)", "open", "points", "is (sure)"
         );
         let _ = writeln!(
             s,
@@ -97,7 +97,7 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
     for sf in &r.scene.surfaces {
         let _ = writeln!(
             s,
-            "  {:>3}  {:<10} {:>8.3} {:>9.3} {:>8} {:>8} {:>6.0} {:>7}",
+            "  {:>3}  {:<10} {:>8.3} {:>9.3} {:>8} {:>8} {:>6.0} {:>7}  {} ({:.2})",
             sf.id,
             kind_name(&sf.kind),
             tidy(sf.height, 3),
@@ -105,7 +105,9 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
             headroom(sf.headroom.min),
             headroom(sf.headroom.median),
             sf.headroom.open_share * 100.0,
-            sf.support_points
+            sf.support_points,
+            kind_name(&sf.furniture),
+            sf.furniture_confidence
         );
     }
 

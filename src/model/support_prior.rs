@@ -5,7 +5,7 @@
 //! use it; `human` multiplies its placement distribution by acceptability^beta.
 
 use crate::objects::Category;
-use crate::scene::SurfaceKind;
+use crate::scene::Furniture;
 use std::collections::BTreeMap;
 
 /// Acceptability per category and surface kind, 0-1 (each category's best kind 1).
@@ -30,14 +30,10 @@ impl SupportPrior {
     }
 
     /// Acceptability of `kind` for `category`, 0-1; 1 for a kind the table lacks.
-    pub fn acceptability(&self, category: Category, kind: SurfaceKind) -> f64 {
-        let name = serde_json::to_value(kind)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_owned))
-            .unwrap_or_default();
+    pub fn acceptability(&self, category: Category, kind: Furniture) -> f64 {
         self.acceptability
             .get(category.name())
-            .and_then(|row| row.get(&name))
+            .and_then(|row| row.get(kind.name()))
             .copied()
             .unwrap_or(1.0)
     }
@@ -53,9 +49,9 @@ mod tests {
         assert_eq!(p.acceptability.len(), 19);
         let a = |c, k| p.acceptability(c, k);
         assert!(
-            a(Category::Laptop, SurfaceKind::Table) > 2.0 * a(Category::Laptop, SurfaceKind::Floor)
+            a(Category::Laptop, Furniture::Table) > 2.0 * a(Category::Laptop, Furniture::Floor)
         );
-        assert!(a(Category::Cushion, SurfaceKind::Seat) > a(Category::Cushion, SurfaceKind::Floor));
+        assert!(a(Category::Cushion, Furniture::Seat) > a(Category::Cushion, Furniture::Floor));
         for row in p.acceptability.values() {
             assert!(row.values().all(|v| (0.0..=1.0).contains(v)));
         }

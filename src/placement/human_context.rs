@@ -22,6 +22,7 @@ use crate::model::{
     SlotPlacement, TrainingScene,
 };
 use crate::objects::{Candidate, Category};
+use crate::scene::SurfaceKind;
 use rand::Rng as _;
 use std::sync::Arc;
 use std::time::Instant;
@@ -726,7 +727,7 @@ impl HumanPlacer {
                         .scene
                         .surfaces
                         .get(c.surface)
-                        .map(|s| kind_name(s.kind))
+                        .map(|s| s.furniture.name().replace('_', " "))
                         .unwrap_or_else(|| "surface".into());
                     slot.reason = Some(format!(
                         "no plausible place for a {} in {}: the best, on the {kind} at {:.2} m, \
@@ -770,11 +771,14 @@ impl HumanPlacer {
                 .candidates
                 .iter()
                 .map(|c| {
-                    let kind = task.room.scene.surfaces.get(c.surface).map(|s| s.kind);
-                    let support = kind.map_or(1.0, |k| {
-                        prior.acceptability(slot.category, k).max(1e-3).powf(beta)
+                    let surface = task.room.scene.surfaces.get(c.surface);
+                    let support = surface.map_or(1.0, |s| {
+                        prior
+                            .acceptability(slot.category, s.furniture)
+                            .max(1e-3)
+                            .powf(beta)
                     });
-                    support * walkway_factor(info, slot, c, kind)
+                    support * walkway_factor(info, slot, c, surface.map(|s| s.kind))
                 })
                 .collect();
             for w in [&mut d.weights, &mut d.tail] {
@@ -788,6 +792,40 @@ impl HumanPlacer {
                 }
             }
         }
+    }
+
+    /// `human`: a desk object's free candidates off the floor ([`DESK_CATEGORIES`]);
+    /// when only floor places were free, none, and `slot.reason` says so.
+    fn off_the_floor<'a>(
+        &self,
+        slot: &mut Slot<'_>,
+        free: Vec<&'a Candidate>,
+        task: &PlacementTask<'_>,
+    ) -> Vec<&'a Candidate> {
+        if !DESK_CATEGORIES.contains(&slot.category) {
+            return free;
+        }
+        let surfaces = &task.room.scene.surfaces;
+        let n = free.len();
+        let kept: Vec<&Candidate> = free
+            .into_iter()
+            .filter(|c| {
+                surfaces
+                    .get(c.surface)
+                    .is_none_or(|s| s.kind != SurfaceKind::Floor)
+            })
+            .collect();
+        if kept.is_empty() && n > 0 {
+            slot.reason = Some(format!(
+                "no table-height surface in {} has room for a {} ({:.2} x {:.2} m): its {n} \
+                 free places are all on the floor, where people would not put it",
+                task.room.name,
+                slot.category.name(),
+                slot.size.x,
+                slot.size.y,
+            ));
+        }
+        kept
     }
 
     /// Each requested instance with its candidates (feasible, free of the given
@@ -841,6 +879,11 @@ impl HumanPlacer {
                                 task.room.name
                             ));
                         }
+                        let free = if self.variant == Variant::Human {
+                            self.off_the_floor(&mut slot, free, task)
+                        } else {
+                            free
+                        };
                         slot.candidates = spread(free, self.settings.max_placements);
                     }
                 }
@@ -877,6 +920,21 @@ fn placed_objects(
         .collect()
 }
 
+/// Categories that people put on a table, desk or shelf, never on the floor (a mug is
+/// `dishware`): the
+/// `human` method drops their floor candidates and leaves them unplaced, with the
+/// reason, where no other surface has room.
+const DESK_CATEGORIES: [Category; 8] = [
+    Category::Monitor,
+    Category::Keyboard,
+    Category::Mouse,
+    Category::Laptop,
+    Category::Pen,
+    Category::Phone,
+    Category::Dishware,
+    Category::Book,
+];
+
 /// Categories that stand on the floor and keep walkways clear.
 const FLOOR_CATEGORIES: [Category; 3] = [Category::Shoe, Category::FloorLight, Category::CleanTool];
 
@@ -892,10 +950,9 @@ fn walkway_factor(
     info: &RoomInfo,
     slot: &Slot<'_>,
     c: &Candidate,
-    kind: Option<crate::scene::SurfaceKind>,
+    kind: Option<SurfaceKind>,
 ) -> f64 {
-    if kind != Some(crate::scene::SurfaceKind::Floor) || !FLOOR_CATEGORIES.contains(&slot.category)
-    {
+    if kind != Some(SurfaceKind::Floor) || !FLOOR_CATEGORIES.contains(&slot.category) {
         return 1.0;
     }
     let Some(field) = info.field(c.surface) else {
@@ -904,14 +961,6 @@ fn walkway_factor(
     let half = 0.5 * slot.size.x.min(slot.size.y);
     let gap = (field.static_distance(c.position.x, c.position.y) - half).max(0.0);
     f64::from((-gap / WALKWAY_FALLOFF).exp())
-}
-
-/// A surface kind's name in files (`cabinet_top`).
-fn kind_name(kind: crate::scene::SurfaceKind) -> String {
-    serde_json::to_value(kind)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_default()
 }
 
 /// `human`'s support weight beta, chosen on the training rooms as `dp+obj`'s omega

@@ -9,7 +9,6 @@ use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
     Canvas, PerspectiveSettings, PinholeCamera, Viewpoint,
 };
-use crate::scene::SurfaceKind;
 use crate::{cloud::PointCloud, Error, Result};
 use rand::seq::SliceRandom;
 use std::path::Path;
@@ -52,17 +51,6 @@ pub fn sheet_objects(scan: &PreparedScan) -> Vec<KeyObject> {
         .collect()
 }
 
-fn kind_name(kind: SurfaceKind) -> &'static str {
-    match kind {
-        SurfaceKind::Floor => "floor",
-        SurfaceKind::Seat => "seat",
-        SurfaceKind::LowTable => "low table",
-        SurfaceKind::Table => "table",
-        SurfaceKind::Shelf => "shelf",
-        SurfaceKind::HighShelf => "high shelf",
-    }
-}
-
 /// The display label of an object instance (`book 2` when the category repeats).
 pub fn object_label(objects: &[KeyObject], o: &KeyObject) -> String {
     let count = objects.iter().filter(|x| x.category == o.category).count();
@@ -88,7 +76,7 @@ pub fn placement_rows(scan: &PreparedScan, result: &JobResult) -> Vec<PlacementR
                 .find(|j| j.category == o.category && j.instance == o.instance && j.placed);
             let surface = placed.and_then(|j| j.surface).map(|id| {
                 match scan.room.scene.surfaces.iter().find(|s| s.id == id) {
-                    Some(s) => format!("{} #{id}", kind_name(s.kind)),
+                    Some(s) => format!("{} #{id}", s.furniture.name().replace('_', " ")),
                     None => format!("surface #{id}"),
                 }
             });

@@ -2,7 +2,7 @@
 //! `arrangement.json`: `canonical_from_sensor`, `floor` and `surfaces`.
 
 use crate::math::row_major;
-use crate::scene::{Frame, Surface, SurfaceKind};
+use crate::scene::{Frame, Furniture, Surface, SurfaceKind};
 use crate::Scene;
 
 /// `canonical_from_sensor`, `floor` and `surfaces`: flatten this into a result file.
@@ -31,8 +31,16 @@ pub struct FloorJson {
 pub struct SurfaceJson {
     /// Index in the scene's surface list.
     pub id: usize,
-    /// Coarse kind (`floor`, `seat`, `low_table`, `table`, `shelf`, `high_shelf`).
+    /// Height class (`floor`, `seat`, `low_table`, `table`, `shelf`, `high_shelf`), as
+    /// the paper's methods read it.
     pub kind: SurfaceKind,
+    /// What it most likely is, from geometry (`bed`, `sofa`, `counter`, `cabinet_top`,
+    /// or the height class's own); an addition to the paper.
+    #[serde(default = "unknown_furniture")]
+    pub furniture: Furniture,
+    /// How sure `furniture` is, 0-1.
+    #[serde(default)]
+    pub furniture_confidence: f64,
     /// Height above the floor, metres.
     pub height: f64,
     /// Area, m².
@@ -43,6 +51,11 @@ pub struct SurfaceJson {
     pub headroom: HeadroomJson,
     /// Scan points on the surface.
     pub support_points: usize,
+}
+
+/// `furniture` of a scene file written before it existed: the table's.
+fn unknown_furniture() -> Furniture {
+    Furniture::Table
 }
 
 /// Free space above a surface's cells, metres.
@@ -109,6 +122,8 @@ impl SurfaceJson {
         SurfaceJson {
             id: s.id,
             kind: s.kind,
+            furniture: s.furniture,
+            furniture_confidence: r4(s.furniture_confidence as f64),
             height: r4(s.height as f64),
             area: r4(s.area as f64),
             polygon: s
@@ -145,6 +160,8 @@ mod tests {
         Surface {
             id: 3,
             kind: SurfaceKind::Table,
+            furniture: crate::scene::Furniture::Table,
+            furniture_confidence: 0.55,
             height: 0.7412345,
             area: 0.5,
             grid: SurfaceGrid {

@@ -92,6 +92,8 @@ mod tests {
         Surface {
             id,
             kind,
+            furniture: crate::scene::Furniture::from_kind(kind),
+            furniture_confidence: 0.55,
             height,
             area: 1.0,
             grid: SurfaceGrid {

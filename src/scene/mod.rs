@@ -2,6 +2,7 @@
 //! occupancy for physical checks.
 
 mod floor_candidates;
+mod furniture;
 mod gravity;
 mod plane;
 mod polygon;
@@ -10,6 +11,9 @@ mod surface_grid;
 mod surfaces;
 mod voxels;
 
+pub use furniture::{
+    classify_furniture, classify_surfaces, furniture_cues, Furniture, FurnitureCues,
+};
 pub use gravity::{
     find_frame, find_frame_explained, FloorHypothesis, Frame, GravitySettings, UpSource,
     FALLBACK_TABLE_HEIGHT,
@@ -26,4 +30,5 @@ pub use surfaces::{
 pub use voxels::{
     boxes_overlap, segment_box_distance, segment_point_distance, support_fraction, BoxCensus,
     Footprint, OrientedBox, VoxelCounts, VoxelGrid, VoxelSettings, VoxelState, MAX_VOXELS,
+    STACK_GAP,
 };

@@ -9,6 +9,7 @@
 //! and dropped, enclosed holes up to [`MAX_HOLE_AREA`] are filled: a keyboard on
 //! a desk does not split it) and split into 8-connected components.
 
+use super::furniture::Furniture;
 use super::polygon::mask_outline;
 use super::seat_surfaces::{grow_into_backrest_shadow, seat_band_slabs, SHADOW_GROW_CELLS};
 use super::surface_grid::Raster;
@@ -95,8 +96,13 @@ impl SurfaceGrid {
 pub struct Surface {
     /// Index in the scene's surface list.
     pub id: usize,
-    /// Coarse kind.
+    /// Height class (what the paper's methods and the poses read).
     pub kind: SurfaceKind,
+    /// What it most likely is, from geometry ([`super::classify_furniture`]); the
+    /// height class's furniture until the pipeline's furniture stage has run.
+    pub furniture: Furniture,
+    /// How sure `furniture` is, 0-1.
+    pub furniture_confidence: f32,
     /// Height above the floor, metres.
     pub height: f32,
     /// Area of the mask, m².
@@ -537,6 +543,8 @@ impl SlabContext<'_> {
             out.push(Surface {
                 id: 0,
                 kind: kind_for(level, area),
+                furniture: Furniture::from_kind(kind_for(level, area)),
+                furniture_confidence: 0.55,
                 height: level,
                 area,
                 grid,
