@@ -296,10 +296,33 @@ fn rate_export_takes_a_manifest_of_rgbd_frames() {
     assert_eq!(listed.len(), 1);
     assert_eq!(listed[0]["sheet"], "00000");
     assert!(sheets.join("00000.html").is_file());
-    // Every sheet rates the same objects: a line's own --objects is refused.
-    std::fs::write(&manifest, "x.ply --objects book\n").unwrap();
-    let o = args(&manifest, &dir.path().join("sheets2"));
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("m.txt") && e.contains("--objects"), "{e}");
+    assert_eq!(listed[0]["objects"].as_array().unwrap().len(), 1);
+    // A line's own --objects is that sheet's list (the paper's protocol), over --objects.
+    std::fs::write(
+        &manifest,
+        format!(
+            "\"{}\" --intrinsics \"{}\" --color \"{}\" --objects remote,cushion:2\n",
+            s(&depth),
+            s(&camera),
+            s(&color)
+        ),
+    )
+    .unwrap();
+    let sheets2 = dir.path().join("sheets2");
+    let o = args(&manifest, &sheets2);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let key: Value =
+        serde_json::from_str(&std::fs::read_to_string(sheets2.join("key.json")).unwrap()).unwrap();
+    let objects: Vec<String> = key["sheets"][0]["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| format!("{} {}", o["category"].as_str().unwrap(), o["instance"]))
+        .collect();
+    assert_eq!(objects, ["remote 0", "cushion 0", "cushion 1"]);
+    let html = std::fs::read_to_string(sheets2.join("00000.html")).unwrap();
+    assert!(
+        html.contains("cushion 2") && !html.contains(">book<"),
+        "the sheet lists its own objects"
+    );
 }

@@ -13,6 +13,7 @@ use place_cloud::job::{
     is_frame_set, isolated, list_batch, needs_training, prepare_scan, training_examples, BatchScan,
     FittedMethod, ScanDefaults, ScanSettings,
 };
+use place_cloud::objects::ObjectRequest;
 use place_cloud::placement;
 use place_cloud::rating::{
     self, blind_pictures, canonical_cloud, export_id, letter, placement_rows, sheet_camera,
@@ -29,10 +30,13 @@ Examples:
       --train bench/ --out sheets/
   place-cloud rate export --scans scans/ --objects @objects.txt --methods dp,fmm --out sheets/
   place-cloud rate export --scans @scans.txt --objects laptop,mouse --train bench/ --out sheets/
+  place-cloud rate export --manifest scripts/real_scans/manifest.txt --methods human,dp,dp+obj,height \
+      --train bench/ --out sheets/     # each line's --objects: objects that suit that room
 
 --scans takes .ply/.pcd files, depth PNGs (with --intrinsics), folders (their .ply and .pcd
 files, sorted), RGB-D frame sets (folders with depth/ and color/) and @FILE lists; --manifest
-FILE takes batch's manifest (one scan per line with its own flags, relative to its folder). Writes SHEET/<scan>.html per scan,
+FILE takes batch's manifest (one scan per line with its own flags, relative to its folder;
+a line's --objects is that sheet's list). Writes SHEET/<scan>.html per scan,
 SHEET/README.txt (how to rate, the CSV format) and SHEET/key.json (which letter is which
 method: keep it from the raters), all or nothing.";
 
@@ -67,15 +71,17 @@ pub enum RawRate {
         /// @FILE lists.
         #[arg(long, value_name = "SCAN", num_args = 1.., required_unless_present = "manifest")]
         scans: Vec<PathBuf>,
-        /// A manifest as `batch` takes: one scan per line, `PATH [flags]` (a line's
-        /// --objects is refused: every sheet rates the same objects).
+        /// A manifest as `batch` takes: one scan per line, `PATH [flags]`; a line's
+        /// --objects gives that scan its own objects (the paper's protocol: objects
+        /// that suit each room), else --objects applies.
         #[arg(long, value_name = "FILE")]
         manifest: Option<PathBuf>,
-        /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE.
-        #[arg(long, value_name = "LIST")]
-        objects: String,
+        /// Objects to place in every scan without its own (a manifest line's):
+        /// `name[:count]` comma-separated, or @FILE.
+        #[arg(long, value_name = "LIST", required_unless_present = "manifest")]
+        objects: Option<String>,
         /// Methods to rate, comma-separated (open, height, room, obj, class, fmm, dp,
-        /// dp+obj).
+        /// dp+obj, human).
         #[arg(long, value_name = "LIST", default_value = DEFAULT_METHODS)]
         methods: String,
         /// A labelled benchmark (from `place-cloud synth`) to fit the baselines and
@@ -122,7 +128,7 @@ pub fn run(raw: &RawRate) -> anyhow::Result<ExitCode> {
         } => export(
             scans,
             manifest.as_deref(),
-            objects,
+            objects.as_deref(),
             methods,
             train.as_deref(),
             out,
@@ -201,17 +207,7 @@ fn expand_scans(
         }
         // A regular file only (FIFOs, devices and folders refused, unopened).
         place_cloud::input_file::regular_file_len(&list).map_err(|e| Usage(e.to_string()))?;
-        let scans = list_batch(&list, &defaults)?;
-        if let Some(s) = scans.iter().find(|s| s.request.is_some()) {
-            return Err(Usage(format!(
-                "{}: {} has its own --objects, but every rating sheet rates the same objects: \
-                 give them once with --objects",
-                list.display(),
-                s.name
-            ))
-            .into());
-        }
-        out.extend(scans);
+        out.extend(list_batch(&list, &defaults)?);
     }
     Ok(out)
 }
@@ -266,7 +262,7 @@ fn parse_methods(list: &str, train: Option<&Path>) -> anyhow::Result<Vec<String>
 fn export(
     scans: &[PathBuf],
     manifest: Option<&Path>,
-    objects: &str,
+    objects: Option<&str>,
     methods: &str,
     train: Option<&Path>,
     out: &Path,
@@ -274,7 +270,7 @@ fn export(
     scan_flags: &RawScanFlags,
 ) -> anyhow::Result<ExitCode> {
     let methods = parse_methods(methods, train)?;
-    let request = parse_objects(objects)?;
+    let request = objects.map(parse_objects).transpose()?;
     check_out_dir(Some(out))?;
     // Refused before any work: the folder is replaced as a whole.
     check_replaceable(out, &SHEET_FOLDER).map_err(|e| Usage(format!("--out {e}")))?;
@@ -286,6 +282,18 @@ fn export(
         max_points: flags.max_points,
     };
     let scans = expand_scans(scans, manifest, &flags, &settings)?;
+    // Each sheet's objects: its manifest line's, else --objects.
+    let requests: Vec<Vec<ObjectRequest>> = scans
+        .iter()
+        .map(|s| match (&s.request, &request) {
+            (Some(own), _) => Ok(own.clone()),
+            (None, Some(all)) => Ok(all.clone()),
+            (None, None) => Err(Usage(format!(
+                "{}: no objects to place: give them on its manifest line or with --objects",
+                s.name
+            ))),
+        })
+        .collect::<Result<_, _>>()?;
     let clock = Instant::now();
     let progress = Progress::start();
 
@@ -302,20 +310,24 @@ fn export(
 
     let paths: Vec<&Path> = scans.iter().map(|s| s.path.as_path()).collect();
     let names = sheet_names(&paths);
-    let objects = {
-        // Every sheet lists the same objects: the request, one per instance.
-        let mut v = Vec::new();
-        for r in &request {
-            for i in 0..r.count {
-                v.push(place_cloud::rating::KeyObject {
-                    category: r.category.name().to_string(),
-                    instance: i,
-                });
-            }
-        }
-        v
-    };
-    let export = export_id(seed, &methods, &names, &objects);
+    // Each sheet lists its request, one row per instance.
+    let sheet_lists: Vec<Vec<place_cloud::rating::KeyObject>> = requests
+        .iter()
+        .map(|request| {
+            request
+                .iter()
+                .flat_map(|r| {
+                    (0..r.count).map(|i| place_cloud::rating::KeyObject {
+                        category: r.category.name().to_string(),
+                        instance: i,
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let all_objects: Vec<place_cloud::rating::KeyObject> =
+        sheet_lists.iter().flatten().cloned().collect();
+    let export = export_id(seed, &methods, &names, &all_objects);
     let mut key = RatingKey {
         format: KEY_FORMAT.into(),
         export: export.clone(),
@@ -326,16 +338,17 @@ fn export(
     let mut sheets = Vec::new();
     let mut failed: Vec<(String, String)> = Vec::new();
     for (i, (listed, name)) in scans.iter().zip(&names).enumerate() {
+        let (request, objects) = (&requests[i], &sheet_lists[i]);
         let path = &listed.path;
         let scan_settings = listed.settings.as_deref().unwrap_or(&settings);
         // Each scan isolated: one that fails, even by a panic, is reported and the
         // other sheets are still written.
         let sheet = isolated(path, || -> anyhow::Result<(String, String, KeySheet)> {
-            let scan = prepare_scan(&listed.source, &request, None, scan_settings, &|s| {
+            let scan = prepare_scan(&listed.source, request, None, scan_settings, &|s| {
                 progress.stage(s)
             })
             .with_context(|| format!("scan {}", path.display()))?;
-            debug_assert_eq!(sheet_objects(&scan), objects);
+            debug_assert_eq!(&sheet_objects(&scan), objects);
             let canonical = canonical_cloud(&scan);
             let order = shuffled_methods(methods.len(), seed, i);
             let mut results = Vec::new();
