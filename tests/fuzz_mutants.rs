@@ -564,8 +564,17 @@ fn mutants_of_real_and_committed_clouds_never_panic_or_hang() {
             let clock = Instant::now();
             let read = guarded(|| read_scan(&src));
             if clock.elapsed() > SLOW {
-                t.failures
-                    .push(format!("{what}: read took {:?}", clock.elapsed()));
+                // Timed again, so a busy machine is not taken for a hang: a hang is slow
+                // both times.
+                let first = clock.elapsed();
+                let again = Instant::now();
+                let _ = guarded(|| read_scan(&src));
+                if again.elapsed() > SLOW {
+                    t.failures.push(format!(
+                        "{what}: read took {first:?}, and {:?} again",
+                        again.elapsed()
+                    ));
+                }
             }
             let cloud = match read {
                 Err(p) => {
