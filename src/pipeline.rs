@@ -106,7 +106,10 @@ impl Perception {
         lap("normals", &mut timings);
 
         let mut rng = crate::rng::stream(c.seed, "gravity", 0);
-        let frame = scene::find_frame(&cloud, &c.gravity, &mut rng)?;
+        let mut frame = scene::find_frame(&cloud, &c.gravity, &mut rng)?;
+        if let Some(w) = sparse_warning(&cloud) {
+            frame.warnings.push(w);
+        }
         cloud.transform(&frame.canonical_from_sensor);
         if !single_view {
             // Fused scans have no single viewpoint: orient normals up (SPEC 3.2).
@@ -153,4 +156,20 @@ fn transform_points(points: &[Point3], t: &crate::math::Rigid) -> Vec<Point3> {
         .par_iter()
         .map(|p| Point3::from(r * p.coords + tr))
         .collect()
+}
+
+/// A warning when the preprocessed cloud is too sparse to trust small surfaces: its
+/// median nearest-neighbour spacing is above [`scene::SPARSE_SPACING`] (8 cm).
+pub fn sparse_warning(cloud: &PointCloud) -> Option<String> {
+    let spacing = scene::point_spacing(&cloud.points)?;
+    (spacing > scene::SPARSE_SPACING).then(|| {
+        format!(
+            "{}: the cloud is sparse (median point spacing {:.1} cm after down-sampling, \
+             above {:.0} cm): seats, small tables and shelves may be missed or cut; \
+             use a denser scan, or a smaller --voxel if the scan itself is denser",
+            cloud.provenance.path.display(),
+            spacing * 100.0,
+            scene::SPARSE_SPACING * 100.0
+        )
+    })
 }

@@ -154,7 +154,7 @@ proptest! {
         let pts: Vec<Point3> = pts.into_iter().map(|(x, y, z)| Point3::new(x, y, z)).collect();
         let mut cloud = PointCloud::from_points(pts.clone());
         cloud.labels = Some((0..pts.len() as u32).collect());
-        let s = OutlierSettings { k, std_ratio: ratio };
+        let s = OutlierSettings { k, std_ratio: ratio, min_ratio: 0.0 };
         let out = cloud::remove_statistical_outliers(&cloud, &s);
         let mean_d: Vec<f64> = pts.iter().map(|p| {
             let mut d: Vec<f64> = pts.iter().map(|q| (d2(p, q) as f64).sqrt()).collect();

@@ -5,6 +5,7 @@
 mod arrange;
 mod batch;
 mod cli;
+mod density;
 mod evaluation;
 mod fuzz_mutants;
 mod hostile;

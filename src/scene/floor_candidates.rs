@@ -10,8 +10,12 @@ use super::plane::{fit_plane_lsq, fit_plane_ransac, Plane, RansacSettings};
 use crate::math::{Point3, Vector3};
 use std::collections::HashMap;
 
-/// Side of the PCA patches, metres.
+/// Side of the PCA patches, metres (at least; more on sparse clouds, see
+/// [`PATCH_SPACINGS`]).
 const PATCH: f32 = 0.15;
+/// Patch side in measured point spacings: a planar patch needs ~8 points, so on a
+/// cloud at 6 cm spacing a 15 cm patch (~6 points) would never count.
+const PATCH_SPACINGS: f32 = 3.5;
 /// Two patch normals belong to one orientation cluster within this angle.
 const CLUSTER_DEG: f32 = 10.0;
 /// Height histogram bin, metres.
@@ -30,12 +34,14 @@ pub(crate) struct Orientation {
 
 /// Dominant orientations, heaviest first.
 pub(crate) fn dominant_orientations(points: &[Point3]) -> Vec<Orientation> {
+    let spacing = super::point_spacing(points).unwrap_or(0.0);
+    let patch = PATCH.max(PATCH_SPACINGS * spacing);
     let mut cells: HashMap<(i32, i32, i32), Vec<u32>> = HashMap::new();
     for (i, p) in points.iter().enumerate() {
         let key = (
-            (p.x / PATCH).floor() as i32,
-            (p.y / PATCH).floor() as i32,
-            (p.z / PATCH).floor() as i32,
+            (p.x / patch).floor() as i32,
+            (p.y / patch).floor() as i32,
+            (p.z / patch).floor() as i32,
         );
         cells.entry(key).or_default().push(i as u32);
     }

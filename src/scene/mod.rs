@@ -4,6 +4,7 @@
 mod floor_candidates;
 mod gravity;
 mod plane;
+mod point_spacing;
 mod polygon;
 mod seat_surfaces;
 mod surface_grid;
@@ -17,6 +18,7 @@ pub use gravity::{
 pub use plane::{
     count_inliers, fit_plane_lsq, fit_plane_ransac, inlier_indices, Plane, RansacSettings,
 };
+pub use point_spacing::{point_spacing, SPARSE_SPACING};
 pub use polygon::{convex_hull, mask_outline, signed_area};
 pub use seat_surfaces::{BACKREST_REACH, BACKREST_RISE, SEAT_BAND};
 pub use surfaces::{

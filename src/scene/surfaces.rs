@@ -263,7 +263,9 @@ pub fn kind_for(height: f32, area: f32) -> SurfaceKind {
 }
 
 /// Extracts support surfaces from a cloud in the canonical frame (z up, floor z = 0).
-/// Uses normals when the cloud has them. Surfaces come ordered by kind, then by
+/// Uses normals when the cloud has them. The grid cell is `settings.cell` or 1.25x the
+/// measured point spacing ([`super::point_spacing`]), whichever is larger, and the
+/// smallest height peak is counted in area, not points. Surfaces come ordered by kind, then by
 /// decreasing area, with `id` their index. Unusable settings give no surfaces.
 ///
 /// Two passes: the heights of the whole scan's histogram (one slab per height), then
@@ -276,11 +278,16 @@ pub fn kind_for(height: f32, area: f32) -> SurfaceKind {
 /// a surface never hides itself), and is kept only when it has such a shadow (a chair
 /// seen from behind, not a side table) and at least half `min_area` observed.
 pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<Surface> {
-    let cell = settings.cell;
     let tol = settings.height_tolerance;
-    if !(cell > 0.001 && cell.is_finite() && tol > 0.0 && tol.is_finite()) || cloud.is_empty() {
+    if !(settings.cell > 0.001 && settings.cell.is_finite() && tol > 0.0 && tol.is_finite())
+        || cloud.is_empty()
+    {
         return Vec::new();
     }
+    // The grid follows the measured density: a cell must usually hold a point, or a
+    // sparse fused cloud (5 cm spacing) rasterises to speckle that the opening erases.
+    let spacing = super::point_spacing(&cloud.points).unwrap_or(0.0);
+    let cell = settings.cell.max(CELL_SPACINGS * spacing);
     // Per-point normals (kNN PCA on a Kinect view) scatter far more than the plane of a
     // surface: a point counts as horizontal evidence within POINT_TILT_FACTOR times the
     // surface tilt; the slab (+-height_tolerance over the whole region) keeps the
@@ -310,7 +317,7 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
         .map(|(p, _)| p.z)
         .collect();
     flat_z.sort_unstable_by(f32::total_cmp);
-    let levels = histogram_levels(&flat_z, tol, GLOBAL_MIN_MASS);
+    let levels = histogram_levels(&flat_z, tol, global_min_mass(spacing));
     let view = cloud.sensor_origin.map(|o| ViewMap::new(cloud, o));
     let ctx = SlabContext {
         cloud,
@@ -347,8 +354,18 @@ pub fn extract_surfaces(cloud: &PointCloud, settings: &SurfaceSettings) -> Vec<S
     out
 }
 
-/// Smallest slab mass (points within +-tol) of a scan-wide surface height.
+/// Smallest slab mass (points within +-tol) of a scan-wide surface height, at the
+/// 2 cm reference spacing (30 points, ~0.012 m²).
 const GLOBAL_MIN_MASS: u32 = 30;
+/// Grid cell in measured point spacings (at least; `SurfaceSettings::cell` otherwise).
+const CELL_SPACINGS: f32 = 1.25;
+
+/// [`GLOBAL_MIN_MASS`] as an area: fewer points where the cloud is sparser than 2 cm
+/// (at least 8), never more where it is denser (down-sampling caps that).
+fn global_min_mass(spacing: f32) -> u32 {
+    let scale = (0.02 / spacing.max(0.02)).powi(2);
+    ((GLOBAL_MIN_MASS as f32 * scale).round() as u32).max(8)
+}
 
 /// What turning one height's slab of points into surfaces needs.
 struct SlabContext<'a> {

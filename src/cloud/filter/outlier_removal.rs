@@ -10,6 +10,16 @@ pub struct OutlierSettings {
     pub k: usize,
     /// Points whose mean neighbour distance exceeds mean + `std_ratio` * std are dropped (default 2.0).
     pub std_ratio: f32,
+    /// ... and also exceeds `min_ratio` times the median mean distance (default 2.0;
+    /// 0 gives Open3D's rule). A cloud dominated by one uniformly dense part has a tiny
+    /// std: without this floor its sparser but real parts (a one-voxel-thick table top
+    /// beside a floor two voxels thick) would be cut.
+    #[serde(default = "default_min_ratio")]
+    pub min_ratio: f32,
+}
+
+fn default_min_ratio() -> f32 {
+    2.0
 }
 
 impl Default for OutlierSettings {
@@ -17,6 +27,7 @@ impl Default for OutlierSettings {
         OutlierSettings {
             k: 20,
             std_ratio: 2.0,
+            min_ratio: default_min_ratio(),
         }
     }
 }
@@ -26,7 +37,9 @@ impl Default for OutlierSettings {
 /// For each point, `d` is the mean Euclidean distance to its `k` nearest neighbours
 /// (itself included, as Open3D does). With `mu` and `sigma` the mean and sample standard
 /// deviation of `d` over the cloud, points with `d >= mu + std_ratio * sigma` are dropped.
-/// Unlike Open3D, a point whose neighbours all coincide with it (`d = 0`) is kept.
+/// Unlike Open3D, a point whose neighbours all coincide with it (`d = 0`) is kept, and
+/// a point is dropped only when also `d >= min_ratio * median(d)` (density-invariant:
+/// isolated points are far from everything, not just sparser than the bulk).
 /// `k < 2`, a non-finite ratio, or fewer than 3 points return the cloud unchanged.
 /// Cost: one kNN query per point (parallel).
 pub fn remove_statistical_outliers(cloud: &PointCloud, settings: &OutlierSettings) -> PointCloud {
@@ -51,7 +64,12 @@ pub(crate) fn statistical_inliers(
     });
     let mu = mean_d.iter().sum::<f64>() / n as f64;
     let var = mean_d.iter().map(|d| (d - mu) * (d - mu)).sum::<f64>() / (n - 1) as f64;
-    let threshold = mu + s.std_ratio as f64 * var.sqrt();
+    let mut threshold = mu + s.std_ratio as f64 * var.sqrt();
+    if s.min_ratio > 0.0 && s.min_ratio.is_finite() {
+        let mut sorted = mean_d.clone();
+        let (_, median, _) = sorted.select_nth_unstable_by(n / 2, f64::total_cmp);
+        threshold = threshold.max(s.min_ratio as f64 * *median);
+    }
     (0..n).filter(|&i| mean_d[i] < threshold).collect()
 }
 
