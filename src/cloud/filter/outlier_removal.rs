@@ -10,16 +10,19 @@ pub struct OutlierSettings {
     pub k: usize,
     /// Points whose mean neighbour distance exceeds mean + `std_ratio` * std are dropped (default 2.0).
     pub std_ratio: f32,
-    /// ... and also exceeds `min_ratio` times the median mean distance (default 2.0;
+    /// ... and also exceeds `min_ratio` times the median mean distance (default 1.5;
     /// 0 gives Open3D's rule). A cloud dominated by one uniformly dense part has a tiny
     /// std: without this floor its sparser but real parts (a one-voxel-thick table top
-    /// beside a floor two voxels thick) would be cut.
+    /// beside a floor two voxels thick) would be cut. On real scans mean + 2 std lies at
+    /// 1.4-1.6x the median already (office1 1.58x, its depth-edge mixed pixels beyond),
+    /// so the floor only acts where that threshold collapses (1.2-1.3x on clean dense
+    /// clouds); a floor of 2x kept office1's mixed pixels and cost it a chair seat.
     #[serde(default = "default_min_ratio")]
     pub min_ratio: f32,
 }
 
 fn default_min_ratio() -> f32 {
-    2.0
+    1.5
 }
 
 impl Default for OutlierSettings {
