@@ -6,22 +6,18 @@
 //! `count[s] > 0`; emptied slots are reused last-in first-out. Kept states are
 //! relabelled by first appearance, so the labels do not depend on slot history.
 
-use super::categorical::{
-    cumulate_linear, cumulate_log, draw_cumulative, sample_log, PoseTable, RemovalSampler,
-};
+use super::categorical::{cumulate_linear, draw_cumulative, sample_log, PoseTable, RemovalSampler};
+use super::conflict_index::ConflictIndex;
 use super::dp_gibbs::{ChainState, GibbsSettings};
 use super::jump_proposal::JumpProposal;
 use super::psi_rows::{bad_psi, compute_row, ColumnCache, RowCache};
 use super::Posterior;
 use rand::Rng;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 /// Infeasible candidates the placement step removes one by one (sampling without
 /// replacement) before zeroing every conflicting candidate at once.
 const REMOVALS: usize = 256;
-/// Conflict lists a chain keeps before starting afresh (each at most one
-/// object's placements, as u32).
-const BLOCK_ENTRIES: usize = 4096;
 /// Prior draws tried when initialising a free object before scanning its candidates.
 const INIT_TRIES: usize = 32;
 
@@ -75,8 +71,10 @@ pub(crate) struct Chain<'s, 'a, P: Posterior> {
     cw: Vec<f64>,
     cwho: Vec<Choice>,
     aux: Vec<usize>,
-    /// (i, j, b) -> the placements of object i that conflict with object j at b.
-    blocks: HashMap<(usize, usize, usize), Vec<u32>>,
+    /// The placed objects at their current placements, for feasibility tests.
+    placed: ConflictIndex,
+    /// Pose-step scratch: the members of each slot.
+    members: Vec<Vec<usize>>,
     psi_evals: u64,
     jumps_tried: u64,
     jumps_taken: u64,
@@ -125,7 +123,8 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             cw: Vec::with_capacity(n + sh.settings.auxiliary),
             cwho: Vec::with_capacity(n + sh.settings.auxiliary),
             aux: vec![0; sh.settings.auxiliary],
-            blocks: HashMap::new(),
+            placed: ConflictIndex::new(post),
+            members: Vec::new(),
             psi_evals: 0,
             jumps_tried: 0,
             jumps_taken: 0,
@@ -148,14 +147,14 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             .filter(|&i| post.is_given(i))
             .chain((0..n).filter(|&i| !post.is_given(i)))
             .collect();
-        let mut placed: Vec<usize> = Vec::with_capacity(n);
         for &i in &order {
             let o = if post.is_given(i) {
                 0
             } else {
-                self.initial_placement(i, &placed)?
+                self.initial_placement(i)?
             };
             self.o[i] = o;
+            self.placed.set(post, i, o);
             let h = self.draw_pose_for(&[i])?.ok_or_else(|| {
                 crate::Error::invalid(
                     "posterior",
@@ -165,13 +164,12 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             self.c[i] = self.pose.len();
             self.pose.push(h);
             self.count.push(1);
-            placed.push(i);
         }
         Ok(())
     }
 
     /// A placement for free object `i` at initialisation (see [`Chain::initialise`]).
-    fn initial_placement(&mut self, i: usize, placed: &[usize]) -> crate::Result<usize> {
+    fn initial_placement(&mut self, i: usize) -> crate::Result<usize> {
         let post = self.sh.post;
         let np = post.n_placements(i);
         if np == 0 {
@@ -182,14 +180,14 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         }
         for _ in 0..INIT_TRIES {
             let h = self.sh.p0.draw(&mut self.rng);
-            if let Some(o) = self.draw_placement(i, h, placed)? {
+            if let Some(o) = self.draw_placement(i, h)? {
                 return Ok(o);
             }
         }
         // Scan: the first candidate (conflict-free first) with some possible pose.
         let mut fallback = None;
         for o in 0..np {
-            let feasible = placed.iter().all(|&j| !post.conflicts(i, o, j, self.o[j]));
+            let feasible = !self.placed.conflicts(post, i, o);
             if !feasible && fallback.is_some() {
                 continue;
             }
@@ -217,40 +215,30 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
     }
 
     /// Draws a placement of free object `i` from Psi(o, h) over the candidates free of
-    /// conflict with the objects `others` at their current placements (Eq. 3).
-    /// `None` when none is both possible and free.
-    fn draw_placement(
-        &mut self,
-        i: usize,
-        h: usize,
-        others: &[usize],
-    ) -> crate::Result<Option<usize>> {
+    /// conflict with the placed objects at their current placements (Eq. 3).
+    /// `None` when none is both possible and free. Cost: a binary search over the
+    /// cached column when the first draw is free; else draws without replacement
+    /// (O(log m) each), and after `REMOVALS` of them one feasibility test per
+    /// candidate (m = the object's placements).
+    fn draw_placement(&mut self, i: usize, h: usize) -> crate::Result<Option<usize>> {
         let post = self.sh.post;
         let np = post.n_placements(i);
         let col = self.cols.get(post, i, h)?;
-        let wo = &mut self.wo[..np];
-        for (v, &c) in wo.iter_mut().zip(col) {
-            *v = c as f64;
-        }
-        let Some(total) = cumulate_log(wo) else {
+        let Some(total) = col.total else {
             return Ok(None);
         };
-        let cur = &self.o;
-        let feasible = |o: usize| {
-            others
-                .iter()
-                .all(|&j| j == i || !post.conflicts(i, o, j, cur[j]))
-        };
+        let placed = &self.placed;
+        let feasible = |o: usize| !placed.conflicts(post, i, o);
         // Sampling without replacement until a feasible draw is exact for the
         // restricted distribution: removing infeasible candidates keeps the odds
         // among the feasible ones.
-        let o = draw_cumulative(wo, total, &mut self.rng);
+        let o = draw_cumulative(&col.cum, total, &mut self.rng);
         if feasible(o) {
             return Ok(Some(o));
         }
         let wl = &mut self.wl[..np];
         let mut prev = 0.0;
-        for (l, &c) in wl.iter_mut().zip(wo.iter()) {
+        for (l, &c) in wl.iter_mut().zip(col.cum.iter()) {
             *l = c - prev;
             prev = c;
         }
@@ -265,25 +253,13 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             }
             self.removal.remove(wl, o);
         }
-        // Many conflicting favourites: zero every candidate in conflict, from cached
-        // conflict lists.
-        if self.blocks.len() > BLOCK_ENTRIES {
-            self.blocks.clear();
-        }
-        for &j in others {
-            if j == i {
-                continue;
-            }
-            let b = cur[j];
-            let list = self.blocks.entry((i, j, b)).or_insert_with(|| {
-                (0..np as u32)
-                    .filter(|&o| post.conflicts(i, o as usize, j, b))
-                    .collect()
-            });
-            for &o in list.iter() {
-                wl[o as usize] = 0.0;
+        // Many conflicting favourites: zero every candidate in conflict.
+        for (o, w) in wl.iter_mut().enumerate() {
+            if *w > 0.0 && !feasible(o) {
+                *w = 0.0;
             }
         }
+        let wo = &mut self.wo[..np];
         wo.copy_from_slice(wl);
         Ok(cumulate_linear(wo).map(|t| draw_cumulative(wo, t, &mut self.rng)))
     }
@@ -344,8 +320,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             return Ok(());
         }
         self.jumps_tried += 1;
-        let n = post.n_objects();
-        if o2 != o && (0..n).any(|i| i != j && post.conflicts(j, o2, i, self.o[i])) {
+        if o2 != o && self.placed.conflicts(post, j, o2) {
             return Ok(());
         }
         let alpha = sh.settings.alpha;
@@ -377,6 +352,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             return Ok(());
         }
         self.o[j] = o2;
+        self.placed.set(post, j, o2);
         match to {
             None => {
                 let t = if alone {
@@ -423,25 +399,30 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         for i in 0..n {
             self.update_assignment(i)?;
         }
-        let mut members = Vec::with_capacity(n);
-        for s in 0..self.pose.len() {
+        // Each slot's members, in object order, from one pass over the objects.
+        let mut members = std::mem::take(&mut self.members);
+        members.resize_with(self.pose.len(), Vec::new);
+        members.iter_mut().for_each(Vec::clear);
+        for i in 0..n {
+            members[self.c[i]].push(i);
+        }
+        for (s, m) in members.iter().enumerate() {
             if self.count[s] == 0 {
                 continue;
             }
-            members.clear();
-            members.extend((0..n).filter(|&i| self.c[i] == s));
-            if let Some(h) = self.draw_pose_for(&members)? {
+            if let Some(h) = self.draw_pose_for(m)? {
                 self.pose[s] = h;
             }
         }
-        let all: Vec<usize> = (0..n).collect();
+        self.members = members;
         for j in 0..n {
             if self.sh.post.is_given(j) {
                 continue;
             }
             let h = self.pose[self.c[j]];
-            if let Some(o) = self.draw_placement(j, h, &all)? {
+            if let Some(o) = self.draw_placement(j, h)? {
                 self.o[j] = o;
+                self.placed.set(self.sh.post, j, o);
             }
         }
         for j in 0..n {
@@ -579,29 +560,24 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             if !self.sh.post.is_given(i) {
                 // Rao-Blackwellised estimate: the full conditional of O_i (Eq. 3:
                 // Psi(o, H_{c_i}) over the candidates free of the others' current
-                // placements), normalised.
+                // placements), normalised; only the significant candidates count.
                 let post = self.sh.post;
-                let cur = &self.o;
                 let col = self.cols.get(post, i, h)?;
-                let max = col.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-                if max.is_finite() {
-                    let w = &mut self.wo[..col.len()];
-                    let mut sum = 0.0;
-                    for (o, (x, &v)) in w.iter_mut().zip(col).enumerate() {
-                        let e = ((v - max) as f64).exp();
-                        *x = if e > 1e-12
-                            && (0..n).all(|j| j == i || !post.conflicts(i, o, j, cur[j]))
-                        {
-                            e
-                        } else {
-                            0.0
-                        };
-                        sum += *x;
-                    }
-                    if sum > 0.0 {
-                        for (a, &x) in out.placement_conditionals[i].iter_mut().zip(w.iter()) {
-                            *a += x / sum;
-                        }
+                let placed = &self.placed;
+                let w = &mut self.wo[..col.significant.len()];
+                let mut sum = 0.0;
+                for (x, &(o, e)) in w.iter_mut().zip(&col.significant) {
+                    *x = if placed.conflicts(post, i, o as usize) {
+                        0.0
+                    } else {
+                        e
+                    };
+                    sum += *x;
+                }
+                if sum > 0.0 {
+                    let acc = &mut out.placement_conditionals[i];
+                    for (&x, &(o, _)) in w.iter().zip(&col.significant) {
+                        acc[o as usize] += x / sum;
                     }
                 }
             }

@@ -37,12 +37,14 @@
 //! **FMM** ([`fit_fmm`], Eq. 5): generalised EM over K poses, see [`fmm`].
 
 mod categorical;
+mod conflict_index;
 mod dp_chain;
 pub mod dp_gibbs;
 pub mod fmm;
 mod jump_proposal;
 mod psi_rows;
 
+pub(crate) use conflict_index::ConflictIndex;
 pub use dp_gibbs::{sample_posterior, ChainState, GibbsSettings, Samples};
 pub use fmm::{fit_fmm, FmmResult, FmmSettings};
 
@@ -68,6 +70,15 @@ pub trait Posterior: Sync {
     /// True when object `i` at placement `a` and object `j` at placement `b` overlap
     /// (they may not both be chosen; Eq. 3 is restricted to feasible placements).
     fn conflicts(&self, i: usize, a: usize, j: usize, b: usize) -> bool;
+
+    /// Horizontal bounds `[x_lo, y_lo, x_hi, y_hi]` of object `i` at placement `a`
+    /// (metres for a scene), when conflicts are local: `conflicts(i, a, j, b)` must
+    /// imply that the two footprints overlap. The samplers then keep the current
+    /// placements in a grid, so a feasibility test costs the objects nearby rather
+    /// than all of them. `None` (the default): every object is tested.
+    fn footprint(&self, _i: usize, _a: usize) -> Option<[f32; 4]> {
+        None
+    }
 
     /// Fills `out[h] = ln_psi(i, placement, h)` for every pose `h` (`out.len() ==
     /// n_poses()`). The samplers call this for the pose step (Eq. 2), which dominates

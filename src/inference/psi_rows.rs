@@ -3,6 +3,7 @@
 //! chain (a chain revisits few placements). Values are stored as f32: ample for log
 //! weights, and half the memory.
 
+use super::categorical::cumulate_log;
 use super::Posterior;
 use std::collections::HashMap;
 
@@ -221,17 +222,41 @@ mod tests {
     }
 }
 
-/// Bytes of columns each chain may keep (default 8 MiB).
-pub(crate) const COLUMN_BYTES: usize = 8 << 20;
+/// Bytes of columns each chain may keep (default 24 MiB).
+pub(crate) const COLUMN_BYTES: usize = 24 << 20;
 
-/// Columns ln Psi(O_i = o, h) over every placement o of object `i`, for the placement
-/// step (Eq. 3), keyed by (object, pose) and kept least-recently-used within
-/// `COLUMN_BYTES` (a chain's poses concentrate, so columns recur).
+/// Linear weights below this share of a column's largest are left out of the
+/// placement step's recorded conditional (Rao-Blackwellised estimate).
+pub(crate) const RECORD_FLOOR: f64 = 1e-12;
+
+/// What the placement step (Eq. 3) and the recorded conditional need of ln Psi(O_i =
+/// o, h) over every placement o of object `i` under pose `h`, computed once per
+/// (object, pose) and reused while the pose recurs.
+#[derive(Debug)]
+pub(crate) struct Column {
+    /// Running sums of exp(ln Psi - max) over the placements ([`cumulate_log`]).
+    pub cum: Vec<f64>,
+    /// Their total; None when Psi is zero at every placement.
+    pub total: Option<f64>,
+    /// (placement, exp(ln Psi - max)) of the placements above [`RECORD_FLOOR`], in
+    /// placement order, ln Psi rounded to f32 (the recorded conditional's weights).
+    pub significant: Vec<(u32, f64)>,
+}
+
+impl Column {
+    fn bytes(&self) -> usize {
+        8 * self.cum.len() + 16 * self.significant.len()
+    }
+}
+
+/// Columns keyed by (object, pose), kept least-recently-used within `COLUMN_BYTES`
+/// (a chain's poses concentrate, so columns recur).
 #[derive(Debug, Default)]
 pub(crate) struct ColumnCache {
     used: usize,
-    map: HashMap<(usize, usize), (u64, Vec<f32>)>,
+    map: HashMap<(usize, usize), (u64, Column)>,
     tick: u64,
+    scratch: Vec<f32>,
     /// Psi evaluations made filling columns.
     pub evals: u64,
 }
@@ -239,7 +264,7 @@ pub(crate) struct ColumnCache {
 impl ColumnCache {
     /// The column of object `i` under pose `h`, computed on a miss; an error when
     /// Psi is NaN or `+inf` in it.
-    pub fn get<P: Posterior>(&mut self, post: &P, i: usize, h: usize) -> crate::Result<&[f32]> {
+    pub fn get<P: Posterior>(&mut self, post: &P, i: usize, h: usize) -> crate::Result<&Column> {
         self.tick += 1;
         let key = (i, h);
         if self.map.contains_key(&key) {
@@ -248,7 +273,8 @@ impl ColumnCache {
             return Ok(&e.1);
         }
         let n = post.n_placements(i);
-        let mut col = Vec::with_capacity(n);
+        let col = &mut self.scratch;
+        col.clear();
         for o in 0..n {
             let v = post.ln_psi(i, o, h);
             if v.is_nan() || v == f64::INFINITY {
@@ -257,7 +283,27 @@ impl ColumnCache {
             col.push(v as f32);
         }
         self.evals += n as u64;
-        while self.used + 4 * n > COLUMN_BYTES && !self.map.is_empty() {
+        let mut cum: Vec<f64> = col.iter().map(|&c| c as f64).collect();
+        let total = cumulate_log(&mut cum);
+        let max = col.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
+        let significant = if max.is_finite() {
+            col.iter()
+                .enumerate()
+                .filter_map(|(o, &v)| {
+                    let e = ((v - max) as f64).exp();
+                    (e > RECORD_FLOOR).then_some((o as u32, e))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let column = Column {
+            cum,
+            total,
+            significant,
+        };
+        let bytes = column.bytes();
+        while self.used + bytes > COLUMN_BYTES && !self.map.is_empty() {
             // Ticks are unique, so the victim does not depend on the map's order.
             let victim = *self
                 .map
@@ -266,9 +312,9 @@ impl ColumnCache {
                 .map(|(k, _)| k)
                 .expect("not empty");
             let gone = self.map.remove(&victim).expect("present");
-            self.used -= 4 * gone.1.len();
+            self.used -= gone.1.bytes();
         }
-        self.used += 4 * n;
-        Ok(&self.map.entry(key).or_insert((self.tick, col)).1)
+        self.used += bytes;
+        Ok(&self.map.entry(key).or_insert((self.tick, column)).1)
     }
 }

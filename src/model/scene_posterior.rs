@@ -334,4 +334,12 @@ impl crate::inference::Posterior for ScenePosterior<'_> {
         }
         boxes_overlap(&p.bx, &q.bx)
     }
+
+    /// The box's axis-aligned bounds in x and y (two boxes that overlap overlap
+    /// there), metres.
+    #[inline]
+    fn footprint(&self, i: usize, a: usize) -> Option<[f32; 4]> {
+        let p = &self.fast.objects[i].1[a];
+        Some([p.lo[0], p.lo[1], p.hi[0], p.hi[1]])
+    }
 }

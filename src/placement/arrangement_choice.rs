@@ -16,7 +16,7 @@
 //! highest Psi under its most used pose; one with no free candidate at all is
 //! unplaced, with the reason.
 
-use crate::inference::Posterior;
+use crate::inference::{ConflictIndex, Posterior};
 use crate::model::ScenePosterior;
 
 /// One instance's distribution over its candidates.
@@ -107,19 +107,18 @@ pub fn choose_arrangement(
         top(b).total_cmp(&top(a)).then(a.cmp(&b))
     });
 
-    let serve = |order: &[usize]| -> (Vec<Choice>, f64, Vec<usize>) {
+    // The placements taken so far, in a grid: a test costs the instances nearby.
+    let mut taken = ConflictIndex::new(post);
+    let mut serve = |order: &[usize]| -> (Vec<Choice>, f64, Vec<usize>) {
         let mut chosen: Vec<Option<Choice>> = vec![None; dists.len()];
-        let mut taken: Vec<(usize, usize)> = Vec::new(); // (object, placement)
+        taken.clear(post);
         let mut ln_score = 0.0;
         let mut displaced = Vec::new();
         for &d in order {
             let i = n_given + d;
-            let free = |o: usize, taken: &[(usize, usize)]| {
-                taken.iter().all(|&(j, b)| !post.conflicts(i, o, j, b))
-            };
             let pick = ranked[d]
                 .iter()
-                .find(|&&(o, _)| free(o, &taken))
+                .find(|&&(o, _)| !taken.conflicts(post, i, o))
                 .map(|&(o, s)| (o, s as f32));
             if pick.is_none() && !ranked[d].is_empty() {
                 displaced.push(d);
@@ -128,7 +127,7 @@ pub fn choose_arrangement(
             ln_score += f64::from(pick.map_or(0.0, |p| p.1)).max(FAINT).ln();
             chosen[d] = Some(match pick {
                 Some((o, confidence)) => {
-                    taken.push((i, o));
+                    taken.set(post, i, o);
                     Choice::Placed {
                         placement: o,
                         confidence: confidence.clamp(0.0, 1.0),
@@ -175,9 +174,9 @@ fn fallback(
     post: &ScenePosterior<'_>,
     i: usize,
     dist: &Distribution,
-    taken: &[(usize, usize)],
+    taken: &ConflictIndex,
 ) -> Option<(usize, f32)> {
-    let free = |o: usize| taken.iter().all(|&(j, b)| !post.conflicts(i, o, j, b));
+    let free = |o: usize| !taken.conflicts(post, i, o);
     let faint = dist
         .tail
         .iter()

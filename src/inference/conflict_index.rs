@@ -1,0 +1,149 @@
+//! The objects' current placements in a uniform grid over their horizontal
+//! footprints ([`Posterior::footprint`]), so testing one placement against every
+//! other object (the feasibility of Eq. 3) costs the objects near it, not all of
+//! them: a sweep stays linear in the number of objects. A posterior without
+//! footprints gets one cell, the plain scan over every object.
+
+use super::Posterior;
+
+/// Most cells along each axis.
+const MAX_CELLS: usize = 512;
+
+/// Which placement of each object is indexed, and where.
+#[derive(Debug, Clone)]
+pub(crate) struct ConflictIndex {
+    /// Lower corner (x, y) of the grid, posterior units (metres).
+    lo: [f32; 2],
+    /// Side of a cell, same units.
+    cell: f32,
+    dims: [usize; 2],
+    cells: Vec<Vec<u32>>,
+    /// The placement each object is indexed at (None: not indexed).
+    at: Vec<Option<usize>>,
+    /// False when the posterior gives no footprints (then one cell holds everything).
+    spatial: bool,
+}
+
+impl ConflictIndex {
+    /// An empty index over the footprints of every placement of `post`; the cell is
+    /// the median footprint side of the objects' first placements (so a box covers
+    /// a few cells), at most [`MAX_CELLS`] per axis. Cost: one footprint per
+    /// placement.
+    pub fn new<P: Posterior>(post: &P) -> Self {
+        let n = post.n_objects();
+        let mut lo = [f32::INFINITY; 2];
+        let mut hi = [f32::NEG_INFINITY; 2];
+        let mut sides = Vec::with_capacity(n);
+        let mut spatial = n > 0;
+        'objects: for i in 0..n {
+            for a in 0..post.n_placements(i) {
+                let Some(f) = post
+                    .footprint(i, a)
+                    .filter(|f| f.iter().all(|v| v.is_finite()))
+                else {
+                    spatial = false;
+                    break 'objects;
+                };
+                if a == 0 {
+                    sides.push((f[2] - f[0]).max(f[3] - f[1]));
+                }
+                lo = [lo[0].min(f[0]), lo[1].min(f[1])];
+                hi = [hi[0].max(f[2]), hi[1].max(f[3])];
+            }
+        }
+        if !spatial || !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+            return ConflictIndex {
+                lo: [0.0; 2],
+                cell: 1.0,
+                dims: [1, 1],
+                cells: vec![Vec::new()],
+                at: vec![None; n],
+                spatial: false,
+            };
+        }
+        sides.sort_by(f32::total_cmp);
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let median = sides.get(sides.len() / 2).copied().unwrap_or(extent);
+        let cell = median
+            .max(extent / MAX_CELLS as f32)
+            .max(f32::MIN_POSITIVE)
+            .max(extent * 1e-6);
+        let dim = |k: usize| (((hi[k] - lo[k]) / cell) as usize + 1).min(MAX_CELLS);
+        let dims = [dim(0), dim(1)];
+        ConflictIndex {
+            lo,
+            cell,
+            dims,
+            cells: vec![Vec::new(); dims[0] * dims[1]],
+            at: vec![None; n],
+            spatial: true,
+        }
+    }
+
+    /// The cells (x0..=x1, y0..=y1) under object `i`'s footprint at placement `a`.
+    fn range<P: Posterior>(&self, post: &P, i: usize, a: usize) -> [usize; 4] {
+        if !self.spatial {
+            return [0; 4];
+        }
+        let f = post.footprint(i, a).expect("footprints checked in new");
+        let c = |v: f32, k: usize| {
+            (((v - self.lo[k]) / self.cell).max(0.0) as usize).min(self.dims[k] - 1)
+        };
+        [c(f[0], 0), c(f[2], 0), c(f[1], 1), c(f[3], 1)]
+    }
+
+    /// Indexes object `j` at placement `b` (replacing where it was).
+    pub fn set<P: Posterior>(&mut self, post: &P, j: usize, b: usize) {
+        if self.at[j] == Some(b) {
+            return;
+        }
+        self.remove(post, j);
+        let [x0, x1, y0, y1] = self.range(post, j, b);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                self.cells[y * self.dims[0] + x].push(j as u32);
+            }
+        }
+        self.at[j] = Some(b);
+    }
+
+    /// Takes object `j` out of the index.
+    pub fn remove<P: Posterior>(&mut self, post: &P, j: usize) {
+        let Some(b) = self.at[j].take() else {
+            return;
+        };
+        let [x0, x1, y0, y1] = self.range(post, j, b);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let c = &mut self.cells[y * self.dims[0] + x];
+                if let Some(k) = c.iter().position(|&v| v == j as u32) {
+                    c.swap_remove(k);
+                }
+            }
+        }
+    }
+
+    /// Takes every object out of the index.
+    pub fn clear<P: Posterior>(&mut self, post: &P) {
+        for j in 0..self.at.len() {
+            self.remove(post, j);
+        }
+    }
+
+    /// True when object `i` at placement `o` conflicts with an indexed object other
+    /// than `i` (at its indexed placement).
+    pub fn conflicts<P: Posterior>(&self, post: &P, i: usize, o: usize) -> bool {
+        let [x0, x1, y0, y1] = self.range(post, i, o);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                for &j in &self.cells[y * self.dims[0] + x] {
+                    let j = j as usize;
+                    if j != i && post.conflicts(i, o, j, self.at[j].expect("indexed")) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+}
