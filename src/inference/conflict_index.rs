@@ -12,16 +12,14 @@ const MAX_CELLS: usize = 512;
 /// Which placement of each object is indexed, and where.
 #[derive(Debug, Clone)]
 pub(crate) struct ConflictIndex {
-    /// Lower corner (x, y) of the grid, posterior units (metres).
-    lo: [f32; 2],
-    /// Side of a cell, same units.
-    cell: f32,
+    /// Cells along x and y.
     dims: [usize; 2],
     cells: Vec<Vec<u32>>,
     /// The placement each object is indexed at (None: not indexed).
     at: Vec<Option<usize>>,
-    /// False when the posterior gives no footprints (then one cell holds everything).
-    spatial: bool,
+    /// Per object, per placement: the cells (x0, x1, y0, y1) under its footprint;
+    /// empty when the posterior gives no footprints (then one cell holds everything).
+    ranges: Vec<Vec<[u16; 4]>>,
 }
 
 impl ConflictIndex {
@@ -53,12 +51,10 @@ impl ConflictIndex {
         }
         if !spatial || !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
             return ConflictIndex {
-                lo: [0.0; 2],
-                cell: 1.0,
                 dims: [1, 1],
                 cells: vec![Vec::new()],
                 at: vec![None; n],
-                spatial: false,
+                ranges: Vec::new(),
             };
         }
         sides.sort_by(f32::total_cmp);
@@ -70,26 +66,32 @@ impl ConflictIndex {
             .max(extent * 1e-6);
         let dim = |k: usize| (((hi[k] - lo[k]) / cell) as usize + 1).min(MAX_CELLS);
         let dims = [dim(0), dim(1)];
+        let c = |v: f32, k: usize| (((v - lo[k]) / cell).max(0.0) as usize).min(dims[k] - 1) as u16;
+        let ranges = (0..n)
+            .map(|i| {
+                (0..post.n_placements(i))
+                    .map(|a| {
+                        let f = post.footprint(i, a).expect("footprints checked above");
+                        [c(f[0], 0), c(f[2], 0), c(f[1], 1), c(f[3], 1)]
+                    })
+                    .collect()
+            })
+            .collect();
         ConflictIndex {
-            lo,
-            cell,
             dims,
             cells: vec![Vec::new(); dims[0] * dims[1]],
             at: vec![None; n],
-            spatial: true,
+            ranges,
         }
     }
 
     /// The cells (x0..=x1, y0..=y1) under object `i`'s footprint at placement `a`.
-    fn range<P: Posterior>(&self, post: &P, i: usize, a: usize) -> [usize; 4] {
-        if !self.spatial {
-            return [0; 4];
+    #[inline]
+    fn range<P: Posterior>(&self, _post: &P, i: usize, a: usize) -> [usize; 4] {
+        match self.ranges.get(i) {
+            Some(r) => r[a].map(usize::from),
+            None => [0; 4],
         }
-        let f = post.footprint(i, a).expect("footprints checked in new");
-        let c = |v: f32, k: usize| {
-            (((v - self.lo[k]) / self.cell).max(0.0) as usize).min(self.dims[k] - 1)
-        };
-        [c(f[0], 0), c(f[2], 0), c(f[1], 1), c(f[3], 1)]
     }
 
     /// Indexes object `j` at placement `b` (replacing where it was).
