@@ -85,8 +85,8 @@ pub fn render(r: &InspectReport, out: Option<&Path>) -> String {
     if !r.scene.surfaces.is_empty() {
         let _ = writeln!(
             s,
-            "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6} {:>7}  {}",
-            "id", "kind", "height", "area", "headroom", "(m)", "open", "points", "is (sure)"
+            "  {:>3}  {:<10} {:>8} {:>9} {:>8} {:>8} {:>6} {:>7}  is (sure)",
+            "id", "kind", "height", "area", "headroom", "(m)", "open", "points"
         );
         let _ = writeln!(
             s,

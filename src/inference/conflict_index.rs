@@ -49,7 +49,7 @@ impl ConflictIndex {
                 hi = [hi[0].max(f[2]), hi[1].max(f[3])];
             }
         }
-        if !spatial || !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+        if !(spatial && lo[0] <= hi[0] && lo[1] <= hi[1]) {
             return ConflictIndex {
                 dims: [1, 1],
                 cells: vec![Vec::new()],
