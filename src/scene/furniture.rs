@@ -401,3 +401,67 @@ pub fn classify_surfaces(surfaces: &mut [Surface], cloud: &PointCloud, voxels: &
         s.furniture_confidence = c;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Point2;
+    use crate::scene::SurfaceGrid;
+
+    fn top(height: f32, area: f32) -> Surface {
+        let kind = crate::scene::kind_for(height, area);
+        Surface {
+            id: 0,
+            kind,
+            furniture: Furniture::from_kind(kind),
+            furniture_confidence: 0.55,
+            height,
+            area,
+            grid: SurfaceGrid {
+                origin: Point2::new(0.0, 0.0),
+                cell: 0.03,
+                nx: 1,
+                ny: 1,
+                mask: vec![true],
+                headroom: vec![f32::INFINITY],
+            },
+            polygon: Vec::new(),
+            support_points: 100,
+        }
+    }
+
+    fn cues(length: f32, width: f32, roughness: f32, solid: Option<f32>) -> FurnitureCues {
+        FurnitureCues {
+            length,
+            width,
+            roughness,
+            solid_below: solid,
+            backrest: Some(0.0),
+            end_rest: Some(0.0),
+            headroom: f32::INFINITY,
+        }
+    }
+
+    #[test]
+    fn a_rough_dining_table_is_not_a_bed() {
+        // 1.8 x 1.0 m at 0.75 m, cluttered (rough), legs seen (open below) or not seen.
+        let t = top(0.75, 1.8);
+        for solid in [Some(0.05), None] {
+            let (f, _) = classify_furniture(&t, &cues(1.8, 1.0, 0.016, solid));
+            assert_eq!(f, Furniture::Table, "solid below {solid:?}");
+        }
+        // The same top, soft, solid and with a headboard, at bed height: a bed.
+        let mut c = cues(2.0, 1.4, 0.016, Some(0.8));
+        c.end_rest = Some(0.6);
+        assert_eq!(classify_furniture(&top(0.55, 2.6), &c).0, Furniture::Bed);
+    }
+
+    #[test]
+    fn confidence_rises_with_agreeing_cues() {
+        let s = top(0.9, 1.2);
+        let (f, sure) = classify_furniture(&s, &cues(2.0, 0.6, 0.002, Some(0.9)));
+        assert_eq!(f, Furniture::Counter);
+        let (_, unsure) = classify_furniture(&s, &cues(2.0, 0.6, 0.02, Some(0.9)));
+        assert!(sure > unsure, "{sure} {unsure}");
+    }
+}
