@@ -7,7 +7,8 @@ scripts/real_scans/manifest.txt with each method, then checks every placed objec
   and the box must hold no scan points (xy shrunk 1 cm, from 2 cm above its bottom)
   and rest on points (|dz| <= 3 cm) under at least half of its footprint's cells;
 - semantically correct by scripts/real_scans/labels.json (height band and kind of
-  the supporting surface; an object a label gives no place is correct only unplaced).
+  the supporting surface's `furniture`; an object a label gives no place is correct only
+  unplaced).
 
 Prints per scan and in total, writes scripts/results/real_scans.md.
 
@@ -87,9 +88,23 @@ def valid(obj, pts, spacing):
     return ok, ", ".join(w for w in why if w)
 
 
-def correct(obj, report, label):
-    kinds = {s["id"]: s["kind"] for s in report["surfaces"]}
-    bands = label.get(obj["category"])
+def listed_names(flags, objs):
+    """The name each output object was asked for (`mug` for the category `dishware`):
+    the `--objects` list in order, a `name:N` entry standing for N objects."""
+    if "--objects" not in flags:
+        return [o["category"] for o in objs]
+    names = []
+    for w in flags[flags.index("--objects") + 1].split(","):
+        n, _, k = w.partition(":")
+        names += [n] * (int(k) if k.isdigit() else 1)
+    return names if len(names) == len(objs) else [o["category"] for o in objs]
+
+
+def correct(obj, report, label, name=None):
+    # The labels name what a surface is (bed, sofa, cabinet_top...): perception's
+    # `furniture`, which refines the height class `kind` (older outputs have only that).
+    kinds = {s["id"]: s.get("furniture", s["kind"]) for s in report["surfaces"]}
+    bands = label.get(obj["category"], label.get(name))
     if bands is None:
         return None, "no label"
     if not obj["placed"]:
@@ -141,7 +156,7 @@ def main():
             objs = rep["objects"]
             n_placed = sum(o["placed"] for o in objs)
             n_valid = n_ok = 0
-            for o in objs:
+            for o, asked in zip(objs, listed_names(flags, objs)):
                 if o["placed"]:
                     ok, why = valid(o, pts, spacing)
                     n_valid += ok
@@ -149,7 +164,7 @@ def main():
                         offenders.append((name, m, f"{o['category']} invalid", why))
                     if o["category"] in DESK and o["position"][2] < 0.05:
                         offenders.append((name, m, f"{o['category']} on the floor", f"surface {o['surface']}"))
-                c, why = correct(o, rep, label)
+                c, why = correct(o, rep, label, asked)
                 n_ok += bool(c)
                 if c is False:
                     offenders.append((name, m, f"{o['category']} wrong", why))
