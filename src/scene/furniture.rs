@@ -53,7 +53,8 @@ pub enum Furniture {
     Counter,
     /// The top of a cabinet, chest, box or low bookcase: solid underneath, nothing above.
     CabinetTop,
-    /// A shelf board, 1.1-1.6 m.
+    /// A shelf board, 1.1-1.6 m, or a lower board with another board or a top close
+    /// above it.
     Shelf,
     /// A shelf board above 1.6 m.
     HighShelf,
@@ -120,6 +121,13 @@ const SOFT: f32 = 0.010;
 const SOLID: f32 = 0.5;
 /// Occupied share of one side's voxels above the top that counts as a backrest.
 const BACKREST: f32 = 0.35;
+/// Occupied share below a seat-height top with no backrest from which it stands on a
+/// body (a box, chest or low cabinet seen from the front) rather than on legs: a chair
+/// or stool seat measures 0.0-0.1 (legs and a post), a box front 0.25-0.35.
+const BOX_BODY: f32 = 0.2;
+/// Median free height above a seat that a seated person needs, metres: a seated
+/// torso and head rise about 0.8 m above the seat, a slumped one 0.6 m.
+const SEAT_HEADROOM: f32 = 0.5;
 
 /// Measures the cues of `s` in `cloud` (canonical frame) and `voxels`.
 pub fn furniture_cues(s: &Surface, cloud: &PointCloud, voxels: &VoxelGrid) -> FurnitureCues {
@@ -255,6 +263,10 @@ pub fn furniture_cues(s: &Surface, cloud: &PointCloud, voxels: &VoxelGrid) -> Fu
 /// - a counter: 0.8-1.0 m, solid below, at least 1.0 m long and 0.4-0.8 m deep;
 /// - a cabinet top: 0.3-1.3 m, solid below, flat, a median headroom of at least
 ///   0.4 m (not a shelf board under another), no backrest when at seat height;
+/// - a shelf board: a seat or low table with less than [`SEAT_HEADROOM`] free above it
+///   (a board under a desk top or in a unit: nobody sits there);
+/// - a box or chest top (`cabinet_top`): a seat with no backrest on a body (at least
+///   [`BOX_BODY`] of the observed voxels below occupied), not on legs;
 /// - else the height class's furniture.
 ///
 /// Confidence: 0.55 for a rule read from height and size alone, plus 0.15 for each of
@@ -314,6 +326,13 @@ pub fn classify_furniture(s: &Surface, cues: &FurnitureCues) -> (Furniture, f32)
         );
     }
     let f = Furniture::from_kind(s.kind);
+    if matches!(f, Furniture::Seat | Furniture::LowTable) && cues.headroom < SEAT_HEADROOM {
+        return (Furniture::Shelf, vote(&[Some(back != Some(true))]));
+    }
+    if f == Furniture::Seat && back != Some(true) && cues.solid_below.is_some_and(|x| x >= BOX_BODY)
+    {
+        return (Furniture::CabinetTop, vote(&[Some(!soft)]));
+    }
     let cue: Option<bool> = match f {
         // A table stands on legs; a seat is soft or has a backrest.
         Furniture::Table | Furniture::LowTable => solid.map(|x| !x),
@@ -463,5 +482,39 @@ mod tests {
         assert_eq!(f, Furniture::Counter);
         let (_, unsure) = classify_furniture(&s, &cues(2.0, 0.6, 0.02, Some(0.9)));
         assert!(sure > unsure, "{sure} {unsure}");
+    }
+
+    #[test]
+    fn a_seat_height_board_under_a_top_is_a_shelf() {
+        // A 0.36 m board with a desk top 0.25 m above it: nobody sits there.
+        let t = top(0.36, 0.35);
+        assert_eq!(t.kind, SurfaceKind::Seat);
+        let mut c = cues(1.0, 0.6, 0.005, Some(0.25));
+        c.headroom = 0.25;
+        assert_eq!(classify_furniture(&t, &c).0, Furniture::Shelf);
+        // A seat on legs with room above (0.6 m, a slumped sitter) stays a seat.
+        c.solid_below = Some(0.05);
+        c.headroom = 0.6;
+        assert_eq!(classify_furniture(&t, &c).0, Furniture::Seat);
+        c.headroom = f32::INFINITY;
+        assert_eq!(classify_furniture(&t, &c).0, Furniture::Seat);
+    }
+
+    #[test]
+    fn a_seat_height_top_on_a_body_is_a_box_top_and_on_legs_a_seat() {
+        let t = top(0.55, 0.2);
+        assert_eq!(t.kind, SurfaceKind::Seat);
+        for (solid, want) in [
+            (Some(0.29), Furniture::CabinetTop),
+            (Some(0.05), Furniture::Seat),
+            (None, Furniture::Seat),
+        ] {
+            let c = cues(0.66, 0.42, 0.007, solid);
+            assert_eq!(classify_furniture(&t, &c).0, want, "solid below {solid:?}");
+        }
+        // A body with a backrest is a seat (an armchair).
+        let mut c = cues(0.66, 0.42, 0.007, Some(0.29));
+        c.backrest = Some(0.6);
+        assert_ne!(classify_furniture(&t, &c).0, Furniture::CabinetTop);
     }
 }
