@@ -568,3 +568,42 @@ fn no_pictures_leaves_out_the_pictures_only() {
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("--out"), "{}", text(&out.stderr));
 }
+
+/// `human` on office1 with its acceptance-set objects: no desk thing on the floor, and
+/// none on a chair seat (furniture `seat`) while the desk or the box tops still had
+/// room; at seed 0 the book had gone to the 0.34 m seat before the seat rule.
+#[test]
+fn office1_human_keeps_desk_things_off_the_floor_and_the_chair_seats() {
+    let scan = shared_or_skip!("pcl/office1.pcd");
+    for seed in ["0", "1"] {
+        let dir = tempfile::tempdir().unwrap();
+        let r = arrange(
+            &scan,
+            "monitor,keyboard,mouse,book,mug,phone,shoe",
+            dir.path(),
+            &["--method", "human", "--seed", seed, "--no-pictures"],
+            None,
+        );
+        assert_physically_valid(&scan, &r);
+        let furniture = |id: &Value| {
+            r["surfaces"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|s| s["id"] == *id)
+                .map(|s| s["furniture"].as_str().unwrap().to_string())
+                .unwrap()
+        };
+        for o in r["objects"].as_array().unwrap() {
+            let cat = o["category"].as_str().unwrap();
+            if cat == "shoe" || o["placed"] != true {
+                continue;
+            }
+            let f = furniture(&o["surface"]);
+            assert!(
+                f != "floor" && f != "seat",
+                "seed {seed}: {cat} on a {f}: {o}"
+            );
+        }
+    }
+}

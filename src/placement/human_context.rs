@@ -22,7 +22,7 @@ use crate::model::{
     SlotPlacement, TrainingScene,
 };
 use crate::objects::{Candidate, Category};
-use crate::scene::SurfaceKind;
+use crate::scene::{Furniture, SurfaceKind};
 use rand::Rng as _;
 use std::sync::Arc;
 use std::time::Instant;
@@ -794,36 +794,63 @@ impl HumanPlacer {
         }
     }
 
-    /// `human`: a desk object's free candidates off the floor ([`DESK_CATEGORIES`]);
-    /// when only floor places were free, none, and `slot.reason` says so.
-    fn off_the_floor<'a>(
+    /// `human`: the free candidates a person would use. None above [`REACH_TOP`]
+    /// (out of a standing person's reach); for the [`RAISED_CATEGORIES`] none on the
+    /// floor, and none on a chair seat while another place is free (a cushion may go
+    /// on a seat); when nothing is left, none, and `slot.reason` says why.
+    fn within_reach<'a>(
         &self,
         slot: &mut Slot<'_>,
         free: Vec<&'a Candidate>,
         task: &PlacementTask<'_>,
     ) -> Vec<&'a Candidate> {
-        if !DESK_CATEGORIES.contains(&slot.category) {
-            return free;
-        }
         let surfaces = &task.room.scene.surfaces;
         let n = free.len();
+        let raised = RAISED_CATEGORIES.contains(&slot.category);
+        let (mut on_floor, mut too_high) = (0usize, 0usize);
         let kept: Vec<&Candidate> = free
             .into_iter()
             .filter(|c| {
-                surfaces
-                    .get(c.surface)
-                    .is_none_or(|s| s.kind != SurfaceKind::Floor)
+                let Some(s) = surfaces.get(c.surface) else {
+                    return true;
+                };
+                if s.height > REACH_TOP {
+                    too_high += 1;
+                    false
+                } else if raised && s.kind == SurfaceKind::Floor {
+                    on_floor += 1;
+                    false
+                } else {
+                    true
+                }
             })
             .collect();
+        // Nor on a chair seat, where another raised place is free (people sit there).
+        let on_seat = |c: &&Candidate| {
+            surfaces
+                .get(c.surface)
+                .is_some_and(|s| s.furniture == Furniture::Seat)
+        };
+        let kept = if raised && slot.category != Category::Cushion && !kept.iter().all(on_seat) {
+            kept.into_iter().filter(|c| !on_seat(c)).collect()
+        } else {
+            kept
+        };
         if kept.is_empty() && n > 0 {
-            slot.reason = Some(format!(
-                "no table-height surface in {} has room for a {} ({:.2} x {:.2} m): its {n} \
-                 free places are all on the floor, where people would not put it",
-                task.room.name,
-                slot.category.name(),
-                slot.size.x,
-                slot.size.y,
-            ));
+            let (w, d) = (slot.size.x, slot.size.y);
+            let (room, cat) = (task.room.name.as_str(), slot.category.name());
+            slot.reason = Some(if too_high == 0 {
+                format!(
+                    "no table-height surface in {room} has room for a {cat} ({w:.2} x {d:.2} \
+                     m): its {n} free places are all on the floor, where people would not put it"
+                )
+            } else {
+                format!(
+                    "no surface in {room} within reach has room for a {cat} ({w:.2} x {d:.2} m): \
+                     of its {n} free places, {too_high} are above {REACH_TOP} m, out of a \
+                     standing person's reach, and {on_floor} on the floor"
+                )
+            });
         }
         kept
     }
@@ -880,7 +907,7 @@ impl HumanPlacer {
                             ));
                         }
                         let free = if self.variant == Variant::Human {
-                            self.off_the_floor(&mut slot, free, task)
+                            self.within_reach(&mut slot, free, task)
                         } else {
                             free
                         };
@@ -920,11 +947,13 @@ fn placed_objects(
         .collect()
 }
 
-/// Categories that people put on a table, desk or shelf, never on the floor (a mug is
-/// `dishware`): the
-/// `human` method drops their floor candidates and leaves them unplaced, with the
-/// reason, where no other surface has room.
-const DESK_CATEGORIES: [Category; 8] = [
+/// Categories that people put on a table, desk, shelf or seat, never on the floor (a
+/// mug is `dishware`): the desk objects of issue 12, and the other things used or kept
+/// at hand height (remote, phone, food, cushion...). The `human` method drops their
+/// floor candidates and leaves them unplaced, with the reason, where no other surface
+/// has room. Floor objects (shoe, floor light, cleaning tool) and decorations (a plant
+/// may stand on the floor) are not among them.
+const RAISED_CATEGORIES: [Category; 15] = [
     Category::Monitor,
     Category::Keyboard,
     Category::Mouse,
@@ -933,7 +962,18 @@ const DESK_CATEGORIES: [Category; 8] = [
     Category::Phone,
     Category::Dishware,
     Category::Book,
+    Category::Remote,
+    Category::Utensil,
+    Category::Food,
+    Category::Pan,
+    Category::Tv,
+    Category::DeskLight,
+    Category::Cushion,
 ];
+
+/// Highest surface a standing person puts things on by hand, metres: an adult's
+/// overhead reach is about 2.0-2.1 m, and a surface above 2.0 m needs a step.
+const REACH_TOP: f32 = 2.0;
 
 /// Categories that stand on the floor and keep walkways clear.
 const FLOOR_CATEGORIES: [Category; 3] = [Category::Shoe, Category::FloorLight, Category::CleanTool];
