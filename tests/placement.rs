@@ -653,3 +653,88 @@ fn dp_obj_puts_the_mouse_beside_a_given_keyboard_unlike_dp() {
         );
     }
 }
+
+/// `human` keeps a screen set together and desk things off the chair seat: on
+/// office_small (a 0.96 m² desk at 0.73 m and a 0.49 m chair seat), with the keyboard
+/// in front of the monitor (0.15-0.50 m toward its user, within 0.15 m across;
+/// `placement::companions`), the mouse within 0.20 m of the keyboard's edge, and a
+/// book and a mug on the desk, not on the seat, as the desk has room for them.
+#[test]
+fn human_keeps_the_screen_set_together_and_desk_things_off_the_seat() {
+    use place_cloud::placement::companions::{
+        KEYBOARD_AHEAD, KEYBOARD_ASIDE, MOUSE_ASIDE, MOUSE_GAP,
+    };
+    use place_cloud::placement::human_context::default_model;
+    use place_cloud::placement::{HumanContext, Placer, Variant};
+    let f = office_small();
+    let arr = arrangements(f);
+    let ex = examples(f, &arr);
+    let m = std::sync::Arc::new(default_model(Variant::Human));
+    let human = HumanContext::with_model(Variant::Human, m)
+        .fit_placer(&ex, 1)
+        .unwrap();
+    let request = [
+        req(Category::Monitor, 1),
+        req(Category::Keyboard, 1),
+        req(Category::Mouse, 1),
+        req(Category::Book, 1),
+        req(Category::Dishware, 1),
+    ];
+    let task = PlacementTask {
+        room: &f.room,
+        given: &[],
+        request: &request,
+    };
+    for seed in [0, 1] {
+        let out = human
+            .place(&task, &mut place_cloud::rng::stream(seed, "test", 0))
+            .unwrap();
+        check_valid(&f.room, &[], &out);
+        let at = |c: Category| {
+            let p = out.iter().find(|p| p.category == c).unwrap();
+            placed(p).unwrap_or_else(|| panic!("seed {seed}: {} unplaced", c.name()))
+        };
+        for c in [Category::Book, Category::Dishware] {
+            let (_, _, sid) = at(c);
+            let (kind, h) = surface_kind(&f.room, sid);
+            assert_eq!(
+                kind,
+                SurfaceKind::Table,
+                "seed {seed}: {} on {kind:?} at {h} m while the desk has room",
+                c.name()
+            );
+        }
+        let (mon, mon_yaw, mon_s) = at(Category::Monitor);
+        let (kb, _, kb_s) = at(Category::Keyboard);
+        let (mouse, _, mouse_s) = at(Category::Mouse);
+        assert_eq!(
+            kb_s, mon_s,
+            "seed {seed}: keyboard and monitor on one surface"
+        );
+        assert_eq!(
+            mouse_s, kb_s,
+            "seed {seed}: mouse and keyboard on one surface"
+        );
+        // Toward the user (the explaining pose, within 60 degrees of the monitor's
+        // facing, its local +y): the keyboard's centre 0.15-0.50 m ahead and within
+        // 0.15 m across, so 0.15-0.52 m from the monitor's and on its front side.
+        let (s, c) = mon_yaw.sin_cos();
+        let d = (kb - mon).xy();
+        let (dist, ahead) = (d.norm(), d.dot(&nalgebra::Vector2::new(-s, c)));
+        eprintln!("seed {seed}: keyboard {dist:.3} m from the monitor, {ahead:.3} m ahead");
+        assert!(
+            dist >= KEYBOARD_AHEAD.0 - 1e-3
+                && dist <= KEYBOARD_AHEAD.1.hypot(KEYBOARD_ASIDE) + 1e-3
+                && ahead > 0.0,
+            "seed {seed}: keyboard {dist} m from the monitor, {ahead} m ahead"
+        );
+        // The mouse's centre within the two half widths, the largest gap and the
+        // largest offset across of the keyboard's.
+        let half = 0.5 * (Category::Keyboard.info().size.x + Category::Mouse.info().size.x);
+        let md = (mouse - kb).xy().norm();
+        assert!(
+            md <= (half + MOUSE_GAP).hypot(MOUSE_ASIDE) + 1e-3,
+            "seed {seed}: mouse {md} m from the keyboard"
+        );
+    }
+}

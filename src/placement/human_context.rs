@@ -564,6 +564,9 @@ impl HumanPlacer {
                         choose_arrangement(&post, n_given, &dists, self.settings.neighbourhood);
                 }
             }
+            if self.variant == Variant::Human {
+                super::companions::keep_together(&post, n_given, &dists, &mut chosen);
+            }
             let mut timings = timings.clone();
             lap("arrangement", &mut timings);
             let mut arrangement = self.finish(

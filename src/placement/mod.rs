@@ -11,6 +11,7 @@
 
 pub mod arrangement_choice;
 pub mod classifier;
+pub mod companions;
 pub mod feasible;
 pub mod height_preference;
 pub mod human_context;
