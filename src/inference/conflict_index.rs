@@ -140,7 +140,17 @@ impl ConflictIndex {
             for x in x0..=x1 {
                 for &j in &self.cells[y * self.dims[0] + x] {
                     let j = j as usize;
-                    if j != i && post.conflicts(i, o, j, self.at[j].expect("indexed")) {
+                    if j == i {
+                        continue;
+                    }
+                    let b = self.at[j].expect("indexed");
+                    // An object over several of these cells is tested once, in the
+                    // first cell the two ranges share.
+                    let [u0, _, v0, _] = self.range(post, j, b);
+                    if (x0.max(u0), y0.max(v0)) != (x, y) {
+                        continue;
+                    }
+                    if post.conflicts(i, o, j, b) {
                         return true;
                     }
                 }

@@ -6,7 +6,7 @@ use super::HumanModel;
 use crate::humans::{Activity, PoseSet, PoseType};
 use crate::math::{Point3, Vector3};
 use crate::objects::Category;
-use crate::scene::{boxes_overlap, OrientedBox, STACK_GAP};
+use crate::scene::{boxes_overlap_prepared, OrientedBox, PreparedBox, STACK_GAP};
 use std::f64::consts::TAU;
 
 /// A candidate placement of one object.
@@ -123,6 +123,8 @@ struct PlacementConst {
     cos_yaw: f64,
     sin_yaw: f64,
     bx: OrientedBox,
+    /// `bx` ready for the conflict tests.
+    prepared: PreparedBox,
     lo: [f32; 3],
     hi: [f32; 3],
 }
@@ -207,6 +209,7 @@ impl Fast {
                             cos_yaw: yaw.cos(),
                             sin_yaw: yaw.sin(),
                             bx,
+                            prepared: PreparedBox::new(&bx),
                             lo: [lo.x, lo.y, lo.z],
                             hi: [hi.x, hi.y, hi.z],
                         }
@@ -335,7 +338,7 @@ impl crate::inference::Posterior for ScenePosterior<'_> {
         if p.hi[2] + STACK_GAP <= q.lo[2] || q.hi[2] + STACK_GAP <= p.lo[2] {
             return false;
         }
-        boxes_overlap(&p.bx, &q.bx)
+        boxes_overlap_prepared(&p.prepared, &q.prepared)
     }
 
     /// The box's axis-aligned bounds in x and y (two boxes that overlap overlap

@@ -30,7 +30,7 @@ pub use surfaces::{
     SurfaceSettings, MAX_HOLE_AREA,
 };
 pub use voxels::{
-    boxes_overlap, segment_box_distance, segment_point_distance, support_fraction, BoxCensus,
-    Footprint, OrientedBox, VoxelCounts, VoxelGrid, VoxelSettings, VoxelState, MAX_VOXELS,
-    STACK_GAP,
+    boxes_overlap, boxes_overlap_prepared, segment_box_distance, segment_point_distance,
+    support_fraction, BoxCensus, Footprint, OrientedBox, PreparedBox, VoxelCounts, VoxelGrid,
+    VoxelSettings, VoxelState, MAX_VOXELS, STACK_GAP,
 };

@@ -24,7 +24,9 @@
 mod oriented_box;
 mod raycast;
 
-pub use oriented_box::{boxes_overlap, Footprint, OrientedBox, STACK_GAP};
+pub use oriented_box::{
+    boxes_overlap, boxes_overlap_prepared, Footprint, OrientedBox, PreparedBox, STACK_GAP,
+};
 
 use crate::cloud::PointCloud;
 use crate::math::{Point3, Vector3};

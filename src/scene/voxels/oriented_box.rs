@@ -224,6 +224,57 @@ impl Footprint {
     }
 }
 
+/// A box's footprint corners and axes computed once, for many box-box tests
+/// ([`boxes_overlap_prepared`]): the same arithmetic as [`boxes_overlap`], so the
+/// same answers, without the four `sin_cos` a test otherwise costs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedBox {
+    corners: [Point2; 4],
+    axes: [[f32; 2]; 2],
+    z: (f32, f32),
+}
+
+impl PreparedBox {
+    /// The prepared form of `b`.
+    pub fn new(b: &OrientedBox) -> Self {
+        let (ax, ay) = b.axes();
+        PreparedBox {
+            corners: b.corners_2d(),
+            axes: [ax, ay],
+            z: b.z_range(),
+        }
+    }
+}
+
+/// [`boxes_overlap`] on prepared boxes (identical results).
+#[inline]
+pub fn boxes_overlap_prepared(a: &PreparedBox, b: &PreparedBox) -> bool {
+    let ((a0, a1), (b0, b1)) = (a.z, b.z);
+    if a0 >= b1 + STACK_GAP || b0 >= a1 + STACK_GAP {
+        return false;
+    }
+    // Both over one common height range (as `boxes_overlap`'s columns).
+    let (z0, z1) = (a0.min(b0), a1.max(b1));
+    if z0 + (z1 - z0) <= z0 {
+        return false;
+    }
+    let proj = |pts: &[Point2; 4], axis: [f32; 2]| {
+        pts.iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+                let d = p.x * axis[0] + p.y * axis[1];
+                (lo.min(d), hi.max(d))
+            })
+    };
+    for axis in [a.axes[0], a.axes[1], b.axes[0], b.axes[1]] {
+        let (alo, ahi) = proj(&a.corners, axis);
+        let (blo, bhi) = proj(&b.corners, axis);
+        if ahi <= blo + 1e-6 || bhi <= alo + 1e-6 {
+            return false;
+        }
+    }
+    true
+}
+
 /// Vertical gap under which two object boxes whose footprints overlap conflict:
 /// one would rest on or hover just over the other, metres (0.10).
 pub const STACK_GAP: f32 = 0.10;
@@ -278,6 +329,21 @@ mod tests {
         assert!(!boxes_overlap(&a, &over));
         over.bottom_center = Point3::new(0.4, 0.0, 0.11); // beside, not above
         assert!(!boxes_overlap(&a, &over));
+    }
+
+    proptest! {
+        #[test]
+        fn prepared_boxes_give_the_same_answers(
+            x in -0.6f32..0.6, y in -0.6f32..0.6, z in -0.3f32..0.3,
+            yaw_a in -3.2f32..3.2, yaw_b in -3.2f32..3.2,
+            w in 0.0f32..0.8, d in 0.0f32..0.8, h in 0.0f32..0.3,
+        ) {
+            let a = OrientedBox::new(Point3::new(0.0, 0.0, 0.0), yaw_a, Vector3::new(0.4, 0.3, 0.1));
+            let b = OrientedBox::new(Point3::new(x, y, z), yaw_b, Vector3::new(w, d, h));
+            let (pa, pb) = (PreparedBox::new(&a), PreparedBox::new(&b));
+            prop_assert_eq!(boxes_overlap_prepared(&pa, &pb), boxes_overlap(&a, &b));
+            prop_assert_eq!(boxes_overlap_prepared(&pb, &pa), boxes_overlap(&b, &a));
+        }
     }
 
     #[test]
