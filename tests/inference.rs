@@ -3,7 +3,9 @@
 //! components when Psi is constant, determinism across thread counts, validation, and
 //! the finite mixture's EM.
 
-use place_cloud::inference::{sample_posterior, GibbsSettings, Posterior, Samples};
+use place_cloud::inference::{
+    sample_posterior, sample_posterior_with, GibbsSettings, Posterior, Samples, StopRule,
+};
 use rand::{Rng, SeedableRng};
 use std::collections::HashMap;
 
@@ -440,6 +442,68 @@ fn same_seed_same_samples_for_any_thread_count() {
     assert_eq!(one.psi_evaluations, two.psi_evaluations);
     let other = sample_posterior(&post, &settings, 78).unwrap();
     assert_ne!(one.states, other.states);
+}
+
+/// The stopping rule (checks between lockstep blocks) gives the same samples for
+/// any thread count, stops within its bounds, and its Rao-Blackwellised placement
+/// estimate still matches enumeration; without `converge` it is the fixed run.
+#[test]
+fn the_stop_rule_is_deterministic_bounded_and_matches_brute_force() {
+    let post = tiny();
+    let alpha = 1.3;
+    let settings = GibbsSettings {
+        alpha,
+        burn_in: 1000,
+        samples: 20_000,
+        chains: 4,
+        ..GibbsSettings::default()
+    };
+    let stop = StopRule {
+        min_samples: 2000,
+        ..StopRule::default()
+    };
+    let one = in_pool(1, || {
+        sample_posterior_with(&post, &settings, &stop, 3).unwrap()
+    });
+    let two = in_pool(2, || {
+        sample_posterior_with(&post, &settings, &stop, 3).unwrap()
+    });
+    assert_eq!(one.placement_counts, two.placement_counts);
+    assert_eq!(one.placement_conditionals, two.placement_conditionals);
+    assert_eq!((one.burn_in, one.sweeps), (two.burn_in, two.sweeps));
+    let kept = one.sweeps / settings.chains;
+    assert!((stop.min_burn_in..=settings.burn_in).contains(&one.burn_in));
+    assert!(
+        (stop.min_samples..=settings.samples).contains(&kept),
+        "{kept}"
+    );
+    assert!(kept < settings.samples, "never stopped early");
+    let records = kept.div_ceil(stop.conditional_every);
+    assert_eq!(one.conditional_sweeps, settings.chains * records);
+    let ex = exact(&post, alpha);
+    for i in 1..post.n_objects() {
+        let est: Vec<f64> = one.placement_conditionals[i]
+            .iter()
+            .map(|&c| c / one.conditional_sweeps as f64)
+            .collect();
+        let d = tv(&ex.placement[i], &est);
+        eprintln!("stop rule: O of object {i}: TV {d} after {kept} kept sweeps");
+        assert!(d < 0.03, "O of object {i}: total variation {d} >= 0.03");
+    }
+    let fixed = StopRule {
+        converge: false,
+        conditional_every: 1,
+        ..stop
+    };
+    let short = GibbsSettings {
+        samples: 300,
+        ..settings
+    };
+    let a = sample_posterior_with(&post, &short, &fixed, 4).unwrap();
+    let b = sample_posterior(&post, &short, 4).unwrap();
+    assert_eq!(a.placement_counts, b.placement_counts);
+    assert_eq!(a.placement_conditionals, b.placement_conditionals);
+    assert_eq!(a.sweeps, b.sweeps);
 }
 
 #[test]

@@ -46,6 +46,8 @@ pub(crate) struct ChainOutput {
     /// Placement jumps tried (a proposal other than the current placement) and taken.
     pub jumps_tried: u64,
     pub jumps_taken: u64,
+    /// Kept states whose conditionals were recorded.
+    pub conditional_records: usize,
 }
 
 /// A chain's state and scratch buffers.
@@ -78,6 +80,8 @@ pub(crate) struct Chain<'s, 'a, P: Posterior> {
     psi_evals: u64,
     jumps_tried: u64,
     jumps_taken: u64,
+    /// Kept states recorded so far.
+    kept: usize,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -128,6 +132,7 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             psi_evals: 0,
             jumps_tried: 0,
             jumps_taken: 0,
+            kept: 0,
         };
         chain.initialise()?;
         Ok(chain)
@@ -508,12 +513,11 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
         }
     }
 
-    /// Runs burn-in and the kept sweeps, recording every `thin`-th one.
-    pub fn run(mut self) -> crate::Result<ChainOutput> {
+    /// An empty output sized for this chain's posterior.
+    pub fn output(&self) -> ChainOutput {
         let post = self.sh.post;
-        let set = self.sh.settings;
         let n = post.n_objects();
-        let mut out = ChainOutput {
+        ChainOutput {
             placement_counts: (0..n).map(|i| vec![0; post.n_placements(i)]).collect(),
             placement_conditionals: (0..n)
                 .map(|i| {
@@ -530,34 +534,80 @@ impl<'s, 'a, P: Posterior> Chain<'s, 'a, P> {
             pose_counts: vec![BTreeMap::new(); n],
             joint_counts: vec![BTreeMap::new(); n],
             components: vec![0; n + 1],
-            states: Vec::new(),
-            psi_evals: 0,
-            jumps_tried: 0,
-            jumps_taken: 0,
-        };
-        for _ in 0..set.burn_in {
-            self.sweep()?;
+            ..ChainOutput::default()
         }
-        for _ in 0..set.samples {
-            for _ in 0..set.thin {
+    }
+
+    /// Runs `sweeps` burn-in sweeps, pushing each one's [`Chain::summary`] on `trace`
+    /// when given.
+    pub fn burn(
+        &mut self,
+        sweeps: usize,
+        mut trace: Option<&mut Vec<[f64; 2]>>,
+    ) -> crate::Result<()> {
+        for _ in 0..sweeps {
+            self.sweep()?;
+            if let Some(t) = trace.as_deref_mut() {
+                t.push(self.summary());
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs `states` kept states of `thin` sweeps each, recording each in `out` (its
+    /// Rao-Blackwellised conditional every `conditional_every`-th kept state of the
+    /// chain, the first included).
+    pub fn keep(
+        &mut self,
+        states: usize,
+        conditional_every: usize,
+        out: &mut ChainOutput,
+    ) -> crate::Result<()> {
+        for _ in 0..states {
+            for _ in 0..self.sh.settings.thin {
                 self.sweep()?;
             }
-            self.record(&mut out)?;
+            let conditional = self.kept.is_multiple_of(conditional_every.max(1));
+            self.record(out, conditional)?;
+            self.kept += 1;
         }
+        Ok(())
+    }
+
+    /// What the convergence check follows of the current state: sum_i ln Psi(O_i,
+    /// H_{c_i}) (Eq. 1 over every object) and the number of components.
+    pub fn summary(&mut self) -> [f64; 2] {
+        let post = self.sh.post;
+        let n = self.c.len();
+        let ln_psi: f64 = (0..n)
+            .map(|i| post.ln_psi(i, self.o[i], self.pose[self.c[i]]))
+            .sum();
+        self.psi_evals += n as u64;
+        let k = self.count.iter().filter(|&&c| c > 0).count();
+        [ln_psi, k as f64]
+    }
+
+    /// Sets the chain's counters in `out`.
+    pub fn finish(&self, out: &mut ChainOutput) {
+        let post = self.sh.post;
         out.psi_evals =
             self.psi_evals + self.cache.misses * post.n_poses() as u64 + self.cols.evals;
         out.jumps_tried = self.jumps_tried;
         out.jumps_taken = self.jumps_taken;
-        Ok(out)
     }
 
-    fn record(&mut self, out: &mut ChainOutput) -> crate::Result<()> {
+    /// Records the current state in `out`; with `conditional`, also each free
+    /// object's full conditional of O.
+    fn record(&mut self, out: &mut ChainOutput, conditional: bool) -> crate::Result<()> {
         let n = self.c.len();
+        if conditional {
+            out.conditional_records += 1;
+        }
         for i in 0..n {
             let o = self.o[i];
             let h = self.pose[self.c[i]];
             out.placement_counts[i][o] += 1;
-            if !self.sh.post.is_given(i) {
+            if conditional && !self.sh.post.is_given(i) {
                 // Rao-Blackwellised estimate: the full conditional of O_i (Eq. 3:
                 // Psi(o, H_{c_i}) over the candidates free of the others' current
                 // placements), normalised; only the significant candidates count.

@@ -34,6 +34,11 @@
 //! the rows of changed placements, plus (free objects) x (placements) for Eq. 3, plus
 //! (components) x (poses) exponentials.
 //!
+//! [`sample_posterior`] runs a fixed number of sweeps; [`sample_posterior_with`]
+//! stops the chains on the deterministic checks of a [`StopRule`] (split R-hat of
+//! burn-in, stability of the placement modes; the fixed counts are the maxima) and
+//! records the Rao-Blackwellised conditionals every few kept sweeps.
+//!
 //! **FMM** ([`fit_fmm`], Eq. 5): generalised EM over K poses, see [`fmm`].
 
 mod categorical;
@@ -45,7 +50,10 @@ mod jump_proposal;
 mod psi_rows;
 
 pub(crate) use conflict_index::ConflictIndex;
-pub use dp_gibbs::{sample_posterior, ChainState, GibbsSettings, Samples};
+pub use dp_gibbs::{
+    sample_posterior, sample_posterior_with, split_rhat, ChainState, GibbsSettings, Samples,
+    StopRule,
+};
 pub use fmm::{fit_fmm, FmmResult, FmmSettings};
 
 /// One scene's posterior, as the samplers see it.
