@@ -14,7 +14,9 @@ use super::object_context::{ObjectContext, ObjectContextPlacer};
 use super::room_info::RoomInfo;
 use super::{Example, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer};
 use crate::humans::{Activity, PoseCandidate, PoseSet, PoseSettings, PoseType};
-use crate::inference::{fit_fmm, sample_posterior, FmmSettings, GibbsSettings, Posterior, Samples};
+use crate::inference::{
+    fit_fmm, sample_posterior_with, FmmSettings, GibbsSettings, Posterior, Samples, StopRule,
+};
 use crate::math::Point3;
 use crate::model::{best_ln_psi, Calibration, SupportPrior};
 use crate::model::{
@@ -58,8 +60,13 @@ impl Variant {
 pub struct HumanSettings {
     /// Candidate poses (P0's support). Only the default settings are cached per room.
     pub poses: PoseSettings,
-    /// The DP sampler when placing.
+    /// The DP sampler when placing (its `burn_in` and `samples` are maxima under
+    /// `stop`).
     pub gibbs: GibbsSettings,
+    /// When the placing sampler's chains stop (default: on the checks of
+    /// [`StopRule`]), so its cost follows the scene rather than a fixed count.
+    #[serde(default)]
+    pub stop: StopRule,
     /// Learning (Eq. 4), with its own, lighter sampler.
     pub learn: LearnSettings,
     /// The finite mixture.
@@ -84,6 +91,7 @@ impl Default for HumanSettings {
         HumanSettings {
             poses: PoseSettings::default(),
             gibbs: GibbsSettings::default(),
+            stop: StopRule::default(),
             learn: LearnSettings {
                 gibbs: GibbsSettings {
                     burn_in: 20,
@@ -503,7 +511,8 @@ impl HumanPlacer {
             }
             (d, self.settings.fmm.restarts)
         } else {
-            let samples = sample_posterior(&post, &self.settings.gibbs, seed)?;
+            let samples =
+                sample_posterior_with(&post, &self.settings.gibbs, &self.settings.stop, seed)?;
             lap("gibbs", &mut timings);
             used = used_poses(&post, &samples);
             (dp_distributions(&post, &samples, n_given), samples.sweeps)
@@ -1011,12 +1020,12 @@ fn spread<T: Copy>(items: Vec<T>, max: usize) -> Vec<T> {
 }
 
 /// The DP's per-instance distributions: the Rao-Blackwellised placement marginal
-/// (each kept sweep's full conditional of O given its pose, averaged), keeping the
+/// (each recorded kept sweep's full conditional of O given its pose, averaged), keeping the
 /// candidates within a factor 1000 of the best and at most [`SUPPORT_MAX`] of them.
 fn dp_distributions(post: &ScenePosterior<'_>, s: &Samples, n_given: usize) -> Vec<Distribution> {
     (n_given..post.n_objects())
         .map(|i| {
-            let total = s.sweeps.max(1) as f64;
+            let total = s.conditional_sweeps.max(1) as f64;
             let mut weights: Vec<f64> = s.placement_conditionals[i]
                 .iter()
                 .map(|&c| c / total)
