@@ -690,6 +690,9 @@ fn human_keeps_the_screen_set_together_and_desk_things_off_the_seat() {
             .place(&task, &mut place_cloud::rng::stream(seed, "test", 0))
             .unwrap();
         check_valid(&f.room, &[], &out);
+        for p in &out {
+            eprintln!("seed {seed}: {} {:?}", p.category.name(), placed(p));
+        }
         let at = |c: Category| {
             let p = out.iter().find(|p| p.category == c).unwrap();
             placed(p).unwrap_or_else(|| panic!("seed {seed}: {} unplaced", c.name()))

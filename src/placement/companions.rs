@@ -8,8 +8,9 @@
 //! anchor where it stands within 60 degrees of the anchor's facing (local +y), else
 //! straight in front. Toward the user, a
 //! keyboard's centre lies [`KEYBOARD_AHEAD`] m from the monitor's, within
-//! [`KEYBOARD_ASIDE`] m of that line; a mouse's, on the user's right of the keyboard,
-//! edge to edge 0.02-[`MOUSE_GAP`] m apart and within [`MOUSE_ASIDE`] m of the
+//! [`KEYBOARD_ASIDE`] m of that line; a mouse's, on the user's right of the keyboard (on its left
+//! only where the right has no free place),
+//! edge to edge 0-[`MOUSE_GAP`] m apart (the boxes must not overlap) and within [`MOUSE_ASIDE`] m of the
 //! keyboard's line across. These are the benchmark labellers' rules (SPEC Appendix B:
 //! keyboard "before_monitor", mouse "beside_keyboard", gap 0.05-0.15 m) with room for
 //! the candidate grid. Of the dependent's candidates on the anchor's surface that
@@ -35,6 +36,9 @@ pub const KEYBOARD_ASIDE: f32 = 0.15;
 pub const MOUSE_GAP: f32 = 0.20;
 /// Mouse centre's largest offset from the keyboard's line across, metres.
 pub const MOUSE_ASIDE: f32 = 0.12;
+/// Added to a mouse candidate's miss on the keyboard's left, metres: more than any
+/// miss on its right, so the left is taken only where the right has no free place.
+const LEFT_SIDE: f32 = 1.0;
 /// Largest angle between an anchor's facing and the direction to the pose that
 /// explains it for that pose to count as its user, radians (60 degrees); beyond it
 /// (a pose behind a monitor) the user is taken straight in front.
@@ -180,11 +184,12 @@ impl Pair<'_, '_> {
             .unwrap_or((fx, fy));
         // The user faces g = (-tx, -ty); their right is (g.y, -g.x).
         let (rx, ry) = (-ty, tx);
-        let (along_ok, across_ok, ideal) = if post.objects[self.id].category == Category::Mouse {
+        let mouse = post.objects[self.id].category == Category::Mouse;
+        let (along_ok, across_ok, ideal) = if mouse {
             let half = 0.5 * (post.objects[self.ia].size.x + post.objects[self.id].size.x);
             (
                 (-MOUSE_ASIDE, MOUSE_ASIDE),
-                (half + 0.02, half + MOUSE_GAP),
+                (half, half + MOUSE_GAP),
                 (0.0, half + 0.08),
             )
         } else {
@@ -202,9 +207,15 @@ impl Pair<'_, '_> {
             .filter(|(_, p)| p.surface == at.surface && same_facing(p.yaw, at.yaw))
             .filter_map(|(o, p)| {
                 let (dx, dy) = (p.position.x - ax, p.position.y - ay);
-                let (along, across) = (dx * tx + dy * ty, dx * rx + dy * ry);
+                let (along, mut across) = (dx * tx + dy * ty, dx * rx + dy * ry);
+                // A mouse on the keyboard's left (a left-handed user's) only where no
+                // place on its right is free: LEFT_SIDE added to the miss.
+                let mut side = 0.0;
+                if mouse && across < 0.0 {
+                    (across, side) = (-across, LEFT_SIDE);
+                }
                 (inside(along, along_ok) && inside(across, across_ok)).then(|| {
-                    let miss = (along - ideal.0).hypot(across - ideal.1);
+                    let miss = (along - ideal.0).hypot(across - ideal.1) + side;
                     (o, miss, self.weights.get(o).copied().unwrap_or(0.0))
                 })
             })
