@@ -155,7 +155,7 @@ fn bare_scan_form_runs_the_main_job() {
     let out = run(&["clouds/office_small.ply", "--objects", "laptop"]);
     let (so, se) = (text(&out.stdout), text(&out.stderr));
     assert_eq!(out.status.code(), Some(0), "{se}");
-    assert!(so.contains("1 of 1 objects placed by dp"), "{so}");
+    assert!(so.contains("1 of 1 objects placed by human"), "{so}");
 }
 
 #[test]

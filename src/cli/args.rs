@@ -77,11 +77,12 @@ pub struct RawArrange {
     /// --min-plausibility).
     #[arg(long)]
     pub place_anyway: bool,
-    /// Method: dp (default; the paper's), human (dp with a support prior from real
-    /// human judgements and clear walkways: this project's addition), dp+obj, fmm, or a
+    /// Method: human (default: dp with a support prior from real human judgements,
+    /// furniture read from geometry, reach and clear walkways; this project's addition),
+    /// dp (the paper's), dp+obj, fmm, or a
     /// baseline (open, height, room, obj,
     /// class; baselines and dp+obj's object context learn from --train DIR).
-    #[arg(long, value_name = "METHOD", default_value = "dp")]
+    #[arg(long, value_name = "METHOD", default_value = "human")]
     pub method: String,
     /// A model file from `place-cloud train` instead of the embedded default model.
     #[arg(long, value_name = "FILE")]

@@ -56,10 +56,11 @@ pub struct RawBatch {
     /// for a Slurm array, a Kubernetes indexed job or GNU parallel.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Method: dp (default; the paper's), human (dp with a support prior from real
-    /// human judgements and clear walkways: this project's addition), dp+obj, fmm, or a
+    /// Method: human (default: dp with a support prior from real human judgements,
+    /// furniture read from geometry, reach and clear walkways; this project's addition),
+    /// dp (the paper's), dp+obj, fmm, or a
     /// baseline (which needs --train).
-    #[arg(long, value_name = "METHOD", default_value = "dp")]
+    #[arg(long, value_name = "METHOD", default_value = "human")]
     pub method: String,
     /// A model file from `place-cloud train` instead of the embedded default model.
     #[arg(long, value_name = "FILE")]

@@ -58,7 +58,7 @@ const SHEET_FOLDER: FolderKind = FolderKind {
 };
 
 /// The default methods of `rate export` (the paper's Table 2 rows we have).
-const DEFAULT_METHODS: &str = "dp,dp+obj,height,obj,open";
+const DEFAULT_METHODS: &str = "human,dp,dp+obj,height,obj,open";
 
 /// Raw flags of `rate`.
 #[derive(Debug, Subcommand)]
