@@ -2,7 +2,8 @@
 //! `place-cloud clouds/office_small.ply --objects <list> --out DIR` with 10, 30, 100
 //! and 200 objects, the list cycling through the 19 categories in catalogue order.
 //! Each iteration reads and perceives the scan, finds the candidates, places the
-//! objects with `dp` (seed 0) and writes every output, as the binary does.
+//! objects with the default method, `human` (seed 0), and writes every output, as the
+//! binary does.
 //! Throughput is declared in objects, so criterion reports the time per object.
 //! Set `OBJECTS_SCALING_COUNTS=10,30` to bench only some counts.
 
@@ -34,7 +35,7 @@ fn objects_scaling(c: &mut Criterion) {
             .collect(),
         Err(_) => COUNTS.to_vec(),
     };
-    let method = FittedMethod::fit("dp", None, &[], 0).unwrap();
+    let method = FittedMethod::fit("human", None, &[], 0).unwrap();
     let settings = ScanSettings::default();
     let out = tempfile::tempdir().unwrap();
 
