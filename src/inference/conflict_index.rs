@@ -9,12 +9,25 @@ use super::Posterior;
 /// Most cells along each axis.
 const MAX_CELLS: usize = 512;
 
+/// One indexed object in a cell: what a test needs without touching the posterior,
+/// so most neighbours are rejected from the cell's own memory.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    /// The object and its indexed placement.
+    j: u32,
+    b: u32,
+    /// The first cell (x0, y0) of its footprint, to test a pair once.
+    first: [u16; 2],
+    /// Its footprint (x0, y0, x1, y1), metres; NaN when the posterior gives none.
+    footprint: [f32; 4],
+}
+
 /// Which placement of each object is indexed, and where.
 #[derive(Debug, Clone)]
 pub(crate) struct ConflictIndex {
     /// Cells along x and y.
     dims: [usize; 2],
-    cells: Vec<Vec<u32>>,
+    cells: Vec<Vec<Entry>>,
     /// The placement each object is indexed at (None: not indexed).
     at: Vec<Option<usize>>,
     /// Per object, per placement: the cells (x0, x1, y0, y1) under its footprint;
@@ -94,6 +107,17 @@ impl ConflictIndex {
         }
     }
 
+    /// Object `i`'s footprint at placement `a` (x0, y0, x1, y1), all NaN for a
+    /// posterior without footprints.
+    #[inline]
+    fn footprint<P: Posterior>(&self, post: &P, i: usize, a: usize) -> [f32; 4] {
+        if self.ranges.is_empty() {
+            return [f32::NAN; 4];
+        }
+        post.footprint(i, a)
+            .map_or([f32::NAN; 4], |f| [f[0], f[1], f[2], f[3]])
+    }
+
     /// Indexes object `j` at placement `b` (replacing where it was).
     pub fn set<P: Posterior>(&mut self, post: &P, j: usize, b: usize) {
         if self.at[j] == Some(b) {
@@ -101,9 +125,15 @@ impl ConflictIndex {
         }
         self.remove(post, j);
         let [x0, x1, y0, y1] = self.range(post, j, b);
+        let entry = Entry {
+            j: j as u32,
+            b: b as u32,
+            first: [x0 as u16, y0 as u16],
+            footprint: self.footprint(post, j, b),
+        };
         for y in y0..=y1 {
             for x in x0..=x1 {
-                self.cells[y * self.dims[0] + x].push(j as u32);
+                self.cells[y * self.dims[0] + x].push(entry);
             }
         }
         self.at[j] = Some(b);
@@ -118,7 +148,7 @@ impl ConflictIndex {
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let c = &mut self.cells[y * self.dims[0] + x];
-                if let Some(k) = c.iter().position(|&v| v == j as u32) {
+                if let Some(k) = c.iter().position(|e| e.j == j as u32) {
                     c.swap_remove(k);
                 }
             }
@@ -136,21 +166,27 @@ impl ConflictIndex {
     /// than `i` (at its indexed placement).
     pub fn conflicts<P: Posterior>(&self, post: &P, i: usize, o: usize) -> bool {
         let [x0, x1, y0, y1] = self.range(post, i, o);
+        let f = self.footprint(post, i, o);
         for y in y0..=y1 {
             for x in x0..=x1 {
-                for &j in &self.cells[y * self.dims[0] + x] {
-                    let j = j as usize;
+                for e in &self.cells[y * self.dims[0] + x] {
+                    let j = e.j as usize;
                     if j == i {
                         continue;
                     }
-                    let b = self.at[j].expect("indexed");
                     // An object over several of these cells is tested once, in the
                     // first cell the two ranges share.
-                    let [u0, _, v0, _] = self.range(post, j, b);
+                    let [u0, v0] = e.first.map(usize::from);
                     if (x0.max(u0), y0.max(v0)) != (x, y) {
                         continue;
                     }
-                    if post.conflicts(i, o, j, b) {
+                    // Footprints apart: a conflict implies that they overlap
+                    // ([`Posterior::footprint`]). NaN footprints never reject.
+                    let g = &e.footprint;
+                    if f[2] < g[0] || g[2] < f[0] || f[3] < g[1] || g[3] < f[1] {
+                        continue;
+                    }
+                    if post.conflicts(i, o, j, e.b as usize) {
                         return true;
                     }
                 }
