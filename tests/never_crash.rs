@@ -59,14 +59,28 @@ pub(crate) fn view(room: &Room, eye: [f32; 3], target: [f32; 3], w: u32, h: u32)
     cloud
 }
 
-/// Perceives `cloud`, places `request` with the default method and checks the
-/// arrangement: one placement per instance, each placed box on a candidate of its
-/// category, no two overlapping, each unplaced one with a reason.
+/// Perceives `cloud`, places `request` with `dp` and checks the arrangement.
 fn arrange_and_check(
     cloud: &PointCloud,
     request: &[ObjectRequest],
     seed: u64,
 ) -> Option<place_cloud::placement::human_context::Arrangement> {
+    arrange_and_check_with("dp", cloud, request, seed).map(|(a, _)| a)
+}
+
+/// Perceives `cloud`, places `request` with `method` and checks the arrangement: one
+/// placement per instance, each placed box on a candidate of its category, no two
+/// overlapping, each unplaced one with a reason. Also gives the sensor's position in
+/// the canonical frame.
+fn arrange_and_check_with(
+    method: &str,
+    cloud: &PointCloud,
+    request: &[ObjectRequest],
+    seed: u64,
+) -> Option<(
+    place_cloud::placement::human_context::Arrangement,
+    Option<Point3>,
+)> {
     let config = PerceptionConfig {
         seed,
         ..PerceptionConfig::default()
@@ -93,6 +107,7 @@ fn arrange_and_check(
         &CandidateSettings::default(),
     )
     .expect("candidates");
+    let sensor = scene.sensor;
     let room = RoomContext {
         name: "generated view".into(),
         scene,
@@ -103,7 +118,7 @@ fn arrange_and_check(
         given: &[],
         request,
     };
-    let method = FittedMethod::fit("dp", None, &[], seed).expect("dp needs no training");
+    let method = FittedMethod::fit(method, None, &[], seed).expect("no training needed");
     let mut rng = place_cloud::rng::stream(seed, "arrange", 0);
     let arr = method.arrange(&task, &mut rng).expect("an arrangement");
     let instances: usize = request.iter().map(|r| r.count).sum();
@@ -129,7 +144,7 @@ fn arrange_and_check(
             Outcome::Unplaced { reason } => assert!(!reason.is_empty()),
         }
     }
-    Some(arr)
+    Some((arr, sensor))
 }
 
 fn requests(cats: &[(Category, usize)]) -> Vec<ObjectRequest> {
@@ -246,6 +261,44 @@ fn a_tabletop_view_with_no_poses_gives_an_arrangement() {
         .any(|w| w.contains("no place where a person")));
 }
 
+/// The same tabletop view with `human`: with no pose, the person who held the sensor
+/// is the context, so every object goes to the table's near half (the table's centre
+/// is 0.9 m from the sensor, horizontally; its near edge 0.4 m). Fails when the
+/// objects go to the most open stretch instead (which put the phone 0.96 m away).
+#[test]
+fn a_tabletop_view_with_no_poses_puts_things_in_front_of_the_viewer() {
+    let parts = vec![solid(PartKind::Desk, 2.5, 2.5, 0.0, [1.6, 1.0, 0.75])];
+    let cloud = view(
+        &room(parts, false),
+        [2.5, 1.6, 1.4],
+        [2.5, 2.6, 0.75],
+        160,
+        120,
+    );
+    let request = requests(&[
+        (Category::Mouse, 1),
+        (Category::Phone, 1),
+        (Category::Book, 1),
+        (Category::Pen, 1),
+    ]);
+    let (arr, sensor) = arrange_and_check_with("human", &cloud, &request, 0).expect("perceived");
+    let sensor = sensor.expect("a single view knows its sensor");
+    assert_eq!(arr.pose_candidates, 0);
+    let mut placed = 0;
+    for p in &arr.placements {
+        if let Outcome::Placed { position, .. } = &p.outcome {
+            let d = (position.x - sensor.x).hypot(position.y - sensor.y);
+            assert!(d < 0.9, "{} {d:.2} m from the sensor", p.category.name());
+            placed += 1;
+        }
+    }
+    assert_eq!(placed, 4, "{:?}", arr.placements);
+    assert!(arr
+        .warnings
+        .iter()
+        .any(|w| w.contains("where the sensor was held")));
+}
+
 /// Only a floor: no seats, no tables; desk objects have candidates only there.
 #[test]
 fn a_bare_floor_gives_an_arrangement() {
@@ -306,6 +359,8 @@ proptest! {
             .map(|&(x, y, h, w)| solid(PartKind::Desk, x, y, 0.0, [w, 0.6, h]))
             .collect();
         let cloud = view(&room(parts, floor), [2.5, 0.4, eye_z], [2.5, 3.0, 0.4], 96, 72);
-        arrange_and_check(&cloud, &requests(&cats), seed);
+        // dp on even seeds, the default `human` on odd ones.
+        let method = if seed % 2 == 0 { "dp" } else { "human" };
+        arrange_and_check_with(method, &cloud, &requests(&cats), seed);
     }
 }

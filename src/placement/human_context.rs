@@ -488,6 +488,20 @@ impl HumanPlacer {
         let mut warnings = Vec::new();
         let (dists, sweeps) = if post.n_objects() == n_given {
             (Vec::new(), 0)
+        } else if let (true, Variant::Human, Some(sensor)) = (
+            poses.candidates.is_empty(),
+            self.variant,
+            task.room.scene.sensor,
+        ) {
+            // `human` with no P0 support but a single view: the person who held the
+            // sensor is the human context left.
+            warnings.push(format!(
+                "no place where a person could stand or sit was found in {}, so each \
+                 object goes to a free place nearest where the sensor was held, within \
+                 reach of the person who took the scan",
+                task.room.name
+            ));
+            (viewer_distributions(&post, n_given, sensor), 0)
         } else if poses.candidates.is_empty() {
             // No P0 support: Psi scores nothing, so every feasible place is alike.
             warnings.push(format!(
@@ -1099,6 +1113,44 @@ fn uniform_distributions(post: &ScenePosterior<'_>, n_given: usize) -> Vec<Distr
         })
         .collect()
 }
+
+/// `human`'s distributions for a single view with no candidate poses (a tabletop
+/// view, no floor seen): each candidate weighs exp(-d / [`VIEWER_REACH`]), d being its
+/// horizontal distance from the sensor, so that objects go to the near side of the
+/// support, in front of the person who held the sensor, not to its most open stretch.
+/// This project's addition; the paper's methods keep [`uniform_distributions`].
+fn viewer_distributions(
+    post: &ScenePosterior<'_>,
+    n_given: usize,
+    sensor: crate::math::Point3,
+) -> Vec<Distribution> {
+    (n_given..post.n_objects())
+        .map(|i| {
+            let d: Vec<f32> = post.objects[i]
+                .placements
+                .iter()
+                .map(|p| (p.position.x - sensor.x).hypot(p.position.y - sensor.y))
+                .collect();
+            let near = d.iter().copied().fold(f32::INFINITY, f32::min);
+            let mut weights: Vec<f64> = d
+                .iter()
+                .map(|&d| f64::from((-(d - near) / VIEWER_REACH).exp()))
+                .collect();
+            let total: f64 = weights.iter().sum();
+            if total > 0.0 {
+                weights.iter_mut().for_each(|w| *w /= total);
+            }
+            Distribution {
+                weights,
+                ..Distribution::default()
+            }
+        })
+        .collect()
+}
+
+/// Distance over which a place's weight falls by e in [`viewer_distributions`],
+/// metres (default 0.3: about half a forearm's reach beyond the nearest free place).
+const VIEWER_REACH: f32 = 0.3;
 
 /// Candidates kept in a DP placement distribution.
 pub const SUPPORT_MAX: usize = 400;
