@@ -184,9 +184,11 @@ def main():
     lines += ["", "## Per scan", "", "| scan | method | placed | valid | correct | s | error |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append("| " + " | ".join(str(x) if not isinstance(x, list) else " ".join(x) for x in r) + " |")
-    lines += ["", "## Worst offenders", ""]
-    for o in offenders[:80]:
-        lines.append(f"- {o[0]} ({o[1]}): {o[2]}: {o[3]}")
+    lines += ["", "## Offenders, by method", ""]
+    for m in methods:
+        mine = [o for o in offenders if o[1] == m]
+        lines += [f"### {m} ({len(mine)})", ""]
+        lines += [f"- {o[0]}: {o[2]}: {o[3]}" for o in mine] + [""]
     text = "\n".join(lines) + "\n"
     print(text)
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
