@@ -1010,8 +1010,10 @@ const WALKWAY_FALLOFF: f32 = 0.25;
 
 /// `human`: floor objects keep walkways clear, against walls and furniture. A floor
 /// candidate of a floor category weighs exp(-gap / [`WALKWAY_FALLOFF`]), gap being
-/// the distance from its centre to the nearest obstacle less half its footprint's
-/// smaller side; every other candidate weighs 1.
+/// the distance from its centre to the nearest solid obstacle (a wall or furniture,
+/// [`super::open_space::OpenField::solid_distance`]; not the edge of the floor the
+/// sensor saw) less half its footprint's smaller side; every other candidate, and
+/// every candidate of a floor with no solid obstacle, weighs 1.
 fn walkway_factor(
     info: &RoomInfo,
     slot: &Slot<'_>,
@@ -1025,7 +1027,10 @@ fn walkway_factor(
         return 1.0;
     };
     let half = 0.5 * slot.size.x.min(slot.size.y);
-    let gap = (field.static_distance(c.position.x, c.position.y) - half).max(0.0);
+    let gap = (field.solid_distance(c.position.x, c.position.y) - half).max(0.0);
+    if !gap.is_finite() {
+        return 1.0;
+    }
     f64::from((-gap / WALKWAY_FALLOFF).exp())
 }
 

@@ -33,6 +33,11 @@ pub struct OpenField {
     /// Per cell (row-major like the surface grid): distance to the nearest
     /// obstacle, metres (0 on obstacles).
     pub distance: Vec<f32>,
+    /// Per cell: distance to the nearest solid obstacle, metres: a cell (on the mask
+    /// or off it) whose voxel column is occupied in the obstacle band (a wall, a
+    /// piece of furniture), not the edge of what the sensor saw; infinite when the
+    /// surface has none.
+    pub solid: Vec<f32>,
 }
 
 impl OpenField {
@@ -51,24 +56,21 @@ impl OpenField {
             Some((k1 as usize).min(voxels.dims[2].saturating_sub(1)))
         };
         let mut obstacle = vec![false; nx * ny];
+        let mut solid = vec![false; nx * ny];
         for iy in 0..ny {
             for ix in 0..nx {
                 let i = iy * nx + ix;
-                if !g.mask[i] {
-                    obstacle[i] = true;
-                    continue;
-                }
                 let c = g.center_of(ix, iy);
                 let vx = ((c.x - voxels.origin.x) / s).floor();
                 let vy = ((c.y - voxels.origin.y) / s).floor();
-                if vx < 0.0 || vy < 0.0 {
-                    continue;
+                if vx >= 0.0 && vy >= 0.0 {
+                    let (vx, vy) = (vx as usize, vy as usize);
+                    if let Some(k1) = k1 {
+                        solid[i] =
+                            (k0..=k1).any(|iz| voxels.state(vx, vy, iz) == VoxelState::Occupied);
+                    }
                 }
-                let (vx, vy) = (vx as usize, vy as usize);
-                if let Some(k1) = k1 {
-                    obstacle[i] =
-                        (k0..=k1).any(|iz| voxels.state(vx, vy, iz) == VoxelState::Occupied);
-                }
+                obstacle[i] = !g.mask[i] || solid[i];
             }
         }
         OpenField {
@@ -78,7 +80,8 @@ impl OpenField {
             cell: g.cell,
             nx,
             ny,
-            distance: chamfer(&obstacle, nx, ny, g.cell),
+            distance: chamfer(&obstacle, nx, ny, g.cell, true),
+            solid: chamfer(&solid, nx, ny, g.cell, false),
         }
     }
 
@@ -90,6 +93,18 @@ impl OpenField {
             return 0.0;
         }
         self.distance[fy as usize * self.nx + fx as usize]
+    }
+
+    /// Distance from (x, y) to the nearest solid obstacle (a wall or furniture, not
+    /// the edge of the observed surface), metres; infinite off the grid or where the
+    /// surface has none.
+    pub fn solid_distance(&self, x: f32, y: f32) -> f32 {
+        let fx = ((x - self.origin[0]) / self.cell).floor();
+        let fy = ((y - self.origin[1]) / self.cell).floor();
+        if fx < 0.0 || fy < 0.0 || fx >= self.nx as f32 || fy >= self.ny as f32 {
+            return f32::INFINITY;
+        }
+        self.solid[fy as usize * self.nx + fx as usize]
     }
 
     /// Clearance at (x, y): the smaller of [`OpenField::static_distance`] and the 2D
@@ -118,15 +133,18 @@ pub fn footprint_distance(o: &PlacedObject, x: f32, y: f32) -> f32 {
     (ex * ex + ey * ey).sqrt()
 }
 
-/// Two-pass 8-neighbour chamfer distance (metres) to the nearest `true` cell; cells
-/// outside the grid count as obstacles one cell beyond the border.
-fn chamfer(obstacle: &[bool], nx: usize, ny: usize, cell: f32) -> Vec<f32> {
+/// Two-pass 8-neighbour chamfer distance (metres) to the nearest `true` cell; with
+/// `border`, cells outside the grid count as obstacles one cell beyond the border
+/// (without, a grid with no obstacle is infinitely far from one).
+fn chamfer(obstacle: &[bool], nx: usize, ny: usize, cell: f32, border: bool) -> Vec<f32> {
     const D1: f32 = 1.0;
     const D2: f32 = std::f32::consts::SQRT_2;
     let mut d: Vec<f32> = (0..nx * ny)
         .map(|i| {
             if obstacle[i] {
                 0.0
+            } else if !border {
+                f32::INFINITY
             } else {
                 let (ix, iy) = (i % nx, i / nx);
                 // Distance to the outside, one cell beyond the border.
@@ -137,7 +155,11 @@ fn chamfer(obstacle: &[bool], nx: usize, ny: usize, cell: f32) -> Vec<f32> {
         .collect();
     let at = |d: &Vec<f32>, x: isize, y: isize| -> f32 {
         if x < 0 || y < 0 || x >= nx as isize || y >= ny as isize {
-            0.0
+            if border {
+                0.0
+            } else {
+                f32::INFINITY
+            }
         } else {
             d[y as usize * nx + x as usize]
         }
@@ -178,7 +200,7 @@ mod tests {
         for &(x, y) in &[(3usize, 4usize), (15, 9), (20, 2), (7, 14)] {
             obstacle[y * nx + x] = true;
         }
-        let d = chamfer(&obstacle, nx, ny, 0.03);
+        let d = chamfer(&obstacle, nx, ny, 0.03, true);
         for y in 0..ny {
             for x in 0..nx {
                 let mut best = [x + 1, y + 1, nx - x, ny - y]
@@ -198,6 +220,42 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn chamfer_without_border_is_the_distance_to_solid_cells_only() {
+        let (nx, ny) = (19, 13);
+        let none = chamfer(&vec![false; nx * ny], nx, ny, 0.03, false);
+        assert!(
+            none.iter().all(|d| d.is_infinite()),
+            "no obstacle: infinitely far"
+        );
+        let mut solid = vec![false; nx * ny];
+        for &(x, y) in &[(2usize, 3usize), (16, 10)] {
+            solid[y * nx + x] = true;
+        }
+        let d = chamfer(&solid, nx, ny, 0.03, false);
+        for y in 0..ny {
+            for x in 0..nx {
+                // Brute force, with no term for the grid's edge.
+                let best = solid
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &o)| o)
+                    .map(|(i, _)| {
+                        let (ox, oy) = ((i % nx) as f32, (i / nx) as f32);
+                        ((x as f32 - ox).powi(2) + (y as f32 - oy).powi(2)).sqrt()
+                    })
+                    .fold(f32::INFINITY, f32::min);
+                let got = d[y * nx + x] / 0.03;
+                assert!(
+                    got >= best - 1e-4 && got <= best * 1.09 + 1e-4,
+                    "({x},{y}): chamfer {got} vs exact {best}"
+                );
+            }
+        }
+        // A corner cell far from both obstacles is farther than the grid's edge.
+        assert!(d[(ny - 1) * nx] > 0.03 * 5.0);
     }
 
     #[test]

@@ -263,10 +263,10 @@ pub fn furniture_cues(s: &Surface, cloud: &PointCloud, voxels: &VoxelGrid) -> Fu
 /// - a counter: 0.8-1.0 m, solid below, at least 1.0 m long and 0.4-0.8 m deep;
 /// - a cabinet top: 0.3-1.3 m, solid below, flat, a median headroom of at least
 ///   0.4 m (not a shelf board under another), no backrest when at seat height;
-/// - a shelf board: a seat or low table with less than [`SEAT_HEADROOM`] free above it
+/// - a shelf board: a seat or low table with less than `SEAT_HEADROOM` (0.5 m) free above it
 ///   (a board under a desk top or in a unit: nobody sits there);
 /// - a box or chest top (`cabinet_top`): a seat with no backrest on a body (at least
-///   [`BOX_BODY`] of the observed voxels below occupied), not on legs;
+///   `BOX_BODY` (0.2) of the observed voxels below occupied), not on legs;
 /// - else the height class's furniture.
 ///
 /// Confidence: 0.55 for a rule read from height and size alone, plus 0.15 for each of
