@@ -284,3 +284,44 @@ fn too_sparse_cloud_warns_with_its_spacing() {
         "{w} (spacing {spacing})"
     );
 }
+
+/// Issue 14: the main job on a 10M-point binary PLY (the generated room above, 143
+/// MiB) succeeds under a 1.5 GiB address-space limit (`ulimit -v`), which bounds its
+/// peak memory, and still places its objects.
+#[test]
+fn the_main_job_on_a_10m_point_binary_ply_stays_within_1_5_gib() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("room_10m.ply");
+    cloud::write_ply(
+        &path,
+        &room_cloud(10_000_000, 7),
+        cloud::PlyEncoding::BinaryLittleEndian,
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 1572864 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_place-cloud"))
+        .arg(&path)
+        .args(["--objects", "laptop,book,shoe", "--no-pictures", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "10M points under 1.5 GiB: {}\n{stderr}",
+        out.status
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("arrangement.json")).unwrap())
+            .unwrap();
+    let placed = json["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["placed"] == true)
+        .count();
+    assert_eq!(placed, 3, "{}", json["objects"]);
+}
