@@ -231,18 +231,24 @@ fn a_single_office_view_with_two_desks_gives_an_arrangement() {
     }
 }
 
-/// A tabletop view with no floor: no candidate poses (standing needs floor), one
-/// surface; every object still gets a place on the table or a reason.
-#[test]
-fn a_tabletop_view_with_no_poses_gives_an_arrangement() {
+/// A 1.6 x 1.0 m table, 0.75 m high, seen from 1.4 m up and 1 m back, with no floor in
+/// view.
+fn tabletop_view() -> PointCloud {
     let parts = vec![solid(PartKind::Desk, 2.5, 2.5, 0.0, [1.6, 1.0, 0.75])];
-    let cloud = view(
+    view(
         &room(parts, false),
         [2.5, 1.6, 1.4],
         [2.5, 2.6, 0.75],
         160,
         120,
-    );
+    )
+}
+
+/// A tabletop view with no floor: no candidate poses (standing needs floor), one
+/// surface; every object still gets a place on the table or a reason.
+#[test]
+fn a_tabletop_view_with_no_poses_gives_an_arrangement() {
+    let cloud = tabletop_view();
     let arr = arrange_and_check(&cloud, &requests(&DESK_SET), 0).expect("perceived");
     assert_eq!(arr.pose_candidates, 0, "the case of no candidate poses");
     let placed = arr
@@ -267,14 +273,7 @@ fn a_tabletop_view_with_no_poses_gives_an_arrangement() {
 /// objects go to the most open stretch instead (which put the phone 0.96 m away).
 #[test]
 fn a_tabletop_view_with_no_poses_puts_things_in_front_of_the_viewer() {
-    let parts = vec![solid(PartKind::Desk, 2.5, 2.5, 0.0, [1.6, 1.0, 0.75])];
-    let cloud = view(
-        &room(parts, false),
-        [2.5, 1.6, 1.4],
-        [2.5, 2.6, 0.75],
-        160,
-        120,
-    );
+    let cloud = tabletop_view();
     let request = requests(&[
         (Category::Mouse, 1),
         (Category::Phone, 1),

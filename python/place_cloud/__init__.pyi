@@ -39,7 +39,7 @@ def arrange(
     *,
     objects: Objects,
     seed: int = 0,
-    method: str = "dp",
+    method: str = "human",
     organised: Optional[Tuple[int, int]] = None,
     single_view: Optional[Sequence[float]] = None,
     up: Optional[Up] = None,
@@ -49,8 +49,8 @@ def arrange(
     """Places ``objects`` in the scan: the CLI's main job (``place-cloud SCAN
     --objects LIST --json``), returning arrangement.json as a dict.
 
-    ``method``: ``"dp"`` (default) or ``"fmm"`` (the others learn from labelled
-    rooms and need the CLI's ``--train``). ``organised=(height, width)``: the
+    ``method``: ``"human"`` (default, as the CLI's), ``"dp"`` or ``"fmm"`` (the
+    others learn from labelled rooms and need the CLI's ``--train``). ``organised=(height, width)``: the
     points are a row-major range image of height*width rows, NaN where there is no
     depth. ``single_view=(x, y, z)``: the sensor origin of a single view (sets the
     cloud's sensor origin). ``model``: a model file from ``place-cloud train``.

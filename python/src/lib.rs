@@ -179,7 +179,7 @@ fn load(scan: &Scan<'_>) -> place_cloud::Result<(PointCloud, String)> {
 
 /// Places `objects` in the scan: the CLI's main job, as arrangement.json's dict.
 #[pyfunction]
-#[pyo3(signature = (points, colors=None, *, objects, seed=0, method="dp", organised=None, single_view=None, up=None, model=None, voxel=0.02))]
+#[pyo3(signature = (points, colors=None, *, objects, seed=0, method=place_cloud::placement::DEFAULT_METHOD, organised=None, single_view=None, up=None, model=None, voxel=0.02))]
 #[allow(clippy::too_many_arguments)]
 fn arrange<'py>(
     py: Python<'py>,

@@ -82,7 +82,7 @@ pub struct RawArrange {
     /// dp (the paper's), dp+obj, fmm, or a
     /// baseline (open, height, room, obj,
     /// class; baselines and dp+obj's object context learn from --train DIR).
-    #[arg(long, value_name = "METHOD", default_value = "human")]
+    #[arg(long, value_name = "METHOD", default_value = place_cloud::placement::DEFAULT_METHOD)]
     pub method: String,
     /// A model file from `place-cloud train` instead of the embedded default model.
     #[arg(long, value_name = "FILE")]

@@ -60,7 +60,7 @@ pub struct RawBatch {
     /// furniture read from geometry, reach and clear walkways; this project's addition),
     /// dp (the paper's), dp+obj, fmm, or a
     /// baseline (which needs --train).
-    #[arg(long, value_name = "METHOD", default_value = "human")]
+    #[arg(long, value_name = "METHOD", default_value = place_cloud::placement::DEFAULT_METHOD)]
     pub method: String,
     /// A model file from `place-cloud train` instead of the embedded default model.
     #[arg(long, value_name = "FILE")]

@@ -165,6 +165,10 @@ pub const METHODS: [&str; 9] = [
     "open", "height", "room", "obj", "class", "fmm", "dp", "dp+obj", "human",
 ];
 
+/// The main job's method when none is named (the CLI's `--method`, `batch`, the
+/// Python binding's `arrange`): `human`.
+pub const DEFAULT_METHOD: &str = "human";
+
 /// The method called `name` (one of [`METHODS`]) with its default settings; the
 /// human-context methods learn their model in `fit`. Unknown names are an error
 /// listing the known ones.

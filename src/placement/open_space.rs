@@ -87,24 +87,24 @@ impl OpenField {
 
     /// Distance from (x, y) to the nearest static obstacle, metres (0 off the grid).
     pub fn static_distance(&self, x: f32, y: f32) -> f32 {
+        self.cell_at(x, y).map_or(0.0, |i| self.distance[i])
+    }
+
+    /// The grid cell holding (x, y), if any.
+    fn cell_at(&self, x: f32, y: f32) -> Option<usize> {
         let fx = ((x - self.origin[0]) / self.cell).floor();
         let fy = ((y - self.origin[1]) / self.cell).floor();
         if fx < 0.0 || fy < 0.0 || fx >= self.nx as f32 || fy >= self.ny as f32 {
-            return 0.0;
+            return None;
         }
-        self.distance[fy as usize * self.nx + fx as usize]
+        Some(fy as usize * self.nx + fx as usize)
     }
 
     /// Distance from (x, y) to the nearest solid obstacle (a wall or furniture, not
     /// the edge of the observed surface), metres; infinite off the grid or where the
     /// surface has none.
     pub fn solid_distance(&self, x: f32, y: f32) -> f32 {
-        let fx = ((x - self.origin[0]) / self.cell).floor();
-        let fy = ((y - self.origin[1]) / self.cell).floor();
-        if fx < 0.0 || fy < 0.0 || fx >= self.nx as f32 || fy >= self.ny as f32 {
-            return f32::INFINITY;
-        }
-        self.solid[fy as usize * self.nx + fx as usize]
+        self.cell_at(x, y).map_or(f32::INFINITY, |i| self.solid[i])
     }
 
     /// Clearance at (x, y): the smaller of [`OpenField::static_distance`] and the 2D
