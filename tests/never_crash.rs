@@ -29,7 +29,7 @@ pub(crate) fn solid(kind: PartKind, x: f32, y: f32, z0: f32, size: [f32; 3]) -> 
 }
 
 /// A room of `parts` (plus a floor slab when `floor`) inside [0, 5] x [0, 5].
-fn room(parts: Vec<Part>, floor: bool) -> Room {
+pub(crate) fn room(parts: Vec<Part>, floor: bool) -> Room {
     let mut all = parts;
     if floor {
         all.push(solid(PartKind::Floor, 2.5, 2.5, -0.1, [5.0, 5.0, 0.1]));

@@ -741,3 +741,38 @@ fn human_keeps_the_screen_set_together_and_desk_things_off_the_seat() {
         );
     }
 }
+
+/// The walkway field of `human` measures to solid things only: in a view of a bare
+/// floor running about 1.6 m up to one wall, floor cells at the near edge of the view
+/// (0.1 m or less from the edge of the seen floor) are more than 1 m from anything
+/// solid, and cells by the wall are within 0.1 m of it. Fails when the view's edge
+/// counts as an obstacle (no cell is then farther from one than from the edge).
+#[test]
+fn the_solid_field_ignores_the_edge_of_the_view_and_finds_the_wall() {
+    use crate::never_crash::{room, view};
+    use place_cloud::placement::open_space::OpenField;
+    let cloud = view(
+        &room(vec![], true),
+        [2.5, 2.6, 1.4],
+        [2.5, 4.6, 0.0],
+        160,
+        120,
+    );
+    let scene = Perception::new(&place_cloud::PerceptionConfig::default())
+        .run(&cloud)
+        .unwrap();
+    let floor = scene
+        .surfaces
+        .iter()
+        .find(|s| s.kind == SurfaceKind::Floor)
+        .expect("the floor is found");
+    let f = OpenField::new(floor, &scene.voxels);
+    let cells = || f.distance.iter().zip(&f.solid).filter(|(d, _)| **d > 0.0);
+    let edge_far = cells().filter(|(d, s)| **d <= 0.1 && **s > 1.0).count();
+    let by_wall = cells().filter(|(_, s)| **s < 0.1).count();
+    assert!(
+        edge_far > 10,
+        "{edge_far} near-edge cells over 1 m from anything solid"
+    );
+    assert!(by_wall > 10, "{by_wall} cells within 0.1 m of the wall");
+}
