@@ -311,14 +311,18 @@ fn office1_desk_cannot_take_a_monitor_and_a_laptop_together() {
     ));
 }
 
-/// Without the monitor there is room: over seeds 0-5 the keyboard and mouse are on the
-/// desk every time and the laptop in at least 3 of 6 (measured with the default,
-/// `human`: 3 of 6, the others on the 0.55 m box top; `dp` had 3 of 6 before), and no
-/// desk object is ever on the floor.
+/// Without the monitor there is room: over seeds 0-5 the mouse is on the desk every
+/// time, the keyboard in at least 5 of 6 and the laptop in at least 2 of 6, and no
+/// desk object is ever on the floor. Measured with the default, `human`: keyboard 5 of
+/// 6, laptop 2 of 6, the others on the 0.55 m box top. (Keyboard 6 and laptop 3 of 6
+/// before candidates had to rest on seen desk points over half their footprint
+/// (`CandidateSettings::min_observed`): the desk's unseen strips behind its clutter no
+/// longer hold them.)
 #[test]
 fn office1_laptop_goes_on_the_desk_when_it_fits() {
     let scan = shared_or_skip!("pcl/office1.pcd");
     let mut laptop_on_desk = 0;
+    let mut keyboard_on_desk = 0;
     for seed in 0..6 {
         let dir = tempfile::tempdir().unwrap();
         let seed = seed.to_string();
@@ -334,12 +338,13 @@ fn office1_laptop_goes_on_the_desk_when_it_fits() {
         for o in r["objects"].as_array().unwrap() {
             let cat = o["category"].as_str().unwrap();
             match cat {
-                "keyboard" | "mouse" => {
+                "mouse" => {
                     assert_eq!(
                         o["surface"], desk["id"],
                         "seed {seed}: {cat} is not on the desk: {o}"
                     )
                 }
+                "keyboard" => keyboard_on_desk += usize::from(o["surface"] == desk["id"]),
                 "laptop" => laptop_on_desk += usize::from(o["surface"] == desk["id"]),
                 _ => {}
             }
@@ -349,8 +354,8 @@ fn office1_laptop_goes_on_the_desk_when_it_fits() {
         }
     }
     assert!(
-        laptop_on_desk >= 3,
-        "laptop on the desk in {laptop_on_desk} of 6 seeds"
+        laptop_on_desk >= 2 && keyboard_on_desk >= 5,
+        "laptop on the desk in {laptop_on_desk}, keyboard in {keyboard_on_desk} of 6 seeds"
     );
 }
 

@@ -913,7 +913,9 @@ fn contract_check_flags_off_candidate_and_overlapping_placements() {
         evaluation::invalid_placements(&room.context, &room.candidate_index, given, p)
     };
     assert_eq!(check(&[], &[at(c.position)]), 0);
-    let shifted = c.position + nalgebra::Vector3::new(0.05, 0.0, 0.0);
+    // Half the 0.05 m lattice spacing: off every candidate (a whole spacing may land
+    // on the next candidate).
+    let shifted = c.position + nalgebra::Vector3::new(0.025, 0.0, 0.0);
     assert_eq!(check(&[], &[at(shifted)]), 1);
     let mut on_top = room.labellings[0][0];
     on_top.position = c.position;

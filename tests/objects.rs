@@ -130,6 +130,7 @@ fn surface_from_points(
         ny,
         mask: vec![false; nx * ny],
         headroom: vec![f32::INFINITY; nx * ny],
+        observed: vec![f32::NAN; nx * ny],
     };
     let mut n = 0;
     for p in points {
@@ -137,6 +138,7 @@ fn surface_from_points(
         {
             if let Some((ix, iy)) = grid.cell_of(p.x, p.y) {
                 grid.mask[iy * nx + ix] = true;
+                grid.observed[iy * nx + ix] = height;
                 n += 1;
             }
         }
@@ -543,6 +545,53 @@ fn all_categories_run_in_parallel_deterministically() {
         .all(|c| !c.oriented_box(tv.size).overlaps(&monitor)));
 }
 
+/// Support must have been seen: with the desk's cells left of x = 0.6 m bridged (in
+/// the mask, no points of their own), no laptop stands with more than half of its
+/// footprint there, while with `min_observed` 0 they do; and where the seen points
+/// lie 6 cm above the height the box would rest at (a bump, beyond
+/// `RESTING_BAND`), none stands.
+#[test]
+fn candidates_need_seen_support_under_half_their_footprint() {
+    let pts = office_scan(false);
+    let g = grid(&pts, Some(SENSOR));
+    let mut surfaces = office_surfaces(&pts);
+    let size = Vector3::new(0.34, 0.24, 0.02);
+    let desk = &mut surfaces[1];
+    assert_eq!(desk.kind, SurfaceKind::Table);
+    let sg = &mut desk.grid;
+    for iy in 0..sg.ny {
+        for ix in 0..sg.nx {
+            if sg.center_of(ix, iy).x < 0.6 {
+                sg.observed[iy * sg.nx + ix] = f32::NAN;
+            }
+        }
+    }
+    let on_desk = |surfaces: &[Surface], min_observed: f32| -> Vec<Candidate> {
+        let settings = CandidateSettings {
+            min_observed,
+            ..Default::default()
+        };
+        find_candidates(surfaces, &g, size, &settings)
+            .unwrap()
+            .into_iter()
+            .filter(|c| c.surface == 1)
+            .collect()
+    };
+    let free = on_desk(&surfaces, 0.0);
+    let seen = on_desk(&surfaces, 0.5);
+    // The footprint is at most 0.34 m across: centred left of 0.6 - 0.17 m, more than
+    // half of it is over the unseen cells whatever the yaw.
+    assert!(free.iter().filter(|c| c.position.x < 0.4).count() > 20);
+    assert!(seen.iter().all(|c| c.position.x >= 0.4), "{seen:?}");
+    assert!(seen.iter().filter(|c| c.position.x > 0.8).count() > 20);
+    let sg = &mut surfaces[1].grid;
+    for v in sg.observed.iter_mut() {
+        *v += 0.06;
+    }
+    assert!(on_desk(&surfaces, 0.5).is_empty());
+    assert!(!on_desk(&surfaces, 0.0).is_empty());
+}
+
 #[test]
 fn bad_candidate_settings_are_errors() {
     let pts = office_scan(false);
@@ -564,6 +613,10 @@ fn bad_candidate_settings_are_errors() {
         },
         CandidateSettings {
             lift: f32::NAN,
+            ..Default::default()
+        },
+        CandidateSettings {
+            min_observed: -0.1,
             ..Default::default()
         },
     ] {

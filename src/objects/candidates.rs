@@ -4,7 +4,8 @@
 //! For each surface, positions on a lattice `spacing` apart that fall on the
 //! surface's mask, times `yaws` evenly spaced yaws. A placement is kept when
 //! - **stability:** at least `min_support` of its footprint lies on mask cells
-//!   ([`crate::scene::VoxelGrid::support_fraction`]);
+//!   ([`crate::scene::VoxelGrid::support_fraction`]), and at least `min_observed` on
+//!   cells whose scan points lie at the height it rests at;
 //! - **collision:** resting at the local surface height under it (see
 //!   [`ClearanceMap`]: real desks are not flat to the centimetre), the box from
 //!   `lift` above that height to its top (at least 1 cm above the lift, so flat
@@ -52,6 +53,11 @@ pub struct CandidateSettings {
     pub yaws: usize,
     /// Smallest supported share of the footprint (default 0.8).
     pub min_support: f32,
+    /// Smallest share of the footprint over cells whose scan points lie within
+    /// [`RESTING_BAND`] of the height the box rests at (default 0.5). Support bridged
+    /// across unseen cells (between sparse lidar rings, over a filled hole or an
+    /// object's shadow), or a box balanced on a bump, is not evidence that it stands.
+    pub min_observed: f32,
     /// Height above the local support height where the collision test starts,
     /// metres (default 0.02). The surface's own points, with a Kinect's depth noise,
     /// lie below it; anything rising more than this above the local surface blocks.
@@ -87,6 +93,7 @@ impl Default for CandidateSettings {
             spacing: 0.05,
             yaws: 8,
             min_support: 0.8,
+            min_observed: 0.5,
             lift: 0.02,
             clearance: 0.0,
             unknown_blocks: true,
@@ -116,6 +123,12 @@ impl CandidateSettings {
             return Err(crate::Error::invalid(
                 "min_support",
                 format!("{} must be in [0, 1]", self.min_support),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.min_observed) {
+            return Err(crate::Error::invalid(
+                "min_observed",
+                format!("{} must be in [0, 1]", self.min_observed),
             ));
         }
         if self.unknown_reach.is_nan() || self.unknown_reach < 0.0 {
@@ -150,6 +163,12 @@ impl CandidateSettings {
 /// Footprint support samples per surface cell side (0.5: one sample every half cell,
 /// 1.5 cm at 3 cm cells), the same as [`crate::scene::VoxelGrid::support_fraction`].
 const SUPPORT_SAMPLES_PER_CELL: f32 = 0.5;
+
+/// Height band around a box's resting height in which a cell's surface points count
+/// as holding it up, metres: the default lift (0.02) plus the surface stage's height
+/// tolerance (0.02), so a slightly tilted or noisy desk top holds what rests on its
+/// high side, while a box balanced on a 5 cm bump does not stand.
+pub const RESTING_BAND: f32 = 0.04;
 
 /// Smallest height of the tested box above the lift, metres: flat objects (a phone)
 /// are still kept off things that stand up from the surface.
@@ -276,6 +295,32 @@ fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32
     (!failed).then(|| (n - miss) as f32 / n as f32)
 }
 
+/// Whether at least `need` of `b`'s footprint samples fall on cells of `surface`
+/// whose observed points lie within [`RESTING_BAND`] of `rest` (metres).
+fn observed_at_least(b: &OrientedBox, surface: &Surface, rest: f32, need: f32) -> bool {
+    if need <= 0.0 {
+        return true;
+    }
+    let g = &surface.grid;
+    let inv = 1.0 / g.cell;
+    let holds = |x: f32, y: f32| {
+        let (fx, fy) = ((x - g.origin.x) * inv, (y - g.origin.y) * inv);
+        fx >= 0.0 && fy >= 0.0 && {
+            let (ix, iy) = (fx as usize, fy as usize);
+            ix < g.nx && iy < g.ny && (g.observed[iy * g.nx + ix] - rest).abs() <= RESTING_BAND
+        }
+    };
+    let spacing = SUPPORT_SAMPLES_PER_CELL * g.cell;
+    let n = b.for_each_footprint_sample(spacing, |_| false);
+    let allowed_miss = ((1.0 - need) * n as f32).floor() as usize;
+    let mut miss = 0;
+    b.for_each_footprint_sample(spacing, |p| {
+        miss += !holds(p.x, p.y) as usize;
+        miss <= allowed_miss
+    });
+    miss <= allowed_miss
+}
+
 /// Whether one placement is feasible, by the same rules as [`find_candidates`] but
 /// through the general voxel query [`VoxelGrid::box_is_free`] (the reference the
 /// fast column test is checked against). `b.bottom_center.z` is ignored: the box rests
@@ -302,6 +347,9 @@ pub fn check_placement(
         blocking,
     );
     let rest = map.resting_height(voxels, &grown);
+    if !observed_at_least(b, surface, rest, settings.min_observed) {
+        return None;
+    }
     let (z0, z1) = settings.tested_interval(rest, b.size.z);
     let tested = OrientedBox::new(
         Point3::new(b.bottom_center.x, b.bottom_center.y, z0),
@@ -473,6 +521,7 @@ fn candidates_on(
                 let fp = OrientedBox::new(p, yaws[k], grown);
                 let interval = |rest| settings.tested_interval(rest, size.z);
                 map.rest_if_clear(voxels, &fp, interval, settings.unknown_blocks, &mut buf)
+                    .filter(|&rest| observed_at_least(&b, surface, rest, settings.min_observed))
                     .map(|rest| (support, rest))
             });
         }

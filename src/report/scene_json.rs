@@ -169,6 +169,7 @@ mod tests {
                 cell: 0.03,
                 nx: n,
                 ny: 1,
+                observed: vec![0.7412345; n],
                 mask,
                 headroom,
             },

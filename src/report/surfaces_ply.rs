@@ -103,6 +103,7 @@ mod tests {
                 ny: 2,
                 mask: vec![true; 4],
                 headroom: vec![f32::INFINITY; 4],
+                observed: vec![height; 4],
             },
             polygon: vec![],
             support_points: 0,

@@ -443,6 +443,7 @@ mod tests {
                 ny: 1,
                 mask: vec![true],
                 headroom: vec![f32::INFINITY],
+                observed: vec![height],
             },
             polygon: Vec::new(),
             support_points: 100,

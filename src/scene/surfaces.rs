@@ -62,6 +62,10 @@ pub struct SurfaceGrid {
     /// Free space above each cell up to the first obstacle, metres
     /// (`f32::INFINITY` when nothing was seen above).
     pub headroom: Vec<f32>,
+    /// Row-major: mean height of the scan's points of the surface in each cell,
+    /// metres, NaN where it has none. Mask cells without points were bridged (a gap
+    /// between lidar rings, the shadow of an object standing on it, a filled hole).
+    pub observed: Vec<f32>,
 }
 
 impl SurfaceGrid {
@@ -534,6 +538,7 @@ impl SlabContext<'_> {
             // The surface's own height per cell (NaN where unseen), kept in the
             // headroom slots until `fill_headroom` replaces it.
             let mut local = vec![f32::NAN; gw * gh];
+            let mut observed = vec![f32::NAN; gw * gh];
             let mut support = 0usize;
             for &c in &comp {
                 let (x, y) = (c % nx - x0, c / nx - y0);
@@ -541,6 +546,7 @@ impl SlabContext<'_> {
                 support += counts[c] as usize;
                 if counts[c] > 0 {
                     local[y * gw + x] = zsum[c] / counts[c] as f32;
+                    observed[y * gw + x] = local[y * gw + x];
                 }
             }
             if support == 0 {
@@ -556,6 +562,7 @@ impl SlabContext<'_> {
                 ny: gh,
                 mask,
                 headroom: local,
+                observed,
             };
             out.push(Surface {
                 id: 0,
