@@ -9,8 +9,9 @@
 //! in order of their best score (ties: request order); each takes its best-scoring
 //! candidate that overlaps no instance served before it. An instance whose sampled
 //! candidates are all taken is then served first (each such instance once), and
-//! that order kept when the product of the scores is larger (an instance off its
-//! sampled candidates counts its fallback's weight, at least 1e-9). One still
+//! that order kept when it leaves fewer instances unplaced or, as many, when the
+//! product of the scores is larger (an instance off its sampled candidates counts
+//! its fallback's weight, at least 1e-9). One still
 //! displaced falls back to its free candidate of most weight in the whole
 //! distribution (before faint candidates were dropped), then to the candidate of
 //! highest Psi under its most used pose; one with no free candidate at all is
@@ -109,10 +110,12 @@ pub fn choose_arrangement(
 
     // The placements taken so far, in a grid: a test costs the instances nearby.
     let mut taken = ConflictIndex::new(post);
-    let mut serve = |order: &[usize]| -> (Vec<Choice>, f64, Vec<usize>) {
+    // (choices, unplaced count, ln of the product of the scores, displaced).
+    let mut serve = |order: &[usize]| -> (Vec<Choice>, usize, f64, Vec<usize>) {
         let mut chosen: Vec<Option<Choice>> = vec![None; dists.len()];
         taken.clear(post);
         let mut ln_score = 0.0;
+        let mut unplaced = 0;
         let mut displaced = Vec::new();
         for &d in order {
             let i = n_given + d;
@@ -134,30 +137,34 @@ pub fn choose_arrangement(
                         pose: explaining_pose(&dists[d], |k| near(i, o, k)),
                     }
                 }
-                None => Choice::Unplaced(format!(
-                    "all {} candidate places of {} overlap the other placed objects",
-                    post.n_placements(i),
-                    post.objects[i].category.name()
-                )),
+                None => {
+                    unplaced += 1;
+                    Choice::Unplaced(format!(
+                        "all {} candidate places of {} overlap the other placed objects",
+                        post.n_placements(i),
+                        post.objects[i].category.name()
+                    ))
+                }
             });
         }
         let chosen = chosen
             .into_iter()
             .map(|c| c.expect("every instance served"))
             .collect();
-        (chosen, ln_score, displaced)
+        (chosen, unplaced, ln_score, displaced)
     };
     // An instance pushed off all its sampled candidates by those served before it
-    // is served first instead, kept when the product of the scores grows.
-    let (mut best, mut best_ln, mut displaced) = serve(&order);
+    // is served first instead, kept when fewer are left unplaced or, as many, the
+    // product of the scores grows.
+    let (mut best, mut best_unplaced, mut best_ln, mut displaced) = serve(&order);
     let mut tried = vec![false; dists.len()];
     while let Some(&d) = displaced.iter().find(|&&d| !tried[d]) {
         tried[d] = true;
         let mut again = vec![d];
         again.extend(order.iter().copied().filter(|&e| e != d));
-        let (c, ln, disp) = serve(&again);
-        if ln > best_ln {
-            (best, best_ln, displaced, order) = (c, ln, disp, again);
+        let (c, unplaced, ln, disp) = serve(&again);
+        if unplaced < best_unplaced || (unplaced == best_unplaced && ln > best_ln) {
+            (best, best_unplaced, best_ln, displaced, order) = (c, unplaced, ln, disp, again);
         }
     }
     best
