@@ -8,7 +8,8 @@ scripts/real_scans/manifest.txt with each method, then checks every placed objec
   and rest on points (|dz| <= 3 cm) under at least half of its footprint's cells;
 - semantically correct by scripts/real_scans/labels.json (height band and kind of
   the supporting surface's `furniture`; an object a label gives no place is correct only
-  unplaced).
+  unplaced). A scan relabelled after its first labels (`relabelled`, with the reason)
+  keeps them as `first_labels`; the totals also score every method by those.
 
 Prints per scan and in total, writes scripts/results/real_scans.md.
 
@@ -131,10 +132,12 @@ def main():
     if not os.path.exists(os.path.join(train, "index.json")):
         subprocess.run([BIN, "synth", "--out", train, "--no-pictures"], check=True)
     methods = a.methods.split(",")
-    rows, offenders, totals = [], [], {m: [0, 0, 0, 0, 0, 0] for m in methods}
+    rows, offenders, totals = [], [], {m: [0, 0, 0, 0, 0, 0, 0] for m in methods}
+    relabelled = [(n, s["relabelled"]) for n, s in labels.items() if "relabelled" in s]
     for path, flags in manifest():
         name = os.path.basename(path)
         label = labels[name]["categories"]
+        first = labels[name].get("first_labels", {}).get("categories", label)
         pts = None
         for m in methods:
             cmd = [BIN, path, *flags, "--method", m, "--seed", a.seed, "--json"]
@@ -155,7 +158,7 @@ def main():
                 spacing = 0.02
             objs = rep["objects"]
             n_placed = sum(o["placed"] for o in objs)
-            n_valid = n_ok = 0
+            n_valid = n_ok = n_first = 0
             for o, asked in zip(objs, listed_names(flags, objs)):
                 if o["placed"]:
                     ok, why = valid(o, pts, spacing)
@@ -166,21 +169,25 @@ def main():
                         offenders.append((name, m, f"{o['category']} on the floor", f"surface {o['surface']}"))
                 c, why = correct(o, rep, label, asked)
                 n_ok += bool(c)
+                n_first += bool(correct(o, rep, first, asked)[0])
                 if c is False:
                     offenders.append((name, m, f"{o['category']} wrong", why))
             rows.append((name, m, f"{n_placed}/{len(objs)}", f"{n_valid}/{n_placed}", f"{n_ok}/{len(objs)}", f"{secs:.1f}", ""))
             t = totals[m]
-            t[0] += len(objs); t[1] += n_placed; t[2] += n_valid; t[3] += n_ok; t[4] += secs
+            t[0] += len(objs); t[1] += n_placed; t[2] += n_valid; t[3] += n_ok; t[4] += secs; t[6] += n_first
     lines = ["# Real-scan acceptance set", "",
              f"`scripts/real_scans.py --methods {a.methods} --seed {a.seed}`: every scan of "
              "`scripts/real_scans/manifest.txt`, labels in `scripts/real_scans/labels.json`. "
              "Valid: no scan points in the box, points under half its footprint (independent "
              "of the placer, Open3D reads the scan). Correct: placed within a labelled band, or "
-             "unplaced where the labels give no place.", "",
-             "## Totals", "", "| method | placed | valid (of placed) | correct (of all) | failed runs | s |", "|---|---|---|---|---|---|"]
+             "unplaced where the labels give no place. Correct by the first labels: the same, "
+             "scoring relabelled scans by the labels they had before (see below).", "",
+             "## Totals", "", "| method | placed | valid (of placed) | correct (of all) | correct by the first labels | failed runs | s |", "|---|---|---|---|---|---|---|"]
     for m in methods:
         t = totals[m]
-        lines.append(f"| {m} | {t[1]}/{t[0]} | {t[2]}/{t[1]} ({100*t[2]/max(t[1],1):.0f} %) | {t[3]}/{t[0]} ({100*t[3]/max(t[0],1):.0f} %) | {t[5]} | {t[4]:.0f} |")
+        lines.append(f"| {m} | {t[1]}/{t[0]} | {t[2]}/{t[1]} ({100*t[2]/max(t[1],1):.0f} %) | {t[3]}/{t[0]} ({100*t[3]/max(t[0],1):.0f} %) | {t[6]}/{t[0]} ({100*t[6]/max(t[0],1):.0f} %) | {t[5]} | {t[4]:.0f} |")
+    if relabelled:
+        lines += ["", "Relabelled scans:", ""] + [f"- {n}: {why}" for n, why in relabelled]
     lines += ["", "## Per scan", "", "| scan | method | placed | valid | correct | s | error |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append("| " + " | ".join(str(x) if not isinstance(x, list) else " ".join(x) for x in r) + " |")
