@@ -26,7 +26,7 @@
 //! | `letter` | the arrangement's letter (`A`, `B`, ...) |
 //! | `object` | the object's category (`book`, `desk_light`) |
 //! | `instance` | 0-based among the sheet's objects of that category, as in arrangement.json (the sheet shows instance 1 as `book 2`) |
-//! | `correct` | `1` when rated semantically correct, else `0` (an unplaced object is always `0`) |
+//! | `correct` | `1` when rated semantically correct (for an unplaced object: when the rater agrees the scan has no acceptable place for it), else `0` |
 //! | `score` | the arrangement's overall score `0`-`5`, the same on each of its lines, or empty when not scored |
 //!
 //! ```text

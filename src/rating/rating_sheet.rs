@@ -64,8 +64,10 @@ How to rate
 2. Each arrangement (A, B, C, ...) places the same objects in the same scan. For every
    object, tick \"semantically correct?\" when you would accept its place as a sensible
    one in this scene (the right kind of surface, reachable, facing a sensible way, near the
-   objects it is used with). Leave it unticked when it is wrong. Objects marked
-   \"not placed\" cannot be ticked and count as not correct.
+   objects it is used with). Leave it unticked when it is wrong. An object marked
+   \"not placed\" was left out: tick it (\"right to leave out\") when you agree that
+   nothing in this scan is a place you would accept for it; leave it unticked when the
+   scan has such a place.
 3. Give each arrangement an overall score from 0 (senseless) to 5 (as a person would
    arrange it).
 4. Press \"Download CSV\" and send the downloaded file back. The CSV text is also shown
@@ -233,14 +235,19 @@ pub fn render_sheet(page: &SheetPage) -> String {
         );
         for (k, row) in a.rows.iter().enumerate() {
             let id = format!("ok-{l}-{k}");
-            let (surface, elev, disabled) = match (&row.surface, row.elevation) {
-                (Some(s), Some(e)) => (html_escape(s), format!("{e:.2}"), ""),
-                _ => ("not placed".to_string(), "-".to_string(), " disabled"),
+            // An unplaced object is ticked when leaving it out is right.
+            let (surface, elev, tick) = match (&row.surface, row.elevation) {
+                (Some(s), Some(e)) => (html_escape(s), format!("{e:.2}"), "correct"),
+                _ => (
+                    "not placed".to_string(),
+                    "-".to_string(),
+                    "right to leave out",
+                ),
             };
             h.push_str(&format!(
                 "<tr><td>{}</td><td>{surface}</td><td>{elev}</td>\
-                 <td><input type=\"checkbox\" id=\"{id}\" data-letter=\"{l}\" data-row=\"{k}\"{disabled}>\
-                 <label for=\"{id}\"> correct</label></td></tr>\n",
+                 <td><input type=\"checkbox\" id=\"{id}\" data-letter=\"{l}\" data-row=\"{k}\">\
+                 <label for=\"{id}\"> {tick}</label></td></tr>\n",
                 html_escape(&row.label)
             ));
         }
@@ -405,8 +412,12 @@ mod tests {
         assert!(html.contains("id=\"download\"") && html.contains("new Blob("));
         assert!(html.contains("data:image/png;base64,AQID+g=="));
         assert!(html.contains(">0.73<"));
-        // The unplaced object's box cannot be ticked.
-        assert!(html.contains("id=\"ok-A-1\" data-letter=\"A\" data-row=\"1\" disabled>"));
+        // The unplaced object is ticked when leaving it out is right.
+        assert!(html.contains(
+            "id=\"ok-A-1\" data-letter=\"A\" data-row=\"1\">\
+             <label for=\"ok-A-1\"> right to leave out</label>"
+        ));
+        assert!(html.contains("<label for=\"ok-A-0\"> correct</label>"));
         // The sheet name cannot end the script early.
         assert!(!html.contains("office</script>1"));
         assert_eq!(revealing_words_in(&html), Vec::<String>::new());
