@@ -16,6 +16,12 @@ use crate::humans::{Joint, Skeleton};
 /// Points above this are dropped (ceilings), metres.
 pub const CEILING_CUT: f32 = 2.3;
 
+/// Share of a cloud's points each side of each axis a map may leave out (0.002).
+pub const TRIM_SHARE: f32 = 0.002;
+
+/// Smallest cloud whose outermost points a map may leave out (1000 points).
+pub const TRIM_MIN_POINTS: usize = 1000;
+
 /// Height of the band under a map for the x ticks, the scale bar and the height
 /// legend, pixels.
 pub const SCALE_BAND: f32 = 46.0;
@@ -42,9 +48,12 @@ pub struct MapLayout {
     pub margin: f32,
 }
 
-/// The frame showing every point of `cloud` below [`CEILING_CUT`] and every point of
+/// The frame showing the points of `cloud` below [`CEILING_CUT`] and every point of
 /// `extra` (x, y), with 0.2 m to spare: `px_per_m` pixels per metre unless the map
-/// would exceed `max_size` pixels a side.
+/// would exceed `max_size` pixels a side. Of a cloud of [`TRIM_MIN_POINTS`] or more,
+/// the [`TRIM_SHARE`] of points farthest out on each side of each axis may fall
+/// outside (a lidar's stray returns through a window, 10 m out, would otherwise shrink
+/// the room to a corner of the picture).
 pub fn map_frame(
     cloud: &PointCloud,
     extra: &[[f32; 2]],
@@ -59,8 +68,24 @@ pub fn map_frame(
             hi = [hi[0].max(x), hi[1].max(y)];
         }
     };
-    for p in cloud.points.iter().filter(|p| p.z < CEILING_CUT) {
-        grow(p.x, p.y);
+    let (mut xs, mut ys): (Vec<f32>, Vec<f32>) = cloud
+        .points
+        .iter()
+        .filter(|p| p.z < CEILING_CUT && p.x.is_finite() && p.y.is_finite())
+        .map(|p| (p.x, p.y))
+        .unzip();
+    if xs.len() >= TRIM_MIN_POINTS {
+        let k = (TRIM_SHARE * xs.len() as f32) as usize;
+        for v in [&mut xs, &mut ys] {
+            let n = v.len();
+            let lo = *v.select_nth_unstable_by(k, f32::total_cmp).1;
+            let hi = *v.select_nth_unstable_by(n - 1 - k, f32::total_cmp).1;
+            v.clear();
+            v.extend([lo, hi]);
+        }
+    }
+    for (&x, &y) in xs.iter().zip(&ys) {
+        grow(x, y);
     }
     for p in extra {
         grow(p[0], p[1]);
@@ -433,5 +458,47 @@ pub fn draw_map_scale(canvas: &mut Canvas, view: &TopdownView, heights: Option<&
             Rgba::rgb(120, 120, 128),
         );
         canvas.text(x + w + 4.0, y - 7.0, &format!("{} m", h.top), &small, ink);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Point3;
+
+    const LAYOUT: MapLayout = MapLayout {
+        top: 40.0,
+        right: 0.0,
+        margin: 20.0,
+    };
+
+    /// `n` points on a 2 x 2 m grid, plus three stray returns 20 m out along x.
+    fn room_with_strays(n: usize) -> PointCloud {
+        let side = (n as f32).sqrt().ceil() as usize;
+        let mut pts: Vec<Point3> = (0..n)
+            .map(|k| {
+                let (i, j) = (k % side, k / side);
+                Point3::new(
+                    2.0 * i as f32 / side as f32,
+                    2.0 * j as f32 / side as f32,
+                    0.0,
+                )
+            })
+            .collect();
+        pts.extend((0..3).map(|k| Point3::new(20.0 + k as f32, 1.0, 0.5)));
+        PointCloud::from_points(pts)
+    }
+
+    #[test]
+    fn a_map_leaves_out_a_big_clouds_stray_returns_but_never_the_extras() {
+        let f = map_frame(&room_with_strays(4000), &[], 100.0, 4000, &LAYOUT);
+        assert!(f.view.world_max[0] < 2.3, "{:?}", f.view);
+        assert!(f.view.world_min[0] > -0.3, "{:?}", f.view);
+        // What the picture must show (objects, people) is always in.
+        let f = map_frame(&room_with_strays(4000), &[[6.0, 1.0]], 100.0, 4000, &LAYOUT);
+        assert!(f.view.world_max[0] >= 6.2 - 1e-4, "{:?}", f.view);
+        // A small cloud is shown whole.
+        let f = map_frame(&room_with_strays(500), &[], 100.0, 4000, &LAYOUT);
+        assert!(f.view.world_max[0] >= 22.2 - 1e-4, "{:?}", f.view);
     }
 }
