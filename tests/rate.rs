@@ -568,7 +568,29 @@ fn a_bad_scan_is_reported_and_the_other_sheets_are_written() {
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("broken.ply"), "{err}");
+    // Its line names the file once and says the problem once.
+    let line = err.lines().find(|l| l.contains("broken.ply")).unwrap();
+    assert_eq!(line.matches("broken.ply").count(), 1, "{err}");
     assert!(text(&o.stdout).contains("failed: "), "{}", text(&o.stdout));
+    // A manifest's missing scan (`--scans` refuses it before any work).
+    let manifest = tmp.path().join("manifest.txt");
+    std::fs::write(&manifest, "missing.pcd\n").unwrap();
+    let o = run(&[
+        "rate",
+        "export",
+        "--manifest",
+        manifest.to_str().unwrap(),
+        "--objects",
+        "laptop",
+        "--methods",
+        "dp",
+        "--out",
+        tmp.path().join("m").to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    let line = err.lines().find(|l| l.contains("rate export:")).unwrap();
+    assert_eq!(line.matches("missing.pcd").count(), 1, "{err}");
+    assert_eq!(line.matches("No such file").count(), 1, "{err}");
     let mut left: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

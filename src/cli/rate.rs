@@ -344,10 +344,10 @@ fn export(
         // Each scan isolated: one that fails, even by a panic, is reported and the
         // other sheets are still written.
         let sheet = isolated(path, || -> anyhow::Result<(String, String, KeySheet)> {
+            // The library's error names the file; the failure line names the scan.
             let scan = prepare_scan(&listed.source, request, None, scan_settings, &|s| {
                 progress.stage(s)
-            })
-            .with_context(|| format!("scan {}", path.display()))?;
+            })?;
             debug_assert_eq!(&sheet_objects(&scan), objects);
             let canonical = canonical_cloud(&scan);
             let order = shuffled_methods(methods.len(), seed, i);
@@ -355,9 +355,8 @@ fn export(
             for (m, method) in fitted.iter().enumerate() {
                 progress.stage(&format!("{name}: arranging with method {}", m + 1));
                 results.push(
-                    scan.arrange(method, seed, "embedded").with_context(|| {
-                        format!("scan {}: method {}", path.display(), methods[m])
-                    })?,
+                    scan.arrange(method, seed, "embedded")
+                        .with_context(|| format!("method {}", methods[m]))?,
                 );
             }
             progress.stage(&format!("{name}: drawing"));
@@ -409,8 +408,13 @@ fn export(
                 );
             }
             Err(e) => {
-                let why = format!("{e:#}");
-                eprintln!("place-cloud: rate export: {}: {why}", path.display());
+                let why = causes(&e);
+                let shown = path.display().to_string();
+                if why.contains(&shown) {
+                    eprintln!("place-cloud: rate export: {why}");
+                } else {
+                    eprintln!("place-cloud: rate export: {shown}: {why}");
+                }
                 failed.push((path.display().to_string(), why));
             }
         }
@@ -480,4 +484,21 @@ fn summarize(sheet: &Path, ratings: &[PathBuf], json: bool) -> anyhow::Result<Ex
         print!("{}", rating::render_table(&table));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// An error and its causes, `: `-joined, each cause left out when the text before it
+/// already says it (a library error shows its OS error's message itself).
+fn causes(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if text.contains(&c) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&c);
+    }
+    text
 }
