@@ -243,6 +243,7 @@ fn fit_together(scan: &Path, desk: usize, cats: &[Category]) -> bool {
             category,
             count: 1,
             size: None,
+            typical: None,
         })
         .collect();
     let p = prepare_scan(

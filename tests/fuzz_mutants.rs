@@ -529,6 +529,7 @@ fn place(src: &ScanSource) -> Option<usize> {
         category: Category::Laptop,
         count: 1,
         size: None,
+        typical: None,
     }];
     let scan = prepare_scan(src, &request, None, &ScanSettings::default(), &|_| {}).ok()?;
     let method = FittedMethod::fit("dp", None, &[], SEED).ok()?;

@@ -153,6 +153,7 @@ fn requests(cats: &[(Category, usize)]) -> Vec<ObjectRequest> {
             category,
             count,
             size: None,
+            typical: None,
         })
         .collect()
 }

@@ -151,6 +151,7 @@ fn req(cat: Category, count: usize) -> ObjectRequest {
         category: cat,
         count,
         size: None,
+        typical: None,
     }
 }
 

@@ -93,17 +93,7 @@ fn parse_objects(objects: &Bound<'_, PyAny>) -> PyResult<Vec<ObjectRequest>> {
         None => parse_object_list(&text),
     }
     .map_err(py_err)?;
-    let mut out: Vec<ObjectRequest> = Vec::new();
-    for req in parsed {
-        match out
-            .iter_mut()
-            .find(|o| o.category == req.category && o.size == req.size)
-        {
-            Some(o) => o.count += req.count,
-            None => out.push(req),
-        }
-    }
-    Ok(out)
+    Ok(place_cloud::objects::merge_requests(parsed))
 }
 
 /// `up`: `"x,y,z"` or three numbers, normalised (the CLI's `--up`).

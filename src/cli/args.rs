@@ -602,17 +602,7 @@ pub fn parse_objects(value: &str) -> anyhow::Result<Vec<ObjectRequest>> {
         Some(file) => objects::parse_object_file(Path::new(file))?,
         None => objects::parse_object_list(value)?,
     };
-    let mut out: Vec<ObjectRequest> = Vec::new();
-    for req in parsed {
-        match out
-            .iter_mut()
-            .find(|o| o.category == req.category && o.size == req.size)
-        {
-            Some(o) => o.count += req.count,
-            None => out.push(req),
-        }
-    }
-    Ok(out)
+    Ok(objects::merge_requests(parsed))
 }
 
 #[cfg(test)]

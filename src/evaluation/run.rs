@@ -389,6 +389,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                 category,
                 count: room.count(category),
                 size: None,
+                typical: None,
             }];
             let placements = placer
                 .place(
@@ -420,6 +421,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     category: o.category,
                     count: o.count,
                     size: None,
+                    typical: None,
                 })
                 .collect();
             let placements = placer

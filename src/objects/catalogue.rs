@@ -356,6 +356,8 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Catalogue {
     sizes: [Vector3; 19],
+    /// Per category: whether the user set its size.
+    overridden: [bool; 19],
 }
 
 impl Default for Catalogue {
@@ -363,6 +365,7 @@ impl Default for Catalogue {
     fn default() -> Self {
         Catalogue {
             sizes: Category::ALL.map(|c| c.info().size),
+            overridden: [false; 19],
         }
     }
 }
@@ -413,6 +416,7 @@ impl Catalogue {
                     )
                 })?;
             cat.sizes[c.index()] = size;
+            cat.overridden[c.index()] = true;
         }
         Ok(cat)
     }
@@ -431,6 +435,7 @@ impl Catalogue {
             )
         })?;
         self.sizes[category.index()] = s;
+        self.overridden[category.index()] = true;
         Ok(())
     }
 
@@ -442,9 +447,14 @@ impl Catalogue {
         }
     }
 
-    /// Size of a request: its own override, else the catalogue's.
+    /// Size of a request: its own override, else the catalogue's when the user set
+    /// it, else the typical size of the name it was asked by, else the default.
     pub fn size_of(&self, request: &ObjectRequest) -> Vector3 {
-        request.size.unwrap_or_else(|| self.size(request.category))
+        let c = request.category;
+        request
+            .size
+            .or(request.typical.filter(|_| !self.overridden[c.index()]))
+            .unwrap_or_else(|| self.size(c))
     }
 }
 
@@ -463,6 +473,51 @@ pub struct ObjectRequest {
     pub count: usize,
     /// Box size override (w, d, h), metres.
     pub size: Option<Vector3>,
+    /// The typical size of the thing the request named, when its name is an alias
+    /// with one ([`TYPICAL_SIZES`]: a mug, not the category's plate-sized box), used
+    /// when neither `size` nor the catalogue (`--sizes`) overrides the category's.
+    pub typical: Option<Vector3>,
+}
+
+/// Default boxes (w, d, h, metres) of aliases that name one kind of thing much smaller
+/// or larger than their category's default (SPEC Appendix A gives dishware one 0.25 x
+/// 0.25 x 0.04 box for plates, bowls and mugs alike). This project's addition.
+pub const TYPICAL_SIZES: &[(&str, [f32; 3])] = &[
+    ("mug", [0.12, 0.09, 0.10]),
+    ("coffee_mug", [0.12, 0.09, 0.10]),
+    ("cup", [0.09, 0.09, 0.09]),
+    ("teacup", [0.11, 0.09, 0.07]),
+    ("glass", [0.08, 0.08, 0.12]),
+    ("tumbler", [0.08, 0.08, 0.10]),
+    ("bowl", [0.16, 0.16, 0.07]),
+];
+
+/// The typical size of `name` (an alias of [`TYPICAL_SIZES`], plurals read as with
+/// [`Category::parse`]), if it has one.
+pub fn typical_size(name: &str) -> Option<Vector3> {
+    let norm = normalise(name);
+    singular_forms(&norm).iter().find_map(|f| {
+        TYPICAL_SIZES
+            .iter()
+            .find(|(a, _)| a == f)
+            .map(|(_, s)| Vector3::new(s[0], s[1], s[2]))
+    })
+}
+
+/// Requests of one category, size and typical size merged into one, counts added,
+/// in first-seen order.
+pub fn merge_requests(parsed: Vec<ObjectRequest>) -> Vec<ObjectRequest> {
+    let mut out: Vec<ObjectRequest> = Vec::new();
+    for req in parsed {
+        match out
+            .iter_mut()
+            .find(|o| o.category == req.category && o.size == req.size && o.typical == req.typical)
+        {
+            Some(o) => o.count += req.count,
+            None => out.push(req),
+        }
+    }
+    out
 }
 
 /// Most instances of one category in a request.
@@ -498,6 +553,7 @@ pub fn parse_object_list(list: &str) -> Result<Vec<ObjectRequest>> {
             category,
             count,
             size: None,
+            typical: typical_size(name),
         });
     }
     Ok(out)
@@ -561,6 +617,7 @@ pub fn parse_object_text(text: &str, path: &Path) -> Result<Vec<ObjectRequest>> 
             category,
             count,
             size,
+            typical: typical_size(&name),
         });
     }
     if out.is_empty() {
@@ -591,6 +648,31 @@ fn parse_size(nums: &[&str], err: &impl Fn(String) -> Error) -> Result<Vector3> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mug_is_mug_sized_unless_the_user_says_otherwise() {
+        let reqs = parse_object_list("Mugs:2,plate,dishware,bowl").unwrap();
+        let cat = Catalogue::default();
+        let sizes: Vec<Vector3> = reqs.iter().map(|r| cat.size_of(r)).collect();
+        assert_eq!(sizes[0], Vector3::new(0.12, 0.09, 0.10));
+        // A plate and the category itself keep SPEC's dishware box.
+        assert_eq!(sizes[1], Vector3::new(0.25, 0.25, 0.04));
+        assert_eq!(sizes[2], Vector3::new(0.25, 0.25, 0.04));
+        assert_eq!(sizes[3], Vector3::new(0.16, 0.16, 0.07));
+        // --sizes for the category wins over the typical size; a request's own wins.
+        let mut set = Catalogue::default();
+        set.set_size(Category::Dishware, Vector3::new(0.3, 0.3, 0.05))
+            .unwrap();
+        assert_eq!(set.size_of(&reqs[0]), Vector3::new(0.3, 0.3, 0.05));
+        let own = parse_object_text("mug 0.1 0.1 0.1\n", Path::new("o.txt")).unwrap();
+        assert_eq!(set.size_of(&own[0]), Vector3::new(0.1, 0.1, 0.1));
+        // Merged only with the same typical size: mugs and plates stay apart.
+        let merged = merge_requests(parse_object_list("mug,plate,cup,mug").unwrap());
+        assert_eq!(
+            merged.iter().map(|r| r.count).collect::<Vec<_>>(),
+            vec![2, 1, 1]
+        );
+    }
 
     #[test]
     fn table_is_in_enum_order_and_names_round_trip() {

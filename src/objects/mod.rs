@@ -11,7 +11,8 @@ pub use candidates::{
     CandidateSettings, MIN_TESTED_HEIGHT, RESTING_BAND,
 };
 pub use catalogue::{
-    edit_distance, parse_object_file, parse_object_list, parse_object_text, Catalogue, Category,
-    CategoryInfo, ObjectRequest, ALIASES, MAX_COUNT,
+    edit_distance, merge_requests, parse_object_file, parse_object_list, parse_object_text,
+    typical_size, Catalogue, Category, CategoryInfo, ObjectRequest, ALIASES, MAX_COUNT,
+    TYPICAL_SIZES,
 };
 pub use clearance::{ClearanceMap, HEIGHT_WINDOW, SURFACE_BAND};

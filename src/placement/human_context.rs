@@ -1348,6 +1348,7 @@ fn for_each_held_out(
                 category: target.category,
                 count: 1,
                 size: None,
+                typical: None,
             }];
             let task = PlacementTask {
                 room: ex.room,
