@@ -39,9 +39,10 @@ fn parse_methods(list: &str) -> anyhow::Result<Vec<Box<dyn Method>>> {
         list.split(',').map(str::trim).collect()
     };
     if names.is_empty() {
-        return Err(usage(
-            "--methods: no placement method is built into this binary yet".into(),
-        ));
+        return Err(usage(format!(
+            "--methods: no method named; give `all` or some of {}",
+            known.join(", ")
+        )));
     }
     let mut out: Vec<Box<dyn Method>> = Vec::new();
     for n in names {

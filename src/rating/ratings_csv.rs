@@ -46,7 +46,36 @@ pub struct RatingsFile {
     pub ratings: Vec<Rating>,
 }
 
-/// Splits one CSV line (RFC 4180 quoting: `"a ""b"", c"` is one field).
+/// The text's records with the line each starts on: split at line ends (LF or
+/// CRLF) outside quoted fields, so a quoted field may hold a line break, as
+/// [`csv_field`] writes one.
+fn csv_records(text: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let (mut cur, mut start, mut line, mut quoted) = (String::new(), 1, 1, false);
+    for ch in text.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            '\n' if !quoted => {
+                if cur.ends_with('\r') {
+                    cur.pop();
+                }
+                out.push((start, std::mem::take(&mut cur)));
+                line += 1;
+                start = line;
+                continue;
+            }
+            '\n' => line += 1,
+            _ => {}
+        }
+        cur.push(ch);
+    }
+    if !cur.is_empty() {
+        out.push((start, cur));
+    }
+    out
+}
+
+/// Splits one CSV record (RFC 4180 quoting: `"a ""b"", c"` is one field).
 fn split_csv_line(line: &str) -> std::result::Result<Vec<String>, String> {
     let mut fields = Vec::new();
     let mut cur = String::new();
@@ -97,11 +126,10 @@ pub fn csv_field(s: &str) -> String {
 /// Parses a ratings CSV's text; errors name `path` and the line.
 pub fn parse_ratings(path: &Path, text: &str) -> Result<RatingsFile> {
     let bad = |line: usize, what: String| Error::format(path, format!("line {line}: {what}"));
-    let mut lines = text
-        .trim_start_matches('\u{feff}')
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+    let records = csv_records(text.trim_start_matches('\u{feff}'));
+    let mut lines = records
+        .iter()
+        .map(|(n, l)| (*n, l.as_str()))
         .filter(|(_, l)| !l.trim().is_empty());
     let Some((n, header)) = lines.next() else {
         return Err(Error::format(path, "empty: no header line"));
@@ -321,6 +349,14 @@ mod tests {
         assert!(split_csv_line(r#"a"b"#).is_err());
         let s = "Smith, \"Jo\"";
         assert_eq!(split_csv_line(&csv_field(s)).unwrap(), vec![s]);
+        // Whole records too: a quoted line break stays inside its field.
+        let name = "Ana \"K.\"\nLab 2";
+        let text = format!("{},b\r\nc,d\n", csv_field(name));
+        let records = csv_records(&text);
+        assert_eq!(records.len(), 2, "{text:?}");
+        assert_eq!(split_csv_line(&records[0].1).unwrap(), vec![name, "b"]);
+        // The second record starts on line 3: the first spans two.
+        assert_eq!(records[1], (3, "c,d".to_string()));
     }
 
     #[test]
@@ -337,6 +373,16 @@ mod tests {
         assert!(f.ratings[0].correct);
         assert_eq!(f.ratings[1].score, None);
         assert_eq!(f.ratings[1].line, 4);
+        // A rater's name with a line break, quoted as csv_field writes it, reads back.
+        let two = format!(
+            "{HEAD}place-cloud/ratings@1,ab,office1,{},A,book,0,1,4\n\
+             place-cloud/ratings@1,ab,office1,x,B,book,0,2,4\n",
+            csv_field("Lee\nK")
+        );
+        let e = parse_ratings(p, &two).unwrap_err().to_string();
+        assert!(e.contains("line 4: correct"), "{e}");
+        let one = two.lines().take(3).collect::<Vec<_>>().join("\n");
+        assert_eq!(parse_ratings(p, &one).unwrap().ratings[0].rater, "Lee\nK");
         for (row, needle) in [
             (
                 "place-cloud/ratings@1,ab,office1,x,A,book,0,2,4",
