@@ -83,7 +83,7 @@ fn quiet_broken_pipes() {
 
 /// The error chain joined by `: `, skipping a cause whose text the message already
 /// holds (library errors print their source inline).
-fn message(err: &anyhow::Error) -> String {
+pub(crate) fn message(err: &anyhow::Error) -> String {
     let mut out = String::new();
     for cause in err.chain() {
         let text = cause.to_string();

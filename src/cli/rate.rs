@@ -408,7 +408,7 @@ fn export(
                 );
             }
             Err(e) => {
-                let why = causes(&e);
+                let why = super::message(&e);
                 let shown = path.display().to_string();
                 if why.contains(&shown) {
                     eprintln!("place-cloud: rate export: {why}");
@@ -486,19 +486,3 @@ fn summarize(sheet: &Path, ratings: &[PathBuf], json: bool) -> anyhow::Result<Ex
     Ok(ExitCode::SUCCESS)
 }
 
-/// An error and its causes, `: `-joined, each cause left out when the text before it
-/// already says it (a library error shows its OS error's message itself).
-fn causes(e: &anyhow::Error) -> String {
-    let mut text = String::new();
-    for cause in e.chain() {
-        let c = cause.to_string();
-        if text.contains(&c) {
-            continue;
-        }
-        if !text.is_empty() {
-            text.push_str(": ");
-        }
-        text.push_str(&c);
-    }
-    text
-}
