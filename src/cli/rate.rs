@@ -485,4 +485,3 @@ fn summarize(sheet: &Path, ratings: &[PathBuf], json: bool) -> anyhow::Result<Ex
     }
     Ok(ExitCode::SUCCESS)
 }
-
