@@ -267,58 +267,44 @@ fn support_fast(b: &OrientedBox, surface: &Surface, table: &MaskTable, need: f32
 
 /// Support share of `b` on `surface`, stopping early once it cannot reach `need`.
 fn support_at_least(b: &OrientedBox, surface: &Surface, need: f32) -> Option<f32> {
-    let spacing = SUPPORT_SAMPLES_PER_CELL * surface.grid.cell;
     let g = &surface.grid;
+    share_at_least(b, g, need, |c| g.mask[c])
+}
+
+/// Whether at least `need` of `b`'s footprint samples fall on cells of `surface`
+/// whose observed points lie within [`RESTING_BAND`] of `rest` (metres).
+fn observed_at_least(b: &OrientedBox, surface: &Surface, rest: f32, need: f32) -> bool {
+    let g = &surface.grid;
+    need <= 0.0
+        || share_at_least(b, g, need, |c| (g.observed[c] - rest).abs() <= RESTING_BAND).is_some()
+}
+
+/// Share of `b`'s footprint samples whose grid cell (row-major index) `holds`, or
+/// `None` once it cannot reach `need` (the sampling stops there).
+fn share_at_least(
+    b: &OrientedBox,
+    g: &crate::scene::SurfaceGrid,
+    need: f32,
+    holds: impl Fn(usize) -> bool,
+) -> Option<f32> {
+    let spacing = SUPPORT_SAMPLES_PER_CELL * g.cell;
     let inv = 1.0 / g.cell;
-    let on_mask = |x: f32, y: f32| {
+    let on = |x: f32, y: f32| {
         let (fx, fy) = ((x - g.origin.x) * inv, (y - g.origin.y) * inv);
         fx >= 0.0 && fy >= 0.0 && {
             let (ix, iy) = (fx as usize, fy as usize);
-            ix < g.nx && iy < g.ny && g.mask[iy * g.nx + ix]
+            ix < g.nx && iy < g.ny && holds(iy * g.nx + ix)
         }
     };
     // The sample count first, so the early exit knows how many misses are allowed.
     let n = b.for_each_footprint_sample(spacing, |_| false);
     let allowed_miss = ((1.0 - need) * n as f32).floor() as usize;
     let mut miss = 0;
-    let mut failed = false;
     b.for_each_footprint_sample(spacing, |p| {
-        if !on_mask(p.x, p.y) {
-            miss += 1;
-            if miss > allowed_miss {
-                failed = true;
-                return false;
-            }
-        }
-        true
-    });
-    (!failed).then(|| (n - miss) as f32 / n as f32)
-}
-
-/// Whether at least `need` of `b`'s footprint samples fall on cells of `surface`
-/// whose observed points lie within [`RESTING_BAND`] of `rest` (metres).
-fn observed_at_least(b: &OrientedBox, surface: &Surface, rest: f32, need: f32) -> bool {
-    if need <= 0.0 {
-        return true;
-    }
-    let g = &surface.grid;
-    let inv = 1.0 / g.cell;
-    let holds = |x: f32, y: f32| {
-        let (fx, fy) = ((x - g.origin.x) * inv, (y - g.origin.y) * inv);
-        fx >= 0.0 && fy >= 0.0 && {
-            let (ix, iy) = (fx as usize, fy as usize);
-            ix < g.nx && iy < g.ny && (g.observed[iy * g.nx + ix] - rest).abs() <= RESTING_BAND
-        }
-    };
-    let spacing = SUPPORT_SAMPLES_PER_CELL * g.cell;
-    let n = b.for_each_footprint_sample(spacing, |_| false);
-    let allowed_miss = ((1.0 - need) * n as f32).floor() as usize;
-    let mut miss = 0;
-    b.for_each_footprint_sample(spacing, |p| {
-        miss += !holds(p.x, p.y) as usize;
+        miss += !on(p.x, p.y) as usize;
         miss <= allowed_miss
     });
-    miss <= allowed_miss
+    (miss <= allowed_miss).then(|| (n - miss) as f32 / n as f32)
 }
 
 /// Whether one placement is feasible, by the same rules as [`find_candidates`] but
