@@ -446,7 +446,7 @@ fn fast_candidate_search_matches_brute_force_placement_checks() {
         };
         let size = cat.info().size;
         let fast = find_candidates(&surfaces, &g, size, &settings).unwrap();
-        let blocking = place_cloud::objects::blocking_unknown(&g, &settings);
+        let blocking = place_cloud::objects::blocking_unknown(&g, &surfaces, &settings);
         // Brute force over the same lattice with the general voxel queries.
         let mut slow = Vec::new();
         for s in &surfaces {
@@ -590,6 +590,75 @@ fn candidates_need_seen_support_under_half_their_footprint() {
     }
     assert!(on_desk(&surfaces, 0.5).is_empty());
     assert!(!on_desk(&surfaces, 0.0).is_empty());
+}
+
+/// Unknown air just above a seen surface does not block: the desk's top layer of
+/// voxels (0.75-0.87 m) is made unknown, as a surface seen at a grazing angle leaves
+/// it (a seat's front edge seen from 0.44 m). Over cells whose own points were seen,
+/// unknown space starting less than `SEEN_SURFACE_CLEAR` (0.08 m) above them does
+/// not block (anything resting there would have hidden those points), so a phone lies
+/// there; a mug (0.10 m, reaching the unknown above 0.83 m) does not, and over
+/// bridged cells (no points of their own) nothing does.
+#[test]
+fn unknown_air_just_above_a_seen_surface_does_not_block() {
+    let pts = office_scan(false);
+    let mut g = grid(&pts, Some(SENSOR));
+    let surfaces = office_surfaces(&pts);
+    assert_eq!(place_cloud::objects::SEEN_SURFACE_CLEAR, 0.08);
+    let s = g.size;
+    let mut hidden = 0;
+    for iz in 0..g.dims[2] {
+        let z0 = g.origin.z + iz as f32 * s;
+        if z0 + s <= 0.76 || z0 >= 0.87 {
+            continue;
+        }
+        for iy in 0..g.dims[1] {
+            for ix in 0..g.dims[0] {
+                let (x, y) = (
+                    g.origin.x + (ix as f32 + 0.5) * s,
+                    g.origin.y + (iy as f32 + 0.5) * s,
+                );
+                let i = g.index(ix, iy, iz);
+                if (0.0..1.2).contains(&x)
+                    && (2.0..2.7).contains(&y)
+                    && g.states[i] == VoxelState::Free
+                {
+                    g.states[i] = VoxelState::Unknown;
+                    hidden += 1;
+                }
+            }
+        }
+    }
+    assert!(hidden > 500, "{hidden} voxels hidden");
+    let on_desk = |surfaces: &[Surface], size: Vector3, settings: &CandidateSettings| {
+        find_candidates(surfaces, &g, size, settings)
+            .unwrap()
+            .into_iter()
+            .filter(|c| c.surface == 1)
+            .count()
+    };
+    let phone = Category::Phone.info().size;
+    let mug = Vector3::new(0.12, 0.09, 0.10);
+    let default = CandidateSettings::default();
+    assert!(on_desk(&surfaces, phone, &default) > 100);
+    assert_eq!(on_desk(&surfaces, mug, &default), 0);
+    let all_unknown = CandidateSettings {
+        unknown_reach: f32::INFINITY,
+        ..Default::default()
+    };
+    assert!(on_desk(&surfaces, phone, &all_unknown) > 100);
+    let mut bridged = surfaces.clone();
+    bridged[1]
+        .grid
+        .observed
+        .iter_mut()
+        .for_each(|v| *v = f32::NAN);
+    let unseen = CandidateSettings {
+        min_observed: 0.0,
+        ..Default::default()
+    };
+    assert_eq!(on_desk(&bridged, phone, &unseen), 0);
+    assert!(on_desk(&surfaces, phone, &unseen) > 100);
 }
 
 #[test]

@@ -176,7 +176,7 @@ impl<'a> PerceivedValidity<'a> {
             scene,
             canonical_from_world,
             yaw_offset: x.y.atan2(x.x) as f32,
-            blocking: blocking_unknown(&scene.voxels, settings),
+            blocking: blocking_unknown(&scene.voxels, &scene.surfaces, settings),
             settings: *settings,
             tolerance,
         }

@@ -368,15 +368,65 @@ fn headroom_fits(surface: &Surface, b: &OrientedBox) -> bool {
     }
 }
 
-/// The unknown voxels that block under `settings` (a bitset by voxel index, see
-/// [`VoxelGrid::near_occupied`]), or `None` when all of them do (or none: see
-/// `unknown_blocks`).
-pub fn blocking_unknown(voxels: &VoxelGrid, settings: &CandidateSettings) -> Option<Vec<u64>> {
-    if !settings.unknown_blocks || !settings.unknown_reach.is_finite() {
+/// Unknown space lower than this above a surface cell whose own points were seen
+/// does not block, metres (0.08). Anything resting on the cell would have hidden
+/// them, so the unknown there is only unswept air: a surface seen at a grazing angle
+/// (a seat's front edge seen from 0.44 m) has no ray through the layer just above it.
+pub const SEEN_SURFACE_CLEAR: f32 = 0.08;
+
+/// The unknown voxels that block under `settings` (a bitset by voxel index), or
+/// `None` when none does (`unknown_blocks` off). With a finite `unknown_reach`, only
+/// unknown voxels near occupied ones ([`VoxelGrid::near_occupied`]) block; in either
+/// case not those whose bottom lies less than [`SEEN_SURFACE_CLEAR`] above a seen
+/// cell of one of `surfaces` (see [`crate::scene::SurfaceGrid::observed`]).
+pub fn blocking_unknown(
+    voxels: &VoxelGrid,
+    surfaces: &[Surface],
+    settings: &CandidateSettings,
+) -> Option<Vec<u64>> {
+    if !settings.unknown_blocks {
         return None;
     }
-    let k = (settings.unknown_reach / voxels.size).ceil() as usize;
-    Some(voxels.near_occupied(k))
+    let n = voxels.dims.iter().product::<usize>();
+    let mut bits = if settings.unknown_reach.is_finite() {
+        let k = (settings.unknown_reach / voxels.size).ceil() as usize;
+        voxels.near_occupied(k)
+    } else {
+        vec![u64::MAX; n.div_ceil(64)]
+    };
+    if n == 0 {
+        return Some(bits);
+    }
+    let (s, o) = (voxels.size, voxels.origin);
+    let [vx, vy, vz] = voxels.dims;
+    let layer = |z: f32| ((z - o.z) / s).floor();
+    for surface in surfaces {
+        let g = &surface.grid;
+        let (x0, y0) = (g.origin.x, g.origin.y);
+        let (x1, y1) = (x0 + g.nx as f32 * g.cell, y0 + g.ny as f32 * g.cell);
+        let col = |v: f32, a: usize, n: usize| (((v - o[a]) / s).floor().max(0.0) as usize).min(n);
+        for iy in col(y0, 1, vy)..(col(y1, 1, vy) + 1).min(vy) {
+            for ix in col(x0, 0, vx)..(col(x1, 0, vx) + 1).min(vx) {
+                let (cx, cy) = (o.x + (ix as f32 + 0.5) * s, o.y + (iy as f32 + 0.5) * s);
+                let Some((gx, gy)) = g.cell_of(cx, cy) else {
+                    continue;
+                };
+                let seen = g.observed[gy * g.nx + gx];
+                if !(g.mask[gy * g.nx + gx] && seen.is_finite()) {
+                    continue;
+                }
+                // Voxels from the one holding the seen surface up to those starting
+                // below SEEN_SURFACE_CLEAR above it.
+                let lo = layer(seen).max(0.0) as usize;
+                let hi = (layer(seen + SEEN_SURFACE_CLEAR).max(-1.0) + 1.0) as usize;
+                for iz in lo.min(vz)..hi.min(vz) {
+                    let i = voxels.index(ix, iy, iz);
+                    bits[i / 64] &= !(1 << (i % 64));
+                }
+            }
+        }
+    }
+    Some(bits)
 }
 
 /// The yaws tried on `surface`: `settings.yaws` evenly spaced, starting at the
@@ -545,7 +595,7 @@ pub fn find_candidates(
     settings.validate()?;
     check_size(size)?;
     let margin = margin_for(&[size], settings, voxels.size);
-    let blocking = blocking_unknown(voxels, settings);
+    let blocking = blocking_unknown(voxels, surfaces, settings);
     let per: Vec<Vec<Candidate>> = surfaces
         .par_iter()
         .map(|s| {
@@ -585,7 +635,7 @@ pub fn find_sized_candidates(
     }
     let sizes: Vec<Vector3> = objects.iter().map(|o| o.1).collect();
     let margin = margin_for(&sizes, settings, voxels.size);
-    let blocking = blocking_unknown(voxels, settings);
+    let blocking = blocking_unknown(voxels, surfaces, settings);
     let maps: Vec<ClearanceMap> = surfaces
         .par_iter()
         .map(|s| ClearanceMap::for_surface(s, voxels, margin, blocking.as_deref()))

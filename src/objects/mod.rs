@@ -8,7 +8,7 @@ mod clearance;
 pub use candidates::{
     blocking_unknown, boxes_overlap, check_placement, find_all_candidates, find_candidates,
     find_sized_candidates, surface_orientation, surface_yaws, Candidate, CandidateSet,
-    CandidateSettings, MIN_TESTED_HEIGHT, RESTING_BAND,
+    CandidateSettings, MIN_TESTED_HEIGHT, RESTING_BAND, SEEN_SURFACE_CLEAR,
 };
 pub use catalogue::{
     edit_distance, merge_requests, parse_object_file, parse_object_list, parse_object_text,
