@@ -122,6 +122,11 @@ impl Perception {
         lap("gravity", &mut timings);
 
         let mut surfaces = scene::extract_surfaces(&cloud, &c.surfaces);
+        if let Some(ceiling) = frame.ceiling {
+            // Nothing stands on a ceiling (see `Frame::ceiling`).
+            surfaces.retain(|s| (s.height - ceiling).abs() > CEILING_BAND);
+            surfaces.iter_mut().enumerate().for_each(|(i, s)| s.id = i);
+        }
         lap("surfaces", &mut timings);
 
         let sensor = if single_view {
@@ -151,6 +156,9 @@ impl Perception {
         })
     }
 }
+
+/// Surfaces within this height of a ceiling are the ceiling itself, metres.
+const CEILING_BAND: f32 = 0.05;
 
 /// Applies `t` to every point, in parallel (order kept).
 fn transform_points(points: &[Point3], t: &crate::math::Rigid) -> Vec<Point3> {

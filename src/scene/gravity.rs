@@ -90,6 +90,10 @@ pub struct Frame {
     pub floor_inliers: usize,
     /// Things a user should know (fallbacks, weak evidence).
     pub warnings: Vec<String>,
+    /// Height of a horizontal plane taken as the ceiling, metres (no support is kept
+    /// there); only with [`UpSource::TableFallback`] when the plane is refuted as a
+    /// table and nothing lies above it.
+    pub ceiling: Option<f32>,
 }
 
 /// One scored floor hypothesis (kept for diagnostics).
@@ -283,38 +287,118 @@ pub fn find_frame_explained<R: rand::Rng>(
                 let key = |h: &FloorHypothesis| h.support * (1.0 - h.prior_deg / 90.0);
                 key(b).total_cmp(&key(a))
             });
-            let Some(table) = all.first().copied() else {
+            let Some(&best) = all.first() else {
                 return Err(stage(format!(
                     "{}: no floor and no horizontal plane found; give --up x,y,z",
                     cloud.provenance.path.display()
                 )));
             };
-            let inliers = count_near(&cloud.points, &table.plane, t);
-            warnings.push(format!(
-                "no floor visible: up is the normal of the dominant horizontal plane \
-                 ({:.0}% of the points, {:.2} m below the sensor), taken as a table \
-                 {FALLBACK_TABLE_HEIGHT} m above an unseen floor",
-                100.0 * table.support,
-                table.sensor_height
-            ));
-            let floor = Plane {
-                normal: table.plane.normal,
-                offset: table.plane.offset + FALLBACK_TABLE_HEIGHT,
+            // A table stands on the floor: a plane with much of the scan far below the
+            // floor it implies is no table (a wall fragment under its ceiling).
+            let deep = |h: &FloorHypothesis| {
+                share_below(&pts, &h.plane, FALLBACK_TABLE_HEIGHT + TABLE_FLOOR_SLACK)
             };
-            let confidence = 0.5 * confidence_of(&table, &all);
-            let frame = build_frame(
-                &floor,
-                &origin,
-                UpSource::TableFallback,
-                confidence,
-                inliers,
-                warnings,
-            );
+            let frame = if let Some(&table) = all.iter().find(|h| deep(h) <= MAX_BELOW_TABLE_FLOOR)
+            {
+                let inliers = count_near(&cloud.points, &table.plane, t);
+                warnings.push(format!(
+                    "no floor visible: up is the normal of the dominant horizontal plane \
+                     ({:.0}% of the points, {:.2} m below the sensor), taken as a table \
+                     {FALLBACK_TABLE_HEIGHT} m above an unseen floor",
+                    100.0 * table.support,
+                    table.sensor_height
+                ));
+                let floor = Plane {
+                    normal: table.plane.normal,
+                    offset: table.plane.offset + FALLBACK_TABLE_HEIGHT,
+                };
+                let confidence = 0.5 * confidence_of(&table, &all);
+                build_frame(
+                    &floor,
+                    &origin,
+                    UpSource::TableFallback,
+                    confidence,
+                    inliers,
+                    warnings,
+                )
+            } else {
+                plane_over_deep_scan(cloud, &pts, &best, &all, &origin, t, warnings)
+            };
             let mut report = hyps;
             report.extend(fallbacks);
             Ok((frame, report))
         }
     }
+}
+
+/// Slack below the floor a table fallback implies before points there refute it,
+/// metres (0.30): a counter is up to ~0.9-1.0 m high, depth noise and reflections
+/// reach a little further.
+const TABLE_FLOOR_SLACK: f32 = 0.30;
+/// Largest share of points allowed that far below a fallback table's floor.
+const MAX_BELOW_TABLE_FLOOR: f32 = 0.05;
+/// Largest share of points above a plane taken as the ceiling (noise, a lamp cord).
+const MAX_ABOVE_CEILING: f32 = 0.01;
+
+/// Share of `pts` more than `depth` metres below `plane` (its normal is up).
+fn share_below(pts: &[Point3], plane: &Plane, depth: f32) -> f32 {
+    let n = pts.iter().filter(|p| plane.distance(p) < -depth).count();
+    n as f32 / pts.len().max(1) as f32
+}
+
+/// No floor, and the dominant horizontal plane `best` has much of the scan farther
+/// below it than any table's floor: up is still its normal, but the floor is put at
+/// the lowest points (0.5 % quantile: heights are then lower bounds), and when
+/// nothing lies above the plane it is the ceiling (`Frame::ceiling`, where nothing is
+/// placed): a fused fragment of a wall under its ceiling.
+fn plane_over_deep_scan(
+    cloud: &PointCloud,
+    pts: &[Point3],
+    best: &FloorHypothesis,
+    all: &[FloorHypothesis],
+    origin: &Point3,
+    t: f32,
+    mut warnings: Vec<String>,
+) -> Frame {
+    let mut hs: Vec<f32> = pts.iter().map(|p| best.plane.distance(p)).collect();
+    let above = hs.iter().filter(|&&h| h > 2.5 * t).count() as f32 / hs.len().max(1) as f32;
+    let k = hs.len() / 200;
+    let lowest = if hs.is_empty() {
+        0.0
+    } else {
+        *hs.select_nth_unstable_by(k, f32::total_cmp).1
+    };
+    let height = (-lowest).max(0.0);
+    let ceiling = above <= MAX_ABOVE_CEILING;
+    warnings.push(format!(
+        "no floor visible: the dominant horizontal plane ({:.0}% of the points) has {:.0}% \
+         of the scan more than {:.2} m below it, so it is no table; {} the floor is put \
+         at the lowest points, {height:.2} m below it (heights are lower bounds); give \
+         --up x,y,z if this is wrong",
+        100.0 * best.support,
+        100.0 * share_below(pts, &best.plane, FALLBACK_TABLE_HEIGHT + TABLE_FLOOR_SLACK),
+        FALLBACK_TABLE_HEIGHT + TABLE_FLOOR_SLACK,
+        if ceiling {
+            "nothing lies above it, so it is taken as the ceiling (nothing is put there);"
+        } else {
+            "it is kept as a high surface;"
+        }
+    ));
+    let floor = Plane {
+        normal: best.plane.normal,
+        offset: best.plane.offset + height,
+    };
+    let inliers = count_near(&cloud.points, &best.plane, t);
+    let mut frame = build_frame(
+        &floor,
+        origin,
+        UpSource::TableFallback,
+        0.25 * confidence_of(best, all),
+        inliers,
+        warnings,
+    );
+    frame.ceiling = ceiling.then_some(height);
+    frame
 }
 
 fn stage(problem: String) -> crate::Error {
@@ -569,6 +653,7 @@ fn build_frame(
         confidence,
         floor_inliers: inliers,
         warnings,
+        ceiling: None,
     }
 }
 
@@ -638,6 +723,55 @@ mod tests {
             let o = f.canonical_from_sensor * nalgebra::Point3::<f64>::origin();
             assert!(o.x.abs() < 1e-6 && o.y.abs() < 1e-6 && (o.z - 1.2).abs() < 0.02);
         }
+    }
+
+    /// A fused fragment of a wall under its ceiling, no floor, in its first camera's
+    /// frame (y down, looking along +z at the wall 2 m ahead) as Open3D's
+    /// `fragment.pcd` is: the wall 2.4 m wide from 2.1 m below the ceiling up to it,
+    /// and a 0.2 m strip of ceiling, 0.95 m below the coordinate origin (a fused
+    /// fragment's origin need not be where a camera was). The strip is the only
+    /// horizontal plane, but most points lie more than 1.04 m below it, so it is no
+    /// table: it is the ceiling, and the floor is put at the lowest points. With a
+    /// short wall (0.5 m) it is still taken as a table at 0.74 m.
+    #[test]
+    fn a_wall_under_its_ceiling_is_no_table() {
+        let fragment = |wall: f32| {
+            let mut rng = crate::rng::Rng::seed_from_u64(3);
+            // World: x right, y forward, z up; camera = (x, -z, y).
+            let cam = |x: f32, y: f32, z: f32| Point3::new(x, -z, y);
+            let mut pts = Vec::new();
+            for _ in 0..20_000 {
+                let (x, z) = (rng.random_range(-1.2..1.2f32), rng.random_range(-wall..0.0));
+                pts.push(cam(x, 2.0, -0.95 + z));
+            }
+            for _ in 0..3_000 {
+                let (x, y) = (
+                    rng.random_range(-1.2..1.2f32),
+                    rng.random_range(1.8..2.0f32),
+                );
+                pts.push(cam(x, y, -0.95 + rng.random_range(-0.003..0.003)));
+            }
+            PointCloud::from_points(pts)
+        };
+        let mut rng = crate::rng::stream(0, "gravity", 0);
+        let f = find_frame(&fragment(2.1), &GravitySettings::default(), &mut rng).unwrap();
+        assert_eq!(f.source, UpSource::TableFallback);
+        assert!(f.normal_sensor.y < -0.99, "{:?}", f.normal_sensor);
+        let c = f.ceiling.expect("the strip is the ceiling");
+        assert!((c - 2.1).abs() < 0.03, "ceiling {c}");
+        assert!(
+            f.warnings.iter().any(|w| w.contains("ceiling")),
+            "{:?}",
+            f.warnings
+        );
+        let mut rng = crate::rng::stream(0, "gravity", 0);
+        let f = find_frame(&fragment(0.5), &GravitySettings::default(), &mut rng).unwrap();
+        assert_eq!(f.ceiling, None);
+        let strip = f.canonical_from_sensor * nalgebra::Point3::new(0.0, 0.95, 1.9);
+        assert!(
+            (strip.z - f64::from(FALLBACK_TABLE_HEIGHT)).abs() < 0.01,
+            "{strip}"
+        );
     }
 
     /// A fused z-up room scan, 5 x 4 x 2.6 m, with a desk and a sofa seat, unorganised.
