@@ -244,6 +244,7 @@ fn fit_together(scan: &Path, desk: usize, cats: &[Category]) -> bool {
             count: 1,
             size: None,
             typical: None,
+            name: None,
         })
         .collect();
     let p = prepare_scan(

@@ -158,6 +158,58 @@ fn bare_scan_form_runs_the_main_job() {
     assert!(so.contains("1 of 1 objects placed by human"), "{so}");
 }
 
+/// An object asked for by an alias keeps that name in the outputs: the table,
+/// arrangement.json's `name` (beside its category) and index.html, which reads
+/// `mug 1`, `mug 2` and `plate`, not `dishware 1` to `3` (the pictures' labels
+/// come from the same `instance_labels`).
+#[test]
+fn objects_asked_by_an_alias_are_shown_by_it() {
+    let out = std::env::temp_dir().join(format!("pc-alias-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let so = ok(&[
+        "clouds/office_small.ply",
+        "--objects",
+        "mug:2,plate,book",
+        "--no-pictures",
+        "--out",
+        path_str(&out),
+    ]);
+    assert!(so.contains("  mug 0 ") && so.contains("  mug 1 "), "{so}");
+    assert!(
+        so.contains("  plate 2 ") && !so.contains("dishware"),
+        "{so}"
+    );
+    let a: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("arrangement.json")).unwrap())
+            .unwrap();
+    let objects = a["objects"].as_array().unwrap();
+    let got: Vec<(&str, u64, Option<&str>)> = objects
+        .iter()
+        .map(|o| {
+            (
+                o["category"].as_str().unwrap(),
+                o["instance"].as_u64().unwrap(),
+                o["name"].as_str(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("dishware", 0, Some("mug")),
+            ("dishware", 1, Some("mug")),
+            ("dishware", 2, Some("plate")),
+            ("book", 0, None)
+        ]
+    );
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        html.contains("<td>mug 1</td>") && html.contains("<td>plate</td>"),
+        "{html}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 #[test]
 fn unknown_flag_is_a_usage_error() {
     let out = run(&["inspect", "x.ply", "--bogus"]);

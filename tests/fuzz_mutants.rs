@@ -530,6 +530,7 @@ fn place(src: &ScanSource) -> Option<usize> {
         count: 1,
         size: None,
         typical: None,
+        name: None,
     }];
     let scan = prepare_scan(src, &request, None, &ScanSettings::default(), &|_| {}).ok()?;
     let method = FittedMethod::fit("dp", None, &[], SEED).ok()?;

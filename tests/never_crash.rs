@@ -154,6 +154,7 @@ fn requests(cats: &[(Category, usize)]) -> Vec<ObjectRequest> {
             count,
             size: None,
             typical: None,
+            name: None,
         })
         .collect()
 }

@@ -152,6 +152,7 @@ fn req(cat: Category, count: usize) -> ObjectRequest {
         count,
         size: None,
         typical: None,
+        name: None,
     }
 }
 

@@ -56,7 +56,11 @@ pub fn render(r: &ArrangementReport, out: Option<(&Path, &[String])>) -> String 
         "object", "surface", "position x, y, z (m)", "yaw°", "explained by", "share", "plaus."
     );
     for o in &r.objects {
-        let name = format!("{} {}", o.category, o.instance);
+        let name = format!(
+            "{} {}",
+            o.name.as_deref().unwrap_or(&o.category),
+            o.instance
+        );
         if !o.placed {
             let _ = writeln!(
                 s,

@@ -313,17 +313,7 @@ fn export(
     // Each sheet lists its request, one row per instance.
     let sheet_lists: Vec<Vec<place_cloud::rating::KeyObject>> = requests
         .iter()
-        .map(|request| {
-            request
-                .iter()
-                .flat_map(|r| {
-                    (0..r.count).map(|i| place_cloud::rating::KeyObject {
-                        category: r.category.name().to_string(),
-                        instance: i,
-                    })
-                })
-                .collect()
-        })
+        .map(|request| place_cloud::rating::request_objects(request))
         .collect();
     let all_objects: Vec<place_cloud::rating::KeyObject> =
         sheet_lists.iter().flatten().cloned().collect();

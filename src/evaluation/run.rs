@@ -390,6 +390,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                 count: room.count(category),
                 size: None,
                 typical: None,
+                name: None,
             }];
             let placements = placer
                 .place(
@@ -422,6 +423,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                     count: o.count,
                     size: None,
                     typical: None,
+                    name: None,
                 })
                 .collect();
             let placements = placer

@@ -182,6 +182,7 @@ pub fn picture_objects(
     let arr = &result.arrangement;
     let mut people: Vec<(Skeleton, String)> = Vec::new();
     let mut objects = Vec::new();
+    let labels = crate::objects::instance_labels(&scan.request);
     for (k, (p, e)) in arr.placements.iter().zip(&arr.explanations).enumerate() {
         let Outcome::Placed { position, yaw, .. } = p.outcome else {
             continue;
@@ -198,18 +199,8 @@ pub fn picture_objects(
                     }
                 },
             );
-        let count: usize = scan
-            .request
-            .iter()
-            .filter(|r| r.category == p.category)
-            .map(|r| r.count)
-            .sum();
         objects.push(PictureObject {
-            label: if count > 1 {
-                format!("{} {}", p.category.name(), p.instance + 1)
-            } else {
-                p.category.name().to_string()
-            },
+            label: labels.get(k).cloned().unwrap_or_default(),
             b: OrientedBox::new(position, yaw, scan.sizes[k]),
             color: OBJECT_COLORS[k % OBJECT_COLORS.len()],
             person,
@@ -330,6 +321,7 @@ fn placement_heatmaps(
     let arr = &result.arrangement;
     let mut files = Vec::new();
     let mut pics = Vec::new();
+    let labels = crate::objects::instance_labels(&scan.request);
     for (k, (p, heat)) in arr.placements.iter().zip(&arr.heat).enumerate() {
         if heat.is_empty() {
             continue;
@@ -341,17 +333,12 @@ fn placement_heatmaps(
             .map(|r| r.count)
             .sum::<usize>()
             > 1;
-        let (file, label) = if several {
-            (
-                format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1),
-                format!("{} {}", p.category.name(), p.instance + 1),
-            )
+        let file = if several {
+            format!("heatmap_{}_{}.png", p.category.name(), p.instance + 1)
         } else {
-            (
-                format!("heatmap_{}.png", p.category.name()),
-                p.category.name().to_string(),
-            )
+            format!("heatmap_{}.png", p.category.name())
         };
+        let label = labels.get(k).cloned().unwrap_or_default();
         let chosen = match p.outcome {
             Outcome::Placed { position, yaw, .. } => {
                 Some(OrientedBox::new(position, yaw, scan.sizes[k]))

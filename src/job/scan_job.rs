@@ -225,6 +225,11 @@ impl PreparedScan {
     ) -> ArrangementReport {
         let scene = &self.room.scene;
         let c_from_s = &scene.frame.canonical_from_sensor;
+        let names: Vec<Option<String>> = self
+            .request
+            .iter()
+            .flat_map(|r| std::iter::repeat_n(r.name.clone(), r.count))
+            .collect();
         let objects = arr
             .placements
             .iter()
@@ -235,6 +240,7 @@ impl PreparedScan {
                 let size = [size.x, size.y, size.z].map(|v| r4(v as f64));
                 let mut o = ObjectJson {
                     category: p.category.name().into(),
+                    name: names.get(k).cloned().flatten(),
                     instance: p.instance,
                     placed: false,
                     position: None,

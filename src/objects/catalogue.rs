@@ -477,6 +477,9 @@ pub struct ObjectRequest {
     /// with one ([`TYPICAL_SIZES`]: a mug, not the category's plate-sized box), used
     /// when neither `size` nor the catalogue (`--sizes`) overrides the category's.
     pub typical: Option<Vector3>,
+    /// The alias it was asked by, when not the category's own name ([`alias_name`]:
+    /// `mug` for dishware), shown in outputs in place of the category's name.
+    pub name: Option<String>,
 }
 
 /// Default boxes (w, d, h, metres) of aliases that name one kind of thing much smaller
@@ -492,6 +495,61 @@ pub const TYPICAL_SIZES: &[(&str, [f32; 3])] = &[
     ("bowl", [0.16, 0.16, 0.07]),
 ];
 
+/// The alias `name` reads as (normalised, singular, as [`Category::parse`] reads it),
+/// when it names its category by another word: `Mugs` gives `mug`; a category's own
+/// name (`book`, `books`) or an unknown name gives `None`.
+pub fn alias_name(name: &str) -> Option<String> {
+    let norm = normalise(name);
+    for form in singular_forms(&norm) {
+        if TABLE.iter().any(|row| row.1 == form) {
+            return None;
+        }
+        if ALIASES.iter().any(|(a, _)| *a == form) {
+            return Some(form);
+        }
+    }
+    None
+}
+
+/// Per requested instance, in request order: the name to show it by (its alias, else
+/// its category's), numbered from 1 (`mug 2`) when that name has more than one
+/// instance.
+pub fn instance_labels(request: &[ObjectRequest]) -> Vec<String> {
+    let shown = |r: &ObjectRequest| {
+        r.name
+            .clone()
+            .unwrap_or_else(|| r.category.name().to_string())
+    };
+    let mut out = Vec::new();
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for r in request {
+        let name = shown(r);
+        let total: usize = request
+            .iter()
+            .filter(|q| shown(q) == name)
+            .map(|q| q.count)
+            .sum();
+        for _ in 0..r.count {
+            let k = match seen.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, k)) => {
+                    *k += 1;
+                    *k
+                }
+                None => {
+                    seen.push((name.clone(), 1));
+                    1
+                }
+            };
+            out.push(if total > 1 {
+                format!("{name} {k}")
+            } else {
+                name.clone()
+            });
+        }
+    }
+    out
+}
+
 /// The typical size of `name` (an alias of [`TYPICAL_SIZES`], plurals read as with
 /// [`Category::parse`]), if it has one.
 pub fn typical_size(name: &str) -> Option<Vector3> {
@@ -504,15 +562,17 @@ pub fn typical_size(name: &str) -> Option<Vector3> {
     })
 }
 
-/// Requests of one category, size and typical size merged into one, counts added,
+/// Requests of one category, size, typical size and name merged into one, counts added,
 /// in first-seen order.
 pub fn merge_requests(parsed: Vec<ObjectRequest>) -> Vec<ObjectRequest> {
     let mut out: Vec<ObjectRequest> = Vec::new();
     for req in parsed {
-        match out
-            .iter_mut()
-            .find(|o| o.category == req.category && o.size == req.size && o.typical == req.typical)
-        {
+        match out.iter_mut().find(|o| {
+            o.category == req.category
+                && o.size == req.size
+                && o.typical == req.typical
+                && o.name == req.name
+        }) {
             Some(o) => o.count += req.count,
             None => out.push(req),
         }
@@ -554,6 +614,7 @@ pub fn parse_object_list(list: &str) -> Result<Vec<ObjectRequest>> {
             count,
             size: None,
             typical: typical_size(name),
+            name: alias_name(name),
         });
     }
     Ok(out)
@@ -618,6 +679,7 @@ pub fn parse_object_text(text: &str, path: &Path) -> Result<Vec<ObjectRequest>> 
             count,
             size,
             typical: typical_size(&name),
+            name: alias_name(&name),
         });
     }
     if out.is_empty() {
@@ -707,6 +769,26 @@ mod tests {
         assert_eq!(edit_distance("lpatop", "laptop"), 1);
         assert_eq!(edit_distance("", "pen"), 3);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn aliases_keep_the_name_they_were_asked_by() {
+        assert_eq!(alias_name("Mugs").as_deref(), Some("mug"));
+        assert_eq!(alias_name("coffee mug").as_deref(), Some("coffee_mug"));
+        assert_eq!(alias_name("books"), None);
+        assert_eq!(alias_name("dishware"), None);
+        assert_eq!(alias_name("no_such_thing"), None);
+        let r = parse_object_list("mug:2,plate,book,notebook").unwrap();
+        let names: Vec<Option<&str>> = r.iter().map(|q| q.name.as_deref()).collect();
+        assert_eq!(names, [Some("mug"), Some("plate"), None, Some("notebook")]);
+        assert_eq!(
+            instance_labels(&r),
+            ["mug 1", "mug 2", "plate", "book", "notebook"]
+        );
+        // Mugs and plates stay apart when merged; two mug requests merge.
+        let m = merge_requests(parse_object_list("mug,plate,mug").unwrap());
+        assert_eq!(m.len(), 2);
+        assert_eq!((m[0].name.as_deref(), m[0].count), (Some("mug"), 2));
     }
 
     #[test]

@@ -11,8 +11,8 @@ pub use candidates::{
     CandidateSettings, MIN_TESTED_HEIGHT, RESTING_BAND, SEEN_SURFACE_CLEAR,
 };
 pub use catalogue::{
-    edit_distance, merge_requests, parse_object_file, parse_object_list, parse_object_text,
-    typical_size, Catalogue, Category, CategoryInfo, ObjectRequest, ALIASES, MAX_COUNT,
-    TYPICAL_SIZES,
+    alias_name, edit_distance, instance_labels, merge_requests, parse_object_file,
+    parse_object_list, parse_object_text, typical_size, Catalogue, Category, CategoryInfo,
+    ObjectRequest, ALIASES, MAX_COUNT, TYPICAL_SIZES,
 };
 pub use clearance::{ClearanceMap, HEIGHT_WINDOW, SURFACE_BAND};

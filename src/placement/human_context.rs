@@ -1349,6 +1349,7 @@ fn for_each_held_out(
                 count: 1,
                 size: None,
                 typical: None,
+                name: None,
             }];
             let task = PlacementTask {
                 room: ex.room,

@@ -68,6 +68,6 @@ pub use ratings_csv::{
     parse_ratings, read_ratings, Rating, RatingsFile, RATINGS_COLUMNS, RATINGS_FORMAT,
 };
 pub use sheet_export::{
-    blind_pictures, canonical_cloud, letter, placement_rows, sheet_camera, sheet_names,
-    sheet_objects, shuffled_methods, write_export,
+    blind_pictures, canonical_cloud, letter, placement_rows, request_objects, sheet_camera,
+    sheet_names, sheet_objects, shuffled_methods, write_export,
 };

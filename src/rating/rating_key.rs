@@ -17,6 +17,10 @@ pub struct KeyObject {
     pub category: String,
     /// 0-based index among the objects of its category (as in arrangement.json).
     pub instance: usize,
+    /// The alias it was asked by (`mug`), shown on the sheet, when not the category's
+    /// name.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub name: Option<String>,
 }
 
 /// One letter of one sheet.
@@ -145,6 +149,7 @@ mod tests {
         let o = vec![KeyObject {
             category: "book".into(),
             instance: 0,
+            name: None,
         }];
         let a = export_id(0, &m, &s, &o);
         assert_eq!(a, export_id(0, &m, &s, &o));

@@ -368,10 +368,12 @@ mod tests {
             KeyObject {
                 category: "book".into(),
                 instance: 0,
+                name: None,
             },
             KeyObject {
                 category: "book".into(),
                 instance: 1,
+                name: None,
             },
         ];
         let rows = vec![

@@ -296,10 +296,12 @@ mod tests {
             KeyObject {
                 category: "book".into(),
                 instance: 0,
+                name: None,
             },
             KeyObject {
                 category: "book".into(),
                 instance: 1,
+                name: None,
             },
         ];
         let sheet = |name: &str, a: &str, b: &str| KeySheet {

@@ -5,6 +5,7 @@
 use super::rating_key::{KeyObject, RatingKey, KEY_FILE};
 use super::rating_sheet::{csv_format_text, PlacementRow, SheetPicture, HOW_TO_RATE};
 use crate::job::{picture_objects, JobResult, PreparedScan};
+use crate::objects::ObjectRequest;
 use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
     Canvas, PerspectiveSettings, PinholeCamera, Viewpoint,
@@ -40,23 +41,35 @@ pub fn shuffled_methods(n: usize, seed: u64, scan_index: usize) -> Vec<usize> {
 
 /// The scan's requested objects, one per instance, in request order.
 pub fn sheet_objects(scan: &PreparedScan) -> Vec<KeyObject> {
-    scan.request
+    request_objects(&scan.request)
+}
+
+/// One [`KeyObject`] per requested instance, in request order, numbered within its
+/// category across requests (as arrangement.json numbers them).
+pub fn request_objects(request: &[ObjectRequest]) -> Vec<KeyObject> {
+    request
         .iter()
-        .flat_map(|r| {
-            (0..r.count).map(move |i| KeyObject {
+        .scan([0usize; 19], |next, r| {
+            let first = next[r.category.index()];
+            next[r.category.index()] += r.count;
+            Some((0..r.count).map(move |i| KeyObject {
                 category: r.category.name().to_string(),
-                instance: i,
-            })
+                instance: first + i,
+                name: r.name.clone(),
+            }))
         })
+        .flatten()
         .collect()
 }
 
 /// The display label of an object instance (`book 2` when the category repeats).
 pub fn object_label(objects: &[KeyObject], o: &KeyObject) -> String {
-    let count = objects.iter().filter(|x| x.category == o.category).count();
-    let name = o.category.replace('_', " ");
-    if count > 1 {
-        format!("{name} {}", o.instance + 1)
+    let shown = |x: &KeyObject| x.name.as_deref().unwrap_or(&x.category).replace('_', " ");
+    let name = shown(o);
+    let same: Vec<&KeyObject> = objects.iter().filter(|x| shown(x) == name).collect();
+    if same.len() > 1 {
+        let k = same.iter().position(|x| *x == o).unwrap_or(0);
+        format!("{name} {}", k + 1)
     } else {
         name
     }

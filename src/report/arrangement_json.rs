@@ -96,11 +96,32 @@ impl Default for Conventions {
     }
 }
 
+/// The name to show each object by, in order: its alias (`name`), else its category;
+/// numbered from 1 (`mug 2`) when that name has more than one instance.
+pub fn object_labels(objects: &[ObjectJson]) -> Vec<String> {
+    let shown = |o: &ObjectJson| o.name.clone().unwrap_or_else(|| o.category.clone());
+    let names: Vec<String> = objects.iter().map(shown).collect();
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            if names.iter().filter(|m| *m == n).count() > 1 {
+                format!("{n} {}", names[..=i].iter().filter(|m| *m == n).count())
+            } else {
+                n.clone()
+            }
+        })
+        .collect()
+}
+
 /// One requested instance.
 #[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct ObjectJson {
     /// Category name.
     pub category: String,
+    /// The alias it was asked by (`mug` for `dishware`), when not the category's name.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub name: Option<String>,
     /// Instance index within the category.
     pub instance: usize,
     /// Whether it was placed.

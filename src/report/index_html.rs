@@ -94,13 +94,8 @@ pub fn index_html(report: &ArrangementReport, pictures: &[String]) -> String {
         <th>surface</th><th>position x, y, z (m)</th><th>yaw (°)</th>\
         <th>explained by</th><th>sample share</th><th>plausibility</th></tr>\n",
     );
-    let several = |cat: &str| report.objects.iter().filter(|o| o.category == cat).count() > 1;
-    for o in &report.objects {
-        let name = if several(&o.category) {
-            format!("{} {}", o.category, o.instance + 1)
-        } else {
-            o.category.clone()
-        };
+    let labels = super::arrangement_json::object_labels(&report.objects);
+    for (o, name) in report.objects.iter().zip(labels) {
         if !o.placed {
             h.push_str(&format!(
                 "<tr class=\"unplaced\"><td>{}</td><td colspan=\"5\">not placed: {}</td></tr>\n",
