@@ -454,15 +454,6 @@ impl HumanPlacer {
                 crate::humans::find_pose_candidates(&task.room.scene, &self.settings.poses);
             &owned_poses
         };
-        // `human`: people sit on chairs, sofas and beds, not on a cabinet top or a
-        // table that merely has seat height.
-        let seated_poses;
-        let poses: &PoseSet = if self.variant == Variant::Human {
-            seated_poses = sat_on_seats(poses, &task.room.scene.surfaces);
-            &seated_poses
-        } else {
-            poses
-        };
         lap("poses", &mut timings);
 
         let mut slots = self.slots(task);
@@ -1006,28 +997,6 @@ const RAISED_CATEGORIES: [Category; 15] = [
     Category::Cushion,
 ];
 
-/// `human`: the poses of `poses` but those sitting on a surface whose furniture is
-/// no seat, sofa, bed or low table (a cabinet top, a table, a counter or a shelf of
-/// seat height: white box tops at 0.55 m are not sat on).
-fn sat_on_seats(poses: &PoseSet, surfaces: &[crate::scene::Surface]) -> PoseSet {
-    let seat = |i: usize| {
-        surfaces.get(i).is_none_or(|s| {
-            matches!(
-                s.furniture,
-                Furniture::Seat | Furniture::Sofa | Furniture::Bed | Furniture::LowTable
-            )
-        })
-    };
-    PoseSet {
-        candidates: poses
-            .candidates
-            .iter()
-            .filter(|c| !c.kind.is_sitting() || seat(c.surface))
-            .copied()
-            .collect(),
-    }
-}
-
 /// Highest surface a standing person puts things on by hand, metres: an adult's
 /// overhead reach is about 2.0-2.1 m, and a surface above 2.0 m needs a step.
 const REACH_TOP: f32 = 2.0;
@@ -1451,69 +1420,6 @@ mod tests {
         for v in [Variant::Dp, Variant::DpObj, Variant::Fmm] {
             assert_eq!(default_model(v).categories.len(), 19);
         }
-    }
-
-    /// `human` keeps standing poses and sitting poses on seats, sofas, beds and low
-    /// tables, and drops sitting poses on a seat-height cabinet top or table.
-    #[test]
-    fn human_sits_only_on_seat_furniture() {
-        use crate::humans::{PoseCandidate, PoseType, Skeleton};
-        use crate::scene::{Surface, SurfaceGrid, SurfaceKind};
-        let top = |id: usize, furniture: Furniture| Surface {
-            id,
-            kind: SurfaceKind::Seat,
-            furniture,
-            furniture_confidence: 0.7,
-            height: 0.5,
-            area: 0.3,
-            grid: SurfaceGrid {
-                origin: crate::math::Point2::new(0.0, 0.0),
-                cell: 0.03,
-                nx: 1,
-                ny: 1,
-                mask: vec![true],
-                headroom: vec![f32::INFINITY],
-                observed: vec![0.5],
-            },
-            polygon: Vec::new(),
-            support_points: 10,
-        };
-        let surfaces: Vec<Surface> = [
-            Furniture::Floor,
-            Furniture::Seat,
-            Furniture::CabinetTop,
-            Furniture::Sofa,
-            Furniture::Table,
-        ]
-        .into_iter()
-        .enumerate()
-        .map(|(i, f)| top(i, f))
-        .collect();
-        let pose = |kind: PoseType, surface: usize| {
-            let root = Point3::new(0.0, 0.0, 0.9);
-            PoseCandidate {
-                kind,
-                root,
-                yaw: 0.0,
-                surface,
-                skeleton: Skeleton::build(kind, root, 0.0, &Default::default()),
-            }
-        };
-        let all = PoseSet {
-            candidates: vec![
-                pose(PoseType::Standing, 0),
-                pose(PoseType::SittingUpright, 1),
-                pose(PoseType::SittingUpright, 2),
-                pose(PoseType::SittingReclined, 3),
-                pose(PoseType::SittingForward, 4),
-            ],
-        };
-        let kept: Vec<usize> = sat_on_seats(&all, &surfaces)
-            .candidates
-            .iter()
-            .map(|c| c.surface)
-            .collect();
-        assert_eq!(kept, [0, 1, 3]);
     }
 
     #[test]
