@@ -520,34 +520,28 @@ pub fn instance_labels(request: &[ObjectRequest]) -> Vec<String> {
             .clone()
             .unwrap_or_else(|| r.category.name().to_string())
     };
-    let mut out = Vec::new();
-    let mut seen: Vec<(String, usize)> = Vec::new();
-    for r in request {
-        let name = shown(r);
-        let total: usize = request
+    numbered_labels(
+        request
             .iter()
-            .filter(|q| shown(q) == name)
-            .map(|q| q.count)
-            .sum();
-        for _ in 0..r.count {
-            let k = match seen.iter_mut().find(|(n, _)| *n == name) {
-                Some((_, k)) => {
-                    *k += 1;
-                    *k
-                }
-                None => {
-                    seen.push((name.clone(), 1));
-                    1
-                }
-            };
-            out.push(if total > 1 {
-                format!("{name} {k}")
+            .flat_map(|r| std::iter::repeat_n(shown(r), r.count))
+            .collect(),
+    )
+}
+
+/// `names` with each name that occurs more than once numbered from 1 in order
+/// (`mug 1`, `mug 2`), the others as they are.
+pub fn numbered_labels(names: Vec<String>) -> Vec<String> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            if names.iter().filter(|m| *m == n).count() > 1 {
+                format!("{n} {}", names[..=i].iter().filter(|m| *m == n).count())
             } else {
-                name.clone()
-            });
-        }
-    }
-    out
+                n.clone()
+            }
+        })
+        .collect()
 }
 
 /// The typical size of `name` (an alias of [`TYPICAL_SIZES`], plurals read as with

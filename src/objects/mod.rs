@@ -11,7 +11,7 @@ pub use candidates::{
     CandidateSettings, MIN_TESTED_HEIGHT, RESTING_BAND, SEEN_SURFACE_CLEAR,
 };
 pub use catalogue::{
-    alias_name, edit_distance, instance_labels, merge_requests, parse_object_file,
+    alias_name, edit_distance, instance_labels, merge_requests, numbered_labels, parse_object_file,
     parse_object_list, parse_object_text, typical_size, Catalogue, Category, CategoryInfo,
     ObjectRequest, ALIASES, MAX_COUNT, TYPICAL_SIZES,
 };

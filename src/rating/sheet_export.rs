@@ -65,14 +65,12 @@ pub fn request_objects(request: &[ObjectRequest]) -> Vec<KeyObject> {
 /// The display label of an object instance (`book 2` when the category repeats).
 pub fn object_label(objects: &[KeyObject], o: &KeyObject) -> String {
     let shown = |x: &KeyObject| x.name.as_deref().unwrap_or(&x.category).replace('_', " ");
-    let name = shown(o);
-    let same: Vec<&KeyObject> = objects.iter().filter(|x| shown(x) == name).collect();
-    if same.len() > 1 {
-        let k = same.iter().position(|x| *x == o).unwrap_or(0);
-        format!("{name} {}", k + 1)
-    } else {
-        name
-    }
+    let labels = crate::objects::numbered_labels(objects.iter().map(shown).collect());
+    objects
+        .iter()
+        .position(|x| x == o)
+        .map(|i| labels[i].clone())
+        .unwrap_or_else(|| shown(o))
 }
 
 /// The table rows of one result: per object of [`sheet_objects`], its surface

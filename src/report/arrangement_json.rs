@@ -99,19 +99,12 @@ impl Default for Conventions {
 /// The name to show each object by, in order: its alias (`name`), else its category;
 /// numbered from 1 (`mug 2`) when that name has more than one instance.
 pub fn object_labels(objects: &[ObjectJson]) -> Vec<String> {
-    let shown = |o: &ObjectJson| o.name.clone().unwrap_or_else(|| o.category.clone());
-    let names: Vec<String> = objects.iter().map(shown).collect();
-    names
-        .iter()
-        .enumerate()
-        .map(|(i, n)| {
-            if names.iter().filter(|m| *m == n).count() > 1 {
-                format!("{n} {}", names[..=i].iter().filter(|m| *m == n).count())
-            } else {
-                n.clone()
-            }
-        })
-        .collect()
+    crate::objects::numbered_labels(
+        objects
+            .iter()
+            .map(|o| o.name.clone().unwrap_or_else(|| o.category.clone()))
+            .collect(),
+    )
 }
 
 /// One requested instance.

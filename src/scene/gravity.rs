@@ -191,12 +191,9 @@ pub fn find_frame_explained<R: rand::Rng>(
                     "no floor plane along the given up; the floor is put at the lowest points"
                         .to_string(),
                 );
-                let mut hs: Vec<f32> = pts.iter().map(|p| up.dot(&p.coords)).collect();
-                let k = hs.len() / 200;
-                let (_, m, _) = hs.select_nth_unstable_by(k, f32::total_cmp);
                 Plane {
                     normal: up,
-                    offset: -*m,
+                    offset: -lowest_height(&pts, |p| up.dot(&p.coords)),
                 }
             }
         };
@@ -340,6 +337,17 @@ const MAX_BELOW_TABLE_FLOOR: f32 = 0.05;
 /// Largest share of points above a plane taken as the ceiling (noise, a lamp cord).
 const MAX_ABOVE_CEILING: f32 = 0.01;
 
+/// The "lowest points" of `pts` along a height `h`: its 0.5 % quantile (robust to a
+/// few stray points below the rest), 0 for no points.
+fn lowest_height(pts: &[Point3], h: impl Fn(&Point3) -> f32) -> f32 {
+    let mut hs: Vec<f32> = pts.iter().map(h).collect();
+    if hs.is_empty() {
+        return 0.0;
+    }
+    let k = hs.len() / 200;
+    *hs.select_nth_unstable_by(k, f32::total_cmp).1
+}
+
 /// Share of `pts` more than `depth` metres below `plane` (its normal is up).
 fn share_below(pts: &[Point3], plane: &Plane, depth: f32) -> f32 {
     let n = pts.iter().filter(|p| plane.distance(p) < -depth).count();
@@ -360,15 +368,12 @@ fn plane_over_deep_scan(
     t: f32,
     mut warnings: Vec<String>,
 ) -> Frame {
-    let mut hs: Vec<f32> = pts.iter().map(|p| best.plane.distance(p)).collect();
-    let above = hs.iter().filter(|&&h| h > 2.5 * t).count() as f32 / hs.len().max(1) as f32;
-    let k = hs.len() / 200;
-    let lowest = if hs.is_empty() {
-        0.0
-    } else {
-        *hs.select_nth_unstable_by(k, f32::total_cmp).1
-    };
-    let height = (-lowest).max(0.0);
+    let above = pts
+        .iter()
+        .filter(|p| best.plane.distance(p) > 2.5 * t)
+        .count() as f32
+        / pts.len().max(1) as f32;
+    let height = (-lowest_height(pts, |p| best.plane.distance(p))).max(0.0);
     let ceiling = above <= MAX_ABOVE_CEILING;
     warnings.push(format!(
         "no floor visible: the dominant horizontal plane ({:.0}% of the points) has {:.0}% \
