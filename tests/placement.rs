@@ -311,11 +311,20 @@ fn height_preference_puts_desk_things_on_the_desk_and_shoes_on_the_floor() {
             }
             // The surface nearest the trained height (office_small's desk, 0.733 m)
             // among those with candidates: office_small's desk, office1's (0.81 m).
+            // Nearest among the candidates free of the other placed objects (the
+            // best free one when it was chosen was at least as near).
             assert_eq!(kind, SurfaceKind::Table, "{:?}", p.category);
             let set = room.room.candidates(p.category).unwrap();
+            let others: Vec<_> = a
+                .iter()
+                .filter(|q| !std::ptr::eq(*q, p))
+                .filter_map(|q| as_object(q, room.room.candidates(q.category).unwrap().size))
+                .map(|o| o.oriented_box())
+                .collect();
             let nearest = set
                 .candidates
                 .iter()
+                .filter(|c| !others.iter().any(|b| c.oriented_box(set.size).overlaps(b)))
                 .map(|c| (c.position.z as f64 - DESK).abs())
                 .fold(f64::INFINITY, f64::min);
             assert!(

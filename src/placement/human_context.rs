@@ -865,10 +865,16 @@ impl HumanPlacer {
         if kept.is_empty() && n > 0 {
             let (w, d) = (slot.size.x, slot.size.y);
             let (room, cat) = (task.room.name.as_str(), slot.category.name());
+            // A cushion belongs on a seat, sofa or bed as much as on a table.
+            let raised_place = if slot.category == Category::Cushion {
+                "seat, sofa, bed or table"
+            } else {
+                "table-height surface"
+            };
             slot.reason = Some(if too_high == 0 {
                 format!(
-                    "no table-height surface in {room} has room for a {cat} ({w:.2} x {d:.2} \
-                     m): its {n} free places are all on the floor, where people would not put it"
+                    "no {raised_place} in {room} has room for a {cat} ({w:.2} x {d:.2} m): its \
+                     {n} free places are all on the floor, where people would not put it"
                 )
             } else {
                 format!(
