@@ -31,7 +31,7 @@ const CASES: [(&str, &str, &str); 2] = [
 
 fn main_job(c: &mut Criterion) {
     let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    let method = FittedMethod::fit("human", None, &[], 0).unwrap();
+    let method = FittedMethod::fit(place_cloud::placement::Method::Human, None, &[], 0).unwrap();
     let settings = ScanSettings::default();
     let out = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("main_job");

@@ -35,7 +35,7 @@ fn objects_scaling(c: &mut Criterion) {
             .collect(),
         Err(_) => COUNTS.to_vec(),
     };
-    let method = FittedMethod::fit("human", None, &[], 0).unwrap();
+    let method = FittedMethod::fit(place_cloud::placement::Method::Human, None, &[], 0).unwrap();
     let settings = ScanSettings::default();
     let out = tempfile::tempdir().unwrap();
 

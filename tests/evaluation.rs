@@ -13,7 +13,7 @@ use place_cloud::cloud::{write_ply, PlyEncoding};
 use place_cloud::evaluation::{self, Dataset, EvalSettings, Scenario, CSV_HEADER};
 use place_cloud::objects::{Candidate, Category};
 use place_cloud::placement::{
-    Example, Method, Outcome, Placement, PlacementTask, Placer, RoomContext,
+    Example, Method, MethodSettings, Outcome, Placement, PlacementTask, Placer, RoomContext,
 };
 use proptest::prelude::*;
 use rand::Rng as _;
@@ -391,7 +391,7 @@ struct HeightCentrePlacer {
     heights: BTreeMap<Category, f32>,
 }
 
-impl Method for HeightCentre {
+impl MethodSettings for HeightCentre {
     fn name(&self) -> &'static str {
         if self.learned {
             "test-height"
@@ -483,7 +483,7 @@ impl Placer for HeightCentrePlacer {
 /// Places every instance at a uniformly random candidate (uses the task's rng).
 struct RandomCandidate;
 
-impl Method for RandomCandidate {
+impl MethodSettings for RandomCandidate {
     fn name(&self) -> &'static str {
         "test-random"
     }
@@ -630,7 +630,7 @@ fn end_to_end_eval_ranks_the_better_method_first_and_writes_table1() {
     let (_, data, load_ms) = tiny_benchmark();
     let good = HeightCentre { learned: true };
     let bad = HeightCentre { learned: false };
-    let methods: Vec<&dyn Method> = vec![&good, &bad];
+    let methods: Vec<&dyn MethodSettings> = vec![&good, &bad];
     let clock = std::time::Instant::now();
     let results = evaluation::evaluate(
         data,
@@ -726,7 +726,7 @@ fn eval_is_the_same_for_one_and_two_threads() {
     let (_, data, _) = tiny_benchmark();
     let random = RandomCandidate;
     let good = HeightCentre { learned: true };
-    let methods: Vec<&dyn Method> = vec![&random, &good];
+    let methods: Vec<&dyn MethodSettings> = vec![&random, &good];
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -825,7 +825,7 @@ fn eval_command_rejects_bad_flags_helpfully() {
     );
     let (usage, err) = base(&["--folds", "3", "--methods", "open,telepathy"]);
     assert!(
-        usage && err.contains("unknown method") && err.contains("known:"),
+        usage && err.contains("unknown method") && err.contains("known methods:"),
         "{err}"
     );
     let missing = out.path().join("no_such_benchmark");
@@ -933,7 +933,7 @@ fn contract_check_flags_off_candidate_and_overlapping_placements() {
 /// Fails whenever a shoe is requested; otherwise as the learned height method.
 struct ShoeAllergic(HeightCentre);
 
-impl Method for ShoeAllergic {
+impl MethodSettings for ShoeAllergic {
     fn name(&self) -> &'static str {
         "test-noshoe"
     }
@@ -964,7 +964,7 @@ impl Placer for ShoeAllergicPlacer {
 fn a_method_failing_on_a_task_is_charged_and_reported() {
     let (_, data, _) = tiny_benchmark();
     let m = ShoeAllergic(HeightCentre { learned: true });
-    let methods: Vec<&dyn Method> = vec![&m];
+    let methods: Vec<&dyn MethodSettings> = vec![&m];
     let r = evaluation::evaluate(
         data,
         &methods,
@@ -1041,8 +1041,8 @@ fn dp_beats_the_open_area_baseline_on_new_objects() {
     let (_, data, _) = tiny_benchmark();
     let model = std::sync::Arc::new(default_model(Variant::Dp));
     let dp = HumanContext::with_model(Variant::Dp, model);
-    let open = place_cloud::placement::method("open").unwrap();
-    let methods: Vec<&dyn Method> = vec![&*open, &dp];
+    let open = Method::Open.settings();
+    let methods: Vec<&dyn MethodSettings> = vec![&*open, &dp];
     let clock = std::time::Instant::now();
     let settings = EvalSettings {
         folds: 3,

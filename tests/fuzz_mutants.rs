@@ -533,7 +533,7 @@ fn place(src: &ScanSource) -> Option<usize> {
         name: None,
     }];
     let scan = prepare_scan(src, &request, None, &ScanSettings::default(), &|_| {}).ok()?;
-    let method = FittedMethod::fit("dp", None, &[], SEED).ok()?;
+    let method = FittedMethod::fit(place_cloud::placement::Method::Dp, None, &[], SEED).ok()?;
     let done = scan.arrange(&method, SEED, "embedded").ok()?;
     Some(done.report.objects.len())
 }

@@ -10,7 +10,7 @@ use place_cloud::cloud::{Layout, PointCloud};
 use place_cloud::job::FittedMethod;
 use place_cloud::math::{Point3, Vector3};
 use place_cloud::objects::{find_sized_candidates, CandidateSettings, Category, ObjectRequest};
-use place_cloud::placement::{Outcome, PlacementTask, RoomContext};
+use place_cloud::placement::{Method, Outcome, PlacementTask, RoomContext};
 use place_cloud::scene::OrientedBox;
 use place_cloud::{Perception, PerceptionConfig};
 use proptest::prelude::*;
@@ -64,8 +64,8 @@ fn arrange_and_check(
     cloud: &PointCloud,
     request: &[ObjectRequest],
     seed: u64,
-) -> Option<place_cloud::placement::human_context::Arrangement> {
-    arrange_and_check_with("dp", cloud, request, seed).map(|(a, _)| a)
+) -> Option<place_cloud::placement::Arrangement> {
+    arrange_and_check_with(Method::Dp, cloud, request, seed).map(|(a, _)| a)
 }
 
 /// Perceives `cloud`, places `request` with `method` and checks the arrangement: one
@@ -73,14 +73,11 @@ fn arrange_and_check(
 /// overlapping, each unplaced one with a reason. Also gives the sensor's position in
 /// the canonical frame.
 fn arrange_and_check_with(
-    method: &str,
+    method: Method,
     cloud: &PointCloud,
     request: &[ObjectRequest],
     seed: u64,
-) -> Option<(
-    place_cloud::placement::human_context::Arrangement,
-    Option<Point3>,
-)> {
+) -> Option<(place_cloud::placement::Arrangement, Option<Point3>)> {
     let config = PerceptionConfig {
         seed,
         ..PerceptionConfig::default()
@@ -282,7 +279,8 @@ fn a_tabletop_view_with_no_poses_puts_things_in_front_of_the_viewer() {
         (Category::Book, 1),
         (Category::Pen, 1),
     ]);
-    let (arr, sensor) = arrange_and_check_with("human", &cloud, &request, 0).expect("perceived");
+    let (arr, sensor) =
+        arrange_and_check_with(Method::Human, &cloud, &request, 0).expect("perceived");
     let sensor = sensor.expect("a single view knows its sensor");
     assert_eq!(arr.pose_candidates, 0);
     let mut placed = 0;
@@ -361,7 +359,7 @@ proptest! {
             .collect();
         let cloud = view(&room(parts, floor), [2.5, 0.4, eye_z], [2.5, 3.0, 0.4], 96, 72);
         // dp on even seeds, the default `human` on odd ones.
-        let method = if seed % 2 == 0 { "dp" } else { "human" };
+        let method = if seed % 2 == 0 { Method::Dp } else { Method::Human };
         arrange_and_check_with(method, &cloud, &requests(&cats), seed);
     }
 }

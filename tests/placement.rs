@@ -9,7 +9,7 @@ use place_cloud::objects::{
 };
 use place_cloud::placement::room_frame::RoomFrame;
 use place_cloud::placement::{
-    self, Example, Outcome, PlacedObject, Placement, PlacementTask, RoomContext, BASELINES,
+    self, Example, Method, Outcome, PlacedObject, Placement, PlacementTask, RoomContext,
 };
 use place_cloud::scene::SurfaceKind;
 use place_cloud::{Perception, Scene};
@@ -229,9 +229,10 @@ fn every_baseline_places_valid_non_overlapping_candidates_deterministically() {
         req(Category::Phone, 1), // never seen in training
     ];
     let given = [f.object(Category::Laptop, 0, 1.0, 3.1, DESK, PI as f64)];
-    for name in BASELINES {
+    for method in Method::BASELINES {
+        let name = method.name();
         let t = std::time::Instant::now();
-        let placer = placement::method(name).unwrap().fit(&ex, 7).unwrap();
+        let placer = method.settings().fit(&ex, 7).unwrap();
         let fit_ms = t.elapsed().as_secs_f64() * 1e3;
         assert_eq!(placer.name(), name);
         let task = PlacementTask {
@@ -266,7 +267,7 @@ fn every_baseline_places_valid_non_overlapping_candidates_deterministically() {
             .unwrap();
         assert_eq!(a, b, "{name} is not deterministic for a seed");
         // Refitting with the same seed gives the same placer.
-        let again = placement::method(name).unwrap().fit(&ex, 7).unwrap();
+        let again = method.settings().fit(&ex, 7).unwrap();
         let c = again
             .place(&task, &mut place_cloud::rng::stream(3, "test", 0))
             .unwrap();
@@ -279,7 +280,7 @@ fn height_preference_puts_desk_things_on_the_desk_and_shoes_on_the_floor() {
     let f = office_small();
     let arr = arrangements(f);
     let ex = examples(f, &arr);
-    let placer = placement::method("height").unwrap().fit(&ex, 1).unwrap();
+    let placer = Method::Height.settings().fit(&ex, 1).unwrap();
     let mut rooms = vec![f];
     rooms.extend(office1());
     for room in rooms {
@@ -343,7 +344,7 @@ fn object_context_puts_the_mouse_beside_a_given_keyboard() {
     let f = office_small();
     let arr = arrangements(f);
     let ex = examples(f, &arr);
-    let placer = placement::method("obj").unwrap().fit(&ex, 1).unwrap();
+    let placer = Method::Obj.settings().fit(&ex, 1).unwrap();
     // The keyboard elsewhere on the desk, turned the same way: the mouse follows it,
     // 0.33 m to its right (world +x).
     for kx in [1.0, 1.25] {
@@ -407,7 +408,7 @@ fn room_relative_follows_the_training_location_in_the_room() {
     let f = office_small();
     let arr = arrangements(f);
     let ex = examples(f, &arr);
-    let placer = placement::method("room").unwrap().fit(&ex, 1).unwrap();
+    let placer = Method::Room.settings().fit(&ex, 1).unwrap();
     let frame = RoomFrame::of(&f.room.scene);
     let task = PlacementTask {
         room: &f.room,
@@ -470,7 +471,7 @@ fn open_area_takes_the_most_open_candidate_and_keeps_off_given_objects() {
     let f = office_small();
     let arr = arrangements(f);
     let ex = examples(f, &arr);
-    let placer = placement::method("open").unwrap().fit(&ex, 1).unwrap();
+    let placer = Method::Open.settings().fit(&ex, 1).unwrap();
     let given = [f.object(Category::Tv, 0, 2.0, 1.75, 0.0, 0.0)];
     let task = PlacementTask {
         room: &f.room,
@@ -511,7 +512,7 @@ fn classifier_learns_that_monitors_go_on_the_desk() {
     let f = office_small();
     let arr = arrangements(f);
     let ex = examples(f, &arr);
-    let placer = placement::method("class").unwrap().fit(&ex, 5).unwrap();
+    let placer = Method::Class.settings().fit(&ex, 5).unwrap();
     let given = [f.object(Category::Keyboard, 0, 1.39, 2.98, DESK, PI as f64)];
     let task = PlacementTask {
         room: &f.room,
@@ -540,8 +541,9 @@ fn a_full_room_and_a_missing_candidate_set_are_unplaced_with_a_reason() {
     let f = office_small();
     let arr = arrangements(f);
     let ex = examples(f, &arr);
-    for name in BASELINES {
-        let placer = placement::method(name).unwrap().fit(&ex, 1).unwrap();
+    for method in Method::BASELINES {
+        let name = method.name();
+        let placer = method.settings().fit(&ex, 1).unwrap();
         let task = PlacementTask {
             room: &f.room,
             given: &[],
@@ -565,7 +567,7 @@ fn a_full_room_and_a_missing_candidate_set_are_unplaced_with_a_reason() {
         scene: f.room.scene.clone(),
         candidate_sets: Vec::new(),
     };
-    let placer = placement::method("height").unwrap().fit(&ex, 1).unwrap();
+    let placer = Method::Height.settings().fit(&ex, 1).unwrap();
     let a = placer
         .place(
             &PlacementTask {
@@ -587,8 +589,9 @@ fn a_full_room_and_a_missing_candidate_set_are_unplaced_with_a_reason() {
 #[test]
 fn fitting_on_no_examples_still_places() {
     let f = office_small();
-    for name in BASELINES {
-        let placer = placement::method(name).unwrap().fit(&[], 1).unwrap();
+    for method in Method::BASELINES {
+        let name = method.name();
+        let placer = method.settings().fit(&[], 1).unwrap();
         let task = PlacementTask {
             room: &f.room,
             given: &[],
@@ -604,11 +607,12 @@ fn fitting_on_no_examples_still_places() {
 
 #[test]
 fn unknown_method_names_list_the_known_ones() {
-    let err = placement::method("dp-typo").err().unwrap().to_string();
+    let err = "dp-typo".parse::<Method>().unwrap_err().to_string();
     assert!(err.contains("dp-typo"), "{err}");
-    for name in BASELINES {
+    for method in Method::BASELINES {
+        let name = method.name();
         assert!(err.contains(name), "{err}");
-        assert_eq!(placement::method(name).unwrap().name(), name);
+        assert_eq!(method.settings().name(), name);
     }
 }
 

@@ -536,7 +536,7 @@ fn export_names_the_methods_that_need_training() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("\"nope\" is unknown"));
+    assert!(text(&o.stderr).contains("unknown method 'nope'"));
 }
 
 #[test]

@@ -11,7 +11,7 @@ use place_cloud::humans::{Activity, PoseCandidate, PoseType, Skeleton};
 use place_cloud::math::{Point3, Vector3};
 use place_cloud::model::HumanModel;
 use place_cloud::objects::Category;
-use place_cloud::placement::human_context::{HeatPoint, UsedPose};
+use place_cloud::placement::{HeatPoint, UsedPose};
 use place_cloud::render::arrangement_perspective::{box_corners, PERSPECTIVE_TITLE_H};
 use place_cloud::render::placement_heatmap::{heat_by_position, placement_heat_field};
 use place_cloud::render::pose_heatmap::pose_heat_field;
@@ -471,7 +471,7 @@ fn picture_timings() {
     use place_cloud::job::{arrangement_pictures, prepare_scan, FittedMethod, ScanSettings};
     use place_cloud::objects::parse_object_list;
     let office1 = shared_or_skip!("pcl/office1.pcd");
-    let method = FittedMethod::fit("dp", None, &[], 0).unwrap();
+    let method = FittedMethod::fit(place_cloud::placement::Method::Dp, None, &[], 0).unwrap();
     for (scan, objects, densify) in [
         (
             office1,

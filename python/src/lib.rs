@@ -13,6 +13,7 @@ use cloud_arrays::{cloud_from_arrays, cloud_to_dict, ArrayGuards, Arrays, Organi
 use place_cloud::cloud::{read_scan, PointCloud, ScanSource};
 use place_cloud::job::{prepare_cloud, prepare_scan, FittedMethod, ScanSettings};
 use place_cloud::model::HumanModel;
+use place_cloud::placement::Method;
 use place_cloud::objects::{parse_object_file, parse_object_list, Catalogue, ObjectRequest};
 use place_cloud::PerceptionConfig;
 use pyo3::exceptions::{PyOSError, PyValueError};
@@ -169,7 +170,7 @@ fn load(scan: &Scan<'_>) -> place_cloud::Result<(PointCloud, String)> {
 
 /// Places `objects` in the scan: the CLI's main job, as arrangement.json's dict.
 #[pyfunction]
-#[pyo3(signature = (points, colors=None, *, objects, seed=0, method=place_cloud::placement::DEFAULT_METHOD, organised=None, single_view=None, up=None, model=None, voxel=0.02))]
+#[pyo3(signature = (points, colors=None, *, objects, seed=0, method=place_cloud::placement::Method::DEFAULT.name(), organised=None, single_view=None, up=None, model=None, voxel=0.02))]
 #[allow(clippy::too_many_arguments)]
 fn arrange<'py>(
     py: Python<'py>,
@@ -184,17 +185,13 @@ fn arrange<'py>(
     model: Option<PathBuf>,
     voxel: f32,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if !place_cloud::placement::METHODS.contains(&method) {
-        return Err(PyValueError::new_err(format!(
-            "method {method}: unknown; known methods: {}",
-            place_cloud::placement::METHODS.join(", ")
-        )));
-    }
+    let method: Method = method
+        .parse()
+        .map_err(|e: place_cloud::Error| PyValueError::new_err(e.to_string()))?;
     let organised = organised.map(|(height, width)| Organised { height, width });
     let input = input_from(points, colors, organised, single_view)?;
     let scan = input.scan(organised, single_view);
     let inputs = inputs(Some(objects), seed, up, voxel)?;
-    let method = method.to_string();
     let report = py.detach(|| -> place_cloud::Result<_> {
         let clock = Instant::now();
         let (model, model_name) = match &model {
@@ -204,7 +201,7 @@ fn arrange<'py>(
             ),
             None => (None, "embedded".to_string()),
         };
-        let fitted = FittedMethod::fit(&method, model, &[], seed)?;
+        let fitted = FittedMethod::fit(method, model, &[], seed)?;
         let model_ms = clock.elapsed().as_secs_f64() * 1e3; // unrounded, as the CLI
         let prepared = match &scan {
             Scan::File(p) => prepare_scan(

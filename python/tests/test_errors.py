@@ -56,7 +56,7 @@ def test_unknown_category_matches_the_cli():
 
 
 def test_unknown_method_and_missing_file():
-    with pytest.raises(ValueError, match="method nope: unknown; known methods: "):
+    with pytest.raises(ValueError, match="unknown method 'nope'; known methods: "):
         place_cloud.arrange(str(SMALL), objects="mouse", method="nope")
     with pytest.raises(ValueError, match="learns from labelled rooms"):
         place_cloud.arrange(str(SMALL), objects="mouse", method="obj")

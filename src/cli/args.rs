@@ -6,6 +6,7 @@ use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use place_cloud::cloud::{DepthSettings, ScanSource, DEFAULT_DEPTH_TRUNC_M};
 use place_cloud::objects::{self, Catalogue, ObjectRequest};
+use place_cloud::placement::Method;
 use place_cloud::PerceptionConfig;
 use std::path::{Path, PathBuf};
 
@@ -82,8 +83,8 @@ pub struct RawArrange {
     /// dp (the paper's), dp+obj, fmm, or a
     /// baseline (open, height, room, obj,
     /// class; baselines and dp+obj's object context learn from --train DIR).
-    #[arg(long, value_name = "METHOD", default_value = place_cloud::placement::DEFAULT_METHOD)]
-    pub method: String,
+    #[arg(long, value_name = "METHOD", default_value_t = Method::DEFAULT)]
+    pub method: Method,
     /// A model file from `place-cloud train` instead of the embedded default model.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
@@ -265,8 +266,8 @@ pub struct RawTrain {
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// Which model: dp (Eq. 4, the default) or fmm (Eq. 5's EM).
-    #[arg(long, value_name = "METHOD", default_value = "dp")]
-    pub method: String,
+    #[arg(long, value_name = "METHOD", default_value_t = Method::Dp)]
+    pub method: Method,
     /// Learning alternations at most.
     #[arg(long, value_name = "N", default_value_t = place_cloud::placement::HumanSettings::default().learn.iterations)]
     pub iterations: usize,
@@ -287,7 +288,7 @@ pub struct RawEval {
     /// Which scenario: new-objects, empty-room or both.
     #[arg(long, value_name = "SCENARIO", default_value = "both")]
     pub scenario: String,
-    /// Methods, comma-separated (open,height,room,obj,class,fmm,dp,dp+obj), or `all`.
+    /// Methods, comma-separated (open,height,room,obj,class,fmm,dp,dp+obj,human), or `all`.
     #[arg(long, value_name = "LIST", default_value = "all")]
     pub methods: String,
     /// Results folder: table1.csv and table1.md.
@@ -511,20 +512,14 @@ pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result
     })
 }
 
-/// `--method` must be known, and a method that learns from labelled rooms needs
-/// `--train DIR`.
-pub fn check_method(method: &str, train: Option<&Path>) -> anyhow::Result<()> {
-    if !place_cloud::placement::METHODS.contains(&method) {
-        return Err(Usage(format!(
-            "--method {method}: unknown; known methods: {}",
-            place_cloud::placement::METHODS.join(", ")
-        ))
-        .into());
-    }
-    if place_cloud::job::needs_training(method) && train.is_none() {
+/// A method that learns from labelled rooms needs `--train DIR`.
+pub fn check_method(method: Method, train: Option<&Path>) -> anyhow::Result<()> {
+    if method.needs_training() && train.is_none() {
         return Err(Usage(format!(
             "--method {method} learns from labelled rooms: add --train DIR (a benchmark written by \
-             `place-cloud synth --out DIR`), or use dp or fmm, whose models are built in"
+             `place-cloud synth --out DIR`), or use {} or {}, whose models are built in",
+            Method::Dp,
+            Method::Fmm
         ))
         .into());
     }

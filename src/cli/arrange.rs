@@ -18,6 +18,7 @@ use place_cloud::job::{
 };
 use place_cloud::model::HumanModel;
 use place_cloud::objects::{Catalogue, ObjectRequest};
+use place_cloud::placement::Method;
 use place_cloud::PerceptionConfig;
 
 use std::path::PathBuf;
@@ -33,7 +34,7 @@ struct ArrangeArgs {
     out: Option<PathBuf>,
     pictures: bool,
     min_plausibility: Option<f64>,
-    method: String,
+    method: Method,
     model: Option<PathBuf>,
     train: Option<PathBuf>,
     existing: Option<PathBuf>,
@@ -60,7 +61,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
             .into())
         }
     };
-    check_method(&r.method, r.train.as_deref())?;
+    check_method(r.method, r.train.as_deref())?;
     check_out_dir(r.out.as_deref())?;
     if let Some(out) = &r.out {
         // Refused before any work: the folder is replaced as a whole.
@@ -82,7 +83,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
                 .into())
             }
         },
-        method: r.method.clone(),
+        method: r.method,
         model: r.model.clone(),
         train: r.train.clone(),
         existing: r.existing.clone(),
@@ -114,7 +115,7 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
     let dataset = load_training(a.train.as_deref())?;
     let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
     progress.stage("fitting the method");
-    let mut method = FittedMethod::fit(&a.method, model, &examples, a.seed)?;
+    let mut method = FittedMethod::fit(a.method, model, &examples, a.seed)?;
     method.set_min_plausibility(a.min_plausibility);
     let model_ms = ms(clock);
 

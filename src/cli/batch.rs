@@ -14,6 +14,7 @@ use place_cloud::job::{
     OutputSettings, ScanDefaults, ScanOutcome, ScanSettings, Shard,
 };
 use place_cloud::model::HumanModel;
+use place_cloud::placement::Method;
 use place_cloud::report::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -60,8 +61,8 @@ pub struct RawBatch {
     /// furniture read from geometry, reach and clear walkways; this project's addition),
     /// dp (the paper's), dp+obj, fmm, or a
     /// baseline (which needs --train).
-    #[arg(long, value_name = "METHOD", default_value = place_cloud::placement::DEFAULT_METHOD)]
-    pub method: String,
+    #[arg(long, value_name = "METHOD", default_value_t = Method::DEFAULT)]
+    pub method: Method,
     /// A model file from `place-cloud train` instead of the embedded default model.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
@@ -96,7 +97,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
         Some(list) => parse_objects(list)?,
         None => Vec::new(),
     };
-    check_method(&raw.method, raw.train.as_deref())?;
+    check_method(raw.method, raw.train.as_deref())?;
     let shard = match &raw.shard {
         Some(s) => Shard::parse(s).map_err(|e| Usage(format!("--shard: {e}")))?,
         None => Shard::default(),
@@ -139,7 +140,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
     };
     let dataset = load_training(raw.train.as_deref())?;
     let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
-    let method = FittedMethod::fit(&raw.method, model, &examples, raw.seed)?;
+    let method = FittedMethod::fit(raw.method, model, &examples, raw.seed)?;
     let settings = BatchSettings {
         request: &request,
         scan: scan_settings,
@@ -231,7 +232,7 @@ fn write_summary(
     let count = |s: &str| outcomes.iter().filter(|o| o.status == s).count();
     let summary = BatchSummary {
         format: BATCH_SUMMARY_FORMAT,
-        method: &raw.method,
+        method: raw.method.name(),
         seed: raw.seed,
         objects: request
             .iter()

@@ -3,68 +3,13 @@
 use super::args::RawEval;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use place_cloud::evaluation::{self, EvalSettings, RunFacts, Scenario};
-use place_cloud::placement::Method;
+use place_cloud::placement::{Method, MethodSettings};
 use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// The method names `--methods all` stands for, in Table 1 order.
-const ALL_METHODS: [&str; 9] = place_cloud::placement::METHODS;
-
-/// The one place that turns a method name into a method: the registry of
-/// `place_cloud::placement` (baselines and the human-context methods).
-fn lookup(name: &str) -> Option<Box<dyn Method>> {
-    place_cloud::placement::method(name).ok()
-}
-
-/// The names that resolve, in Table 1 order.
-fn known_methods() -> Vec<&'static str> {
-    ALL_METHODS
-        .iter()
-        .copied()
-        .filter(|n| lookup(n).is_some())
-        .collect()
-}
-
 fn usage(msg: String) -> anyhow::Error {
     super::Usage(msg).into()
-}
-
-/// Parses `--methods`: `all` or a comma-separated list of known names.
-fn parse_methods(list: &str) -> anyhow::Result<Vec<Box<dyn Method>>> {
-    let known = known_methods();
-    let names: Vec<&str> = if list.trim() == "all" {
-        known.clone()
-    } else {
-        list.split(',').map(str::trim).collect()
-    };
-    if names.is_empty() {
-        return Err(usage(format!(
-            "--methods: no method named; give `all` or some of {}",
-            known.join(", ")
-        )));
-    }
-    let mut out: Vec<Box<dyn Method>> = Vec::new();
-    for n in names {
-        if n.is_empty() {
-            return Err(usage(format!("--methods '{list}': empty name in the list")));
-        }
-        let m = lookup(n).ok_or_else(|| {
-            usage(format!(
-                "--methods: unknown method '{n}'; known: {}",
-                if known.is_empty() {
-                    "none yet".to_string()
-                } else {
-                    known.join(", ")
-                }
-            ))
-        })?;
-        if out.iter().any(|o| o.name() == m.name()) {
-            return Err(usage(format!("--methods: '{n}' is listed twice")));
-        }
-        out.push(m);
-    }
-    Ok(out)
 }
 
 fn bar(len: usize, what: &'static str) -> ProgressBar {
@@ -97,7 +42,11 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
             paths.len()
         )));
     }
-    let methods = parse_methods(&args.methods)?;
+    let methods: Vec<Box<dyn MethodSettings>> = Method::parse_list(&args.methods)
+        .map_err(|e| usage(format!("--methods: {e}")))?
+        .into_iter()
+        .map(Method::settings)
+        .collect();
 
     let clock = Instant::now();
     let loading = bar(paths.len(), "rooms");
@@ -113,7 +62,7 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
         scenarios,
         seed: args.seed,
     };
-    let refs: Vec<&dyn Method> = methods.iter().map(|m| m.as_ref()).collect();
+    let refs: Vec<&dyn MethodSettings> = methods.iter().map(|m| m.as_ref()).collect();
     let working = bar(0, "placing");
     let results = evaluation::evaluate(&dataset, &refs, &settings, &working)?;
     working.finish_and_clear();

@@ -10,11 +10,11 @@ use anyhow::Context;
 use clap::Subcommand;
 use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::job::{
-    is_frame_set, isolated, list_batch, needs_training, prepare_scan, training_examples, BatchScan,
-    FittedMethod, ScanDefaults, ScanSettings,
+    is_frame_set, isolated, list_batch, prepare_scan, training_examples, BatchScan, FittedMethod,
+    ScanDefaults, ScanSettings,
 };
 use place_cloud::objects::ObjectRequest;
-use place_cloud::placement;
+use place_cloud::placement::{method, Method};
 use place_cloud::rating::{
     self, blind_pictures, canonical_cloud, export_id, letter, placement_rows, sheet_camera,
     sheet_names, sheet_objects, shuffled_methods, KeyLetter, KeySheet, RatingKey, SheetArrangement,
@@ -58,7 +58,9 @@ const SHEET_FOLDER: FolderKind = FolderKind {
 };
 
 /// The default methods of `rate export` (the paper's Table 2 rows we have).
-const DEFAULT_METHODS: &str = "human,dp,dp+obj,height,obj,open";
+fn default_methods() -> String {
+    method::join(&Method::RATED).replace(' ', "")
+}
 
 /// Raw flags of `rate`.
 #[derive(Debug, Subcommand)]
@@ -82,7 +84,7 @@ pub enum RawRate {
         objects: Option<String>,
         /// Methods to rate, comma-separated (open, height, room, obj, class, fmm, dp,
         /// dp+obj, human).
-        #[arg(long, value_name = "LIST", default_value = DEFAULT_METHODS)]
+        #[arg(long, value_name = "LIST", default_value_t = default_methods())]
         methods: String,
         /// A labelled benchmark (from `place-cloud synth`) to fit the baselines and
         /// dp+obj on; needed unless every method is dp or fmm.
@@ -224,34 +226,23 @@ fn one_scan(p: &Path, flags: &ScanFlags) -> anyhow::Result<BatchScan> {
     })
 }
 
-/// Validates `--methods`: known, no repeats; and whether --train is there when needed.
-fn parse_methods(list: &str, train: Option<&Path>) -> anyhow::Result<Vec<String>> {
-    let mut methods: Vec<String> = Vec::new();
-    for m in list.split(',').map(str::trim) {
-        if !placement::METHODS.contains(&m) {
-            return Err(Usage(format!(
-                "--methods: {m:?} is unknown; known methods: {}",
-                placement::METHODS.join(", ")
-            ))
-            .into());
-        }
-        if methods.iter().any(|x| x == m) {
-            return Err(Usage(format!("--methods: {m} is given twice")).into());
-        }
-        methods.push(m.to_string());
-    }
-    let need: Vec<&str> = methods
+/// Parses `--methods` and checks that --train is there when one needs it.
+fn parse_methods(list: &str, train: Option<&Path>) -> anyhow::Result<Vec<Method>> {
+    let methods = Method::parse_list(list).map_err(|e| Usage(format!("--methods: {e}")))?;
+    let need: Vec<Method> = methods
         .iter()
-        .map(String::as_str)
-        .filter(|m| needs_training(m))
+        .copied()
+        .filter(|m| m.needs_training())
         .collect();
     if train.is_none() && !need.is_empty() {
         return Err(Usage(format!(
             "--methods {}: {} learn(s) from labelled rooms: add --train DIR (a benchmark \
-             written by `place-cloud synth --out DIR`), or rate only dp and fmm, whose \
+             written by `place-cloud synth --out DIR`), or rate only {} and {}, whose \
              models are built in",
-            methods.join(","),
-            need.join(", ")
+            list.replace(' ', ""),
+            method::join(&need),
+            Method::Dp,
+            Method::Fmm
         ))
         .into());
     }
@@ -305,7 +296,7 @@ fn export(
     let mut fitted = Vec::new();
     for m in &methods {
         progress.stage(&format!("fitting {m}"));
-        fitted.push(FittedMethod::fit(m, None, &examples, seed)?);
+        fitted.push(FittedMethod::fit(*m, None, &examples, seed)?);
     }
 
     let paths: Vec<&Path> = scans.iter().map(|s| s.path.as_path()).collect();
@@ -317,12 +308,13 @@ fn export(
         .collect();
     let all_objects: Vec<place_cloud::rating::KeyObject> =
         sheet_lists.iter().flatten().cloned().collect();
-    let export = export_id(seed, &methods, &names, &all_objects);
+    let method_names: Vec<String> = methods.iter().map(Method::to_string).collect();
+    let export = export_id(seed, &method_names, &names, &all_objects);
     let mut key = RatingKey {
         format: KEY_FORMAT.into(),
         export: export.clone(),
         seed,
-        methods: methods.clone(),
+        methods: method_names.clone(),
         sheets: Vec::new(),
     };
     let mut sheets = Vec::new();
@@ -367,7 +359,7 @@ fn export(
                 });
                 letters.push(KeyLetter {
                     letter: l,
-                    method: methods[m].clone(),
+                    method: method_names[m].clone(),
                 });
             }
             let page = SheetPage {

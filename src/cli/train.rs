@@ -10,17 +10,19 @@ use indicatif::ProgressBar;
 use place_cloud::evaluation::load_benchmark;
 use place_cloud::humans::Joint;
 use place_cloud::objects::Category;
-use place_cloud::placement::human_context::{train_dp, train_fmm};
-use place_cloud::placement::HumanSettings;
+use place_cloud::placement::human_context::train;
+use place_cloud::placement::{HumanSettings, Method};
 use std::process::ExitCode;
 use std::time::Instant;
 
 /// Runs `train`.
 pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
-    if !matches!(a.method.as_str(), "dp" | "fmm") {
+    if !a.method.trainable() {
         return Err(Usage(format!(
-            "--method {}: train learns dp or fmm models",
-            a.method
+            "--method {}: train learns {} or {} models",
+            a.method,
+            Method::Dp,
+            Method::Fmm
         ))
         .into());
     }
@@ -62,17 +64,14 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
     progress.stage(&format!(
         "learning {} ({}), at most {} iterations",
         a.method,
-        if a.method == "fmm" {
+        if a.method == Method::Fmm {
             "Eq. 5, EM"
         } else {
             "Eq. 4"
         },
         a.iterations
     ));
-    let mut model = match a.method.as_str() {
-        "fmm" => train_fmm(&examples, &settings, a.seed)?,
-        _ => train_dp(&examples, &settings, a.seed)?,
-    };
+    let mut model = train(a.method, &examples, &settings, a.seed)?;
     drop(progress);
     model.training.source = format!(
         "{} trained on {} ({} rooms, {} arrangements) with seed {}",

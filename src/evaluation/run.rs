@@ -15,7 +15,9 @@ use super::matching::{match_category, InstanceError};
 use super::metrics::Summary;
 use super::validity::invalid_placements;
 use crate::objects::{Category, ObjectRequest};
-use crate::placement::{Example, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer};
+use crate::placement::{
+    Example, MethodSettings, Outcome, PlacedObject, Placement, PlacementTask, Placer,
+};
 use crate::{Error, Result};
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -209,7 +211,7 @@ struct TaskErrors {
 /// counted in [`MethodResult::failed_tasks`].
 pub fn evaluate(
     dataset: &Dataset,
-    methods: &[&dyn Method],
+    methods: &[&dyn MethodSettings],
     settings: &EvalSettings,
     progress: &indicatif::ProgressBar,
 ) -> Result<EvalResults> {

@@ -381,7 +381,7 @@ fn complete_report(
         .flat_map(|q| std::iter::repeat_n(q.category.name(), q.count))
         .collect();
     let got: Vec<&str> = r.objects.iter().map(|o| o.category.as_str()).collect();
-    let same = r.method == settings.method.name()
+    let same = r.method == settings.method.method().name()
         && r.seed == settings.seed
         && r.model == settings.model_name
         && got == wanted;

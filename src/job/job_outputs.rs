@@ -13,7 +13,7 @@ use crate::model::HumanModel;
 use crate::objects::Category;
 use crate::placement::human_context::default_model;
 use crate::placement::Outcome;
-use crate::placement::Variant;
+use crate::placement::{Method, Variant};
 use crate::render::potential_density::standard_pose;
 use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
@@ -429,7 +429,7 @@ fn potential(scan: &PreparedScan, result: &JobResult) -> Option<(String, Canvas)
 /// reference), or the model file the job used; `None` when that file no longer reads.
 fn picture_model(method: &str, model: &str) -> Option<HumanModel> {
     if model == "embedded" {
-        let v = if method == "fmm" {
+        let v = if method == Method::Fmm.name() {
             Variant::Fmm
         } else {
             Variant::Dp

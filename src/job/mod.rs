@@ -21,7 +21,7 @@ pub use batch_run::{
     ScanOutcome, Shard, SCAN_EXTENSIONS,
 };
 pub use existing_objects::read_existing;
-pub use fitted_method::{needs_training, training_examples, FittedMethod};
+pub use fitted_method::{training_examples, FittedMethod};
 pub use job_outputs::{
     arrangement_pictures, folder_complete, outputs_complete, picture_objects, write_outputs,
     OutputSettings, ARRANGEMENT_FILE, JOB_FOLDER,

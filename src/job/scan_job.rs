@@ -7,7 +7,7 @@ use crate::math::Vector3;
 use crate::objects::{
     find_sized_candidates, CandidateSettings, Catalogue, Category, ObjectRequest,
 };
-use crate::placement::human_context::{Arrangement, Explanation};
+use crate::placement::{Arrangement, Explanation};
 use crate::placement::{Outcome, PlacedObject, PlacementTask, RoomContext};
 use crate::report::{
     p3, pose_sensor, r4, ArrangementReport, HumanJson, ObjectJson, PoseJson, ScanJson, SceneFields,
@@ -208,7 +208,13 @@ impl PreparedScan {
         for (name, t) in &arrangement.timings_ms {
             timings.push(name, *t);
         }
-        let report = self.report(method.name(), seed, model_name, &arrangement, timings);
+        let report = self.report(
+            method.method().name(),
+            seed,
+            model_name,
+            &arrangement,
+            timings,
+        );
         Ok(JobResult {
             arrangement,
             report,

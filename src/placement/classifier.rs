@@ -22,7 +22,7 @@ use super::placement_features::{
 };
 use super::room_info::RoomInfo;
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placer};
+use super::{Example, Method, MethodSettings, PlacedObject, Placer};
 use crate::objects::{Candidate, Category};
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -62,9 +62,9 @@ pub struct ClassifierPlacer {
     yaws: YawModels,
 }
 
-impl Method for Classifier {
+impl MethodSettings for Classifier {
     fn name(&self) -> &'static str {
-        "class"
+        Method::Class.name()
     }
 
     fn fit(&self, examples: &[Example<'_>], seed: u64) -> crate::Result<Box<dyn Placer>> {
@@ -223,4 +223,4 @@ impl Scorer for ClassifierPlacer {
     }
 }
 
-super::feasible::greedy_placer!(ClassifierPlacer, "class");
+super::feasible::greedy_placer!(ClassifierPlacer, super::Method::Class);

@@ -258,10 +258,10 @@ pub fn choose(scores: &[Choice], tol: f64, rng: &mut crate::rng::Rng) -> usize {
 /// `impl Placer for $ty`: named `$name`, placing greedily by its [`Scorer`]
 /// ([`place_greedy`]); every baseline is such a placer.
 macro_rules! greedy_placer {
-    ($ty:ty, $name:literal) => {
+    ($ty:ty, $method:expr) => {
         impl $crate::placement::Placer for $ty {
             fn name(&self) -> &'static str {
-                $name
+                $method.name()
             }
 
             fn place(

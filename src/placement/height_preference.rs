@@ -11,7 +11,7 @@
 
 use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placer};
+use super::{Example, Method, MethodSettings, PlacedObject, Placer};
 use crate::objects::{Candidate, Category};
 
 /// Primary scores within this of the best tie, metres.
@@ -103,9 +103,9 @@ pub struct HeightPlacer {
     pub yaws: YawModels,
 }
 
-impl Method for HeightPreference {
+impl MethodSettings for HeightPreference {
     fn name(&self) -> &'static str {
-        "height"
+        Method::Height.name()
     }
 
     fn fit(&self, examples: &[Example<'_>], _seed: u64) -> crate::Result<Box<dyn Placer>> {
@@ -129,4 +129,4 @@ impl Scorer for HeightPlacer {
     }
 }
 
-super::feasible::greedy_placer!(HeightPlacer, "height");
+super::feasible::greedy_placer!(HeightPlacer, super::Method::Height);

@@ -12,12 +12,14 @@ use super::arrangement_choice::{choose_arrangement, Choice, Distribution};
 use super::feasible::{is_free, Instance, ScoreContext, Scorer};
 use super::object_context::{ObjectContext, ObjectContextPlacer};
 use super::room_info::RoomInfo;
-use super::{Example, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer};
-use crate::humans::{Activity, PoseCandidate, PoseSet, PoseSettings, PoseType};
+use super::{
+    Arrangement, Example, Explanation, HeatPoint, Method, MethodSettings, Outcome, PlacedObject,
+    Placement, PlacementTask, Placer, UsedPose, POSES_REPORTED,
+};
+use crate::humans::{PoseSet, PoseSettings};
 use crate::inference::{
     fit_fmm, sample_posterior_with, FmmSettings, GibbsSettings, Posterior, Samples, StopRule,
 };
-use crate::math::Point3;
 use crate::model::{best_ln_psi, Calibration, SupportPrior};
 use crate::model::{
     fit_theta, learn, HumanModel, LearnSettings, ObjectSlot, Observation, ScenePosterior,
@@ -44,14 +46,9 @@ pub enum Variant {
 }
 
 impl Variant {
-    /// The method name in results and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Variant::Dp => "dp",
-            Variant::DpObj => "dp+obj",
-            Variant::Fmm => "fmm",
-            Variant::Human => "human",
-        }
+    /// The method it is.
+    pub fn method(self) -> Method {
+        Method::from(self)
     }
 }
 
@@ -181,9 +178,9 @@ impl HumanContext {
     }
 }
 
-impl Method for HumanContext {
+impl MethodSettings for HumanContext {
     fn name(&self) -> &'static str {
-        self.variant.name()
+        self.variant.method().name()
     }
 
     fn fit(&self, examples: &[Example<'_>], seed: u64) -> crate::Result<Box<dyn Placer>> {
@@ -233,6 +230,28 @@ fn given_slot(o: &PlacedObject) -> ObjectSlot {
             yaw: o.yaw,
             surface: usize::MAX,
         }],
+    }
+}
+
+/// Learns `method`'s model from `examples`: Eq. 4 for `dp`, Eq. 5's EM for `fmm` (the
+/// methods that are [`Method::trainable`]); any other method is an error.
+pub fn train(
+    method: Method,
+    examples: &[Example<'_>],
+    settings: &HumanSettings,
+    seed: u64,
+) -> crate::Result<HumanModel> {
+    match method {
+        Method::Dp => train_dp(examples, settings, seed),
+        Method::Fmm => train_fmm(examples, settings, seed),
+        other => Err(crate::Error::invalid(
+            "method",
+            format!(
+                "{other}: only {} and {} models are trained",
+                Method::Dp,
+                Method::Fmm
+            ),
+        )),
     }
 }
 
@@ -319,79 +338,6 @@ pub fn train_fmm(
     Ok(model)
 }
 
-/// The pose that explains a placement.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Explanation {
-    /// The imagined person's skeleton type.
-    pub kind: PoseType,
-    /// What they are doing.
-    pub activity: Activity,
-    /// Pelvis, canonical frame, metres.
-    pub root: Point3,
-    /// Facing yaw, radians.
-    pub yaw: f32,
-    /// Share of the samples at this placement that this pose explained, 0-1.
-    pub share: f32,
-    /// The pose candidate.
-    pub pose: PoseCandidate,
-}
-
-/// A pose the chains used, with how often.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct UsedPose {
-    /// The pose candidate.
-    pub pose: PoseCandidate,
-    /// Its activity.
-    pub activity: Activity,
-    /// Object-samples assigned to it, over all kept sweeps.
-    pub count: u64,
-}
-
-/// Poses listed in [`Arrangement::poses`].
-pub const POSES_REPORTED: usize = 8;
-
-/// One candidate of a placement distribution (the paper's Fig. 6 heatmap).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HeatPoint {
-    /// Bottom centre, canonical frame, metres.
-    pub position: Point3,
-    /// Yaw, radians.
-    pub yaw: f32,
-    /// Support surface id.
-    pub surface: usize,
-    /// Probability (the final score's distribution: the DP's placement marginal, or
-    /// `dp+obj`'s mixture), summing to 1 over the instance's candidates.
-    pub weight: f32,
-}
-
-/// A rich result of [`HumanPlacer::arrange`].
-#[derive(Debug, Clone)]
-pub struct Arrangement {
-    /// One placement per requested instance, in request order.
-    pub placements: Vec<Placement>,
-    /// Per placement, the pose that explains it (None when unplaced).
-    pub explanations: Vec<Option<Explanation>>,
-    /// The most used poses, most used first (at most [`POSES_REPORTED`]).
-    pub poses: Vec<UsedPose>,
-    /// Every pose the chains used, most used first (the sampled-pose heatmap).
-    pub pose_heat: Vec<UsedPose>,
-    /// Per placement (request order): its distribution over its candidates, the
-    /// candidates of non-zero weight (empty when unplaced or for a baseline).
-    pub heat: Vec<Vec<HeatPoint>>,
-    /// Candidate poses in the room.
-    pub pose_candidates: usize,
-    /// Kept sweeps (DP) or EM restarts (FMM).
-    pub sweeps: usize,
-    /// Milliseconds per stage.
-    pub timings_ms: Vec<(&'static str, f64)>,
-    /// What a person should know about how the placements were scored.
-    pub warnings: Vec<String>,
-    /// Per placement (request order): its place's plausibility, the percentile of its
-    /// best height score (Eq. 1's height term) among training placements of its category (0-1; None when
-    /// unplaced, uncalibrated or without candidate poses).
-    pub plausibility: Vec<Option<f32>>,
-}
-
 /// A fitted human-context placer.
 #[derive(Debug, Clone)]
 pub struct HumanPlacer {
@@ -420,17 +366,7 @@ struct Slot<'a> {
 }
 
 impl HumanPlacer {
-    /// Places `task` and explains each placement.
-    pub fn arrange(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Arrangement> {
-        let mut v = self.arrange_with(task, rng, &[self.omega])?;
-        Ok(v.remove(0))
-    }
-
-    /// [`HumanPlacer::arrange`] once per omega (`dp+obj`'s weight of the human part),
+    /// [`Placer::arrange`] once per omega (`dp+obj`'s weight of the human part),
     /// sharing one run of the sampler.
     pub fn arrange_with(
         &self,
@@ -513,7 +449,7 @@ impl HumanPlacer {
             (uniform_distributions(&post, n_given), 0)
         } else if self.variant == Variant::Fmm {
             let fit = fit_fmm(&post, &self.settings.fmm, seed)?;
-            lap("fmm", &mut timings);
+            lap(Method::Fmm.name(), &mut timings);
             let d = fmm_distributions(&post, &fit, n_given);
             for (k, &h) in fit.poses.iter().enumerate() {
                 let (g, activity) = post.pose_of(h);
@@ -1405,7 +1341,7 @@ fn choose_omega(placer: &HumanPlacer, examples: &[Example<'_>], seed: u64) -> cr
 
 impl Placer for HumanPlacer {
     fn name(&self) -> &'static str {
-        self.variant.name()
+        self.variant.method().name()
     }
 
     fn place(
@@ -1414,6 +1350,20 @@ impl Placer for HumanPlacer {
         rng: &mut crate::rng::Rng,
     ) -> crate::Result<Vec<Placement>> {
         Ok(self.arrange(task, rng)?.placements)
+    }
+
+    /// Places `task` and explains each placement.
+    fn arrange(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut crate::rng::Rng,
+    ) -> crate::Result<Arrangement> {
+        let mut v = self.arrange_with(task, rng, &[self.omega])?;
+        Ok(v.remove(0))
+    }
+
+    fn set_min_plausibility(&mut self, floor: Option<f64>) {
+        self.settings.min_plausibility = floor;
     }
 }
 

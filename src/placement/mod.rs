@@ -1,14 +1,15 @@
 //! Placers: every method that decides where objects go in a perceived scene, behind
 //! one interface so the evaluation runs them side by side (SPEC 4).
 //!
-//! A [`Method`] holds a method's settings; [`Method::fit`] learns from labelled
-//! arrangements of training rooms and returns a [`Placer`], which places a request in a
-//! room it has not seen. Method names are the paper's Table 1 column labels: `open`,
-//! `height`, `room`, `obj`, `class` (the baselines), then `fmm`, `dp`, `dp+obj`.
+//! A [`Method`] names a method (the registry: [`method`]); its [`MethodSettings`]
+//! learn from labelled arrangements of training rooms ([`MethodSettings::fit`]) and
+//! return a [`Placer`], which places a request in a room it has not seen and, for the
+//! human-context methods, explains each placement ([`Placer::arrange`]).
 //!
 //! Everything here is in the canonical frame of the room's perceived scene (z up,
 //! floor z = 0); a placer sees the scan only through [`RoomContext`].
 
+pub mod arrangement;
 pub mod arrangement_choice;
 pub mod classifier;
 pub mod companions;
@@ -16,6 +17,7 @@ pub mod feasible;
 pub mod height_preference;
 pub mod human_context;
 pub mod logistic;
+pub mod method;
 pub mod object_context;
 pub mod open_area;
 pub mod open_space;
@@ -25,9 +27,11 @@ pub mod room_info;
 pub mod room_relative;
 pub mod yaw_model;
 
+pub use arrangement::{Arrangement, Explanation, HeatPoint, UsedPose, POSES_REPORTED};
 pub use classifier::Classifier;
 pub use height_preference::HeightPreference;
 pub use human_context::{HumanContext, HumanPlacer, HumanSettings, Variant};
+pub use method::Method;
 pub use object_context::ObjectContext;
 pub use open_area::OpenArea;
 pub use room_relative::RoomRelative;
@@ -135,8 +139,8 @@ pub struct Example<'a> {
 }
 
 /// A placement method's settings; fitting it on training examples gives a placer.
-pub trait Method: Send + Sync {
-    /// The method's name in results and on the command line (`open`, `height`, ...).
+pub trait MethodSettings: Send + Sync {
+    /// The method's name in results ([`Method::name`] for the registry's methods).
     fn name(&self) -> &'static str;
     /// Learns from labelled rooms. Deterministic for a seed.
     fn fit(&self, examples: &[Example<'_>], seed: u64) -> crate::Result<Box<dyn Placer>>;
@@ -144,7 +148,7 @@ pub trait Method: Send + Sync {
 
 /// A fitted method: places objects in rooms.
 pub trait Placer: Send + Sync {
-    /// The method's name.
+    /// The method's name in results ([`Method::name`] for the registry's methods).
     fn name(&self) -> &'static str;
     /// Places every instance of `task.request`, one [`Placement`] per instance, in
     /// request order. Placed objects are feasible candidates that overlap neither
@@ -154,43 +158,23 @@ pub trait Placer: Send + Sync {
         task: &PlacementTask<'_>,
         rng: &mut crate::rng::Rng,
     ) -> crate::Result<Vec<Placement>>;
-}
 
-/// The baselines' names (SPEC 4), in the paper's Table 1 order.
-pub const BASELINES: [&str; 5] = ["open", "height", "room", "obj", "class"];
+    /// Places `task` and explains it: the human-context methods give the pose behind
+    /// each placement and the heat maps; the default (a baseline) gives placements only.
+    fn arrange(
+        &self,
+        task: &PlacementTask<'_>,
+        rng: &mut crate::rng::Rng,
+    ) -> crate::Result<Arrangement> {
+        let clock = std::time::Instant::now();
+        let placements = self.place(task, rng)?;
+        Ok(Arrangement::placements_only(
+            placements,
+            clock.elapsed().as_secs_f64() * 1e3,
+        ))
+    }
 
-/// Every method's name, in the paper's Table 1 order: the baselines, then the
-/// human-context methods, then `human` (the paper's `dp` with a support prior).
-pub const METHODS: [&str; 9] = [
-    "open", "height", "room", "obj", "class", "fmm", "dp", "dp+obj", "human",
-];
-
-/// The main job's method when none is named (the CLI's `--method`, `batch`, the
-/// Python binding's `arrange`): `human`.
-pub const DEFAULT_METHOD: &str = "human";
-
-/// The method called `name` (one of [`METHODS`]) with its default settings; the
-/// human-context methods learn their model in `fit`. Unknown names are an error
-/// listing the known ones.
-pub fn method(name: &str) -> crate::Result<Box<dyn Method>> {
-    Ok(match name {
-        "open" => Box::new(OpenArea::default()),
-        "height" => Box::new(HeightPreference),
-        "room" => Box::new(RoomRelative),
-        "obj" => Box::new(ObjectContext),
-        "class" => Box::new(Classifier::default()),
-        "fmm" => Box::new(HumanContext::new(Variant::Fmm)),
-        "dp" => Box::new(HumanContext::new(Variant::Dp)),
-        "dp+obj" => Box::new(HumanContext::new(Variant::DpObj)),
-        "human" => Box::new(HumanContext::new(Variant::Human)),
-        _ => {
-            return Err(crate::Error::invalid(
-                "method",
-                format!(
-                    "unknown method '{name}'; known methods: {}",
-                    METHODS.join(", ")
-                ),
-            ))
-        }
-    })
+    /// Refuses places whose plausibility is below `floor` (`--min-plausibility`);
+    /// None keeps every candidate. A method without plausibility (a baseline) ignores it.
+    fn set_min_plausibility(&mut self, _floor: Option<f64>) {}
 }

@@ -23,7 +23,7 @@
 use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::height_preference::HeightModel;
 use super::yaw_model::{fit_yaws, log_score, VonMises, YawModels};
-use super::{Example, Method, PlacedObject, Placer};
+use super::{Example, Method, MethodSettings, PlacedObject, Placer};
 use crate::math::{wrap_angle, Point3};
 use crate::objects::{Candidate, Category};
 
@@ -100,9 +100,9 @@ impl ObjectContextPlacer {
     }
 }
 
-impl Method for ObjectContext {
+impl MethodSettings for ObjectContext {
     fn name(&self) -> &'static str {
-        "obj"
+        Method::Obj.name()
     }
 
     fn fit(&self, examples: &[Example<'_>], _seed: u64) -> crate::Result<Box<dyn Placer>> {
@@ -250,4 +250,4 @@ impl Scorer for ObjectContextPlacer {
     }
 }
 
-super::feasible::greedy_placer!(ObjectContextPlacer, "obj");
+super::feasible::greedy_placer!(ObjectContextPlacer, super::Method::Obj);

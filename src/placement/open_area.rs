@@ -13,7 +13,7 @@
 
 use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placer};
+use super::{Example, Method, MethodSettings, PlacedObject, Placer};
 use crate::objects::Candidate;
 
 /// The `open` method's settings.
@@ -42,9 +42,9 @@ pub struct OpenAreaPlacer {
     yaws: YawModels,
 }
 
-impl Method for OpenArea {
+impl MethodSettings for OpenArea {
     fn name(&self) -> &'static str {
-        "open"
+        Method::Open.name()
     }
 
     fn fit(&self, examples: &[Example<'_>], _seed: u64) -> crate::Result<Box<dyn Placer>> {
@@ -102,4 +102,4 @@ impl Scorer for OpenAreaPlacer {
     }
 }
 
-super::feasible::greedy_placer!(OpenAreaPlacer, "open");
+super::feasible::greedy_placer!(OpenAreaPlacer, super::Method::Open);

@@ -15,7 +15,7 @@
 use super::feasible::{Choice, Instance, ScoreContext, Scorer, Ties};
 use super::room_info::RoomInfo;
 use super::yaw_model::YawModels;
-use super::{Example, Method, PlacedObject, Placer};
+use super::{Example, Method, MethodSettings, PlacedObject, Placer};
 use crate::objects::Candidate;
 
 /// Smallest standard deviation of a folded coordinate.
@@ -84,9 +84,9 @@ pub struct RoomRelativePlacer {
     yaws: YawModels,
 }
 
-impl Method for RoomRelative {
+impl MethodSettings for RoomRelative {
     fn name(&self) -> &'static str {
-        "room"
+        Method::Room.name()
     }
 
     fn fit(&self, examples: &[Example<'_>], _seed: u64) -> crate::Result<Box<dyn Placer>> {
@@ -143,4 +143,4 @@ impl Scorer for RoomRelativePlacer {
     }
 }
 
-super::feasible::greedy_placer!(RoomRelativePlacer, "room");
+super::feasible::greedy_placer!(RoomRelativePlacer, super::Method::Room);

@@ -10,6 +10,7 @@
 
 use super::rating_key::KeyObject;
 use super::ratings_csv::{RATINGS_COLUMNS, RATINGS_FORMAT};
+use crate::placement::Method;
 use crate::report::html_escape;
 use serde::Serialize;
 
@@ -295,12 +296,12 @@ pub fn render_sheet(page: &SheetPage) -> String {
 /// The words a sheet must not contain outside its image data: every method name
 /// and the words that would tell how an arrangement was made.
 pub fn revealing_words() -> Vec<&'static str> {
-    let mut w: Vec<&str> = crate::placement::METHODS.to_vec();
+    // Method::Human's name is also the plain word "human".
+    let mut w: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
     w.extend([
         "method",
         "methods",
         "baseline",
-        "human",
         "humans",
         "skeleton",
         "dirichlet",

@@ -11,7 +11,7 @@ use super::topdown_map::{
     draw_colour_bar, draw_grey_scan, map_frame, mass_near, HeatField, MapFrame, MapLayout,
 };
 use crate::cloud::PointCloud;
-use crate::placement::human_context::HeatPoint;
+use crate::placement::HeatPoint;
 use crate::scene::{OrientedBox, Surface};
 use rayon::prelude::*;
 

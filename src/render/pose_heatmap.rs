@@ -14,7 +14,7 @@ use super::topdown_map::{
 use crate::cloud::PointCloud;
 use crate::humans::skeleton::bones;
 use crate::humans::{Joint, PoseType, Skeleton};
-use crate::placement::human_context::UsedPose;
+use crate::placement::UsedPose;
 use crate::scene::Surface;
 
 /// What to draw.
