@@ -111,7 +111,7 @@ impl MethodSettings for ObjectContext {
 }
 
 impl ObjectContext {
-    /// [`Method::fit`] with the concrete placer type (its references can be read).
+    /// [`MethodSettings::fit`] with the concrete placer type (its references can be read).
     pub fn fit_placer(&self, examples: &[Example<'_>]) -> ObjectContextPlacer {
         // samples[c][r] = (relative positions, relative yaws)
         let mut samples: Vec<Vec<Samples>> = vec![vec![Samples::default(); 19]; 19];
