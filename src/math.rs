@@ -1,8 +1,7 @@
-//! Scalar and vector aliases, and the one place that converts nalgebra <-> glam.
+//! Scalar and vector aliases (nalgebra), the up axis, and angle and matrix helpers.
 //!
 //! Points and geometry use `f32` (a 1M-point cloud is 12 MB); rigid frames that are
-//! reported to users (`canonical_from_sensor`) are `f64`. parry3d 0.26+ speaks glam;
-//! everything else in the crate speaks nalgebra, so conversions live here only.
+//! reported to users (`canonical_from_sensor`) are `f64`.
 
 /// Scalar used for points and geometry.
 pub type Real = f32;
@@ -20,24 +19,6 @@ pub type Matrix4 = nalgebra::Matrix4<f64>;
 /// The canonical up axis (+z).
 pub fn up() -> Vector3 {
     Vector3::z()
-}
-
-/// nalgebra vector -> glam vector (for parry3d).
-#[inline]
-pub fn to_glam(v: &Vector3) -> parry3d::math::Vector {
-    parry3d::math::Vector::new(v.x, v.y, v.z)
-}
-
-/// nalgebra point -> glam vector (for parry3d).
-#[inline]
-pub fn point_to_glam(p: &Point3) -> parry3d::math::Vector {
-    parry3d::math::Vector::new(p.x, p.y, p.z)
-}
-
-/// glam vector (from parry3d) -> nalgebra vector.
-#[inline]
-pub fn from_glam(v: parry3d::math::Vector) -> Vector3 {
-    Vector3::new(v.x, v.y, v.z)
 }
 
 /// A 4x4 as 16 row-major numbers, the layout of `arrangement.json`.
@@ -76,11 +57,5 @@ mod tests {
                     || (1.0 - ((a - w) / std::f64::consts::TAU).fract().abs()) < 1e-9
             );
         }
-    }
-
-    #[test]
-    fn glam_round_trip() {
-        let v = Vector3::new(1.0, -2.0, 3.5);
-        assert_eq!(from_glam(to_glam(&v)), v);
     }
 }
