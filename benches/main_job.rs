@@ -48,7 +48,8 @@ fn main_job(c: &mut Criterion) {
         let request = parse_object_list(objects).unwrap();
         g.bench_function(name, |b| {
             b.iter(|| {
-                let prepared = prepare_scan(&scan, &request, None, &settings, &|_| {}).unwrap();
+                let prepared =
+                    prepare_scan(&scan, &request, None, &settings, &place_cloud::Silent).unwrap();
                 let result = prepared.arrange(&method, 0, "embedded").unwrap();
                 write_outputs(
                     &out.path().join(name),

@@ -48,7 +48,8 @@ fn objects_scaling(c: &mut Criterion) {
         g.throughput(Throughput::Elements(n as u64));
         g.bench_with_input(BenchmarkId::from_parameter(n), &request, |b, request| {
             b.iter(|| {
-                let prepared = prepare_scan(&scan, request, None, &settings, &|_| {}).unwrap();
+                let prepared =
+                    prepare_scan(&scan, request, None, &settings, &place_cloud::Silent).unwrap();
                 let result = prepared.arrange(&method, 0, "embedded").unwrap();
                 let dir = out.path().join(n.to_string());
                 write_outputs(&dir, &prepared, &result, &OutputSettings::default()).unwrap();

@@ -57,6 +57,7 @@ pub mod model;
 pub mod objects;
 pub mod pipeline;
 pub mod placement;
+pub mod progress;
 pub mod rating;
 pub mod render;
 pub mod report;
@@ -65,3 +66,4 @@ pub mod scene;
 
 pub use error::{Error, Result};
 pub use pipeline::{Perception, PerceptionConfig, Scene};
+pub use progress::{Progress, Silent};

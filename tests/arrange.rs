@@ -252,7 +252,7 @@ fn fit_together(scan: &Path, desk: usize, cats: &[Category]) -> bool {
         &request,
         None,
         &ScanSettings::default(),
-        &|_| {},
+        &place_cloud::Silent,
     )
     .unwrap();
     let boxes: Vec<Vec<OrientedBox>> = cats

@@ -557,8 +557,7 @@ fn tiny_benchmark() -> &'static (tempfile::TempDir, Dataset, f64) {
         let dir = tempfile::tempdir().unwrap();
         write_tiny_benchmark(dir.path());
         let clock = std::time::Instant::now();
-        let dataset =
-            evaluation::load_benchmark(dir.path(), &indicatif::ProgressBar::hidden()).unwrap();
+        let dataset = evaluation::load_benchmark(dir.path(), &place_cloud::Silent).unwrap();
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         (dir, dataset, ms)
     })
@@ -632,13 +631,7 @@ fn end_to_end_eval_ranks_the_better_method_first_and_writes_table1() {
     let bad = HeightCentre { learned: false };
     let methods: Vec<&dyn MethodSettings> = vec![&good, &bad];
     let clock = std::time::Instant::now();
-    let results = evaluation::evaluate(
-        data,
-        &methods,
-        &settings(3),
-        &indicatif::ProgressBar::hidden(),
-    )
-    .unwrap();
+    let results = evaluation::evaluate(data, &methods, &settings(3), &place_cloud::Silent).unwrap();
     eprintln!(
         "tiny benchmark: load {:.0} ms, evaluate {:.1} ms",
         load_ms,
@@ -733,13 +726,8 @@ fn eval_is_the_same_for_one_and_two_threads() {
             .build()
             .unwrap();
         pool.install(|| {
-            let r = evaluation::evaluate(
-                data,
-                &methods,
-                &settings(3),
-                &indicatif::ProgressBar::hidden(),
-            )
-            .unwrap();
+            let r =
+                evaluation::evaluate(data, &methods, &settings(3), &place_cloud::Silent).unwrap();
             (evaluation::csv(&r), r.folds.clone())
         })
     };
@@ -754,7 +742,7 @@ fn eval_is_the_same_for_one_and_two_threads() {
             seed: 6,
             ..settings(3)
         },
-        &indicatif::ProgressBar::hidden(),
+        &place_cloud::Silent,
     )
     .unwrap();
     assert_ne!(evaluation::csv(&other), one.0);
@@ -766,7 +754,7 @@ fn eval_is_the_same_for_one_and_two_threads() {
             scenarios: vec![Scenario::EmptyRoom],
             ..settings(3)
         },
-        &indicatif::ProgressBar::hidden(),
+        &place_cloud::Silent,
     )
     .unwrap();
     let rows = |csv: &str| -> Vec<String> {
@@ -849,8 +837,17 @@ fn benchmark_folder_follows_index_json_and_skips_a_bad_room() {
     // Without index.json: every */scene.json, sorted; the bad one is reported, not fatal.
     let paths = evaluation::scene_paths(dir.path()).unwrap();
     assert_eq!(paths, vec![good.join("scene.json"), bad.join("scene.json")]);
-    let hidden = indicatif::ProgressBar::hidden();
-    let data = evaluation::load_benchmark(dir.path(), &hidden).unwrap();
+    let hidden = place_cloud::Silent;
+    // The progress hears one step per room tried, the bad one included.
+    let steps = std::sync::atomic::AtomicU64::new(0);
+    struct Steps<'a>(&'a std::sync::atomic::AtomicU64);
+    impl place_cloud::Progress for Steps<'_> {
+        fn advance(&self, n: u64) {
+            self.0.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+    let data = evaluation::load_benchmark(dir.path(), &Steps(&steps)).unwrap();
+    assert_eq!(steps.into_inner(), 2);
     assert_eq!(data.rooms.len(), 1);
     assert_eq!(data.rooms[0].name, "office_00");
     assert_eq!(data.skipped.len(), 1);
@@ -965,13 +962,7 @@ fn a_method_failing_on_a_task_is_charged_and_reported() {
     let (_, data, _) = tiny_benchmark();
     let m = ShoeAllergic(HeightCentre { learned: true });
     let methods: Vec<&dyn MethodSettings> = vec![&m];
-    let r = evaluation::evaluate(
-        data,
-        &methods,
-        &settings(3),
-        &indicatif::ProgressBar::hidden(),
-    )
-    .unwrap();
+    let r = evaluation::evaluate(data, &methods, &settings(3), &place_cloud::Silent).unwrap();
     let new = &r.results[0];
     assert_eq!((new.failed_tasks, new.tasks), (6, 24));
     assert!(new
@@ -1049,8 +1040,7 @@ fn dp_beats_the_open_area_baseline_on_new_objects() {
         scenarios: vec![Scenario::NewObjects],
         seed: 5,
     };
-    let results =
-        evaluation::evaluate(data, &methods, &settings, &indicatif::ProgressBar::hidden()).unwrap();
+    let results = evaluation::evaluate(data, &methods, &settings, &place_cloud::Silent).unwrap();
     let block = |m: &str| results.results.iter().find(|r| r.method == m).unwrap();
     let (o, d) = (block("open"), block("dp"));
     eprintln!(

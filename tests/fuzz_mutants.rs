@@ -532,7 +532,14 @@ fn place(src: &ScanSource) -> Option<usize> {
         typical: None,
         name: None,
     }];
-    let scan = prepare_scan(src, &request, None, &ScanSettings::default(), &|_| {}).ok()?;
+    let scan = prepare_scan(
+        src,
+        &request,
+        None,
+        &ScanSettings::default(),
+        &place_cloud::Silent,
+    )
+    .ok()?;
     let method = FittedMethod::fit(place_cloud::placement::Method::Dp, None, &[], SEED).ok()?;
     let done = scan.arrange(&method, SEED, "embedded").ok()?;
     Some(done.report.objects.len())

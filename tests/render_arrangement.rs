@@ -495,7 +495,7 @@ fn picture_timings() {
             &request,
             None,
             &ScanSettings::default(),
-            &|_| {},
+            &place_cloud::Silent,
         )
         .unwrap();
         let result = prepared.arrange(&method, 0, "embedded").unwrap();

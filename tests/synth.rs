@@ -651,7 +651,8 @@ fn benchmark_folder_is_complete_and_guarded() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("bench");
     let settings = tiny_settings();
-    let reports = synth::write_benchmark(&out, &settings, &no_labels, &|_| {}).unwrap();
+    let reports =
+        synth::write_benchmark(&out, &settings, &no_labels, &place_cloud::Silent).unwrap();
     assert_eq!(reports.len(), 3);
     let index: synth::BenchmarkIndex =
         serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
@@ -666,7 +667,7 @@ fn benchmark_folder_is_complete_and_guarded() {
     }
     let first = std::fs::read(out.join("kitchen_00/scan.ply")).unwrap();
     // A previous benchmark may be overwritten, with the same bytes for the same seed.
-    synth::write_benchmark(&out, &settings, &no_labels, &|_| {}).unwrap();
+    synth::write_benchmark(&out, &settings, &no_labels, &place_cloud::Silent).unwrap();
     assert_eq!(
         std::fs::read(out.join("kitchen_00/scan.ply")).unwrap(),
         first
@@ -681,7 +682,8 @@ fn benchmark_folder_is_complete_and_guarded() {
     let other = tmp.path().join("other");
     std::fs::create_dir(&other).unwrap();
     std::fs::write(other.join("notes.txt"), "mine").unwrap();
-    let err = synth::write_benchmark(&other, &settings, &no_labels, &|_| {}).unwrap_err();
+    let err =
+        synth::write_benchmark(&other, &settings, &no_labels, &place_cloud::Silent).unwrap_err();
     assert!(err.to_string().contains("refusing"), "{err}");
     assert_eq!(
         std::fs::read_to_string(other.join("notes.txt")).unwrap(),
@@ -695,7 +697,7 @@ fn benchmark_folder_is_complete_and_guarded() {
         Err(place_cloud::Error::invalid("labeller", "test failure"))
     };
     let fresh = tmp.path().join("fresh");
-    assert!(synth::write_benchmark(&fresh, &settings, &failing, &|_| {}).is_err());
+    assert!(synth::write_benchmark(&fresh, &settings, &failing, &place_cloud::Silent).is_err());
     assert!(!fresh.exists());
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 2);
 }
@@ -715,7 +717,13 @@ fn labels_on_disk_pass_the_perception_check_of_their_scan() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bench");
     let settings = small_settings();
-    synth::write_benchmark(&dir, &settings, &synth::rulebook_labeller, &|_| {}).unwrap();
+    synth::write_benchmark(
+        &dir,
+        &settings,
+        &synth::rulebook_labeller,
+        &place_cloud::Silent,
+    )
+    .unwrap();
     let catalogue = Catalogue::default();
     let mut checked = 0;
     for slot in synth::room_plan(settings.rooms) {

@@ -209,14 +209,14 @@ fn arrange<'py>(
                 &inputs.objects,
                 None,
                 &inputs.settings,
-                &|_| {},
+                &place_cloud::Silent,
             )?,
             Scan::Arrays(_) => {
                 let clock = Instant::now();
                 let (raw, name) = load(&scan)?;
                 let read_ms = ms(clock);
                 let mut s =
-                    prepare_cloud(raw, &name, &inputs.objects, None, &inputs.settings, &|_| {})?;
+                    prepare_cloud(raw, &name, &inputs.objects, None, &inputs.settings, &place_cloud::Silent)?;
                 s.timings.0.insert(0, ("read".into(), read_ms));
                 s
             }

@@ -557,13 +557,13 @@ fn sibling(dir: &Path, tag: &str) -> Result<PathBuf> {
 
 /// Makes the whole benchmark into `dir`: rooms in parallel (rayon), each written into a
 /// staging folder beside `dir` that replaces it only when every room succeeded.
-/// `progress` is called once per finished room. Deterministic for a seed, whatever
+/// `progress` hears each finished room's name and advances by one. Deterministic for a seed, whatever
 /// the thread count.
 pub fn write_benchmark(
     dir: &Path,
     settings: &SynthSettings,
     labeller: &Labeller,
-    progress: &(dyn Fn(&RoomReport) + Sync),
+    progress: &dyn crate::Progress,
 ) -> Result<Vec<RoomReport>> {
     if settings.rooms == 0 {
         return Err(Error::invalid("rooms", "must be at least 1"));
@@ -594,7 +594,8 @@ pub fn write_benchmark(
                     surfaces: room.perceived.surfaces.len(),
                     attempts: room.attempts,
                 };
-                progress(&report);
+                progress.stage(&report.entry.name);
+                progress.advance(1);
                 Ok(report)
             })
             .collect();

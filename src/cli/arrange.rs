@@ -6,7 +6,7 @@
 
 use super::args::{check_method, check_out_dir, parse_objects, validate_scan, RawArrange};
 use super::inspect::ms;
-use super::progress::Progress;
+use super::progress::Spinner;
 use super::train::load_training;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
@@ -20,6 +20,7 @@ use place_cloud::model::HumanModel;
 use place_cloud::objects::{Catalogue, ObjectRequest};
 use place_cloud::placement::Method;
 use place_cloud::PerceptionConfig;
+use place_cloud::Progress as _;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -98,7 +99,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
 /// Runs the main job.
 pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
     let a = validate(raw)?;
-    let progress = Progress::start();
+    let progress = Spinner::start();
     let clock = Instant::now();
 
     // Inputs that can fail fast come first: the model and the training rooms.
@@ -130,7 +131,7 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
         &a.objects,
         a.existing.as_deref(),
         &settings,
-        &|s| progress.stage(s),
+        &progress,
     )?;
     progress.stage("placing: imagined people and Gibbs sampling");
     let mut result = scan.arrange(&method, a.seed, &model_name)?;

@@ -4,11 +4,11 @@
 //! 2 when any scan failed.
 
 use super::args::{check_method, check_out_dir, parse_objects, validate_scan_flags, RawScanFlags};
+use super::progress::Bar;
 use super::train::load_training;
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use place_cloud::job::{
     list_batch, run_batch, summary_csv, training_examples, BatchSettings, FittedMethod,
     OutputSettings, ScanDefaults, ScanOutcome, ScanSettings, Shard,
@@ -16,7 +16,7 @@ use place_cloud::job::{
 use place_cloud::model::HumanModel;
 use place_cloud::placement::Method;
 use place_cloud::report::{BatchSummary, BATCH_SUMMARY_FORMAT};
-use std::io::IsTerminal;
+use place_cloud::Progress as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -160,16 +160,20 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
             source,
         })?;
 
-    let bar = progress_bar(scans.len());
+    let bar = Bar::new(
+        scans.len() as u64,
+        "scans [{bar:30}] {pos}/{len} {elapsed} eta {eta}",
+        "",
+    );
     let report_failure = |o: &ScanOutcome| {
         if let Some(e) = &o.error {
-            bar.suspend(|| eprintln!("place-cloud: batch: {}: {e}", o.scan));
+            bar.println(&format!("place-cloud: batch: {}: {e}", o.scan));
         }
-        bar.inc(1);
+        bar.advance(1);
     };
     let threads = raw.jobs.unwrap_or(0);
     let outcomes = run_batch(&scans, &raw.out, &settings, threads, &report_failure)?;
-    bar.finish_and_clear();
+    bar.finish();
 
     let (stem, label) = if shard.count > 1 {
         (
@@ -205,19 +209,6 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
-}
-
-fn progress_bar(len: usize) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr());
-    if let Ok(style) =
-        ProgressStyle::with_template("scans [{bar:30}] {pos}/{len} {elapsed} eta {eta}")
-    {
-        b.set_style(style.progress_chars("=> "));
-    }
-    b
 }
 
 /// Writes the batch summary, JSON and CSV.

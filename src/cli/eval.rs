@@ -1,10 +1,9 @@
 //! `place-cloud eval`: cross-validates placement methods on a benchmark (Table 1).
 
 use super::args::RawEval;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use super::progress::Bar;
 use place_cloud::evaluation::{self, EvalSettings, RunFacts, Scenario};
 use place_cloud::placement::{Method, MethodSettings};
-use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -12,16 +11,12 @@ fn usage(msg: String) -> anyhow::Error {
     super::Usage(msg).into()
 }
 
-fn bar(len: usize, what: &'static str) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template("{msg:>12} [{bar:30}] {pos}/{len} {elapsed}") {
-        b.set_style(style.progress_chars("=> "));
-    }
-    b.set_message(what);
-    b
+fn bar(len: usize, what: &str) -> Bar {
+    Bar::new(
+        len as u64,
+        "{msg:>12} [{bar:30}] {pos}/{len} {elapsed}",
+        what,
+    )
 }
 
 /// Validates the flags, runs the evaluation and writes Table 1.
@@ -51,7 +46,7 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
     let clock = Instant::now();
     let loading = bar(paths.len(), "rooms");
     let dataset = evaluation::load_benchmark(&args.dir, &loading)?;
-    loading.finish_and_clear();
+    loading.finish();
     for (path, why) in &dataset.skipped {
         eprintln!("place-cloud: warning: skipped {}: {why}", path.display());
     }
@@ -65,7 +60,7 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
     let refs: Vec<&dyn MethodSettings> = methods.iter().map(|m| m.as_ref()).collect();
     let working = bar(0, "placing");
     let results = evaluation::evaluate(&dataset, &refs, &settings, &working)?;
-    working.finish_and_clear();
+    working.finish();
     for r in results.results.iter().filter(|r| r.failed_tasks > 0) {
         eprintln!(
             "place-cloud: warning: {} failed on {} of {} {} tasks (charged as unplaced); first: {}",

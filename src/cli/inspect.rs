@@ -4,7 +4,7 @@
 //! before anything is written, so a failure leaves no output file.
 
 use super::args::InspectArgs;
-use super::progress::Progress;
+use super::progress::Spinner;
 use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
 use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
@@ -14,6 +14,7 @@ use place_cloud::report::{
     color_surfaces, write_surfaces_ply, CandidateCount, FrameJson, InspectReport, ScanJson,
     SceneFields, Timings, INSPECT_FORMAT,
 };
+use place_cloud::Progress as _;
 use place_cloud::{Perception, Scene};
 use std::path::Path;
 use std::process::ExitCode;
@@ -32,7 +33,7 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
         // Refused before any work: the folder is replaced as a whole.
         check_replaceable(out, &INSPECT_FOLDER).map_err(|e| Usage(format!("--out {e}")))?;
     }
-    let progress = Progress::start();
+    let progress = Spinner::start();
     let mut timings = Timings::default();
 
     progress.stage("reading the scan");

@@ -4,7 +4,7 @@
 //! un-blinds the raters' CSVs into Table 2. The work is [`place_cloud::rating`]'s.
 
 use super::args::{check_out_dir, parse_objects, validate_scan_flags, RawScanFlags, ScanFlags};
-use super::progress::Progress;
+use super::progress::Spinner;
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Subcommand;
@@ -20,6 +20,7 @@ use place_cloud::rating::{
     sheet_names, sheet_objects, shuffled_methods, KeyLetter, KeySheet, RatingKey, SheetArrangement,
     SheetPage, KEY_FORMAT,
 };
+use place_cloud::Progress as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -286,7 +287,7 @@ fn export(
         })
         .collect::<Result<_, _>>()?;
     let clock = Instant::now();
-    let progress = Progress::start();
+    let progress = Spinner::start();
 
     if train.is_some() {
         progress.stage("reading the training rooms");
@@ -327,9 +328,7 @@ fn export(
         // other sheets are still written.
         let sheet = isolated(path, || -> anyhow::Result<(String, String, KeySheet)> {
             // The library's error names the file; the failure line names the scan.
-            let scan = prepare_scan(&listed.source, request, None, scan_settings, &|s| {
-                progress.stage(s)
-            })?;
+            let scan = prepare_scan(&listed.source, request, None, scan_settings, &progress)?;
             debug_assert_eq!(&sheet_objects(&scan), objects);
             let canonical = canonical_cloud(&scan);
             let order = shuffled_methods(methods.len(), seed, i);

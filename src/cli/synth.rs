@@ -1,10 +1,9 @@
 //! `place-cloud synth`: generates the labelled benchmark (SPEC 5).
 
 use super::args::RawSynth;
+use super::progress::Bar;
 use super::Usage;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use place_cloud::benchmark::synth::{self, RoomReport, SynthSettings};
-use std::io::IsTerminal;
+use place_cloud::benchmark::synth::{self, SynthSettings};
 use std::process::ExitCode;
 
 /// Most rooms one run makes.
@@ -40,30 +39,14 @@ pub fn run(args: &RawSynth) -> anyhow::Result<ExitCode> {
     settings.scan.resolution = parse_resolution(&args.resolution)?;
     synth::check_output_dir(&args.out).map_err(|e| Usage(e.to_string()))?;
 
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(args.rooms as u64);
-        b.set_draw_target(ProgressDrawTarget::stderr());
-        if let Ok(style) =
-            ProgressStyle::with_template("{bar:30} {pos}/{len} rooms {msg} [{elapsed}]")
-        {
-            b.set_style(style);
-        }
-        Some(b)
-    } else {
-        None
-    };
-    let progress = |r: &RoomReport| {
-        if let Some(b) = &bar {
-            b.set_message(r.entry.name.clone());
-            b.inc(1);
-        }
-    };
+    let bar = Bar::new(
+        args.rooms as u64,
+        "{bar:30} {pos}/{len} rooms {msg} [{elapsed}]",
+        "",
+    );
     let start = std::time::Instant::now();
-    let reports =
-        synth::write_benchmark(&args.out, &settings, &synth::rulebook_labeller, &progress);
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    let reports = synth::write_benchmark(&args.out, &settings, &synth::rulebook_labeller, &bar);
+    bar.finish();
     let reports = reports?;
     for r in &reports {
         let t = &r.timings;

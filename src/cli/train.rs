@@ -3,15 +3,15 @@
 //! writes it as a versioned JSON file (SPEC 6), atomically.
 
 use super::args::RawTrain;
-use super::progress::Progress;
+use super::progress::Spinner;
 use super::{Internal, Usage};
 use anyhow::Context;
-use indicatif::ProgressBar;
 use place_cloud::evaluation::load_benchmark;
 use place_cloud::humans::Joint;
 use place_cloud::objects::Category;
 use place_cloud::placement::human_context::train;
 use place_cloud::placement::{HumanSettings, Method};
+use place_cloud::Progress as _;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -37,9 +37,9 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
         .into());
     }
     let clock = Instant::now();
-    let reading = Progress::start();
+    let reading = Spinner::start();
     reading.stage(&format!("reading the benchmark {}", a.dir.display()));
-    let dataset = load_benchmark(&a.dir, &ProgressBar::hidden())
+    let dataset = load_benchmark(&a.dir, &place_cloud::Silent)
         .with_context(|| format!("reading the benchmark {}", a.dir.display()))?;
     drop(reading);
     let examples = place_cloud::job::training_examples(&dataset);
@@ -60,7 +60,7 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
     let mut settings = HumanSettings::default();
     settings.learn.iterations = a.iterations;
     // A spinner on a terminal; the lines above and below otherwise.
-    let progress = Progress::start();
+    let progress = Spinner::start();
     progress.stage(&format!(
         "learning {} ({}), at most {} iterations",
         a.method,
@@ -130,7 +130,7 @@ pub(super) fn load_training(
 ) -> anyhow::Result<Option<place_cloud::evaluation::Dataset>> {
     match dir {
         Some(dir) => Ok(Some(
-            load_benchmark(dir, &ProgressBar::hidden())
+            load_benchmark(dir, &place_cloud::Silent)
                 .with_context(|| format!("--train {}", dir.display()))?,
         )),
         None => Ok(None),

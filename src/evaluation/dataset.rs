@@ -117,13 +117,13 @@ pub fn scene_paths(dir: &Path) -> Result<Vec<PathBuf>> {
 /// one per room. A room that fails (malformed scene.json, unreadable scan, no floor)
 /// is left out and listed in [`Dataset::skipped`]; it is an error only if no room
 /// loads, or two rooms share a name.
-pub fn load_benchmark(dir: &Path, progress: &indicatif::ProgressBar) -> Result<Dataset> {
+pub fn load_benchmark(dir: &Path, progress: &dyn crate::Progress) -> Result<Dataset> {
     let paths = scene_paths(dir)?;
     let loaded: Vec<Result<EvalRoom>> = paths
         .par_iter()
         .map(|p| {
             let r = load_room(p);
-            progress.inc(1);
+            progress.advance(1);
             r
         })
         .collect();

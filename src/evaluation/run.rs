@@ -213,7 +213,7 @@ pub fn evaluate(
     dataset: &Dataset,
     methods: &[&dyn MethodSettings],
     settings: &EvalSettings,
-    progress: &indicatif::ProgressBar,
+    progress: &dyn crate::Progress,
 ) -> Result<EvalResults> {
     let clock = Instant::now();
     let k = settings.folds;
@@ -223,7 +223,7 @@ pub fn evaluate(
         return Err(Error::invalid("methods", "no method to evaluate"));
     }
     let all_tasks = tasks(dataset, &settings.scenarios);
-    progress.set_length((methods.len() * (k + all_tasks.len())) as u64);
+    progress.set_total((methods.len() * (k + all_tasks.len())) as u64);
 
     // Fit every method on every fold's training rooms.
     let fit_jobs: Vec<(usize, usize)> = (0..methods.len())
@@ -252,7 +252,7 @@ pub fn evaluate(
                     format!("{} failed to fit on fold {f}: {e}", methods[m].name()),
                 )
             })?;
-            progress.inc(1);
+            progress.advance(1);
             Ok((placer, t.elapsed().as_secs_f64() * 1e3))
         })
         .collect::<Result<_>>()?;
@@ -268,7 +268,7 @@ pub fn evaluate(
             let placer = &fitted[m * k + folds[task.room]].0;
             let clock = Instant::now();
             let errors = run_task(dataset, task, placer.as_ref(), settings.seed)?;
-            progress.inc(1);
+            progress.advance(1);
             Ok((errors, clock.elapsed().as_secs_f64() * 1e3))
         })
         .collect::<Result<_>>()?;

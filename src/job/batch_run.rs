@@ -266,7 +266,7 @@ fn run_one(scan: &BatchScan, out: &Path, settings: &BatchSettings<'_>) -> ScanOu
     let result = isolated(&scan.path, || -> Result<ArrangementReport> {
         let scan_settings = scan.settings.as_deref().unwrap_or(&settings.scan);
         let request = scan.request.as_deref().unwrap_or(settings.request);
-        let prepared = prepare_scan(&scan.source, request, None, scan_settings, &|_| {})?;
+        let prepared = prepare_scan(&scan.source, request, None, scan_settings, &crate::Silent)?;
         let result = prepared.arrange(settings.method, settings.seed, settings.model_name)?;
         write_outputs(&dir, &prepared, &result, &settings.outputs)?;
         Ok(result.report)

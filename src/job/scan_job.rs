@@ -74,16 +74,16 @@ pub struct JobResult {
 
 /// Reads `source`, perceives it and finds the candidates of every requested
 /// category ([`prepare_cloud`] after reading). `existing` is an `--existing` file;
-/// `stage` hears each stage's name as it starts (for a progress line).
+/// `progress` hears each stage's name as it starts (for a progress line).
 pub fn prepare_scan(
     source: &ScanSource,
     request: &[ObjectRequest],
     existing: Option<&Path>,
     settings: &ScanSettings,
-    stage: &dyn Fn(&str),
+    progress: &dyn crate::Progress,
 ) -> Result<PreparedScan> {
     let path = source.path().to_path_buf();
-    stage("reading the scan");
+    progress.stage("reading the scan");
     let clock = Instant::now();
     let units = match settings.units_scale {
         Some(_) if matches!(source, ScanSource::Rgbd { .. }) => {
@@ -108,7 +108,7 @@ pub fn prepare_scan(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| path.display().to_string());
-    let mut scan = prepare_cloud(raw, &name, request, existing, settings, stage)?;
+    let mut scan = prepare_cloud(raw, &name, request, existing, settings, progress)?;
     scan.source = source.clone();
     let mut timings = Timings::default();
     timings.push("read", read_ms);
@@ -127,11 +127,11 @@ pub fn prepare_cloud(
     request: &[ObjectRequest],
     existing: Option<&Path>,
     settings: &ScanSettings,
-    stage: &dyn Fn(&str),
+    progress: &dyn crate::Progress,
 ) -> Result<PreparedScan> {
     let mut timings = Timings::default();
     let path = raw.provenance.path.clone();
-    stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
+    progress.stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
     let scene = Perception::new(&settings.config).run(&raw).map_err(|e| {
         e.in_file(if path.as_os_str().is_empty() {
             Path::new(name)
@@ -147,7 +147,7 @@ pub fn prepare_cloud(
         None => Vec::new(),
     };
 
-    stage("placement candidates");
+    progress.stage("placement candidates");
     let clock = Instant::now();
     let mut sized: Vec<(Category, Vector3)> = Vec::new();
     for r in request {
