@@ -43,8 +43,6 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
-pub mod bench_data;
-pub mod benchmark;
 pub mod cloud;
 pub mod error;
 pub mod evaluation;
@@ -63,6 +61,7 @@ pub mod render;
 pub mod report;
 pub mod rng;
 pub mod scene;
+pub mod synth;
 
 pub use error::{Error, Result};
 pub use pipeline::{Perception, PerceptionConfig, Scene};

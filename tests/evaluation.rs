@@ -4,16 +4,16 @@
 //! with test-only methods, checked for its files, its ordering of a good and a bad
 //! method, and determinism across thread counts.
 
-use place_cloud::bench_data::office_clouds::{fused_scan, fused_viewpoints, office_room};
-use place_cloud::bench_data::DepthSensor;
-use place_cloud::benchmark::{
-    LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, RoomType, SceneFile, SCENE_FORMAT,
-};
 use place_cloud::cloud::{write_ply, PlyEncoding};
 use place_cloud::evaluation::{self, Dataset, EvalSettings, Scenario, CSV_HEADER};
 use place_cloud::objects::{Candidate, Category};
 use place_cloud::placement::{
     Example, Method, MethodSettings, Outcome, Placement, PlacementTask, Placer, RoomContext,
+};
+use place_cloud::synth::office_clouds::{fused_scan, fused_viewpoints, office_room};
+use place_cloud::synth::DepthSensor;
+use place_cloud::synth::{
+    LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, RoomType, SceneFile, SCENE_FORMAT,
 };
 use proptest::prelude::*;
 use rand::Rng as _;

@@ -5,13 +5,13 @@
 //! the sofa has a back along its long side.
 
 use super::never_crash::{solid, view};
-use place_cloud::bench_data::{PartKind, Room};
 use place_cloud::scene::{Furniture, Surface, SurfaceKind};
+use place_cloud::synth::{PartKind, Room};
 use place_cloud::{Perception, PerceptionConfig};
 
 /// The surfaces of a view from (2.5, 0.4, 1.6) of `parts` in a 5 x 5 m room with a wall
 /// at y = 5.
-fn perceive(parts: Vec<place_cloud::bench_data::Part>, target: [f32; 3]) -> Vec<Surface> {
+fn perceive(parts: Vec<place_cloud::synth::Part>, target: [f32; 3]) -> Vec<Surface> {
     let mut all = parts;
     all.push(solid(PartKind::Floor, 2.5, 2.5, -0.1, [5.0, 5.0, 0.1]));
     all.push(solid(PartKind::Wall, 2.5, 5.05, 0.0, [5.0, 0.1, 2.6]));

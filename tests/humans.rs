@@ -246,15 +246,17 @@ fn pose_candidates_are_deterministic() {
 /// free space.
 #[test]
 fn benchmark_rooms_have_standing_and_seated_poses() {
-    use place_cloud::benchmark::synth::{self, PerceivedValidity, RoomSlot, SynthSettings};
-    use place_cloud::benchmark::{FurnitureKind, RoomType};
+    use place_cloud::synth::benchmark::{
+        self as synth, PerceivedValidity, RoomSlot, SynthSettings,
+    };
+    use place_cloud::synth::{FurnitureKind, RoomType};
     let settings = SynthSettings {
         rooms: 3,
         pictures: false,
         ..SynthSettings::default()
     };
-    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
-                     _: place_cloud::benchmark::labellers::Validity<'_>,
+    let no_labels = |_: &place_cloud::synth::BenchRoom,
+                     _: place_cloud::synth::labellers::Validity<'_>,
                      _: u64| Ok((Vec::new(), Vec::new()));
     for room_type in RoomType::ALL {
         for index in 0..2 {
@@ -277,7 +279,7 @@ fn benchmark_rooms_have_standing_and_seated_poses() {
             for c in set.candidates.iter().filter(|c| c.kind.is_sitting()) {
                 let q = world_from_canonical
                     * nalgebra::Point3::new(c.root.x as f64, c.root.y as f64, c.root.z as f64);
-                let under = |f: &&place_cloud::benchmark::Furniture| {
+                let under = |f: &&place_cloud::synth::Furniture| {
                     let (s, co) = f.yaw.sin_cos();
                     let (dx, dy) = (
                         q.x as f32 - f.bottom_center.x,
@@ -286,7 +288,7 @@ fn benchmark_rooms_have_standing_and_seated_poses() {
                     let (lx, ly) = (co * dx + s * dy, -s * dx + co * dy);
                     lx.abs() <= 0.5 * f.size.x + 0.05 && ly.abs() <= 0.5 * f.size.y + 0.05
                 };
-                let is_seat = |f: &&place_cloud::benchmark::Furniture| {
+                let is_seat = |f: &&place_cloud::synth::Furniture| {
                     matches!(
                         f.kind,
                         FurnitureKind::OfficeChair
@@ -396,15 +398,15 @@ fn seat_failures(scene: &Scene) {
 #[test]
 #[ignore]
 fn debug_office_seats() {
-    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
-    use place_cloud::benchmark::RoomType;
+    use place_cloud::synth::benchmark::{self as synth, RoomSlot, SynthSettings};
+    use place_cloud::synth::RoomType;
     let settings = SynthSettings {
         rooms: 3,
         pictures: false,
         ..SynthSettings::default()
     };
-    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
-                     _: place_cloud::benchmark::labellers::Validity<'_>,
+    let no_labels = |_: &place_cloud::synth::BenchRoom,
+                     _: place_cloud::synth::labellers::Validity<'_>,
                      _: u64| Ok((Vec::new(), Vec::new()));
     let slot = RoomSlot {
         room_type: RoomType::Office,
@@ -420,7 +422,7 @@ fn debug_office_seats() {
     }
     let room = room0;
     let wfs = room.scene.viewpoints[0].world_from_camera();
-    let v = place_cloud::benchmark::synth::PerceivedValidity::new(
+    let v = place_cloud::synth::benchmark::PerceivedValidity::new(
         &room.perceived,
         &wfs,
         &Default::default(),
@@ -563,14 +565,14 @@ fn mocap_standing_proportions_match_appendix_a() {
 #[test]
 #[ignore]
 fn debug_office_chairs_in_the_benchmark() {
-    use place_cloud::benchmark::synth::{self, PerceivedValidity, SynthSettings};
-    use place_cloud::benchmark::RoomType;
+    use place_cloud::synth::benchmark::{self as synth, PerceivedValidity, SynthSettings};
+    use place_cloud::synth::RoomType;
     let settings = SynthSettings {
         pictures: false,
         ..SynthSettings::default()
     };
-    let no_labels = |_: &place_cloud::benchmark::BenchRoom,
-                     _: place_cloud::benchmark::labellers::Validity<'_>,
+    let no_labels = |_: &place_cloud::synth::BenchRoom,
+                     _: place_cloud::synth::labellers::Validity<'_>,
                      _: u64| Ok((Vec::new(), Vec::new()));
     for slot in synth::room_plan(20)
         .into_iter()

@@ -4,17 +4,17 @@
 //! so these checks do not depend on the room generator. The checks take any
 //! `BenchRoom`, so they can run on generated rooms too.
 
-use place_cloud::bench_data::{Part, PartKind};
-use place_cloud::benchmark::furniture::{Furniture, FurnitureKind as F, SupportRegion};
-use place_cloud::benchmark::labellers::{label_room, object_list, MAX_LABELLERS, MIN_LABELLERS};
-use place_cloud::benchmark::object_lists::{MAX_OBJECTS, MIN_OBJECTS};
-use place_cloud::benchmark::{
-    generate_room, BenchRoom, LabelledPlacement, Labelling, ObjectEntry, RoomType,
-};
 use place_cloud::math::{Point3, Vector3};
 use place_cloud::objects::Category as C;
 use place_cloud::rng::stream;
 use place_cloud::scene::OrientedBox;
+use place_cloud::synth::furniture::{Furniture, FurnitureKind as F, SupportRegion};
+use place_cloud::synth::labellers::{label_room, object_list, MAX_LABELLERS, MIN_LABELLERS};
+use place_cloud::synth::object_lists::{MAX_OBJECTS, MIN_OBJECTS};
+use place_cloud::synth::{
+    generate_room, BenchRoom, LabelledPlacement, Labelling, ObjectEntry, RoomType,
+};
+use place_cloud::synth::{Part, PartKind};
 use rand::Rng as _;
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -923,7 +923,9 @@ fn labels_of_synthesised_rooms_pass_the_perceived_check() {
     // The whole synth path: generated room, virtual scan, perception, and the
     // labellers with the perceived support and collision check as `valid`. Every
     // placement must also pass the box checks, and the perceived check again.
-    use place_cloud::benchmark::synth::{self, PerceivedValidity, RoomSlot, SynthSettings};
+    use place_cloud::synth::benchmark::{
+        self as synth, PerceivedValidity, RoomSlot, SynthSettings,
+    };
     let settings = SynthSettings {
         rooms: 3,
         pictures: false,

@@ -4,14 +4,14 @@
 //! surface, no candidate poses and no candidates; a regression test rebuilds the
 //! single office view that once panicked in `HumanPlacer::finish`.
 
-use place_cloud::bench_data::office_clouds::write_depth_png;
-use place_cloud::bench_data::{scan, DepthSensor, Part, PartKind, Room, Viewpoint};
 use place_cloud::cloud::{Layout, PointCloud};
 use place_cloud::job::FittedMethod;
 use place_cloud::math::{Point3, Vector3};
 use place_cloud::objects::{find_sized_candidates, CandidateSettings, Category, ObjectRequest};
 use place_cloud::placement::{Method, Outcome, PlacementTask, RoomContext};
 use place_cloud::scene::OrientedBox;
+use place_cloud::synth::office_clouds::write_depth_png;
+use place_cloud::synth::{scan, DepthSensor, Part, PartKind, Room, Viewpoint};
 use place_cloud::{Perception, PerceptionConfig};
 use proptest::prelude::*;
 use std::process::Command;

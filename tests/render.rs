@@ -2,14 +2,6 @@
 //! room picture (pixels where the furniture, the placements, the points and the title
 //! should be; atomic writes; bad input).
 
-use place_cloud::bench_data::office_clouds::PartRecord;
-use place_cloud::bench_data::office_clouds::{fused_scan, fused_viewpoints, office_room};
-use place_cloud::bench_data::{DepthSensor, PartKind, Viewpoint};
-use place_cloud::benchmark::scene_file::FurnitureRecord;
-use place_cloud::benchmark::{
-    FurnitureKind, LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, RoomType, SceneFile,
-    SCENE_FORMAT,
-};
 use place_cloud::cloud::PointCloud;
 use place_cloud::math::{Point3, Rigid};
 use place_cloud::objects::Category;
@@ -18,6 +10,14 @@ use place_cloud::render::raster::{circle_contour, fill_path, Pt};
 use place_cloud::render::topdown::{BACKGROUND, FLOOR};
 use place_cloud::render::{
     render_room_topdown, write_room_topdown, Canvas, Rgba, TextStyle, TopdownSettings,
+};
+use place_cloud::synth::office_clouds::PartRecord;
+use place_cloud::synth::office_clouds::{fused_scan, fused_viewpoints, office_room};
+use place_cloud::synth::scene_file::FurnitureRecord;
+use place_cloud::synth::{DepthSensor, PartKind, Viewpoint};
+use place_cloud::synth::{
+    FurnitureKind, LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, RoomType, SceneFile,
+    SCENE_FORMAT,
 };
 use proptest::prelude::*;
 
@@ -567,7 +567,7 @@ fn big_rooms_are_scaled_to_the_size_cap_and_empty_scans_are_fine() {
     assert_eq!(differs_left_of_panel, 0);
 }
 
-/// The bench office (bench_data), ray-cast from its five viewpoints, with two
+/// The bench office (synth::parts), ray-cast from its five viewpoints, with two
 /// labellers' hand-made placements: the picture a person looks at. Written to
 /// `$PLACE_CLOUD_RENDER_EXAMPLE` when set.
 #[test]
@@ -735,15 +735,15 @@ fn example_picture_of_the_scanned_bench_office() {
 /// kitchen, living room and office at full scan resolution are written there.
 #[test]
 fn synth_rooms_render_their_placements() {
-    use place_cloud::benchmark::scan_room::ScanSettings;
-    use place_cloud::benchmark::synth::{self, RoomSlot, SynthSettings};
-    use place_cloud::benchmark::RoomType;
+    use place_cloud::synth::benchmark::{self as synth, RoomSlot, SynthSettings};
+    use place_cloud::synth::scan_room::RoomScanSettings;
+    use place_cloud::synth::RoomType;
     let out = std::env::var_os("PLACE_CLOUD_RENDER_ROOMS").map(std::path::PathBuf::from);
     let mut settings = SynthSettings::default();
     if out.is_none() {
-        settings.scan = ScanSettings {
+        settings.scan = RoomScanSettings {
             resolution: [160, 120],
-            ..ScanSettings::default()
+            ..RoomScanSettings::default()
         };
     }
     let mut rendered = 0;

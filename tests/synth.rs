@@ -1,21 +1,21 @@
 //! The benchmark generator: rooms, furniture, the virtual scan and the synth driver.
 
-use place_cloud::benchmark::furniture::SupportRegion;
-use place_cloud::benchmark::labellers::Validity;
-use place_cloud::benchmark::scan_room::ScanSettings;
-use place_cloud::benchmark::synth::{self, PerceivedValidity, RoomSlot, SynthSettings};
-use place_cloud::benchmark::{
-    generate_room, BenchRoom, FurnitureKind, Labelling, ObjectEntry, RoomType,
-};
 use place_cloud::math::Point3;
 use place_cloud::scene::OrientedBox;
+use place_cloud::synth::benchmark::{self as synth, PerceivedValidity, RoomSlot, SynthSettings};
+use place_cloud::synth::furniture::SupportRegion;
+use place_cloud::synth::labellers::Validity;
+use place_cloud::synth::scan_room::RoomScanSettings;
+use place_cloud::synth::{
+    generate_room, BenchRoom, FurnitureKind, Labelling, ObjectEntry, RoomType,
+};
 
 /// Settings small enough for tests.
 fn small_settings() -> SynthSettings {
     SynthSettings {
         rooms: 3,
         pictures: false,
-        scan: ScanSettings::default(),
+        scan: RoomScanSettings::default(),
         ..SynthSettings::default()
     }
 }
@@ -315,9 +315,9 @@ fn debug_picture(room: &synth::SynthRoom) {
 /// Settings for the quick tests: 80 x 60 views.
 fn tiny_settings() -> SynthSettings {
     SynthSettings {
-        scan: ScanSettings {
+        scan: RoomScanSettings {
             resolution: [80, 60],
-            ..ScanSettings::default()
+            ..RoomScanSettings::default()
         },
         ..small_settings()
     }
@@ -485,7 +485,7 @@ fn furniture_never_overlaps_and_stays_inside() {
 }
 
 /// True when world point `p` lies on the top face of one of `f`'s boxes.
-fn on_a_top(f: &place_cloud::benchmark::Furniture, p: &Point3) -> bool {
+fn on_a_top(f: &place_cloud::synth::Furniture, p: &Point3) -> bool {
     f.parts.iter().any(|q| {
         let top = q.shape.bottom_center.z + q.shape.size.z;
         let probe = Point3::new(p.x, p.y, top - 1e-3);
@@ -658,7 +658,7 @@ fn benchmark_folder_is_complete_and_guarded() {
         serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
     assert_eq!(index.rooms.len(), 3);
     for e in &index.rooms {
-        let scene: place_cloud::benchmark::SceneFile =
+        let scene: place_cloud::synth::SceneFile =
             serde_json::from_str(&std::fs::read_to_string(out.join(&e.scene)).unwrap()).unwrap();
         assert_eq!(scene.name, e.name);
         let scan = place_cloud::cloud::read_ply(&out.join(&e.name).join("scan.ply")).unwrap();
@@ -708,10 +708,10 @@ fn benchmark_folder_is_complete_and_guarded() {
 /// with its box free of the scan (`check_placement`, 3 cm height tolerance).
 #[test]
 fn labels_on_disk_pass_the_perception_check_of_their_scan() {
-    use place_cloud::benchmark::scene_file::rigid_from_row_major;
-    use place_cloud::benchmark::SceneFile;
     use place_cloud::cloud::{read_scan, ScanSource};
     use place_cloud::objects::{CandidateSettings, Catalogue};
+    use place_cloud::synth::scene_file::rigid_from_row_major;
+    use place_cloud::synth::SceneFile;
     use place_cloud::{Perception, PerceptionConfig};
 
     let tmp = tempfile::tempdir().unwrap();

@@ -228,7 +228,7 @@ pub struct RawMakeClouds {
     #[arg(value_name = "DIR", default_value = "clouds")]
     pub dir: PathBuf,
     /// Seed of the room and the scans.
-    #[arg(long, default_value_t = place_cloud::bench_data::CloudSettings::default().seed)]
+    #[arg(long, default_value_t = place_cloud::synth::CloudSettings::default().seed)]
     pub seed: u64,
 }
 

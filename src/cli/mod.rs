@@ -158,11 +158,11 @@ fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
         Parsed::Run(args::Command::Rate(a)) => rate::run(&a),
         Parsed::Run(args::Command::Calibrate(a)) => calibrate::run(&a),
         Parsed::Run(args::Command::MakeClouds { dir, seed }) => {
-            let settings = place_cloud::bench_data::CloudSettings {
+            let settings = place_cloud::synth::CloudSettings {
                 seed,
                 ..Default::default()
             };
-            let written = place_cloud::bench_data::make_clouds(&dir, &settings)?;
+            let written = place_cloud::synth::make_clouds(&dir, &settings)?;
             for p in written {
                 let size = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
                 println!("{} ({:.1} kB)", p.display(), size as f64 / 1e3);

@@ -3,7 +3,7 @@
 use super::args::RawSynth;
 use super::progress::Bar;
 use super::Usage;
-use place_cloud::benchmark::synth::{self, SynthSettings};
+use place_cloud::synth::benchmark::{self as synth, SynthSettings};
 use std::process::ExitCode;
 
 /// Most rooms one run makes.

@@ -3,12 +3,12 @@
 //! each labeller's arrangement converted into the perceived scene's canonical frame.
 
 use super::validity::CandidateIndex;
-use crate::benchmark::scene_file::rigid_from_row_major;
-use crate::benchmark::{ObjectEntry, RoomType, SceneFile};
 use crate::cloud::{read_scan, ScanSource};
 use crate::math::{Point3, Rigid};
 use crate::objects::{find_sized_candidates, CandidateSettings, Catalogue, Category};
 use crate::placement::{PlacedObject, RoomContext};
+use crate::synth::scene_file::rigid_from_row_major;
+use crate::synth::{ObjectEntry, RoomType, SceneFile};
 use crate::{Error, Perception, PerceptionConfig, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! Cross-validation folds by room (paper section 6: 5 folds of the 20 rooms, training
 //! on 16 and testing on 4), deterministic for a seed and balanced by room type.
 
-use crate::benchmark::RoomType;
+use crate::synth::RoomType;
 use crate::{Error, Result};
 use rand::seq::SliceRandom;
 

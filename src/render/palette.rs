@@ -3,8 +3,8 @@
 //! colour ramp.
 
 use super::canvas::Rgba;
-use crate::benchmark::FurnitureKind;
 use crate::objects::Category;
+use crate::synth::FurnitureKind;
 
 /// The fill colour of a furniture kind in pictures (woods for tables, greys and
 /// blues for upholstery, stone for counters).

@@ -16,8 +16,8 @@ use super::canvas::{Canvas, LabelStyle, Rgba};
 use super::palette::{category_tag, furniture_color, furniture_name, ramp, series_color};
 use super::raster::Pt;
 use super::text::TextStyle;
-use crate::benchmark::{FurnitureKind, SceneFile};
 use crate::cloud::PointCloud;
+use crate::synth::{FurnitureKind, SceneFile};
 use crate::Error;
 use std::path::Path;
 
@@ -523,9 +523,9 @@ impl LabelSpace {
 
 fn draw_title(canvas: &mut Canvas, scene: &SceneFile, scan: &PointCloud, shown: usize) {
     let room_type = match scene.room_type {
-        crate::benchmark::RoomType::Kitchen => "kitchen",
-        crate::benchmark::RoomType::LivingRoom => "living room",
-        crate::benchmark::RoomType::Office => "office",
+        crate::synth::RoomType::Kitchen => "kitchen",
+        crate::synth::RoomType::LivingRoom => "living room",
+        crate::synth::RoomType::Office => "office",
     };
     let title = format!(
         "{}  -  {}, {:.2} x {:.2} m",

@@ -20,10 +20,10 @@ pub struct FileSchema {
 
 /// Every schema, in documentation order.
 pub fn file_schemas() -> Vec<FileSchema> {
-    use crate::benchmark::scene_file::{SceneFile, SCENE_FORMAT};
-    use crate::benchmark::synth::{BenchmarkIndex, INDEX_FORMAT};
     use crate::rating::{RatingKey, RatingTable, KEY_FORMAT};
     use crate::report::{ArrangementReport, BatchSummary, InspectReport};
+    use crate::synth::benchmark::{BenchmarkIndex, INDEX_FORMAT};
+    use crate::synth::scene_file::{SceneFile, SCENE_FORMAT};
     let of = |s: schemars::Schema| s.to_value();
     vec![
         entry(
@@ -85,7 +85,7 @@ pub fn file_schemas() -> Vec<FileSchema> {
         entry(
             "generated-scene.schema.json",
             "clouds/*.scene.json, the ground truth of the committed clouds",
-            of(schemars::schema_for!(crate::bench_data::SceneFacts)),
+            of(schemars::schema_for!(crate::synth::SceneFacts)),
             Some("place-cloud/generated-scene@1"),
         ),
     ]

@@ -12,9 +12,9 @@
 
 use super::furniture::{self, Furniture};
 use super::room::{BenchRoom, RoomType};
-use crate::bench_data::{Part, PartKind};
 use crate::math::{Point3, Vector3};
 use crate::scene::OrientedBox;
+use crate::synth::{Part, PartKind};
 use rand::Rng;
 use std::f32::consts::{FRAC_PI_2, PI};
 

@@ -4,8 +4,8 @@
 //!
 //! Regenerate with `scripts/make_clouds.sh` (`place-cloud make-clouds clouds`).
 
-use super::room::{OfficeSettings, Part, Room, RoomFacts};
-use super::scanner::{scan, DepthFrame, DepthSensor, Viewpoint};
+use super::depth_sensor::{scan, DepthFrame, DepthSensor, Viewpoint};
+use super::parts::{OfficeSettings, Part, Room, RoomFacts};
 use crate::cloud::{self, Intrinsics, PlyEncoding, PointCloud};
 use crate::math::{Point3, Real};
 use crate::{Error, Result};
@@ -86,7 +86,7 @@ pub struct SceneFacts {
 #[derive(Debug, Clone, PartialEq, schemars::JsonSchema, serde::Serialize, serde::Deserialize)]
 pub struct PartRecord {
     /// What it belongs to.
-    pub kind: super::room::PartKind,
+    pub kind: super::parts::PartKind,
     /// Bottom-face centre, metres.
     pub bottom_center: [Real; 3],
     /// Yaw about z, radians.

@@ -1,8 +1,7 @@
-//! A minimal generated room: floor, walls, ceiling and furniture as coloured boxes in a
-//! world frame with z up and the floor at z = 0 (SPEC 5; sizes from SPEC Appendix A).
-//!
-//! This is the seed of the labelled benchmark: today it builds one office (desk, office
-//! chair, bookcase, door); later issues add the other room types and the labellers.
+//! A room as the scanner sees it: floor, walls, ceiling and furniture as coloured boxes
+//! in a world frame with z up and the floor at z = 0 (SPEC 5; sizes from SPEC
+//! Appendix A). [`super::room::BenchRoom`] builds one from its furniture; [`Room::office`]
+//! builds the one office (desk, office chair, bookcase, door) of the committed clouds.
 
 use crate::math::{Point3, Real, Vector3};
 use crate::scene::OrientedBox;

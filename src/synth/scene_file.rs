@@ -5,9 +5,9 @@
 //! Every position in this file is in the room's *world* frame (z up, floor z = 0);
 //! `world_from_scan` maps the scan's own coordinates into it.
 
-use crate::bench_data::office_clouds::PartRecord;
-use crate::bench_data::Viewpoint;
 use crate::objects::Category;
+use crate::synth::office_clouds::PartRecord;
+use crate::synth::Viewpoint;
 
 use super::furniture::{FurnitureKind, SupportRegion};
 use super::room::RoomType;

@@ -1,19 +1,19 @@
 //! The benchmark's virtual depth scan of a room (SPEC 5): viewpoints at eye height from
 //! the door, the corners and in front of each piece that holds objects; a ray-cast
 //! frame per viewpoint with range-dependent noise and quantisation
-//! ([`crate::bench_data::scan`]); the frames fused in viewpoint 0's camera frame and
+//! ([`super::depth_sensor::scan`]); the frames fused in viewpoint 0's camera frame and
 //! voxel down-sampled.
 
 use super::furniture::{Furniture, FurnitureKind};
 use super::room::BenchRoom;
-use crate::bench_data::{scan, DepthFrame, DepthSensor, Room, Viewpoint};
 use crate::cloud::{self, PointCloud};
 use crate::math::Point3;
+use crate::synth::{scan, DepthFrame, DepthSensor, Room, Viewpoint};
 use rand::Rng;
 
 /// How a room is scanned.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ScanSettings {
+pub struct RoomScanSettings {
     /// Pixels per view (default 320 x 240, a Kinect's 57° x 43° field of view).
     pub resolution: [u32; 2],
     /// Voxel size of the fused cloud's down-sampling, metres (default 0.02; 0: none).
@@ -27,9 +27,9 @@ pub struct ScanSettings {
     pub max_piece_views: usize,
 }
 
-impl Default for ScanSettings {
+impl Default for RoomScanSettings {
     fn default() -> Self {
-        ScanSettings {
+        RoomScanSettings {
             resolution: [320, 240],
             voxel: 0.02,
             fused_frames: 16,
@@ -39,7 +39,7 @@ impl Default for ScanSettings {
     }
 }
 
-impl ScanSettings {
+impl RoomScanSettings {
     /// The sensor of a single frame (Kinect noise).
     pub fn frame_sensor(&self) -> DepthSensor {
         DepthSensor::kinect(self.resolution[0], self.resolution[1])
@@ -117,7 +117,7 @@ fn aim_height(f: &Furniture) -> f32 {
 /// drawn from `settings.eye_height`; every eye stands clear of the furniture.
 pub fn room_viewpoints(
     room: &BenchRoom,
-    settings: &ScanSettings,
+    settings: &RoomScanSettings,
     rng: &mut crate::rng::Rng,
 ) -> Vec<Viewpoint> {
     let [sx, sy] = room.size;
@@ -306,7 +306,7 @@ pub fn fuse_frames(
 pub fn fused_room_scan(
     room: &BenchRoom,
     views: &[Viewpoint],
-    settings: &ScanSettings,
+    settings: &RoomScanSettings,
     seed: u64,
 ) -> PointCloud {
     let sensor = settings.fused_sensor();

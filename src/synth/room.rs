@@ -3,7 +3,7 @@
 //! `[0, size[0]] x [0, size[1]]` (SPEC 5, Appendix A).
 
 use super::furniture::Furniture;
-use crate::bench_data::Part;
+use crate::synth::Part;
 
 /// The three room types of the paper's benchmark.
 #[derive(

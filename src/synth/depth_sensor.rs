@@ -4,7 +4,7 @@
 //!
 //! Camera frame: x right, y down, z forward (the PCL/OpenNI convention).
 
-use super::room::{Part, Room};
+use super::parts::{Part, Room};
 use crate::math::{Point3, Real, Vector3};
 use rand::Rng;
 
@@ -256,7 +256,7 @@ pub fn scan<R: Rng>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench_data::room::{OfficeSettings, Room};
+    use crate::synth::parts::{OfficeSettings, Room};
 
     #[test]
     fn camera_axes_follow_the_pcl_convention() {
@@ -308,7 +308,7 @@ mod tests {
             &Vector3::new(0.0, 0.0, -1.0),
         )
         .unwrap();
-        assert_eq!(part.kind, crate::bench_data::room::PartKind::Desk);
+        assert_eq!(part.kind, crate::synth::parts::PartKind::Desk);
         assert!((t - (2.0 - h)).abs() < 1e-5);
         assert!((n - Vector3::z()).norm() < 1e-6);
     }

@@ -2,9 +2,9 @@
 //! legs, a chair a seat, back and legs, a bookcase its boards) plus the named flat
 //! regions objects may rest on (SPEC 5; sizes from SPEC Appendix A).
 
-use crate::bench_data::{Part, PartKind};
 use crate::math::{Point3, Vector3};
 use crate::scene::OrientedBox;
+use crate::synth::{Part, PartKind};
 use rand::Rng;
 
 /// What a furniture piece is; the rulebook's vocabulary.

@@ -13,15 +13,15 @@ use super::furniture::Furniture;
 use super::labellers::{self, Validity};
 use super::layout::{self, GENERATOR_VERSION};
 use super::room::{BenchRoom, RoomType};
-use super::scan_room::{self, ScanSettings};
+use super::scan_room::{self, RoomScanSettings};
 use super::scene_file::{
     FrameFiles, FurnitureRecord, Labelling, ObjectEntry, SceneFile, SCENE_FORMAT,
 };
-use crate::bench_data::office_clouds::{write_color_png, write_depth_png, PartRecord};
 use crate::cloud::{Intrinsics, PlyEncoding, PointCloud};
 use crate::math::{Point3, Rigid};
 use crate::objects::{blocking_unknown, check_placement, CandidateSettings};
 use crate::scene::OrientedBox;
+use crate::synth::office_clouds::{write_color_png, write_depth_png, PartRecord};
 use crate::{Error, Perception, PerceptionConfig, Result, Scene};
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -47,7 +47,7 @@ pub struct SynthSettings {
     /// Rooms to make (default 20: 7 kitchens, 6 living rooms, 7 offices).
     pub rooms: usize,
     /// The virtual sensor.
-    pub scan: ScanSettings,
+    pub scan: RoomScanSettings,
     /// Also write one organised RGB-D frame per viewpoint (default false).
     pub frames: bool,
     /// Also write `topdown.png` per room (default true).
@@ -66,7 +66,7 @@ impl Default for SynthSettings {
         SynthSettings {
             seed: 0,
             rooms: 20,
-            scan: ScanSettings::default(),
+            scan: RoomScanSettings::default(),
             frames: false,
             pictures: true,
             perception: PerceptionConfig::default(),
@@ -251,7 +251,7 @@ pub struct SynthRoom {
     /// The scene file.
     pub scene: SceneFile,
     /// Organised frames (with `frames`), one per viewpoint, Kinect noise.
-    pub frames: Vec<crate::bench_data::DepthFrame>,
+    pub frames: Vec<crate::synth::DepthFrame>,
     /// The perceived scene of the scan.
     pub perceived: Scene,
     /// Where the time went (the attempt that worked).
