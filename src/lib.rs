@@ -19,7 +19,7 @@
 //!     conflict-free arrangement.
 //!
 //! Around them: [`job`] (the main job on one scan, as the CLI, `batch` and `rate` run
-//! it), [`benchmark`] (labelled rooms), [`evaluation`] (Table 1), [`report`]
+//! it), [`synth`] (generated, labelled rooms), [`evaluation`] (Table 1), [`report`]
 //! (arrangement.json and PLY) and [`render`] (pictures).
 //!
 //! ```
