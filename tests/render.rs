@@ -5,15 +5,15 @@
 use place_cloud::cloud::PointCloud;
 use place_cloud::math::{Point3, Rigid};
 use place_cloud::objects::Category;
-use place_cloud::render::palette::{furniture_color, ramp, series_color};
+use place_cloud::render::palette::{ramp, series_color};
 use place_cloud::render::raster::{circle_contour, fill_path, Pt};
-use place_cloud::render::topdown::{BACKGROUND, FLOOR};
-use place_cloud::render::{
-    render_room_topdown, write_room_topdown, Canvas, Rgba, TextStyle, TopdownSettings,
-};
+use place_cloud::render::topdown_view::{BACKGROUND, FLOOR};
+use place_cloud::render::{Canvas, Rgba, TextStyle};
 use place_cloud::synth::office_clouds::PartRecord;
 use place_cloud::synth::office_clouds::{fused_scan, fused_viewpoints, office_room};
+use place_cloud::synth::room_picture::furniture_color;
 use place_cloud::synth::scene_file::FurnitureRecord;
+use place_cloud::synth::{render_room_topdown, write_room_topdown, TopdownSettings};
 use place_cloud::synth::{DepthSensor, PartKind, Viewpoint};
 use place_cloud::synth::{
     FurnitureKind, LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, RoomType, SceneFile,
@@ -706,7 +706,7 @@ fn example_picture_of_the_scanned_bench_office() {
         let close = c.crop(x0 as u32, y0 as u32, 400, 260, 2);
         close.write_png(&path.with_extension("desk.png")).unwrap();
         let by_colour = TopdownSettings {
-            points: place_cloud::render::PointColoring::Scan,
+            points: place_cloud::synth::PointColoring::Scan,
             labellers: Some(vec![0]),
             ..TopdownSettings::default()
         };

@@ -13,9 +13,9 @@ use place_cloud::job::{
     list_batch, run_batch, summary_csv, training_examples, BatchSettings, FittedMethod,
     OutputSettings, ScanDefaults, ScanOutcome, ScanSettings, Shard,
 };
+use place_cloud::job::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use place_cloud::model::HumanModel;
 use place_cloud::placement::Method;
-use place_cloud::report::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use place_cloud::Progress as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

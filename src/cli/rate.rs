@@ -10,16 +10,12 @@ use anyhow::Context;
 use clap::Subcommand;
 use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::job::{
-    is_frame_set, isolated, list_batch, prepare_scan, training_examples, BatchScan, FittedMethod,
-    ScanDefaults, ScanSettings,
+    export_sheets, is_frame_set, list_batch, training_examples, write_export, BatchScan, Export,
+    FittedMethod, ScanDefaults, ScanSettings,
 };
 use place_cloud::objects::ObjectRequest;
 use place_cloud::placement::{method, Method};
-use place_cloud::rating::{
-    self, blind_pictures, canonical_cloud, export_id, letter, placement_rows, sheet_camera,
-    sheet_names, sheet_objects, shuffled_methods, KeyLetter, KeySheet, RatingKey, SheetArrangement,
-    SheetPage, KEY_FORMAT,
-};
+use place_cloud::rating::{self, RatingKey};
 use place_cloud::Progress as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -300,106 +296,26 @@ fn export(
         fitted.push(FittedMethod::fit(*m, None, &examples, seed)?);
     }
 
-    let paths: Vec<&Path> = scans.iter().map(|s| s.path.as_path()).collect();
-    let names = sheet_names(&paths);
-    // Each sheet lists its request, one row per instance.
-    let sheet_lists: Vec<Vec<place_cloud::rating::KeyObject>> = requests
-        .iter()
-        .map(|request| place_cloud::rating::request_objects(request))
-        .collect();
-    let all_objects: Vec<place_cloud::rating::KeyObject> =
-        sheet_lists.iter().flatten().cloned().collect();
-    let method_names: Vec<String> = methods.iter().map(Method::to_string).collect();
-    let export = export_id(seed, &method_names, &names, &all_objects);
-    let mut key = RatingKey {
-        format: KEY_FORMAT.into(),
-        export: export.clone(),
-        seed,
-        methods: method_names.clone(),
-        sheets: Vec::new(),
-    };
-    let mut sheets = Vec::new();
-    let mut failed: Vec<(String, String)> = Vec::new();
-    for (i, (listed, name)) in scans.iter().zip(&names).enumerate() {
-        let (request, objects) = (&requests[i], &sheet_lists[i]);
-        let path = &listed.path;
-        let scan_settings = listed.settings.as_deref().unwrap_or(&settings);
-        // Each scan isolated: one that fails, even by a panic, is reported and the
-        // other sheets are still written.
-        let sheet = isolated(path, || -> anyhow::Result<(String, String, KeySheet)> {
-            // The library's error names the file; the failure line names the scan.
-            let scan = prepare_scan(&listed.source, request, None, scan_settings, &progress)?;
-            debug_assert_eq!(&sheet_objects(&scan), objects);
-            let canonical = canonical_cloud(&scan);
-            let order = shuffled_methods(methods.len(), seed, i);
-            let mut results = Vec::new();
-            for (m, method) in fitted.iter().enumerate() {
-                progress.stage(&format!("{name}: arranging with method {}", m + 1));
-                results.push(
-                    scan.arrange(method, seed, "embedded")
-                        .with_context(|| format!("method {}", methods[m]))?,
-                );
-            }
-            progress.stage(&format!("{name}: drawing"));
-            let camera = sheet_camera(&scan, &canonical, &results);
-            let mut arrangements = Vec::new();
-            let mut letters = Vec::new();
-            for (k, &m) in order.iter().enumerate() {
-                let l = letter(k);
-                let pictures = blind_pictures(&scan, &results[m], &canonical, &l, camera.as_ref())
-                    .map_err(|source| Internal {
-                        what: format!("drawing {name}'s arrangement {l}"),
-                        source,
-                    })?;
-                arrangements.push(SheetArrangement {
-                    letter: l.clone(),
-                    pictures,
-                    rows: placement_rows(&scan, &results[m]),
-                });
-                letters.push(KeyLetter {
-                    letter: l,
-                    method: method_names[m].clone(),
-                });
-            }
-            let page = SheetPage {
-                sheet: name.clone(),
-                export: export.clone(),
-                objects: objects.clone(),
-                arrangements,
-            };
-            let file = format!("{name}.html");
-            let key_sheet = KeySheet {
-                sheet: name.clone(),
-                file: file.clone(),
-                scan: path.display().to_string(),
-                letters,
-                objects: objects.clone(),
-            };
-            Ok((file, rating::render_sheet(&page), key_sheet))
-        });
-        match sheet {
-            Ok((file, html, key_sheet)) => {
-                sheets.push((file, html));
-                key.sheets.push(key_sheet);
-                eprintln!(
-                    "{name}: {} arrangements of {} objects ({:.1} s so far)",
-                    methods.len(),
-                    objects.len(),
-                    clock.elapsed().as_secs_f64()
-                );
-            }
-            Err(e) => {
-                let why = super::message(&e);
-                let shown = path.display().to_string();
-                if why.contains(&shown) {
-                    eprintln!("place-cloud: rate export: {why}");
-                } else {
-                    eprintln!("place-cloud: rate export: {shown}: {why}");
-                }
-                failed.push((path.display().to_string(), why));
-            }
+    let done = export_sheets(&scans, &requests, &fitted, &settings, seed, &progress);
+    for (name, objects) in &done.made {
+        eprintln!(
+            "{name}: {} arrangements of {objects} objects",
+            methods.len()
+        );
+    }
+    for (shown, why) in &done.failed {
+        if why.contains(shown.as_str()) {
+            eprintln!("place-cloud: rate export: {why}");
+        } else {
+            eprintln!("place-cloud: rate export: {shown}: {why}");
         }
     }
+    let Export {
+        sheets,
+        key,
+        failed,
+        ..
+    } = done;
     if sheets.is_empty() {
         return Err(Usage(format!(
             "no scan could be arranged, so no sheet was written: {}",
@@ -418,7 +334,7 @@ fn export(
         source,
     };
     let staged = StagedDir::create(out, &SHEET_FOLDER).map_err(internal)?;
-    rating::write_export(staged.path(), &sheets, &key).map_err(internal)?;
+    write_export(staged.path(), &sheets, &key).map_err(internal)?;
     staged.commit().map_err(internal)?;
     drop(progress);
     for (file, html) in &sheets {

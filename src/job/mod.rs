@@ -7,12 +7,18 @@
 //! 2. [`FittedMethod::fit`]: a method fitted once, used for any number of scans;
 //! 3. [`PreparedScan::arrange`]: place and explain, giving a [`JobResult`];
 //! 4. [`write_outputs`]: the output folder, written whole beside it and swapped in;
-//! 5. [`run_batch`]: many scans, sharded, resumable, a failed scan reported and skipped.
+//! 5. [`run_batch`]: many scans, sharded, resumable, a failed scan reported and skipped;
+//! 6. [`rate_export`]: every method on every scan, drawn blind for raters.
+//!
+//! And [`write_schemas`]: the JSON Schemas of every file the jobs write.
 
 mod batch_run;
+mod batch_summary;
 mod existing_objects;
+mod file_schemas;
 mod fitted_method;
 mod job_outputs;
+pub mod rate_export;
 mod scan_job;
 mod scan_manifest;
 
@@ -20,11 +26,17 @@ pub use batch_run::{
     isolated, list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings,
     ScanOutcome, Shard, SCAN_EXTENSIONS,
 };
+pub use batch_summary::{BatchSummary, BATCH_SUMMARY_FORMAT};
 pub use existing_objects::read_existing;
+pub use file_schemas::{file_schemas, schema_text, write_schemas, FileSchema};
 pub use fitted_method::{training_examples, FittedMethod};
 pub use job_outputs::{
     arrangement_pictures, folder_complete, outputs_complete, picture_objects, write_outputs,
     OutputSettings, ARRANGEMENT_FILE, JOB_FOLDER,
+};
+pub use rate_export::{
+    blind_pictures, canonical_cloud, export_sheets, letter, placement_rows, request_objects,
+    sheet_camera, sheet_names, sheet_objects, shuffled_methods, write_export, Export,
 };
 pub use scan_job::{prepare_cloud, prepare_scan, JobResult, PreparedScan, ScanSettings};
 pub use scan_manifest::{

@@ -57,7 +57,6 @@ pub mod rating_key;
 pub mod rating_sheet;
 pub mod rating_table;
 pub mod ratings_csv;
-pub mod sheet_export;
 
 pub use rating_key::{export_id, KeyLetter, KeyObject, KeySheet, RatingKey, KEY_FILE, KEY_FORMAT};
 pub use rating_sheet::{
@@ -66,8 +65,4 @@ pub use rating_sheet::{
 pub use rating_table::{render_table, summarize, Agreement, RatingTable, TableCell};
 pub use ratings_csv::{
     parse_ratings, read_ratings, Rating, RatingsFile, RATINGS_COLUMNS, RATINGS_FORMAT,
-};
-pub use sheet_export::{
-    blind_pictures, canonical_cloud, letter, placement_rows, request_objects, sheet_camera,
-    sheet_names, sheet_objects, shuffled_methods, write_export,
 };

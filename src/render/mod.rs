@@ -1,6 +1,7 @@
 //! Pictures for people, as PNG in pure Rust: a small raster layer (anti-aliased
-//! shapes and embedded-font text on an RGBA canvas) and the pictures drawn with it,
-//! starting with top-down views of benchmark rooms, scans and placements.
+//! shapes and embedded-font text on an RGBA canvas) and the pictures drawn with it:
+//! top-down and perspective views of arrangements, heat maps and the potential.
+//! (A benchmark room's picture is drawn by [`crate::synth::room_picture`].)
 
 pub mod arrangement_perspective;
 pub mod arrangement_topdown;
@@ -12,8 +13,8 @@ pub mod pose_heatmap;
 pub mod potential_density;
 pub mod raster;
 pub mod text;
-pub mod topdown;
 pub mod topdown_map;
+pub mod topdown_view;
 
 pub use arrangement_perspective::{render_arrangement_perspective, PerspectiveSettings};
 pub use arrangement_topdown::{render_arrangement_topdown, ArrangementPicture, PictureObject};
@@ -25,5 +26,4 @@ pub use placement_heatmap::{
 pub use pose_heatmap::{render_pose_heatmap, PoseHeatmap};
 pub use potential_density::{render_potential_density, PotentialPicture};
 pub use text::TextStyle;
-pub use topdown::{render_room_topdown, write_room_topdown, write_room_topdown_with};
-pub use topdown::{PointColoring, TopdownSettings, TopdownView};
+pub use topdown_view::TopdownView;

@@ -1,47 +1,8 @@
-//! Colours and short names shared by the pictures: one colour per furniture kind,
-//! one per labeller (or method), a two-letter tag per object category, and a height
+//! Colours and short names shared by the pictures: one colour per labeller (or method), a two-letter tag per object category, and a height
 //! colour ramp.
 
 use super::canvas::Rgba;
 use crate::objects::Category;
-use crate::synth::FurnitureKind;
-
-/// The fill colour of a furniture kind in pictures (woods for tables, greys and
-/// blues for upholstery, stone for counters).
-pub fn furniture_color(kind: FurnitureKind) -> Rgba {
-    match kind {
-        FurnitureKind::Desk => Rgba::rgb(176, 124, 70),
-        FurnitureKind::OfficeChair => Rgba::rgb(72, 78, 104),
-        FurnitureKind::Sofa => Rgba::rgb(112, 138, 168),
-        FurnitureKind::Armchair => Rgba::rgb(146, 118, 160),
-        FurnitureKind::CoffeeTable => Rgba::rgb(150, 102, 64),
-        FurnitureKind::SideTable => Rgba::rgb(196, 150, 96),
-        FurnitureKind::DiningTable => Rgba::rgb(136, 92, 52),
-        FurnitureKind::DiningChair => Rgba::rgb(104, 80, 62),
-        FurnitureKind::TvStand => Rgba::rgb(86, 86, 90),
-        FurnitureKind::Counter => Rgba::rgb(160, 164, 160),
-        FurnitureKind::Bookcase => Rgba::rgb(204, 176, 128),
-        FurnitureKind::Door => Rgba::rgb(124, 80, 46),
-    }
-}
-
-/// The snake_case name of a furniture kind, as in `scene.json`, with spaces.
-pub fn furniture_name(kind: FurnitureKind) -> &'static str {
-    match kind {
-        FurnitureKind::Desk => "desk",
-        FurnitureKind::OfficeChair => "office chair",
-        FurnitureKind::Sofa => "sofa",
-        FurnitureKind::Armchair => "armchair",
-        FurnitureKind::CoffeeTable => "coffee table",
-        FurnitureKind::SideTable => "side table",
-        FurnitureKind::DiningTable => "dining table",
-        FurnitureKind::DiningChair => "dining chair",
-        FurnitureKind::TvStand => "tv stand",
-        FurnitureKind::Counter => "counter",
-        FurnitureKind::Bookcase => "bookcase",
-        FurnitureKind::Door => "door",
-    }
-}
 
 /// Saturated colours for labellers (or methods), distinct from the furniture
 /// colours: blue, red, green, purple, orange, teal, magenta, olive.
@@ -139,32 +100,6 @@ mod tests {
         for c in Category::ALL {
             let t = category_tag(c);
             assert!(t.len() <= 2 && seen.insert(t), "{t}");
-        }
-    }
-
-    #[test]
-    fn series_colours_differ_from_furniture() {
-        use FurnitureKind::*;
-        let kinds = [
-            Desk,
-            OfficeChair,
-            Sofa,
-            Armchair,
-            CoffeeTable,
-            SideTable,
-            DiningTable,
-            DiningChair,
-            TvStand,
-            Counter,
-            Bookcase,
-            Door,
-        ];
-        for s in SERIES.iter().take(5) {
-            for k in kinds {
-                let f = furniture_color(k);
-                let d: i32 = (0..3).map(|i| (s.0[i] as i32 - f.0[i] as i32).abs()).sum();
-                assert!(d > 90, "{s:?} vs {k:?}: {d}");
-            }
         }
     }
 

@@ -133,7 +133,7 @@ pub fn render_placement_heatmaps(
         return Vec::new();
     };
     let frame = shared_frame(pics, px_per_m, max_size);
-    let mut base = Canvas::new(frame.width, frame.height, super::topdown::BACKGROUND);
+    let mut base = Canvas::new(frame.width, frame.height, super::topdown_view::BACKGROUND);
     draw_grey_scan(&mut base, &frame.view, first.cloud);
     pics.par_iter()
         .map(|pic| draw_heatmap(pic, &frame, base.clone()))

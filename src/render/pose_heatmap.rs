@@ -7,10 +7,10 @@ use super::arrangement_topdown::draw_surfaces;
 use super::canvas::{Canvas, Rgba};
 use super::palette::series_color;
 use super::text::TextStyle;
-use super::topdown::TopdownView;
 use super::topdown_map::{
     draw_colour_bar, draw_grey_scan, draw_skeleton, map_frame, mass_near, HeatField, MapLayout,
 };
+use super::topdown_view::TopdownView;
 use crate::cloud::PointCloud;
 use crate::humans::skeleton::bones;
 use crate::humans::{Joint, PoseType, Skeleton};
@@ -79,7 +79,7 @@ pub fn pose_heat_field(pic: &PoseHeatmap<'_>, px_per_m: f32, max_size: u32) -> H
 pub fn render_pose_heatmap(pic: &PoseHeatmap<'_>, px_per_m: f32, max_size: u32) -> Canvas {
     let field = pose_heat_field(pic, px_per_m, max_size);
     let view = field.view;
-    let mut canvas = Canvas::new(field.width, field.height, super::topdown::BACKGROUND);
+    let mut canvas = Canvas::new(field.width, field.height, super::topdown_view::BACKGROUND);
     draw_grey_scan(&mut canvas, &view, pic.cloud);
     let (peak, _) = field.peak();
     field.draw(&mut canvas, peak);

@@ -14,8 +14,8 @@ use super::canvas::{Canvas, Rgba};
 use super::palette::heat_ramp;
 use super::pose_heatmap::draw_figure;
 use super::text::TextStyle;
-use super::topdown::TopdownView;
 use super::topdown_map::heat_alpha;
+use super::topdown_view::TopdownView;
 use crate::humans::{Activity, Body, PoseCandidate, Skeleton};
 use crate::math::Point3;
 use crate::model::HumanModel;
@@ -155,7 +155,7 @@ pub fn render_potential_density(pic: &PotentialPicture<'_>) -> Canvas {
     let cols = cats.len().clamp(1, 3) as u32;
     let rows = cats.len().div_ceil(3).max(1) as u32;
     let (w, h) = (cols * PANEL + 20, TITLE_H + rows * (PANEL + CAPTION_H) + 10);
-    let mut canvas = Canvas::new(w, h, super::topdown::BACKGROUND);
+    let mut canvas = Canvas::new(w, h, super::topdown_view::BACKGROUND);
     canvas.text(14.0, 8.0, &pic.title, &TextStyle::bold(16.0), INK);
     canvas.text(
         14.0,

@@ -8,7 +8,7 @@ use super::canvas::{Canvas, Rgba};
 use super::palette::heat_ramp;
 use super::raster::Pt;
 use super::text::TextStyle;
-use super::topdown::TopdownView;
+use super::topdown_view::TopdownView;
 use crate::cloud::PointCloud;
 use crate::humans::skeleton::bones;
 use crate::humans::{Joint, Skeleton};

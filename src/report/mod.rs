@@ -3,12 +3,10 @@
 
 mod arrangement_json;
 mod arrangement_ply;
-mod batch_summary;
 mod index_html;
 mod inspect_json;
 mod objects_mesh_ply;
 mod scene_json;
-mod schemas;
 mod surfaces_ply;
 
 pub use arrangement_json::{
@@ -19,7 +17,6 @@ pub use arrangement_ply::{
     arrangement_cloud, box_edge_points, skeleton_points, write_arrangement_ply, LabelledCloud,
     OBJECT_COLORS,
 };
-pub use batch_summary::{BatchSummary, BATCH_SUMMARY_FORMAT};
 pub use index_html::{html_escape, index_html, picture_caption, INDEX_FILE};
 pub use inspect_json::count_candidates;
 pub use inspect_json::{
@@ -30,7 +27,6 @@ pub use objects_mesh_ply::{
     SKELETON_ID_BASE,
 };
 pub use scene_json::{FloorJson, HeadroomJson, SceneFields, SurfaceJson};
-pub use schemas::{file_schemas, schema_text, write_schemas, FileSchema};
 pub use surfaces_ply::{
     assign_surfaces, color_surfaces, surface_color, write_surfaces_ply, SURFACE_TOLERANCE,
 };

@@ -449,11 +449,7 @@ pub fn write_room(dir: &Path, room: &SynthRoom, settings: &SynthSettings) -> Res
         write_json(&dir.join(&files.intrinsics), &intrinsics)?;
     }
     if settings.pictures {
-        crate::render::topdown::write_room_topdown(
-            &room.scene,
-            &room.scan,
-            &dir.join(TOPDOWN_FILE),
-        )?;
+        super::room_picture::write_room_topdown(&room.scene, &room.scan, &dir.join(TOPDOWN_FILE))?;
     }
     Ok(())
 }

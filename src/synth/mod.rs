@@ -18,7 +18,8 @@
 //! - [`labellers`]: simulated labellers following the rulebook;
 //! - [`scene_file`]: the labelled scene file (SPEC 6) and its validating loader;
 //! - [`benchmark`]: the whole benchmark: rooms, scans, perception, labels, files;
-//! - [`office_clouds`]: the committed clouds of `clouds/`.
+//! - [`office_clouds`]: the committed clouds of `clouds/`;
+//! - [`room_picture`]: a benchmark room from above, with every labeller's placements.
 
 pub mod benchmark;
 pub mod depth_sensor;
@@ -30,6 +31,7 @@ pub mod object_lists;
 pub mod office_clouds;
 pub mod parts;
 pub mod room;
+pub mod room_picture;
 pub mod rulebook;
 pub mod scan_room;
 pub mod scene_file;
@@ -40,6 +42,10 @@ pub use layout::generate_room;
 pub use office_clouds::{make_clouds, CloudSettings, SceneFacts};
 pub use parts::{OfficeSettings, Part, PartKind, Room, RoomFacts};
 pub use room::{BenchRoom, RoomType};
+pub use room_picture::{
+    render_room_topdown, write_room_topdown, write_room_topdown_with, PointColoring,
+    TopdownSettings,
+};
 pub use scene_file::{
     LabelledPlacement, LabellerTraits, Labelling, ObjectEntry, SceneFile, SCENE_FORMAT,
 };

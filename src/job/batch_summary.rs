@@ -1,7 +1,7 @@
 //! `summary.json` of `place-cloud batch` (`place-cloud/batch-summary@1`): the batch's
 //! settings and one outcome per scan, in scan order.
 
-use crate::job::ScanOutcome;
+use super::ScanOutcome;
 
 /// The `format` field of a batch summary.
 pub const BATCH_SUMMARY_FORMAT: &str = "place-cloud/batch-summary@1";

@@ -20,8 +20,9 @@ pub struct FileSchema {
 
 /// Every schema, in documentation order.
 pub fn file_schemas() -> Vec<FileSchema> {
+    use super::BatchSummary;
     use crate::rating::{RatingKey, RatingTable, KEY_FORMAT};
-    use crate::report::{ArrangementReport, BatchSummary, InspectReport};
+    use crate::report::{ArrangementReport, InspectReport};
     use crate::synth::benchmark::{BenchmarkIndex, INDEX_FORMAT};
     use crate::synth::scene_file::{SceneFile, SCENE_FORMAT};
     let of = |s: schemars::Schema| s.to_value();
@@ -30,13 +31,13 @@ pub fn file_schemas() -> Vec<FileSchema> {
             "arrangement.schema.json",
             "arrangement.json of the main job (and its --json output)",
             of(schemars::schema_for!(ArrangementReport)),
-            Some(super::ARRANGEMENT_FORMAT),
+            Some(crate::report::ARRANGEMENT_FORMAT),
         ),
         entry(
             "inspect.schema.json",
             "inspect.json of `inspect --out` (and `inspect --json`)",
             of(schemars::schema_for!(InspectReport)),
-            Some(super::INSPECT_FORMAT),
+            Some(crate::report::INSPECT_FORMAT),
         ),
         entry(
             "batch-summary.schema.json",

@@ -12,12 +12,13 @@
 //! two-letter category tag. A side panel holds the legend; a 1 m scale bar and the
 //! axes sit under the map.
 
-use super::canvas::{Canvas, LabelStyle, Rgba};
-use super::palette::{category_tag, furniture_color, furniture_name, ramp, series_color};
-use super::raster::Pt;
-use super::text::TextStyle;
+use super::{FurnitureKind, SceneFile};
 use crate::cloud::PointCloud;
-use crate::synth::{FurnitureKind, SceneFile};
+use crate::render::canvas::{Canvas, LabelStyle, Rgba};
+use crate::render::palette::{category_tag, ramp, series_color};
+use crate::render::raster::Pt;
+use crate::render::text::TextStyle;
+use crate::render::topdown_view::{TopdownView, BACKGROUND, FLOOR};
 use crate::Error;
 use std::path::Path;
 
@@ -58,41 +59,40 @@ impl Default for TopdownSettings {
     }
 }
 
-/// Where the map lies in the picture: world (x, y) metres -> pixel.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TopdownView {
-    /// Pixels per metre.
-    pub px_per_m: f32,
-    /// Pixel of the world point (`world_min[0]`, `world_max[1]`), the map's top-left.
-    pub origin: Pt,
-    /// Smallest world (x, y) shown, metres.
-    pub world_min: [f32; 2],
-    /// Largest world (x, y) shown, metres.
-    pub world_max: [f32; 2],
+/// The fill colour of a furniture kind in pictures (woods for tables, greys and
+/// blues for upholstery, stone for counters).
+pub fn furniture_color(kind: FurnitureKind) -> Rgba {
+    match kind {
+        FurnitureKind::Desk => Rgba::rgb(176, 124, 70),
+        FurnitureKind::OfficeChair => Rgba::rgb(72, 78, 104),
+        FurnitureKind::Sofa => Rgba::rgb(112, 138, 168),
+        FurnitureKind::Armchair => Rgba::rgb(146, 118, 160),
+        FurnitureKind::CoffeeTable => Rgba::rgb(150, 102, 64),
+        FurnitureKind::SideTable => Rgba::rgb(196, 150, 96),
+        FurnitureKind::DiningTable => Rgba::rgb(136, 92, 52),
+        FurnitureKind::DiningChair => Rgba::rgb(104, 80, 62),
+        FurnitureKind::TvStand => Rgba::rgb(86, 86, 90),
+        FurnitureKind::Counter => Rgba::rgb(160, 164, 160),
+        FurnitureKind::Bookcase => Rgba::rgb(204, 176, 128),
+        FurnitureKind::Door => Rgba::rgb(124, 80, 46),
+    }
 }
 
-impl TopdownView {
-    /// The pixel position of world point `(x, y)`.
-    pub fn to_pixel(&self, x: f32, y: f32) -> Pt {
-        [
-            self.origin[0] + (x - self.world_min[0]) * self.px_per_m,
-            self.origin[1] + (self.world_max[1] - y) * self.px_per_m,
-        ]
-    }
-
-    /// The world footprint of a box (bottom centre `c`, yaw, width `w` along local x,
-    /// depth `d` along local y) as four pixel corners, counter-clockwise in the world.
-    pub fn footprint(&self, c: [f32; 2], yaw: f32, w: f32, d: f32) -> [Pt; 4] {
-        let (s, co) = yaw.sin_cos();
-        let corner =
-            |lx: f32, ly: f32| self.to_pixel(c[0] + co * lx - s * ly, c[1] + s * lx + co * ly);
-        let (hw, hd) = (w * 0.5, d * 0.5);
-        [
-            corner(-hw, -hd),
-            corner(hw, -hd),
-            corner(hw, hd),
-            corner(-hw, hd),
-        ]
+/// The snake_case name of a furniture kind, as in `scene.json`, with spaces.
+pub fn furniture_name(kind: FurnitureKind) -> &'static str {
+    match kind {
+        FurnitureKind::Desk => "desk",
+        FurnitureKind::OfficeChair => "office chair",
+        FurnitureKind::Sofa => "sofa",
+        FurnitureKind::Armchair => "armchair",
+        FurnitureKind::CoffeeTable => "coffee table",
+        FurnitureKind::SideTable => "side table",
+        FurnitureKind::DiningTable => "dining table",
+        FurnitureKind::DiningChair => "dining chair",
+        FurnitureKind::TvStand => "tv stand",
+        FurnitureKind::Counter => "counter",
+        FurnitureKind::Bookcase => "bookcase",
+        FurnitureKind::Door => "door",
     }
 }
 
@@ -114,10 +114,6 @@ pub fn write_room_topdown_with(
     canvas.write_png(path)
 }
 
-/// The picture's background colour.
-pub const BACKGROUND: Rgba = Rgba::rgb(250, 249, 246);
-/// The room floor's colour (under points, furniture and placements).
-pub const FLOOR: Rgba = Rgba::rgb(238, 235, 228);
 const WALL: Rgba = Rgba::rgb(120, 118, 112);
 const INK: Rgba = Rgba::rgb(34, 34, 38);
 const MUTED: Rgba = Rgba::rgb(96, 96, 104);
@@ -551,7 +547,7 @@ fn draw_title(canvas: &mut Canvas, scene: &SceneFile, scan: &PointCloud, shown: 
 }
 
 fn draw_scale(canvas: &mut Canvas, view: &TopdownView, map_h: f32) {
-    super::topdown_map::draw_axis_ticks(canvas, view);
+    crate::render::topdown_map::draw_axis_ticks(canvas, view);
     let y = view.origin[1] + map_h + 36.0;
     let x0 = view.origin[0];
     let x1 = x0 + view.px_per_m;
@@ -705,6 +701,38 @@ impl Legend {
             }
             canvas.text(x, y + 11.0, "0", &small, MUTED);
             canvas.text(x + w - 22.0, y + 11.0, "2 m", &small, MUTED);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_colours_differ_from_furniture() {
+        use crate::render::palette::SERIES;
+        use FurnitureKind::*;
+        let kinds = [
+            Desk,
+            OfficeChair,
+            Sofa,
+            Armchair,
+            CoffeeTable,
+            SideTable,
+            DiningTable,
+            DiningChair,
+            TvStand,
+            Counter,
+            Bookcase,
+            Door,
+        ];
+        for s in SERIES.iter().take(5) {
+            for k in kinds {
+                let f = furniture_color(k);
+                let d: i32 = (0..3).map(|i| (s.0[i] as i32 - f.0[i] as i32).abs()).sum();
+                assert!(d > 90, "{s:?} vs {k:?}: {d}");
+            }
         }
     }
 }

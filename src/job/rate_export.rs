@@ -1,15 +1,23 @@
-//! `rate export`'s library part: the shuffled letters, one blind sheet per scan from
-//! the methods' results, and the folder written all at once (sheets, README.txt,
-//! key.json last).
+//! `rate export`: every method on every scan ([`export_sheets`]), one blind sheet per
+//! scan under shuffled letters, the key apart, and the folder written all at once
+//! (sheets, README.txt, key.json last).
 
-use super::rating_key::{KeyObject, RatingKey, KEY_FILE};
-use super::rating_sheet::{csv_format_text, PlacementRow, SheetPicture, HOW_TO_RATE};
-use crate::job::{picture_objects, JobResult, PreparedScan};
+use super::{
+    isolated, picture_objects, prepare_scan, BatchScan, FittedMethod, JobResult, PreparedScan,
+    ScanSettings,
+};
 use crate::objects::ObjectRequest;
+use crate::rating::rating_key::{export_id, KeyLetter, KeyObject, KeySheet, RatingKey, KEY_FILE};
+use crate::rating::rating_sheet::{
+    csv_format_text, render_sheet, PlacementRow, SheetArrangement, SheetPage, SheetPicture,
+    HOW_TO_RATE,
+};
+use crate::rating::KEY_FORMAT;
 use crate::render::{
     render_arrangement_perspective, render_arrangement_topdown, scan_camera, ArrangementPicture,
     Canvas, PerspectiveSettings, PinholeCamera, Viewpoint,
 };
+use crate::Progress;
 use crate::{cloud::PointCloud, Error, Result};
 use rand::seq::SliceRandom;
 use std::path::Path;
@@ -302,5 +310,125 @@ mod tests {
             sheet_names(&[a, b, c]),
             vec!["office1", "office1-2", "my_room_1"]
         );
+    }
+}
+
+/// What [`export_sheets`] made: each sheet's file name and HTML, the key, and the
+/// scans that failed (their path and why), in scan order.
+#[derive(Debug)]
+pub struct Export {
+    /// (file name, HTML) per sheet written.
+    pub sheets: Vec<(String, String)>,
+    /// Which letter is which method on every sheet.
+    pub key: RatingKey,
+    /// (scan path, why) per scan that could not be arranged.
+    pub failed: Vec<(String, String)>,
+    /// (sheet name, objects on it) per sheet written.
+    pub made: Vec<(String, usize)>,
+}
+
+/// Runs every fitted method on every scan and draws one blind sheet per scan: the
+/// arrangements under letters shuffled per scan (seeded by `seed`), the key apart.
+/// `requests[i]` is scan i's objects; `settings` applies to a scan without its own.
+/// A scan that fails, even by a panic, is listed in [`Export::failed`] and the
+/// other sheets are still drawn.
+pub fn export_sheets(
+    scans: &[BatchScan],
+    requests: &[Vec<ObjectRequest>],
+    methods: &[FittedMethod],
+    settings: &ScanSettings,
+    seed: u64,
+    progress: &dyn Progress,
+) -> Export {
+    let paths: Vec<&Path> = scans.iter().map(|s| s.path.as_path()).collect();
+    let names = sheet_names(&paths);
+    // Each sheet lists its request, one row per instance.
+    let sheet_lists: Vec<Vec<KeyObject>> = requests.iter().map(|r| request_objects(r)).collect();
+    let all_objects: Vec<KeyObject> = sheet_lists.iter().flatten().cloned().collect();
+    let method_names: Vec<String> = methods.iter().map(|m| m.method().to_string()).collect();
+    let export = export_id(seed, &method_names, &names, &all_objects);
+    let mut out = Export {
+        sheets: Vec::new(),
+        key: RatingKey {
+            format: KEY_FORMAT.into(),
+            export: export.clone(),
+            seed,
+            methods: method_names.clone(),
+            sheets: Vec::new(),
+        },
+        failed: Vec::new(),
+        made: Vec::new(),
+    };
+    for (i, (listed, name)) in scans.iter().zip(&names).enumerate() {
+        let (request, objects) = (&requests[i], &sheet_lists[i]);
+        let path = &listed.path;
+        let scan_settings = listed.settings.as_deref().unwrap_or(settings);
+        let sheet = isolated(path, || -> Result<(String, String, KeySheet)> {
+            // The library's error names the file; the failure line names the scan.
+            let scan = prepare_scan(&listed.source, request, None, scan_settings, progress)?;
+            debug_assert_eq!(&sheet_objects(&scan), objects);
+            let canonical = canonical_cloud(&scan);
+            let order = shuffled_methods(methods.len(), seed, i);
+            let mut results = Vec::new();
+            for (m, method) in methods.iter().enumerate() {
+                progress.stage(&format!("{name}: arranging with method {}", m + 1));
+                results.push(
+                    scan.arrange(method, seed, "embedded")
+                        .map_err(|e| context(e, &format!("method {}", method_names[m]), path))?,
+                );
+            }
+            progress.stage(&format!("{name}: drawing"));
+            let camera = sheet_camera(&scan, &canonical, &results);
+            let mut arrangements = Vec::new();
+            let mut letters = Vec::new();
+            for (k, &m) in order.iter().enumerate() {
+                let l = letter(k);
+                let pictures = blind_pictures(&scan, &results[m], &canonical, &l, camera.as_ref())
+                    .map_err(|e| context(e, &format!("drawing {name}'s arrangement {l}"), path))?;
+                arrangements.push(SheetArrangement {
+                    letter: l.clone(),
+                    pictures,
+                    rows: placement_rows(&scan, &results[m]),
+                });
+                letters.push(KeyLetter {
+                    letter: l,
+                    method: method_names[m].clone(),
+                });
+            }
+            let page = SheetPage {
+                sheet: name.clone(),
+                export: export.clone(),
+                objects: objects.clone(),
+                arrangements,
+            };
+            let file = format!("{name}.html");
+            let key_sheet = KeySheet {
+                sheet: name.clone(),
+                file: file.clone(),
+                scan: path.display().to_string(),
+                letters,
+                objects: objects.clone(),
+            };
+            Ok((file, render_sheet(&page), key_sheet))
+        });
+        match sheet {
+            Ok((file, html, key_sheet)) => {
+                out.sheets.push((file, html));
+                out.key.sheets.push(key_sheet);
+                out.made.push((name.clone(), objects.len()));
+            }
+            Err(e) => out.failed.push((path.display().to_string(), e.to_string())),
+        }
+    }
+    out
+}
+
+/// `e` with `what` before its message ("method dp: ..."); an error that names no
+/// file is told of `scan`.
+fn context(e: Error, what: &str, scan: &Path) -> Error {
+    match e {
+        Error::Content { path, problem } => Error::content(path, format!("{what}: {problem}")),
+        Error::Format { path, problem } => Error::format(path, format!("{what}: {problem}")),
+        other => Error::content(scan, format!("{what}: {other}")),
     }
 }
