@@ -8,7 +8,7 @@
 
 use super::categorical::{cumulate_linear, draw_cumulative, sample_log, PoseTable, RemovalSampler};
 use super::conflict_index::ConflictIndex;
-use super::dp_gibbs::{ChainState, GibbsSettings};
+use super::dp_settings::{ChainState, GibbsSettings};
 use super::jump_proposal::JumpProposal;
 use super::psi_rows::{bad_psi, compute_row, ColumnCache, RowCache};
 use super::Posterior;

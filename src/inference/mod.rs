@@ -45,6 +45,7 @@ mod categorical;
 mod conflict_index;
 mod dp_chain;
 pub mod dp_gibbs;
+mod dp_settings;
 pub mod fmm;
 mod jump_proposal;
 mod psi_rows;

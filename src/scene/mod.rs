@@ -3,6 +3,7 @@
 
 mod floor_candidates;
 mod furniture;
+mod furniture_kind;
 mod gravity;
 mod plane;
 mod point_spacing;
@@ -10,6 +11,7 @@ mod polygon;
 mod seat_surfaces;
 mod surface_grid;
 mod surfaces;
+mod view_map;
 mod voxels;
 
 pub use furniture::{

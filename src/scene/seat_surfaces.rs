@@ -17,8 +17,8 @@
 //!   hides itself, so cells hidden by the seat's own height (its far edge) are not
 //!   grown into.
 
-use super::surface_grid::Raster;
-use super::surfaces::{histogram_levels, ViewMap};
+use super::surface_grid::{histogram_levels, Raster};
+use super::view_map::ViewMap;
 use crate::cloud::PointCloud;
 use crate::math::Point3;
 use std::collections::BTreeMap;

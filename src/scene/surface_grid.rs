@@ -148,6 +148,58 @@ impl Raster {
     }
 }
 
+/// Height histogram bin, metres.
+pub(super) const BIN: f32 = 0.01;
+/// Surfaces are searched between these heights, metres.
+pub(super) const Z_RANGE: (f32, f32) = (-0.15, 2.6);
+
+/// Heights of horizontal surfaces among the sorted heights `zs`: peaks of the slab
+/// mass (+-`tol`) of the 1 cm height histogram of at least `min_mass` points, at least
+/// 5 cm apart, each refined to the median height of its slab.
+pub(super) fn histogram_levels(zs: &[f32], tol: f32, min_mass: u32) -> Vec<f32> {
+    let bins = ((Z_RANGE.1 - Z_RANGE.0) / BIN).ceil() as usize;
+    let mut hist = vec![0u32; bins];
+    for z in zs.iter().filter(|z| **z > Z_RANGE.0 && **z < Z_RANGE.1) {
+        let b = ((z - Z_RANGE.0) / BIN) as usize;
+        hist[b.min(bins - 1)] += 1;
+    }
+    let half = ((tol / BIN).round() as usize).max(1);
+    let slab: Vec<u32> = (0..bins)
+        .map(|b| {
+            hist[b.saturating_sub(half)..(b + half + 1).min(bins)]
+                .iter()
+                .sum()
+        })
+        .collect();
+    let window = (0.05 / BIN) as usize;
+    let mut levels = Vec::new();
+    for b in 0..bins {
+        let m = slab[b];
+        if m < min_mass.max(1) {
+            continue;
+        }
+        // A peak: the largest in the window (ties go to the lowest bin).
+        let lo = b.saturating_sub(window);
+        let hi = (b + window + 1).min(bins);
+        let is_peak = (lo..hi).all(|k| slab[k] < m || (slab[k] == m && k >= b));
+        if !is_peak {
+            continue;
+        }
+        // Centre on the fullest bin of the slab (walls crossing it add a flat floor).
+        let top = (b.saturating_sub(half)..(b + half + 1).min(bins))
+            .max_by_key(|&k| (hist[k], std::cmp::Reverse(k)))
+            .unwrap_or(b);
+        let centre = Z_RANGE.0 + (top as f32 + 0.5) * BIN;
+        let a = zs.partition_point(|&z| z < centre - tol);
+        let e = zs.partition_point(|&z| z <= centre + tol);
+        if e > a {
+            // The median (the upper one of an even count, as select_nth at len / 2).
+            levels.push(zs[a + (e - a) / 2]);
+        }
+    }
+    levels
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,10 +9,11 @@
 //! and dropped, enclosed holes up to [`MAX_HOLE_AREA`] are filled: a keyboard on
 //! a desk does not split it) and split into 8-connected components.
 
-use super::furniture::Furniture;
+use super::furniture_kind::Furniture;
 use super::polygon::mask_outline;
 use super::seat_surfaces::{grow_into_backrest_shadow, seat_band_slabs, SHADOW_GROW_CELLS};
-use super::surface_grid::Raster;
+use super::surface_grid::{histogram_levels, Raster, BIN, Z_RANGE};
+use super::view_map::ViewMap;
 use crate::cloud::PointCloud;
 use crate::math::{Point2, Point3};
 
@@ -173,81 +174,20 @@ const OCCLUDER_PROBE: f32 = 0.3;
 const POINT_TILT_FACTOR: f32 = 3.0;
 /// Half-width, in cells, of the shadow strips bridged between observed parts.
 const SHADOW_BRIDGE: usize = 3;
-/// Angular bin of the sensor's view map, radians (1 degree).
-const VIEW_BIN: f32 = 0.017_453_3;
 
-/// The nearest return per viewing direction from the sensor: what hides what.
-pub(super) struct ViewMap {
-    sensor: Point3,
-    az0: i32,
-    el0: i32,
-    naz: usize,
-    nel: usize,
-    range: Vec<f32>,
-}
-
-impl ViewMap {
-    fn key(sensor: &Point3, p: &Point3) -> (i32, i32, f32) {
-        let d = p - sensor;
-        let flat = (d.x * d.x + d.y * d.y).sqrt();
-        let az = (d.y.atan2(d.x) / VIEW_BIN).floor() as i32;
-        let el = (d.z.atan2(flat) / VIEW_BIN).floor() as i32;
-        (az, el, d.norm())
-    }
-
-    fn new(cloud: &PointCloud, sensor: Point3) -> ViewMap {
-        let keys: Vec<(i32, i32, f32)> =
-            cloud.points.iter().map(|p| Self::key(&sensor, p)).collect();
-        let (mut a0, mut a1, mut e0, mut e1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
-        for &(a, e, _) in &keys {
-            a0 = a0.min(a);
-            a1 = a1.max(a);
-            e0 = e0.min(e);
-            e1 = e1.max(e);
+impl Furniture {
+    /// What a surface of height class `kind` is when no cue says more.
+    pub fn from_kind(kind: SurfaceKind) -> Furniture {
+        match kind {
+            SurfaceKind::Floor => Furniture::Floor,
+            SurfaceKind::Seat => Furniture::Seat,
+            SurfaceKind::LowTable => Furniture::LowTable,
+            SurfaceKind::Table => Furniture::Table,
+            SurfaceKind::Shelf => Furniture::Shelf,
+            SurfaceKind::HighShelf => Furniture::HighShelf,
         }
-        let naz = (a1 - a0 + 1).max(1) as usize;
-        let nel = (e1 - e0 + 1).max(1) as usize;
-        let mut range = vec![f32::INFINITY; naz * nel];
-        for &(a, e, r) in &keys {
-            let i = (e - e0) as usize * naz + (a - a0) as usize;
-            range[i] = range[i].min(r);
-        }
-        ViewMap {
-            sensor,
-            az0: a0,
-            el0: e0,
-            naz,
-            nel,
-            range,
-        }
-    }
-
-    /// True when something was seen in front of `p` along its ray from the sensor.
-    fn hidden(&self, p: &Point3) -> bool {
-        let (a, e, r) = Self::key(&self.sensor, p);
-        let (a, e) = (a - self.az0, e - self.el0);
-        if a < 0 || e < 0 || a as usize >= self.naz || e as usize >= self.nel {
-            return false;
-        }
-        self.range[e as usize * self.naz + a as usize] < r - 0.05
-    }
-
-    /// Where the return hiding `p` is (on `p`'s ray at the nearest range of its
-    /// direction), when `p` is [`ViewMap::hidden`].
-    pub(super) fn hider(&self, p: &Point3) -> Option<Point3> {
-        if !self.hidden(p) {
-            return None;
-        }
-        let (a, e, r) = Self::key(&self.sensor, p);
-        let i = (e - self.el0) as usize * self.naz + (a - self.az0) as usize;
-        Some(self.sensor + (p - self.sensor) * (self.range[i] / r.max(1e-6)))
     }
 }
-
-/// Height histogram bin, metres.
-const BIN: f32 = 0.01;
-/// Surfaces are searched between these heights, metres.
-const Z_RANGE: (f32, f32) = (-0.15, 2.6);
 
 /// The coarse kind of a horizontal surface `height` metres above the floor with `area` m².
 ///
@@ -603,53 +543,6 @@ fn regrow_edge(comp: &[usize], raster: &Raster, nx: usize, ny: usize) -> Vec<usi
     }
     out.sort_unstable();
     out
-}
-
-/// Heights of horizontal surfaces among the sorted heights `zs`: peaks of the slab
-/// mass (+-`tol`) of the 1 cm height histogram of at least `min_mass` points, at least
-/// 5 cm apart, each refined to the median height of its slab.
-pub(super) fn histogram_levels(zs: &[f32], tol: f32, min_mass: u32) -> Vec<f32> {
-    let bins = ((Z_RANGE.1 - Z_RANGE.0) / BIN).ceil() as usize;
-    let mut hist = vec![0u32; bins];
-    for z in zs.iter().filter(|z| **z > Z_RANGE.0 && **z < Z_RANGE.1) {
-        let b = ((z - Z_RANGE.0) / BIN) as usize;
-        hist[b.min(bins - 1)] += 1;
-    }
-    let half = ((tol / BIN).round() as usize).max(1);
-    let slab: Vec<u32> = (0..bins)
-        .map(|b| {
-            hist[b.saturating_sub(half)..(b + half + 1).min(bins)]
-                .iter()
-                .sum()
-        })
-        .collect();
-    let window = (0.05 / BIN) as usize;
-    let mut levels = Vec::new();
-    for b in 0..bins {
-        let m = slab[b];
-        if m < min_mass.max(1) {
-            continue;
-        }
-        // A peak: the largest in the window (ties go to the lowest bin).
-        let lo = b.saturating_sub(window);
-        let hi = (b + window + 1).min(bins);
-        let is_peak = (lo..hi).all(|k| slab[k] < m || (slab[k] == m && k >= b));
-        if !is_peak {
-            continue;
-        }
-        // Centre on the fullest bin of the slab (walls crossing it add a flat floor).
-        let top = (b.saturating_sub(half)..(b + half + 1).min(bins))
-            .max_by_key(|&k| (hist[k], std::cmp::Reverse(k)))
-            .unwrap_or(b);
-        let centre = Z_RANGE.0 + (top as f32 + 0.5) * BIN;
-        let a = zs.partition_point(|&z| z < centre - tol);
-        let e = zs.partition_point(|&z| z <= centre + tol);
-        if e > a {
-            // The median (the upper one of an even count, as select_nth at len / 2).
-            levels.push(zs[a + (e - a) / 2]);
-        }
-    }
-    levels
 }
 
 /// Headroom per mask cell: distance from the surface height up to the lowest scan

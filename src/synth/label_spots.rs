@@ -4,7 +4,7 @@
 //! inside the region (SPEC Appendix B). The physical checks are in `labellers`.
 
 use super::furniture::FurnitureKind as F;
-use super::labellers::{normal, Labeller, Placed, Region, EDGE_MARGIN};
+use super::labellers::{normal, Labeller, Placed, Proposal, Region, EDGE_MARGIN};
 use super::rulebook::{name_matches, Across, Depth, Facing, Rest, RuleOption, Side, Spot, When};
 use crate::math::{Point3, Vector3};
 use crate::objects::Category;
@@ -19,16 +19,6 @@ const SEAT_REACH: f32 = 5.0;
 /// Share of the labeller's noise used where a rule places an object relative to
 /// another object or on the floor along a wall (people are more careful there).
 const RELATIVE_NOISE: f32 = 0.5;
-
-/// The outcome of one attempt at an option.
-pub(super) enum Proposal {
-    /// The option cannot apply in this room (no such furniture, no anchor object).
-    NotHere,
-    /// This attempt missed (no room at the spot); try again.
-    Miss,
-    /// A candidate box resting on region `.0`.
-    Box(usize, OrientedBox),
-}
 
 /// Uniform in lo..hi (the middle when the range is empty).
 fn uni(rng: &mut crate::rng::Rng, lo: f32, hi: f32) -> f32 {

@@ -15,7 +15,6 @@
 //! agree more within a room than across rooms, as people given one room do.
 
 use super::furniture::FurnitureKind;
-use super::label_spots::Proposal;
 use super::room::BenchRoom;
 use super::rulebook::{self, RuleOption};
 use super::scene_file::{LabelledPlacement, LabellerTraits, Labelling, ObjectEntry};
@@ -314,6 +313,16 @@ impl Region {
             u.abs() <= hw + tol && v.abs() <= hd + tol
         })
     }
+}
+
+/// The outcome of one attempt at an option.
+pub(super) enum Proposal {
+    /// The option cannot apply in this room (no such furniture, no anchor object).
+    NotHere,
+    /// This attempt missed (no room at the spot); try again.
+    Miss,
+    /// A candidate box resting on region `.0`.
+    Box(usize, OrientedBox),
 }
 
 /// One object a labeller has placed.
