@@ -1027,7 +1027,7 @@ fn eval_command_runs_the_baselines_on_the_tiny_benchmark() {
 /// least 0.5 m below the `open` baseline's, and places every instance validly.
 #[test]
 fn dp_beats_the_open_area_baseline_on_new_objects() {
-    use place_cloud::placement::human_context::default_model;
+    use place_cloud::placement::human::default_model;
     use place_cloud::placement::{HumanContext, Variant};
     let (_, data, _) = tiny_benchmark();
     let model = std::sync::Arc::new(default_model(Variant::Dp));

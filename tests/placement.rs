@@ -622,7 +622,7 @@ fn unknown_method_names_list_the_known_ones() {
 /// `dp` alone has no object context, and its mouse is placed elsewhere.
 #[test]
 fn dp_obj_puts_the_mouse_beside_a_given_keyboard_unlike_dp() {
-    use place_cloud::placement::human_context::default_model;
+    use place_cloud::placement::human::default_model;
     use place_cloud::placement::{HumanContext, Placer, Variant};
     let f = office_small();
     let arr = arrangements(f);
@@ -679,7 +679,7 @@ fn human_keeps_the_screen_set_together_and_desk_things_off_the_seat() {
     use place_cloud::placement::companions::{
         KEYBOARD_AHEAD, KEYBOARD_ASIDE, MOUSE_ASIDE, MOUSE_GAP,
     };
-    use place_cloud::placement::human_context::default_model;
+    use place_cloud::placement::human::default_model;
     use place_cloud::placement::{HumanContext, Placer, Variant};
     let f = office_small();
     let arr = arrangements(f);

@@ -8,7 +8,7 @@ use anyhow::Context as _;
 use clap::Args;
 use place_cloud::job::training_examples;
 use place_cloud::model::{calibrate, HumanModel};
-use place_cloud::placement::human_context::training_scenes;
+use place_cloud::placement::human::training_scenes;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

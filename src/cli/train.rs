@@ -9,7 +9,7 @@ use anyhow::Context;
 use place_cloud::evaluation::load_benchmark;
 use place_cloud::humans::Joint;
 use place_cloud::objects::Category;
-use place_cloud::placement::human_context::train;
+use place_cloud::placement::human::train;
 use place_cloud::placement::{HumanSettings, Method};
 use place_cloud::Progress as _;
 use std::process::ExitCode;

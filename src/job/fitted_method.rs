@@ -3,7 +3,7 @@
 
 use crate::evaluation::Dataset;
 use crate::model::HumanModel;
-use crate::placement::human_context::default_model;
+use crate::placement::human::default_model;
 use crate::placement::{Arrangement, Example, HumanContext, Method, PlacementTask, Placer};
 use crate::{Error, Result};
 use std::sync::Arc;

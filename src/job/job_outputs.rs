@@ -11,7 +11,7 @@ use crate::humans::Skeleton;
 use crate::humans::{Activity, Joint, PoseType};
 use crate::model::HumanModel;
 use crate::objects::Category;
-use crate::placement::human_context::default_model;
+use crate::placement::human::default_model;
 use crate::placement::Outcome;
 use crate::placement::{Method, Variant};
 use crate::render::potential_density::standard_pose;
