@@ -1,7 +1,7 @@
 //! Each instance's distribution over its candidates: the DP's Rao-Blackwellised
 //! marginal, the FMM's, `dp+obj`'s object context, and the heat maps people see.
 
-use super::placer::*;
+use super::{free_pos, Slot};
 use crate::inference::{Posterior, Samples};
 use crate::model::ScenePosterior;
 use crate::placement::arrangement_choice::Distribution;

@@ -14,18 +14,18 @@ mod support;
 mod training;
 
 pub use distributions::SUPPORT_MAX;
-pub use placer::HumanPlacer;
-use support::choose_support_weight;
-pub use support::SUPPORT_WEIGHTS;
 use training::choose_omega;
+use training::choose_support_weight;
+pub use training::SUPPORT_WEIGHTS;
 pub use training::{train, train_dp, train_fmm, training_scenes};
 
 use crate::humans::PoseSettings;
 use crate::inference::{FmmSettings, GibbsSettings, StopRule};
 use crate::model::Calibration;
-use crate::model::{HumanModel, LearnSettings};
-use crate::placement::object_context::ObjectContext;
-use crate::placement::{Example, Method, MethodSettings, Placer};
+use crate::model::{HumanModel, LearnSettings, ObjectSlot, SlotPlacement};
+use crate::objects::{Candidate, Category};
+use crate::placement::object_context::{ObjectContext, ObjectContextPlacer};
+use crate::placement::{Example, Method, MethodSettings, PlacedObject, Placer};
 use std::sync::Arc;
 
 /// Which human-context method.
@@ -206,6 +206,63 @@ fn embedded_fmm() -> &'static HumanModel {
     })
 }
 
+/// A fitted human-context placer.
+#[derive(Debug, Clone)]
+pub struct HumanPlacer {
+    /// Which method.
+    pub variant: Variant,
+    /// Its settings.
+    pub settings: HumanSettings,
+    /// The model.
+    pub model: Arc<HumanModel>,
+    /// `dp+obj`'s object context.
+    pub object_context: Option<ObjectContextPlacer>,
+    /// `dp+obj`'s weight of the human part (1 for `dp`).
+    pub omega: f64,
+    /// Scores of training placements, for each placement's absolute plausibility
+    /// (None: plausibility is not reported and nothing is refused for it).
+    pub calibration: Option<Arc<Calibration>>,
+}
+
+/// One requested instance with its kept candidates.
+pub(super) struct Slot<'a> {
+    pub(super) category: Category,
+    pub(super) instance: usize,
+    pub(super) size: crate::math::Vector3,
+    pub(super) candidates: Vec<&'a Candidate>,
+    pub(super) reason: Option<String>,
+}
+
+/// Position of slot `s` among the placeable slots.
+pub(super) fn free_pos(free_index: &[Option<usize>], s: usize) -> usize {
+    free_index[..s].iter().filter(|f| f.is_some()).count()
+}
+
+/// At most `max` of `items`, evenly spread (every k-th by a fixed stride pattern
+/// that does not align with the 8 yaws of a cell).
+pub(super) fn spread<T: Copy>(items: Vec<T>, max: usize) -> Vec<T> {
+    if items.len() <= max || max == 0 {
+        return items;
+    }
+    let n = items.len();
+    (0..max)
+        .map(|k| items[((k as u128 * n as u128) / max as u128) as usize])
+        .collect()
+}
+
+pub(super) fn given_slot(o: &PlacedObject) -> ObjectSlot {
+    ObjectSlot {
+        category: o.category,
+        size: o.size,
+        given: true,
+        placements: vec![SlotPlacement {
+            position: o.position,
+            yaw: o.yaw,
+            surface: usize::MAX,
+        }],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,5 +272,15 @@ mod tests {
         for v in [Variant::Dp, Variant::DpObj, Variant::Fmm] {
             assert_eq!(default_model(v).categories.len(), 19);
         }
+    }
+
+    #[test]
+    fn spread_keeps_at_most_max_evenly() {
+        let v: Vec<usize> = (0..1000).collect();
+        let s = spread(v.clone(), 100);
+        assert_eq!(s.len(), 100);
+        assert_eq!(s[0], 0);
+        assert!(s.windows(2).all(|w| w[1] - w[0] == 10));
+        assert_eq!(spread(v, 2000).len(), 1000);
     }
 }

@@ -1,18 +1,19 @@
 //! The fitted human-context placer: one task's slots and candidates, the posterior,
 //! the DP's chains or the FMM's EM, and the conflict-free choice (SPEC 3.9).
 
-use super::distributions::*;
-use super::support::*;
-use super::training::*;
-use super::*;
+use super::distributions::{
+    dp_distributions, fmm_distributions, heat_of, object_context_probs, uniform_distributions,
+    used_poses, viewer_distributions,
+};
+use super::support::{walkway_factor, RAISED_CATEGORIES, REACH_TOP};
+use super::{free_pos, given_slot, spread, HumanPlacer, Slot, Variant};
 use crate::humans::{PoseSet, PoseSettings};
 use crate::inference::{fit_fmm, sample_posterior_with, Posterior};
-use crate::model::{best_ln_psi, Calibration, SupportPrior};
-use crate::model::{HumanModel, ObjectSlot, ScenePosterior, SlotPlacement};
+use crate::model::{best_ln_psi, SupportPrior};
+use crate::model::{ObjectSlot, ScenePosterior, SlotPlacement};
 use crate::objects::{Candidate, Category};
 use crate::placement::arrangement_choice::{choose_arrangement, Choice, Distribution};
 use crate::placement::feasible::{is_free, ScoreContext};
-use crate::placement::object_context::ObjectContextPlacer;
 use crate::placement::room_info::RoomInfo;
 use crate::placement::{
     Arrangement, Explanation, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer,
@@ -20,35 +21,7 @@ use crate::placement::{
 };
 use crate::scene::{Furniture, SurfaceKind};
 use rand::Rng as _;
-use std::sync::Arc;
 use std::time::Instant;
-
-/// A fitted human-context placer.
-#[derive(Debug, Clone)]
-pub struct HumanPlacer {
-    /// Which method.
-    pub variant: Variant,
-    /// Its settings.
-    pub settings: HumanSettings,
-    /// The model.
-    pub model: Arc<HumanModel>,
-    /// `dp+obj`'s object context.
-    pub object_context: Option<ObjectContextPlacer>,
-    /// `dp+obj`'s weight of the human part (1 for `dp`).
-    pub omega: f64,
-    /// Scores of training placements, for each placement's absolute plausibility
-    /// (None: plausibility is not reported and nothing is refused for it).
-    pub calibration: Option<Arc<Calibration>>,
-}
-
-/// One requested instance with its kept candidates.
-pub(super) struct Slot<'a> {
-    pub(super) category: Category,
-    pub(super) instance: usize,
-    pub(super) size: crate::math::Vector3,
-    pub(super) candidates: Vec<&'a Candidate>,
-    pub(super) reason: Option<String>,
-}
 
 impl HumanPlacer {
     /// [`Placer::arrange`] once per omega (`dp+obj`'s weight of the human part),
@@ -600,23 +573,6 @@ pub(super) fn placed_objects(
         .collect()
 }
 
-/// Position of slot `s` among the placeable slots.
-pub(super) fn free_pos(free_index: &[Option<usize>], s: usize) -> usize {
-    free_index[..s].iter().filter(|f| f.is_some()).count()
-}
-
-/// At most `max` of `items`, evenly spread (every k-th by a fixed stride pattern
-/// that does not align with the 8 yaws of a cell).
-pub(super) fn spread<T: Copy>(items: Vec<T>, max: usize) -> Vec<T> {
-    if items.len() <= max || max == 0 {
-        return items;
-    }
-    let n = items.len();
-    (0..max)
-        .map(|k| items[((k as u128 * n as u128) / max as u128) as usize])
-        .collect()
-}
-
 impl Placer for HumanPlacer {
     fn name(&self) -> &'static str {
         self.variant.method().name()
@@ -642,20 +598,5 @@ impl Placer for HumanPlacer {
 
     fn set_min_plausibility(&mut self, floor: Option<f64>) {
         self.settings.min_plausibility = floor;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn spread_keeps_at_most_max_evenly() {
-        let v: Vec<usize> = (0..1000).collect();
-        let s = spread(v.clone(), 100);
-        assert_eq!(s.len(), 100);
-        assert_eq!(s[0], 0);
-        assert!(s.windows(2).all(|w| w[1] - w[0] == 10));
-        assert_eq!(spread(v, 2000).len(), 1000);
     }
 }

@@ -1,11 +1,9 @@
 //! Where `human` lets a person put things: raised categories off the floor, within
 //! reach of an imagined person, clear of walkways, and the support prior's weight.
 
-use super::placer::*;
-use super::training::*;
+use super::Slot;
 use crate::objects::{Candidate, Category};
 use crate::placement::room_info::RoomInfo;
-use crate::placement::{Example, Placer};
 use crate::scene::SurfaceKind;
 
 /// Categories that people put on a table, desk, shelf or seat, never on the floor (a
@@ -69,33 +67,3 @@ pub(super) fn walkway_factor(
     }
     f64::from((-gap / WALKWAY_FALLOFF).exp())
 }
-
-/// `human`'s support weight beta, chosen on the training rooms as `dp+obj`'s omega
-/// is (on 4 training arrangements, every other object): the beta of [`SUPPORT_WEIGHTS`] with the smallest mean location error when each
-/// object is placed with the others given (ties: the larger beta).
-pub(super) fn choose_support_weight(
-    placer: &HumanPlacer,
-    examples: &[Example<'_>],
-    seed: u64,
-) -> crate::Result<f64> {
-    let mut errors = [0.0f64; SUPPORT_WEIGHTS.len()];
-    for (w, &beta) in SUPPORT_WEIGHTS.iter().enumerate() {
-        let mut p = placer.clone();
-        p.settings.support_weight = beta;
-        for_each_held_out(examples, 4, |task, k, target| {
-            let mut rng = crate::rng::stream(seed, "support-weight", k);
-            errors[w] += held_out_error(&p.arrange(task, &mut rng)?, target);
-            Ok(())
-        })?;
-    }
-    let mut best = 0;
-    for w in 0..SUPPORT_WEIGHTS.len() {
-        if errors[w] <= errors[best] + 1e-9 {
-            best = w;
-        }
-    }
-    Ok(SUPPORT_WEIGHTS[best])
-}
-
-/// The values of beta tried for `human` on the training rooms.
-pub const SUPPORT_WEIGHTS: [f64; 4] = [0.0, 0.5, 1.0, 2.0];

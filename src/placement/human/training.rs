@@ -1,15 +1,13 @@
 //! Learning the human-context model (Eq. 4 for `dp`, Eq. 5's EM for `fmm`) and
 //! choosing `dp+obj`'s omega and `human`'s support weight on held-out training tasks.
 
-use super::placer::*;
-use super::*;
+use super::{given_slot, HumanPlacer, HumanSettings, OMEGAS};
 use crate::inference::fit_fmm;
-use crate::model::{
-    fit_theta, learn, HumanModel, ObjectSlot, Observation, ScenePosterior, SlotPlacement,
-    TrainingScene,
-};
+use crate::model::{fit_theta, learn, HumanModel, Observation, ScenePosterior, TrainingScene};
 use crate::placement::room_info::RoomInfo;
-use crate::placement::{Arrangement, Example, Method, Outcome, PlacedObject, PlacementTask};
+use crate::placement::{
+    Arrangement, Example, Method, Outcome, PlacedObject, PlacementTask, Placer,
+};
 
 /// The labelled objects of `examples` as training scenes (every object given).
 pub fn training_scenes(examples: &[Example<'_>]) -> Vec<TrainingScene> {
@@ -20,19 +18,6 @@ pub fn training_scenes(examples: &[Example<'_>]) -> Vec<TrainingScene> {
             objects: ex.arrangement.iter().map(given_slot).collect(),
         })
         .collect()
-}
-
-pub(super) fn given_slot(o: &PlacedObject) -> ObjectSlot {
-    ObjectSlot {
-        category: o.category,
-        size: o.size,
-        given: true,
-        placements: vec![SlotPlacement {
-            position: o.position,
-            yaw: o.yaw,
-            surface: usize::MAX,
-        }],
-    }
 }
 
 /// Learns `method`'s model from `examples`: Eq. 4 for `dp`, Eq. 5's EM for `fmm` (the
@@ -215,4 +200,34 @@ pub(super) fn choose_omega(
         }
     }
     Ok(OMEGAS[best])
+}
+
+/// The values of beta tried for `human` on the training rooms.
+pub const SUPPORT_WEIGHTS: [f64; 4] = [0.0, 0.5, 1.0, 2.0];
+
+/// `human`'s support weight beta, chosen on the training rooms as `dp+obj`'s omega
+/// is (on 4 training arrangements, every other object): the beta of [`SUPPORT_WEIGHTS`] with the smallest mean location error when each
+/// object is placed with the others given (ties: the larger beta).
+pub(super) fn choose_support_weight(
+    placer: &HumanPlacer,
+    examples: &[Example<'_>],
+    seed: u64,
+) -> crate::Result<f64> {
+    let mut errors = [0.0f64; SUPPORT_WEIGHTS.len()];
+    for (w, &beta) in SUPPORT_WEIGHTS.iter().enumerate() {
+        let mut p = placer.clone();
+        p.settings.support_weight = beta;
+        for_each_held_out(examples, 4, |task, k, target| {
+            let mut rng = crate::rng::stream(seed, "support-weight", k);
+            errors[w] += held_out_error(&p.arrange(task, &mut rng)?, target);
+            Ok(())
+        })?;
+    }
+    let mut best = 0;
+    for w in 0..SUPPORT_WEIGHTS.len() {
+        if errors[w] <= errors[best] + 1e-9 {
+            best = w;
+        }
+    }
+    Ok(SUPPORT_WEIGHTS[best])
 }
