@@ -44,6 +44,7 @@
 
 pub mod atomic;
 pub mod cloud;
+pub mod csv_text;
 pub mod error;
 pub mod evaluation;
 pub mod humans;
