@@ -1,8 +1,9 @@
 //! Rating CSVs, as a rating sheet's "Download CSV" button saves them (format in the
-//! [`crate::rating`] module doc): parsing with line-numbered errors, and the checks
-//! against the export's key.
+//! [`crate::rating`] module doc): parsing with line-numbered errors (the records read
+//! by [`crate::csv_text`], on the csv crate), and the checks against the export's key.
 
 use super::rating_key::RatingKey;
+use crate::csv_text::{self, Record};
 use crate::{Error, Result};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -46,95 +47,17 @@ pub struct RatingsFile {
     pub ratings: Vec<Rating>,
 }
 
-/// The text's records with the line each starts on: split at line ends (LF or
-/// CRLF) outside quoted fields, so a quoted field may hold a line break, as
-/// [`csv_field`] writes one.
-fn csv_records(text: &str) -> Vec<(usize, String)> {
-    let mut out = Vec::new();
-    let (mut cur, mut start, mut line, mut quoted) = (String::new(), 1, 1, false);
-    for ch in text.chars() {
-        match ch {
-            '"' => quoted = !quoted,
-            '\n' if !quoted => {
-                if cur.ends_with('\r') {
-                    cur.pop();
-                }
-                out.push((start, std::mem::take(&mut cur)));
-                line += 1;
-                start = line;
-                continue;
-            }
-            '\n' => line += 1,
-            _ => {}
-        }
-        cur.push(ch);
-    }
-    if !cur.is_empty() {
-        out.push((start, cur));
-    }
-    out
-}
-
-/// Splits one CSV record (RFC 4180 quoting: `"a ""b"", c"` is one field).
-fn split_csv_line(line: &str) -> std::result::Result<Vec<String>, String> {
-    let mut fields = Vec::new();
-    let mut cur = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    let mut at_start = true;
-    while let Some(c) = chars.next() {
-        if quoted {
-            if c == '"' {
-                if chars.peek() == Some(&'"') {
-                    chars.next();
-                    cur.push('"');
-                } else {
-                    quoted = false;
-                }
-            } else {
-                cur.push(c);
-            }
-        } else if c == '"' && at_start {
-            quoted = true;
-            at_start = false;
-        } else if c == '"' {
-            return Err("a quote inside an unquoted field".into());
-        } else if c == ',' {
-            fields.push(std::mem::take(&mut cur));
-            at_start = true;
-        } else {
-            cur.push(c);
-            at_start = false;
-        }
-    }
-    if quoted {
-        return Err("an unterminated quoted field".into());
-    }
-    fields.push(cur);
-    Ok(fields)
-}
-
-/// Quotes a CSV field when it needs it.
-pub fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 /// Parses a ratings CSV's text; errors name `path` and the line.
 pub fn parse_ratings(path: &Path, text: &str) -> Result<RatingsFile> {
     let bad = |line: usize, what: String| Error::format(path, format!("line {line}: {what}"));
-    let records = csv_records(text.trim_start_matches('\u{feff}'));
-    let mut lines = records
-        .iter()
-        .map(|(n, l)| (*n, l.as_str()))
-        .filter(|(_, l)| !l.trim().is_empty());
-    let Some((n, header)) = lines.next() else {
+    let mut records = csv_text::records(text).map(|r| r.map_err(|e| bad(e.line, e.what)));
+    let Some(first) = records.next() else {
         return Err(Error::format(path, "empty: no header line"));
     };
-    let header = split_csv_line(header).map_err(|e| bad(n, e))?;
+    let Record {
+        line: n,
+        fields: header,
+    } = first?;
     if header
         .iter()
         .map(|h| h.trim())
@@ -150,8 +73,8 @@ pub fn parse_ratings(path: &Path, text: &str) -> Result<RatingsFile> {
         ));
     }
     let mut ratings = Vec::new();
-    for (n, line) in lines {
-        let f = split_csv_line(line).map_err(|e| bad(n, e))?;
+    for record in records {
+        let Record { line: n, fields: f } = record?;
         if f.len() != RATINGS_COLUMNS.len() {
             return Err(bad(
                 n,
@@ -339,24 +262,107 @@ mod tests {
 
     const HEAD: &str = "format,export,sheet,rater,letter,object,instance,correct,score\n";
 
+    /// A rating row, line 0 (set by [`write_ratings`]).
+    fn rating(
+        rater: &str,
+        sheet: &str,
+        letter: &str,
+        instance: usize,
+        score: Option<u8>,
+    ) -> Rating {
+        Rating {
+            export: "3f9c2a7d0b1e4c55".into(),
+            sheet: sheet.into(),
+            rater: rater.into(),
+            letter: letter.into(),
+            object: "book".into(),
+            instance,
+            correct: instance.is_multiple_of(2),
+            score,
+            line: 0,
+        }
+    }
+
+    /// The CSV text of `rows` under the header, written by the csv crate with `\n` or,
+    /// as a rating sheet's Download CSV button writes them, `\r\n` line ends; each
+    /// row's `line` set to the line its record starts on.
+    fn write_ratings(rows: &mut [Rating], crlf: bool) -> String {
+        let record = |r: &Rating| {
+            vec![
+                RATINGS_FORMAT.to_string(),
+                r.export.clone(),
+                r.sheet.clone(),
+                r.rater.clone(),
+                r.letter.clone(),
+                r.object.clone(),
+                r.instance.to_string(),
+                u8::from(r.correct).to_string(),
+                r.score.map_or(String::new(), |s| s.to_string()),
+            ]
+        };
+        let one = |fields: Vec<String>| {
+            if crlf {
+                let mut w = csv::WriterBuilder::new()
+                    .terminator(csv::Terminator::CRLF)
+                    .from_writer(Vec::new());
+                w.write_record(&fields).unwrap();
+                String::from_utf8(w.into_inner().unwrap()).unwrap()
+            } else {
+                csv_text::to_text([fields])
+            }
+        };
+        let mut text = one(RATINGS_COLUMNS.map(String::from).to_vec());
+        for r in rows.iter_mut() {
+            r.line = 1 + text.matches('\n').count();
+            text.push_str(&one(record(r)));
+        }
+        text
+    }
+
     #[test]
-    fn quoted_fields_split_like_rfc_4180() {
-        assert_eq!(
-            split_csv_line(r#"a,"b, ""c""",,d"#).unwrap(),
-            vec!["a", "b, \"c\"", "", "d"]
-        );
-        assert!(split_csv_line(r#""open"#).is_err());
-        assert!(split_csv_line(r#"a"b"#).is_err());
-        let s = "Smith, \"Jo\"";
-        assert_eq!(split_csv_line(&csv_field(s)).unwrap(), vec![s]);
-        // Whole records too: a quoted line break stays inside its field.
-        let name = "Ana \"K.\"\nLab 2";
-        let text = format!("{},b\r\nc,d\n", csv_field(name));
-        let records = csv_records(&text);
-        assert_eq!(records.len(), 2, "{text:?}");
-        assert_eq!(split_csv_line(&records[0].1).unwrap(), vec![name, "b"]);
-        // The second record starts on line 3: the first spans two.
-        assert_eq!(records[1], (3, "c,d".to_string()));
+    fn ratings_written_as_csv_read_back_quoted_line_breaks_included() {
+        let p = Path::new("r.csv");
+        let mut rows = vec![
+            rating("Lee, K", "office1", "A", 0, Some(4)),
+            rating("Ana \"K.\"\nLab 2", "office1", "A", 1, Some(4)),
+            rating("O'Neil\r\n\"the\" rater,\n", "office, 2", "B", 0, None),
+            rating("cr\ronly", "\"quoted\"", "B", 1, Some(0)),
+            rating("plain", "office1", "C", 2, Some(5)),
+        ];
+        for crlf in [false, true] {
+            let text = write_ratings(&mut rows, crlf);
+            assert!(text.contains("\"Ana \"\"K.\"\"\nLab 2\""), "{text:?}");
+            let back = parse_ratings(p, &text).unwrap();
+            // Fields are read trimmed: the third rater's name loses its last line break.
+            let mut want = rows.clone();
+            want[2].rater = "O'Neil\r\n\"the\" rater,".into();
+            assert_eq!(back.ratings, want, "{text:?}");
+            assert_eq!(
+                back.ratings.iter().map(|r| r.line).collect::<Vec<_>>(),
+                [2, 3, 5, 8, 9]
+            );
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_names_read_back(
+            names in proptest::collection::vec("[a-c,\" \n\r\t']{0,5}x[a-c,\" \n\r\t']{0,5}", 3),
+            crlf: bool,
+        ) {
+            let mut rows = vec![
+                rating(&names[0], &names[1], "A", 0, Some(3)),
+                rating(&names[0], &names[1], &names[2], 7, None),
+            ];
+            let text = write_ratings(&mut rows, crlf);
+            let back = parse_ratings(Path::new("r.csv"), &text).unwrap();
+            for r in &mut rows {
+                r.sheet = r.sheet.trim().into();
+                r.rater = r.rater.trim().into();
+                r.letter = r.letter.trim().into();
+            }
+            proptest::prop_assert_eq!(back.ratings, rows);
+        }
     }
 
     #[test]
@@ -373,11 +379,10 @@ mod tests {
         assert!(f.ratings[0].correct);
         assert_eq!(f.ratings[1].score, None);
         assert_eq!(f.ratings[1].line, 4);
-        // A rater's name with a line break, quoted as csv_field writes it, reads back.
+        // A rater's name with a line break, quoted, reads back; the next line is 4.
         let two = format!(
-            "{HEAD}place-cloud/ratings@1,ab,office1,{},A,book,0,1,4\n\
-             place-cloud/ratings@1,ab,office1,x,B,book,0,2,4\n",
-            csv_field("Lee\nK")
+            "{HEAD}place-cloud/ratings@1,ab,office1,\"Lee\nK\",A,book,0,1,4\n\
+             place-cloud/ratings@1,ab,office1,x,B,book,0,2,4\n"
         );
         let e = parse_ratings(p, &two).unwrap_err().to_string();
         assert!(e.contains("line 4: correct"), "{e}");
@@ -407,6 +412,14 @@ mod tests {
             (
                 "place-cloud/ratings@1,ab,office1,x,A,book,0,1",
                 "line 2: 8 fields",
+            ),
+            (
+                "place-cloud/ratings@1,ab,office1,x\"y,A,book,0,1,3",
+                "line 2: a quote inside an unquoted field",
+            ),
+            (
+                "place-cloud/ratings@1,ab,office1,\"x,A,book,0,1,3",
+                "line 2: an unterminated quoted field",
             ),
         ] {
             let e = parse_ratings(p, &format!("{HEAD}{row}\n"))
