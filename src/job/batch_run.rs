@@ -7,6 +7,7 @@ use super::scan_manifest::{is_frame_set, list_frame_set, read_manifest, ScanDefa
 use super::{folder_complete, prepare_scan, write_outputs, FittedMethod, OutputSettings};
 use super::{ScanSettings, ARRANGEMENT_FILE};
 use crate::cloud::ScanSource;
+use crate::csv_text;
 use crate::objects::ObjectRequest;
 use crate::report::ArrangementReport;
 use crate::{Error, Result};
@@ -401,7 +402,8 @@ fn fill(o: &mut ScanOutcome, r: &ArrangementReport) {
 
 /// The batch summary as CSV: one row per scan, `scan,status,placed,unplaced,error,
 /// wall_ms` then one column per stage (ms), stages in first-seen order; `unplaced`
-/// is `category: reason` joined by ` | `.
+/// is `category: reason` joined by ` | `. Quoted as [`csv_text`] writes (a field with a
+/// comma, quote or line break).
 pub fn summary_csv(outcomes: &[ScanOutcome]) -> String {
     let mut stages: Vec<String> = Vec::new();
     for o in outcomes {
@@ -411,44 +413,33 @@ pub fn summary_csv(outcomes: &[ScanOutcome]) -> String {
             }
         }
     }
-    let mut out = String::from("scan,status,placed,unplaced,error,wall_ms");
-    for s in &stages {
-        out.push_str(&format!(",{s}_ms"));
-    }
-    out.push('\n');
-    for o in outcomes {
+    let mut header: Vec<String> = ["scan", "status", "placed", "unplaced", "error", "wall_ms"]
+        .map(String::from)
+        .to_vec();
+    header.extend(stages.iter().map(|s| format!("{s}_ms")));
+    let rows = outcomes.iter().map(|o| {
         let unplaced: Vec<String> = o
             .unplaced
             .iter()
             .map(|(c, r)| format!("{c}: {r}"))
             .collect();
-        let fields = [
-            csv_field(&o.scan),
+        let mut row = vec![
+            o.scan.clone(),
             o.status.to_string(),
             o.placed.to_string(),
-            csv_field(&unplaced.join(" | ")),
-            csv_field(o.error.as_deref().unwrap_or("")),
+            unplaced.join(" | "),
+            o.error.clone().unwrap_or_default(),
             format!("{:.1}", o.wall_ms),
         ];
-        out.push_str(&fields.join(","));
-        for s in &stages {
-            out.push(',');
-            if let Some((_, ms)) = o.timings_ms.iter().find(|(n, _)| n == s) {
-                out.push_str(&format!("{ms:.1}"));
-            }
-        }
-        out.push('\n');
-    }
-    out
-}
-
-/// A CSV field, quoted when it holds a comma, quote or line break (RFC 4180).
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+        row.extend(stages.iter().map(|s| {
+            o.timings_ms
+                .iter()
+                .find(|(n, _)| n == s)
+                .map_or(String::new(), |(_, ms)| format!("{ms:.1}"))
+        }));
+        row
+    });
+    csv_text::to_text(std::iter::once(header).chain(rows))
 }
 
 #[cfg(test)]
@@ -562,6 +553,154 @@ mod tests {
             csv,
             "scan,status,placed,unplaced,error,wall_ms,read_ms\n\
              \"a,b.ply\",failed,0,book: no place,\"bad \"\"header\"\"\nline 2\",3.0,1.3\n"
+        );
+    }
+
+    /// `summary_csv` before the csv crate, kept as the reference its bytes must match.
+    fn old_summary_csv(outcomes: &[ScanOutcome]) -> String {
+        fn csv_field(s: &str) -> String {
+            if s.contains([',', '"', '\n', '\r']) {
+                format!("\"{}\"", s.replace('"', "\"\""))
+            } else {
+                s.to_string()
+            }
+        }
+        let mut stages: Vec<String> = Vec::new();
+        for o in outcomes {
+            for (s, _) in &o.timings_ms {
+                if !stages.contains(s) {
+                    stages.push(s.clone());
+                }
+            }
+        }
+        let mut out = String::from("scan,status,placed,unplaced,error,wall_ms");
+        for s in &stages {
+            out.push_str(&format!(",{s}_ms"));
+        }
+        out.push('\n');
+        for o in outcomes {
+            let unplaced: Vec<String> = o
+                .unplaced
+                .iter()
+                .map(|(c, r)| format!("{c}: {r}"))
+                .collect();
+            let fields = [
+                csv_field(&o.scan),
+                o.status.to_string(),
+                o.placed.to_string(),
+                csv_field(&unplaced.join(" | ")),
+                csv_field(o.error.as_deref().unwrap_or("")),
+                format!("{:.1}", o.wall_ms),
+            ];
+            out.push_str(&fields.join(","));
+            for s in &stages {
+                out.push(',');
+                if let Some((_, ms)) = o.timings_ms.iter().find(|(n, _)| n == s) {
+                    out.push_str(&format!("{ms:.1}"));
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_summary_has_the_old_bytes(
+            rows in proptest::collection::vec(
+                (
+                    "[a-c,\" \n\r.|:]{0,6}",
+                    proptest::option::of("[a-c,\" \n\r.|:]{0,6}"),
+                    proptest::collection::vec(("[a-c,\"\n]{0,3}", "[a-c,\" \n\r]{0,4}"), 0..3),
+                    proptest::collection::vec((0usize..4, 0.0f64..2000.0), 0..4),
+                    0.0f64..1e5,
+                    0usize..9,
+                ),
+                0..4,
+            )
+        ) {
+            let names = ["read", "normals", "gibbs", "arrangement"];
+            let outcomes: Vec<ScanOutcome> = rows
+                .into_iter()
+                .map(|(scan, error, unplaced, timings, wall_ms, placed)| ScanOutcome {
+                    scan,
+                    out: PathBuf::from("o"),
+                    status: if error.is_some() { "failed" } else { "done" },
+                    error,
+                    placed,
+                    unplaced,
+                    timings_ms: timings.into_iter().map(|(k, ms)| (names[k].to_string(), ms)).collect(),
+                    wall_ms,
+                })
+                .collect();
+            proptest::prop_assert_eq!(summary_csv(&outcomes), old_summary_csv(&outcomes));
+        }
+    }
+
+    #[test]
+    fn the_summary_reads_back_quoted_line_breaks_included() {
+        let outcome = |scan: &str, error: Option<&str>, unplaced: &[(&str, &str)]| ScanOutcome {
+            scan: scan.into(),
+            out: PathBuf::from("o"),
+            status: if error.is_some() { "failed" } else { "done" },
+            error: error.map(String::from),
+            placed: 2,
+            unplaced: unplaced
+                .iter()
+                .map(|(c, r)| (c.to_string(), r.to_string()))
+                .collect(),
+            timings_ms: vec![("read".into(), 1.26), ("gibbs".into(), 20.04)],
+            wall_ms: 3.0,
+        };
+        let outcomes = [
+            outcome(
+                "rooms/a,b \"c\".ply",
+                Some("bad \"header\"\r\nline 2,\nline 3"),
+                &[],
+            ),
+            outcome(
+                " spaced .ply",
+                None,
+                &[("book", "no place, \"really\""), ("mug", "two\nlines")],
+            ),
+            outcome("", Some(""), &[]),
+        ];
+        let text = summary_csv(&outcomes);
+        let records: Vec<crate::csv_text::Record> = crate::csv_text::records(&text)
+            .collect::<std::result::Result<_, _>>()
+            .unwrap();
+        assert_eq!(
+            records[0].fields,
+            "scan,status,placed,unplaced,error,wall_ms,read_ms,gibbs_ms"
+                .split(',')
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(records.len(), 1 + outcomes.len(), "{text:?}");
+        for (o, r) in outcomes.iter().zip(&records[1..]) {
+            let unplaced: Vec<String> = o
+                .unplaced
+                .iter()
+                .map(|(c, r)| format!("{c}: {r}"))
+                .collect();
+            assert_eq!(
+                r.fields,
+                [
+                    o.scan.clone(),
+                    o.status.to_string(),
+                    "2".into(),
+                    unplaced.join(" | "),
+                    o.error.clone().unwrap_or_default(),
+                    "3.0".into(),
+                    "1.3".into(),
+                    "20.0".into(),
+                ],
+                "{text:?}"
+            );
+        }
+        // The first row spans three lines, the second two.
+        assert_eq!(
+            records.iter().map(|r| r.line).collect::<Vec<_>>(),
+            [1, 2, 5, 7]
         );
     }
 }
