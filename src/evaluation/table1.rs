@@ -50,29 +50,30 @@ fn categories(results: &EvalResults, scenario: Scenario) -> Vec<Category> {
     out
 }
 
-/// The csv text: one row per scenario, method, category (then `AVG`) and metric.
+/// The csv text: one row per scenario, method, category (then `AVG`) and metric,
+/// written by [`crate::csv_text`]; means and standard errors to 4 decimals.
 pub fn csv(results: &EvalResults) -> String {
-    let mut out = format!("{CSV_HEADER}\n");
+    let mut rows: Vec<Vec<String>> = vec![CSV_HEADER.split(',').map(String::from).collect()];
     for r in &results.results {
         let cats = categories(results, r.scenario);
         for metric in METRICS {
             for c in cats.iter().map(|&c| Some(c)).chain([None]) {
                 if let Some(s) = summary(r, c, metric) {
                     let name = c.map_or("AVG", |c| c.name());
-                    let _ = writeln!(
-                        out,
-                        "{},{},{name},{metric},{:.4},{:.4},{}",
-                        r.scenario.name(),
-                        r.method,
-                        s.mean,
-                        s.stderr,
-                        s.n
-                    );
+                    rows.push(vec![
+                        r.scenario.name().to_string(),
+                        r.method.clone(),
+                        name.to_string(),
+                        metric.to_string(),
+                        format!("{:.4}", s.mean),
+                        format!("{:.4}", s.stderr),
+                        s.n.to_string(),
+                    ]);
                 }
             }
         }
     }
-    out
+    crate::csv_text::to_text(rows)
 }
 
 fn cell(s: Option<Summary>) -> String {
