@@ -26,6 +26,7 @@ NOT_METHODS = {
     ("cloud/intrinsics_files.rs", "height"): "an image's height",
     ("cloud/rgbd.rs", "height"): "an image's height",
     ("cli/inspect_text.rs", "open"): "inspect's open-area column",
+    ("cli/inspect_text.rs", "height"): "inspect's height column",
 }
 # A literal naming an RNG stream (`rng::stream(seed, "room", k)`) names a stream, and
 # renaming it would change every draw from it.

@@ -72,7 +72,7 @@ impl Method {
     ];
 
     /// The name in results, on the command line and in files.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Method::Open => "open",
             Method::Height => "height",

@@ -141,10 +141,11 @@ pub fn export_id(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::placement::Method;
 
     #[test]
     fn export_ids_follow_their_inputs() {
-        let m = vec!["dp".to_string(), "open".to_string()];
+        let m = vec![Method::Dp.to_string(), Method::Open.to_string()];
         let s = vec!["office1".to_string()];
         let o = vec![KeyObject {
             category: "book".into(),

@@ -429,9 +429,18 @@ mod tests {
 
     #[test]
     fn revealing_words_are_found_as_words_only() {
-        assert_eq!(revealing_words_in("<p>by dp+obj</p>"), vec!["dp+obj"]);
-        assert_eq!(revealing_words_in("<p>FMM</p>"), vec!["fmm"]);
-        assert_eq!(revealing_words_in("Height: 2"), vec!["height"]);
+        let (dp_obj, fmm, height) = (
+            Method::DpObj.name(),
+            Method::Fmm.name(),
+            Method::Height.name(),
+        );
+        assert_eq!(
+            revealing_words_in(&format!("<p>by {dp_obj}</p>")),
+            vec![dp_obj]
+        );
+        let shouted = format!("<p>{}</p>", fmm.to_uppercase());
+        assert_eq!(revealing_words_in(&shouted), vec![fmm]);
+        assert_eq!(revealing_words_in("Height: 2"), vec![height]);
         // Inside image data or inside longer words: not found.
         assert!(
             revealing_words_in("src=\"data:image/png;base64,fmm+dp/open=\" openly roomy")

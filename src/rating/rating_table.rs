@@ -287,9 +287,14 @@ pub fn render_table(t: &RatingTable) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::placement::Method;
     use crate::rating::rating_key::{KeyLetter, KeyObject, KeySheet, KEY_FORMAT};
     use crate::rating::ratings_csv::parse_ratings;
     use std::path::Path;
+
+    /// The two methods of the test key (any names would do).
+    const DP: &str = Method::Dp.name();
+    const OPEN: &str = Method::Open.name();
 
     fn key() -> RatingKey {
         let objects = vec![
@@ -324,8 +329,8 @@ mod tests {
             format: KEY_FORMAT.into(),
             export: "e1".into(),
             seed: 0,
-            methods: vec!["dp".into(), "open".into()],
-            sheets: vec![sheet("s1", "open", "dp"), sheet("s2", "dp", "open")],
+            methods: vec![DP.into(), OPEN.into()],
+            sheets: vec![sheet("s1", OPEN, DP), sheet("s2", DP, OPEN)],
         }
     }
 
@@ -371,7 +376,7 @@ mod tests {
     #[test]
     fn table_2_unblinds_to_the_hand_computed_values() {
         let t = summarize(&key(), &files()).unwrap();
-        assert_eq!(t.methods, vec!["dp", "open"]);
+        assert_eq!(t.methods, vec![DP, OPEN]);
         assert_eq!(t.raters, vec!["ann", "bob"]);
         let close = |a: Option<f64>, b: f64| (a.unwrap() - b).abs() < 1e-9;
         // dp: s1 letter B (4 of 4 correct; 5, 4), s2 letter A (3 of 4; 4, 5).
