@@ -3,8 +3,9 @@
 # BIN: Table 1 (synth + eval), the main job on office_small and office1, the pictures,
 # inspect JSON, a batch, and a rating export. Compare two snapshots with
 #   scripts/behaviour_snapshot.sh --compare OLD NEW
-# which ignores only timings (timings_ms, wall_ms, a batch summary's *_ms columns), the
-# snapshot's own output paths and the export id.  ~6 min (Table 1's eval is ~4 of them).
+# which ignores only timings (timings_ms, wall_ms, place_ms, fit_ms, load times, a batch
+# summary's *_ms columns), the snapshot's own output paths and the export id.
+# ~6 min (Table 1's eval is ~4 of them).
 #   scripts/behaviour_snapshot.sh BIN OUT [--quick]   (--quick: no Table 1)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -16,7 +17,7 @@ strip() { # drop the fields that may differ run to run
 import json, sys
 def walk(v):
     if isinstance(v, dict):
-        return {k: walk(x) for k, x in v.items() if k not in ("timings_ms", "export_id", "wall_ms", "out")}
+        return {k: walk(x) for k, x in v.items() if k not in ("timings_ms", "export_id", "wall_ms", "out", "place_ms", "fit_ms", "room_load_ms", "load_wall_ms", "load_ms", "benchmark")}
     if isinstance(v, list):
         return [walk(x) for x in v]
     return v

@@ -5,16 +5,15 @@
 //! library's [`place_cloud::job`]; this file validates flags and prints.
 
 use super::args::{check_method, check_out_dir, parse_objects, validate_scan, RawArrange};
-use super::inspect::ms;
 use super::progress::Spinner;
 use super::train::load_training;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
 use place_cloud::atomic::check_replaceable;
 use place_cloud::cloud::ScanSource;
+use place_cloud::job::ms;
 use place_cloud::job::{
-    prepare_scan, training_examples, write_outputs, FittedMethod, OutputSettings, ScanSettings,
-    JOB_FOLDER,
+    prepare_scan, write_outputs, FittedMethod, OutputSettings, ScanSettings, JOB_FOLDER,
 };
 use place_cloud::model::HumanModel;
 use place_cloud::objects::{Catalogue, ObjectRequest};
@@ -114,7 +113,10 @@ pub fn run(raw: &RawArrange) -> anyhow::Result<ExitCode> {
         progress.stage("reading the training rooms");
     }
     let dataset = load_training(a.train.as_deref())?;
-    let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
+    let examples = dataset
+        .as_ref()
+        .map(place_cloud::evaluation::training_examples)
+        .unwrap_or_default();
     progress.stage("fitting the method");
     let mut method = FittedMethod::fit(a.method, model, &examples, a.seed)?;
     method.set_min_plausibility(a.min_plausibility);

@@ -10,8 +10,8 @@ use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Args;
 use place_cloud::job::{
-    list_batch, run_batch, summary_csv, training_examples, BatchSettings, FittedMethod,
-    OutputSettings, ScanDefaults, ScanOutcome, ScanSettings, Shard,
+    list_batch, run_batch, summary_csv, BatchSettings, FittedMethod, OutputSettings, ScanDefaults,
+    ScanOutcome, ScanSettings, Shard,
 };
 use place_cloud::job::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use place_cloud::model::HumanModel;
@@ -139,7 +139,10 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
         None => (None, "embedded".to_string()),
     };
     let dataset = load_training(raw.train.as_deref())?;
-    let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
+    let examples = dataset
+        .as_ref()
+        .map(place_cloud::evaluation::training_examples)
+        .unwrap_or_default();
     let method = FittedMethod::fit(raw.method, model, &examples, raw.seed)?;
     let settings = BatchSettings {
         request: &request,

@@ -6,7 +6,7 @@
 use super::train::load_training;
 use anyhow::Context as _;
 use clap::Args;
-use place_cloud::job::training_examples;
+use place_cloud::evaluation::training_examples;
 use place_cloud::model::{calibrate, HumanModel};
 use place_cloud::placement::human::training_scenes;
 use std::path::PathBuf;

@@ -8,14 +8,10 @@ use super::progress::Spinner;
 use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
 use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
-use place_cloud::cloud::{self, PointCloud, ReadOptions, ScanSource, Units};
-use place_cloud::objects::{Catalogue, ObjectRequest};
-use place_cloud::report::{
-    color_surfaces, write_surfaces_ply, CandidateCount, FrameJson, InspectReport, ScanJson,
-    SceneFields, Timings, INSPECT_FORMAT,
-};
+use place_cloud::cloud::{PointCloud, ScanSource};
+use place_cloud::job::{self, ms, ScanSettings};
+use place_cloud::report::{color_surfaces, write_surfaces_ply};
 use place_cloud::Progress as _;
-use place_cloud::{Perception, Scene};
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -34,27 +30,18 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
         check_replaceable(out, &INSPECT_FOLDER).map_err(|e| Usage(format!("--out {e}")))?;
     }
     let progress = Spinner::start();
-    let mut timings = Timings::default();
-
     progress.stage("reading the scan");
     let clock = Instant::now();
-    let raw = read(&a.source, a.units_scale, a.max_points)?;
-    timings.push("read", ms(clock));
-
-    progress.stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
-    let scene = Perception::new(&a.config)
-        .run(&raw)
-        .with_context(|| scan_path(&a.source).display().to_string())?;
-    for (stage, t) in &scene.timings_ms {
-        timings.push(stage, *t);
-    }
-
-    progress.stage("placement candidates");
-    let clock = Instant::now();
-    let candidates = count_candidates(&scene, &a.objects, &a.catalogue)?;
-    if !a.objects.is_empty() {
-        timings.push("candidates", ms(clock));
-    }
+    let raw = job::read_source(&a.source, a.units_scale, a.max_points).map_err(units_usage)?;
+    let settings = ScanSettings {
+        config: a.config,
+        catalogue: a.catalogue.clone(),
+        units_scale: a.units_scale,
+        max_points: a.max_points,
+    };
+    let name = scan_path(&a.source).display().to_string();
+    let (scene, report) =
+        job::inspect_scan(&raw, &name, ms(clock), &a.objects, &settings, &progress)?;
 
     // Everything the outputs need, before any file is touched.
     let colored = a.out.as_ref().map(|_| {
@@ -63,16 +50,6 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
         canonical.transform(&scene.frame.canonical_from_sensor);
         color_surfaces(&canonical, &scene.surfaces)
     });
-    let report = InspectReport {
-        format: INSPECT_FORMAT.into(),
-        scan: ScanJson::of(&raw, &scene, a.units_scale.unwrap_or(1.0)),
-        seed: a.config.seed,
-        frame: FrameJson::of(&scene),
-        scene: SceneFields::of(&scene),
-        candidates,
-        warnings: scene.frame.warnings.clone(),
-        timings_ms: timings,
-    };
     let json = serde_json::to_string_pretty(&report).context("serialising the report")?;
 
     if let (Some(dir), Some(colored)) = (&a.out, &colored) {
@@ -89,11 +66,6 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Milliseconds since `since`.
-pub(super) fn ms(since: Instant) -> f64 {
-    since.elapsed().as_secs_f64() * 1e3
-}
-
 /// The file a scan source names (the depth PNG for RGB-D frames).
 pub(super) fn scan_path(source: &ScanSource) -> &Path {
     match source {
@@ -102,42 +74,12 @@ pub(super) fn scan_path(source: &ScanSource) -> &Path {
     }
 }
 
-/// Reads the scan; `units_scale` 0.001 (`--units mm`) scales millimetres to metres.
-pub(super) fn read(
-    source: &ScanSource,
-    units_scale: Option<f64>,
-    max_points: usize,
-) -> anyhow::Result<PointCloud> {
-    let units = match units_scale {
-        Some(_) => {
-            if matches!(source, ScanSource::Rgbd { .. }) {
-                return Err(Usage(
-                    "--units does not apply to a depth PNG: give its depth units per metre with \
-                     --depth-scale N (Open3D's meaning; 1000 for millimetres, the default)"
-                        .into(),
-                )
-                .into());
-            }
-            Units::Millimetres
-        }
-        None => Units::Metres,
-    };
-    Ok(cloud::read_scan_with(
-        source,
-        &ReadOptions { units, max_points },
-    )?)
-}
-
-/// Feasible candidates per requested category and surface (the library's
-/// [`place_cloud::report::count_candidates`]).
-fn count_candidates(
-    scene: &Scene,
-    objects: &[ObjectRequest],
-    catalogue: &Catalogue,
-) -> anyhow::Result<Vec<CandidateCount>> {
-    Ok(place_cloud::report::count_candidates(
-        scene, objects, catalogue,
-    )?)
+/// A `--units` given for a depth PNG is a usage error; other errors are the file's.
+fn units_usage(e: place_cloud::Error) -> anyhow::Error {
+    match e {
+        place_cloud::Error::Invalid { name: "units", .. } => Usage(e.to_string()).into(),
+        other => other.into(),
+    }
 }
 
 /// Writes DIR/surfaces.ply and DIR/inspect.json (last) to a staging folder that

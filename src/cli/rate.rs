@@ -10,8 +10,8 @@ use anyhow::Context;
 use clap::Subcommand;
 use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::job::{
-    export_sheets, is_frame_set, list_batch, training_examples, write_export, BatchScan, Export,
-    FittedMethod, ScanDefaults, ScanSettings,
+    export_sheets, is_frame_set, list_batch, write_export, BatchScan, Export, FittedMethod,
+    ScanDefaults, ScanSettings,
 };
 use place_cloud::objects::ObjectRequest;
 use place_cloud::placement::{method, Method};
@@ -289,7 +289,10 @@ fn export(
         progress.stage("reading the training rooms");
     }
     let dataset = super::train::load_training(train)?;
-    let examples = dataset.as_ref().map(training_examples).unwrap_or_default();
+    let examples = dataset
+        .as_ref()
+        .map(place_cloud::evaluation::training_examples)
+        .unwrap_or_default();
     let mut fitted = Vec::new();
     for m in &methods {
         progress.stage(&format!("fitting {m}"));

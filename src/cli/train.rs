@@ -42,7 +42,7 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
     let dataset = load_benchmark(&a.dir, &place_cloud::Silent)
         .with_context(|| format!("reading the benchmark {}", a.dir.display()))?;
     drop(reading);
-    let examples = place_cloud::job::training_examples(&dataset);
+    let examples = place_cloud::evaluation::training_examples(&dataset);
     if examples.is_empty() {
         return Err(Usage(format!(
             "{}: no labelled arrangement to learn from",

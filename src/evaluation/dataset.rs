@@ -3,13 +3,14 @@
 //! each labeller's arrangement converted into the perceived scene's canonical frame.
 
 use super::validity::CandidateIndex;
-use crate::cloud::{read_scan, ScanSource};
+use crate::cloud::ScanSource;
+use crate::job;
 use crate::math::{Point3, Rigid};
-use crate::objects::{find_sized_candidates, CandidateSettings, Catalogue, Category};
-use crate::placement::{PlacedObject, RoomContext};
+use crate::objects::{Catalogue, Category};
+use crate::placement::{Example, PlacedObject, RoomContext};
 use crate::synth::scene_file::rigid_from_row_major;
 use crate::synth::{ObjectEntry, RoomType, SceneFile};
-use crate::{Error, Perception, PerceptionConfig, Result};
+use crate::{Error, PerceptionConfig, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -158,28 +159,25 @@ pub fn load_benchmark(dir: &Path, progress: &dyn crate::Progress) -> Result<Data
     })
 }
 
-/// Reads one `scene.json` and its scan, perceives the scan with the default
+/// Reads one `scene.json` and its scan and, through the one per-scan path of
+/// [`crate::job`] ([`job::read_source`], [`job::perceive`], [`job::candidates`]), perceives the scan with the default
 /// [`PerceptionConfig`], computes candidate sets for the room's categories (catalogue
-/// default sizes, default [`CandidateSettings`]) and converts the labellings into the
+/// default sizes, default [`crate::objects::CandidateSettings`]) and converts the labellings into the
 /// canonical frame.
 pub fn load_room(scene_path: &Path) -> Result<EvalRoom> {
     let clock = Instant::now();
     let file = SceneFile::load(scene_path)?;
     let dir = scene_path.parent().unwrap_or(Path::new("."));
-    let raw = read_scan(&ScanSource::File(dir.join(&file.scan)))?;
-    let scene = Perception::new(&PerceptionConfig::default()).run(&raw)?;
+    let source = ScanSource::File(dir.join(&file.scan));
+    let raw = job::read_source(&source, None, crate::cloud::DEFAULT_MAX_POINTS)?;
+    let scene = job::perceive(&raw, &PerceptionConfig::default(), &file.scan)?;
     let catalogue = Catalogue::default();
     let sized: Vec<_> = file
         .objects
         .iter()
         .map(|o| (o.category, catalogue.size(o.category)))
         .collect();
-    let candidate_sets = find_sized_candidates(
-        &scene.surfaces,
-        &scene.voxels,
-        &sized,
-        &CandidateSettings::default(),
-    )?;
+    let candidate_sets = job::candidates(&scene, &sized)?;
     let canonical_from_world =
         scene.frame.canonical_from_sensor * rigid_from_row_major(&file.world_from_scan).inverse();
     let labellings = file
@@ -243,4 +241,18 @@ impl EvalRoom {
             .find(|o| o.category == category)
             .map_or(0, |o| o.count)
     }
+}
+
+/// Every labelling of every room of `dataset`, as training examples.
+pub fn training_examples(dataset: &Dataset) -> Vec<Example<'_>> {
+    dataset
+        .rooms
+        .iter()
+        .flat_map(|room| {
+            room.labellings.iter().map(move |l| Example {
+                room: &room.context,
+                arrangement: l,
+            })
+        })
+        .collect()
 }

@@ -18,7 +18,7 @@ pub mod run;
 pub mod table1;
 pub mod validity;
 
-pub use dataset::{load_benchmark, load_room, scene_paths, Dataset, EvalRoom};
+pub use dataset::{load_benchmark, load_room, scene_paths, training_examples, Dataset, EvalRoom};
 pub use folds::assign_folds;
 pub use matching::{hungarian, match_category, InstanceError};
 pub use metrics::Summary;

@@ -1,7 +1,6 @@
 //! A placement method fitted once and used for any number of scans: a human-context
 //! method with its model, or a baseline fitted on labelled rooms.
 
-use crate::evaluation::Dataset;
 use crate::model::HumanModel;
 use crate::placement::human::default_model;
 use crate::placement::{Arrangement, Example, HumanContext, Method, PlacementTask, Placer};
@@ -18,20 +17,6 @@ impl std::fmt::Debug for FittedMethod {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "FittedMethod({})", self.method())
     }
-}
-
-/// Every labelling of every room of `dataset`, as training examples.
-pub fn training_examples(dataset: &Dataset) -> Vec<Example<'_>> {
-    dataset
-        .rooms
-        .iter()
-        .flat_map(|room| {
-            room.labellings.iter().map(move |l| Example {
-                room: &room.context,
-                arrangement: l,
-            })
-        })
-        .collect()
 }
 
 impl FittedMethod {

@@ -18,6 +18,7 @@ mod existing_objects;
 mod file_schemas;
 mod fitted_method;
 mod job_outputs;
+mod prepare;
 pub mod rate_export;
 mod scan_job;
 mod scan_manifest;
@@ -29,16 +30,20 @@ pub use batch_run::{
 pub use batch_summary::{BatchSummary, BATCH_SUMMARY_FORMAT};
 pub use existing_objects::read_existing;
 pub use file_schemas::{file_schemas, schema_text, write_schemas, FileSchema};
-pub use fitted_method::{training_examples, FittedMethod};
+pub use fitted_method::FittedMethod;
 pub use job_outputs::{
     arrangement_pictures, folder_complete, outputs_complete, picture_objects, write_outputs,
     OutputSettings, ARRANGEMENT_FILE, JOB_FOLDER,
+};
+pub use prepare::{
+    candidates, inspect_scan, ms, perceive, prepare_cloud, prepare_scan, read_source, PreparedScan,
+    ScanSettings, CANDIDATES, PERCEIVING,
 };
 pub use rate_export::{
     blind_pictures, canonical_cloud, export_sheets, letter, placement_rows, request_objects,
     sheet_camera, sheet_names, sheet_objects, shuffled_methods, write_export, Export,
 };
-pub use scan_job::{prepare_cloud, prepare_scan, JobResult, PreparedScan, ScanSettings};
+pub use scan_job::JobResult;
 pub use scan_manifest::{
     find_intrinsics, is_frame_set, list_frame_set, read_manifest, ScanDefaults, MANIFEST_FLAGS,
 };

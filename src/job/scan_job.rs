@@ -1,67 +1,14 @@
-//! One scan through the main job: read and perceive it once ([`prepare_scan`]), then
-//! place and explain its objects with a fitted method ([`PreparedScan::arrange`]).
+//! One scan through the main job: prepared once ([`super::prepare_scan`]), then its
+//! objects placed and explained with a fitted method ([`PreparedScan::arrange`]).
 
-use super::{read_existing, FittedMethod};
-use crate::cloud::{read_scan_with, PointCloud, ReadOptions, ScanSource, Units};
-use crate::math::Vector3;
-use crate::objects::{
-    find_sized_candidates, CandidateSettings, Catalogue, Category, ObjectRequest,
-};
+use super::{FittedMethod, PreparedScan};
 use crate::placement::{Arrangement, Explanation};
-use crate::placement::{Outcome, PlacedObject, PlacementTask, RoomContext};
+use crate::placement::{Outcome, PlacementTask};
 use crate::report::{
     p3, pose_sensor, r4, ArrangementReport, HumanJson, ObjectJson, PoseJson, ScanJson, SceneFields,
     Timings, ARRANGEMENT_FORMAT,
 };
-use crate::{Error, Perception, PerceptionConfig, Result};
-use std::path::Path;
-use std::time::Instant;
-
-/// How a scan is read and perceived.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ScanSettings {
-    /// Perception (down-sampling 0.02 m, seed 0, gravity hint none by default).
-    pub config: PerceptionConfig,
-    /// Object sizes.
-    pub catalogue: Catalogue,
-    /// 0.001 when the file's coordinates are millimetres; None for metres.
-    pub units_scale: Option<f64>,
-    /// Most points the scan may declare (`--max-points`, default
-    /// [`crate::cloud::DEFAULT_MAX_POINTS`]).
-    pub max_points: usize,
-}
-
-impl Default for ScanSettings {
-    fn default() -> Self {
-        ScanSettings {
-            config: PerceptionConfig::default(),
-            catalogue: Catalogue::default(),
-            units_scale: None,
-            max_points: crate::cloud::DEFAULT_MAX_POINTS,
-        }
-    }
-}
-
-/// A scan read, perceived, with its placement candidates: ready for any method.
-#[derive(Debug)]
-pub struct PreparedScan {
-    /// What was read.
-    pub source: ScanSource,
-    /// The raw cloud, sensor frame, metres.
-    pub raw: PointCloud,
-    /// The perceived scene and candidates; `name` is the scan's file name.
-    pub room: RoomContext,
-    /// Objects already in the scene (`--existing`), canonical frame.
-    pub given: Vec<PlacedObject>,
-    /// The requested objects.
-    pub request: Vec<ObjectRequest>,
-    /// Per requested instance (request order): its box size, metres.
-    pub sizes: Vec<Vector3>,
-    /// Scale applied to the file's coordinates (1 for metres).
-    pub units_scale: f64,
-    /// Milliseconds per stage so far (read, perception, candidates).
-    pub timings: Timings,
-}
+use crate::Result;
 
 /// One method's result on a prepared scan.
 #[derive(Debug, Clone)]
@@ -70,123 +17,6 @@ pub struct JobResult {
     pub arrangement: Arrangement,
     /// arrangement.json's content (SPEC 6).
     pub report: ArrangementReport,
-}
-
-/// Reads `source`, perceives it and finds the candidates of every requested
-/// category ([`prepare_cloud`] after reading). `existing` is an `--existing` file;
-/// `progress` hears each stage's name as it starts (for a progress line).
-pub fn prepare_scan(
-    source: &ScanSource,
-    request: &[ObjectRequest],
-    existing: Option<&Path>,
-    settings: &ScanSettings,
-    progress: &dyn crate::Progress,
-) -> Result<PreparedScan> {
-    let path = source.path().to_path_buf();
-    progress.stage("reading the scan");
-    let clock = Instant::now();
-    let units = match settings.units_scale {
-        Some(_) if matches!(source, ScanSource::Rgbd { .. }) => {
-            return Err(Error::invalid(
-                "units",
-                "--units does not apply to a depth PNG: give its depth units per metre with \
-                 --depth-scale N (Open3D's meaning; 1000 for millimetres, the default)",
-            ))
-        }
-        Some(_) => Units::Millimetres,
-        None => Units::Metres,
-    };
-    let raw = read_scan_with(
-        source,
-        &ReadOptions {
-            units,
-            max_points: settings.max_points,
-        },
-    )?;
-    let read_ms = ms(clock);
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| path.display().to_string());
-    let mut scan = prepare_cloud(raw, &name, request, existing, settings, progress)?;
-    scan.source = source.clone();
-    let mut timings = Timings::default();
-    timings.push("read", read_ms);
-    timings.0.append(&mut scan.timings.0);
-    scan.timings = timings;
-    Ok(scan)
-}
-
-/// [`prepare_scan`] for a cloud already in memory (sensor frame, metres, finite
-/// points; e.g. from Python): perceives it and finds the candidates. `name` names
-/// the scan in errors and the room; `settings.units_scale` is only recorded, the
-/// cloud is not scaled.
-pub fn prepare_cloud(
-    raw: PointCloud,
-    name: &str,
-    request: &[ObjectRequest],
-    existing: Option<&Path>,
-    settings: &ScanSettings,
-    progress: &dyn crate::Progress,
-) -> Result<PreparedScan> {
-    let mut timings = Timings::default();
-    let path = raw.provenance.path.clone();
-    progress.stage("perceiving: down-sampling, normals, gravity, surfaces, voxels");
-    let scene = Perception::new(&settings.config).run(&raw).map_err(|e| {
-        e.in_file(if path.as_os_str().is_empty() {
-            Path::new(name)
-        } else {
-            &path
-        })
-    })?;
-    for (step, t) in &scene.timings_ms {
-        timings.push(step, *t);
-    }
-    let given = match existing {
-        Some(p) => read_existing(p, &scene.frame.canonical_from_sensor, &settings.catalogue)?,
-        None => Vec::new(),
-    };
-
-    progress.stage("placement candidates");
-    let clock = Instant::now();
-    let mut sized: Vec<(Category, Vector3)> = Vec::new();
-    for r in request {
-        if !sized.iter().any(|(c, _)| *c == r.category) {
-            sized.push((r.category, settings.catalogue.size_of(r)));
-        }
-    }
-    let candidate_sets = find_sized_candidates(
-        &scene.surfaces,
-        &scene.voxels,
-        &sized,
-        &CandidateSettings::default(),
-    )?;
-    timings.push("candidates", ms(clock));
-    let room = RoomContext {
-        name: name.to_string(),
-        scene,
-        candidate_sets,
-    };
-    let sizes = request
-        .iter()
-        .flat_map(|r| {
-            let s = r
-                .size
-                .or_else(|| room.candidates(r.category).map(|c| c.size))
-                .unwrap_or_default();
-            std::iter::repeat_n(s, r.count)
-        })
-        .collect();
-    Ok(PreparedScan {
-        source: ScanSource::File(path),
-        raw,
-        room,
-        given,
-        request: request.to_vec(),
-        sizes,
-        units_scale: settings.units_scale.unwrap_or(1.0),
-        timings,
-    })
 }
 
 impl PreparedScan {
@@ -334,8 +164,4 @@ fn human_json(e: &Explanation) -> HumanJson {
         yaw: r4(e.yaw as f64),
         share: Some(r4(e.share as f64)),
     }
-}
-
-fn ms(since: Instant) -> f64 {
-    since.elapsed().as_secs_f64() * 1e3
 }

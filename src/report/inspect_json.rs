@@ -200,29 +200,17 @@ impl<'de> serde::Deserialize<'de> for Timings {
     }
 }
 
-/// Feasible candidates per requested category and surface (SPEC 3.6), as inspect.json
-/// lists them: one search for all categories, sizes from the request or `catalogue`.
-pub fn count_candidates(
+/// `inspect.json`'s candidate counts: per requested category (`sets[i]` is the
+/// feasible candidates of `objects[i]`, from [`crate::job::candidates`]) its total and
+/// its count per surface.
+pub fn candidate_counts(
     scene: &crate::Scene,
     objects: &[crate::objects::ObjectRequest],
-    catalogue: &crate::objects::Catalogue,
-) -> crate::Result<Vec<CandidateCount>> {
-    if objects.is_empty() {
-        return Ok(Vec::new());
-    }
-    let sized: Vec<(crate::objects::Category, crate::math::Vector3)> = objects
+    sets: &[crate::objects::CandidateSet],
+) -> Vec<CandidateCount> {
+    objects
         .iter()
-        .map(|r| (r.category, catalogue.size_of(r)))
-        .collect();
-    let sets = crate::objects::find_sized_candidates(
-        &scene.surfaces,
-        &scene.voxels,
-        &sized,
-        &crate::objects::CandidateSettings::default(),
-    )?;
-    Ok(objects
-        .iter()
-        .zip(&sets)
+        .zip(sets)
         .map(|(req, set)| CandidateCount {
             category: req.category.name().to_string(),
             count: req.count,
@@ -234,7 +222,7 @@ pub fn count_candidates(
                 .map(|(surface, count)| SurfaceCount { surface, count })
                 .collect(),
         })
-        .collect())
+        .collect()
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ pub use arrangement_ply::{
     OBJECT_COLORS,
 };
 pub use index_html::{html_escape, index_html, picture_caption, INDEX_FILE};
-pub use inspect_json::count_candidates;
+pub use inspect_json::candidate_counts;
 pub use inspect_json::{
     CandidateCount, FrameJson, InspectReport, ScanJson, SurfaceCount, Timings, INSPECT_FORMAT,
 };
