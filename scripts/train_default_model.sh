@@ -3,7 +3,7 @@
 # 20-room benchmark (seed 0) and learns the dp model (Eq. 4) and the fmm model (Eq. 5)
 # on all of it with seed 0.
 #   scripts/train_default_model.sh [BENCH_DIR]      (default: target/benchmark)
-# Writes src/model/default_model.json, src/placement/default_fmm_model.json and
+# Writes src/model/default_model.json, src/model/default_fmm_model.json and
 # src/model/default_calibration.json; rebuild
 # afterwards. Two runs give byte-identical files.
 set -euo pipefail
@@ -14,7 +14,7 @@ if [ ! -f "$bench/index.json" ]; then
     ./target/release/place-cloud synth --out "$bench" --seed 0 --rooms 20 --no-pictures
 fi
 ./target/release/place-cloud train "$bench" --method dp --seed 0 --out src/model/default_model.json
-./target/release/place-cloud train "$bench" --method fmm --seed 0 --out src/placement/default_fmm_model.json
+./target/release/place-cloud train "$bench" --method fmm --seed 0 --out src/model/default_fmm_model.json
 # The embedded model's calibration: its scores of the same benchmark's labelled
 # placements, from which each placement's plausibility is a percentile.
 cargo build --release --quiet

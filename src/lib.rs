@@ -42,7 +42,7 @@
 
 #![warn(missing_docs)]
 
-pub mod atomic;
+pub mod atomic_write;
 pub mod cloud;
 pub mod csv_text;
 pub mod error;

@@ -78,11 +78,30 @@ pub struct RawArrange {
     /// --min-plausibility).
     #[arg(long)]
     pub place_anyway: bool,
+    /// The method, its model and training rooms, and the seed.
+    #[command(flatten)]
+    pub run: MethodFlags,
+    /// Objects already in the scene: an arrangement.json from an earlier run, or JSON
+    /// {"frame": "scan"|"canonical", "objects": [{"category", "position", "yaw",
+    /// "size"?}]} (positions are bottom centres, metres).
+    #[arg(long, value_name = "FILE")]
+    pub existing: Option<PathBuf>,
+    /// Print arrangement.json on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Scan flags shared with `inspect`.
+    #[command(flatten)]
+    pub scan_flags: RawScanFlags,
+}
+
+/// The flags the main job and `batch` share: which method, its model and training
+/// rooms, and the seed.
+#[derive(Debug, Args)]
+pub struct MethodFlags {
     /// Method: human (default: dp with a support prior from real human judgements,
     /// furniture read from geometry, reach and clear walkways; this project's addition),
-    /// dp (the paper's), dp+obj, fmm, or a
-    /// baseline (open, height, room, obj,
-    /// class; baselines and dp+obj's object context learn from --train DIR).
+    /// dp (the paper's), dp+obj, fmm, or a baseline (open, height, room, obj, class;
+    /// baselines and dp+obj's object context learn from --train DIR).
     #[arg(long, value_name = "METHOD", default_value_t = Method::DEFAULT)]
     pub method: Method,
     /// A model file from `place-cloud train` instead of the embedded default model.
@@ -92,20 +111,10 @@ pub struct RawArrange {
     /// object context on.
     #[arg(long, value_name = "DIR")]
     pub train: Option<PathBuf>,
-    /// Objects already in the scene: an arrangement.json from an earlier run, or JSON
-    /// {"frame": "scan"|"canonical", "objects": [{"category", "position", "yaw",
-    /// "size"?}]} (positions are bottom centres, metres).
-    #[arg(long, value_name = "FILE")]
-    pub existing: Option<PathBuf>,
-    /// Seed of every random choice.
+    /// Seed of every random choice (a scan gets the same arrangement from the main job
+    /// and from `batch` for the same seed).
     #[arg(long, value_name = "S", default_value_t = 0)]
     pub seed: u64,
-    /// Print arrangement.json on stdout instead of the table.
-    #[arg(long)]
-    pub json: bool,
-    /// Scan flags shared with `inspect`.
-    #[command(flatten)]
-    pub scan_flags: RawScanFlags,
 }
 
 /// The scan flags `inspect` and the main job share.

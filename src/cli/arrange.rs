@@ -9,7 +9,7 @@ use super::progress::Spinner;
 use super::train::load_training;
 use super::{arrange_text, Internal, Usage};
 use anyhow::Context;
-use place_cloud::atomic::check_replaceable;
+use place_cloud::atomic_write::check_replaceable;
 use place_cloud::cloud::ScanSource;
 use place_cloud::job::ms;
 use place_cloud::job::{
@@ -50,7 +50,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
         .scan
         .clone()
         .ok_or_else(|| Usage("no scan given".into()))?;
-    let scan = validate_scan(&scan_path, r.seed, &r.scan_flags)?;
+    let scan = validate_scan(&scan_path, r.run.seed, &r.scan_flags)?;
     let objects = match &r.objects {
         Some(list) => parse_objects(list)?,
         None => {
@@ -61,7 +61,7 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
             .into())
         }
     };
-    check_method(r.method, r.train.as_deref())?;
+    check_method(r.run.method, r.run.train.as_deref())?;
     check_out_dir(r.out.as_deref())?;
     if let Some(out) = &r.out {
         // Refused before any work: the folder is replaced as a whole.
@@ -83,11 +83,11 @@ fn validate(r: &RawArrange) -> anyhow::Result<ArrangeArgs> {
                 .into())
             }
         },
-        method: r.method,
-        model: r.model.clone(),
-        train: r.train.clone(),
+        method: r.run.method,
+        model: r.run.model.clone(),
+        train: r.run.train.clone(),
         existing: r.existing.clone(),
-        seed: r.seed,
+        seed: r.run.seed,
         json: r.json,
         units_scale: scan.units_scale,
         config: scan.config,

@@ -3,7 +3,9 @@
 //! across machines. A bad scan is reported and the others go on; the exit status is
 //! 2 when any scan failed.
 
-use super::args::{check_method, check_out_dir, parse_objects, validate_scan_flags, RawScanFlags};
+use super::args::{
+    check_method, check_out_dir, parse_objects, validate_scan_flags, MethodFlags, RawScanFlags,
+};
 use super::progress::Bar;
 use super::train::load_training;
 use super::{Internal, Usage};
@@ -15,7 +17,6 @@ use place_cloud::job::{
 };
 use place_cloud::job::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use place_cloud::model::HumanModel;
-use place_cloud::placement::Method;
 use place_cloud::Progress as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -57,21 +58,9 @@ pub struct RawBatch {
     /// for a Slurm array, a Kubernetes indexed job or GNU parallel.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Method: human (default: dp with a support prior from real human judgements,
-    /// furniture read from geometry, reach and clear walkways; this project's addition),
-    /// dp (the paper's), dp+obj, fmm, or a
-    /// baseline (which needs --train).
-    #[arg(long, value_name = "METHOD", default_value_t = Method::DEFAULT)]
-    pub method: Method,
-    /// A model file from `place-cloud train` instead of the embedded default model.
-    #[arg(long, value_name = "FILE")]
-    pub model: Option<PathBuf>,
-    /// A labelled benchmark (from `place-cloud synth`) for the baselines and dp+obj.
-    #[arg(long, value_name = "DIR")]
-    pub train: Option<PathBuf>,
-    /// Seed of every scan (the same as the main job's for the same seed).
-    #[arg(long, value_name = "S", default_value_t = 0)]
-    pub seed: u64,
+    /// The method, its model and training rooms, and the seed.
+    #[command(flatten)]
+    pub run: MethodFlags,
     /// Redo scans whose output is already complete.
     #[arg(long)]
     pub force: bool,
@@ -97,7 +86,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
         Some(list) => parse_objects(list)?,
         None => Vec::new(),
     };
-    check_method(raw.method, raw.train.as_deref())?;
+    check_method(raw.run.method, raw.run.train.as_deref())?;
     let shard = match &raw.shard {
         Some(s) => Shard::parse(s).map_err(|e| Usage(format!("--shard: {e}")))?,
         None => Shard::default(),
@@ -106,7 +95,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
         return Err(Usage("--jobs 0: give at least 1".into()).into());
     }
     check_out_dir(Some(&raw.out))?;
-    let flags = validate_scan_flags(raw.seed, &raw.scan_flags)?;
+    let flags = validate_scan_flags(raw.run.seed, &raw.scan_flags)?;
     let scan_settings = ScanSettings {
         config: flags.config,
         catalogue: flags.catalogue,
@@ -131,25 +120,25 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
     let total = all.len();
     let scans = shard.select(all);
 
-    let (model, model_name) = match &raw.model {
+    let (model, model_name) = match &raw.run.model {
         Some(p) => (
             Some(Arc::new(HumanModel::load(p)?)),
             p.display().to_string(),
         ),
         None => (None, "embedded".to_string()),
     };
-    let dataset = load_training(raw.train.as_deref())?;
+    let dataset = load_training(raw.run.train.as_deref())?;
     let examples = dataset
         .as_ref()
         .map(place_cloud::evaluation::training_examples)
         .unwrap_or_default();
-    let method = FittedMethod::fit(raw.method, model, &examples, raw.seed)?;
+    let method = FittedMethod::fit(raw.run.method, model, &examples, raw.run.seed)?;
     let settings = BatchSettings {
         request: &request,
         scan: scan_settings,
         method: &method,
         model_name: &model_name,
-        seed: raw.seed,
+        seed: raw.run.seed,
         outputs: OutputSettings {
             pictures: !raw.no_pictures,
             cloud: true,
@@ -226,8 +215,8 @@ fn write_summary(
     let count = |s: &str| outcomes.iter().filter(|o| o.status == s).count();
     let summary = BatchSummary {
         format: BATCH_SUMMARY_FORMAT,
-        method: raw.method.name(),
-        seed: raw.seed,
+        method: raw.run.method.name(),
+        seed: raw.run.seed,
         objects: request
             .iter()
             .map(|r| format!("{}:{}", r.category.name(), r.count))
@@ -242,7 +231,7 @@ fn write_summary(
     let json = serde_json::to_string_pretty(&summary).context("serialising the summary")?;
     let csv = summary_csv(outcomes);
     let internal = |what: String| move |source| Internal { what, source };
-    let j = place_cloud::atomic::stage(&out.join(format!("{stem}.json")), |w| {
+    let j = place_cloud::atomic_write::stage(&out.join(format!("{stem}.json")), |w| {
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
     })
@@ -250,14 +239,14 @@ fn write_summary(
         "writing the summary in {}",
         out.display()
     )))?;
-    let c = place_cloud::atomic::stage(&out.join(format!("{stem}.csv")), |w| {
+    let c = place_cloud::atomic_write::stage(&out.join(format!("{stem}.csv")), |w| {
         w.write_all(csv.as_bytes())
     })
     .map_err(internal(format!(
         "writing the summary in {}",
         out.display()
     )))?;
-    place_cloud::atomic::commit(vec![c, j]).map_err(internal(format!(
+    place_cloud::atomic_write::commit(vec![c, j]).map_err(internal(format!(
         "writing the summary in {}",
         out.display()
     )))?;

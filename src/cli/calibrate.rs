@@ -45,7 +45,7 @@ pub fn run(a: &RawCalibrate) -> anyhow::Result<ExitCode> {
     );
     let cal = calibrate(&model, &scenes, &source);
     let text = serde_json::to_string_pretty(&cal)? + "\n";
-    place_cloud::atomic::write_atomic(&a.out, |w| w.write_all(text.as_bytes()))?;
+    place_cloud::atomic_write::write_atomic(&a.out, |w| w.write_all(text.as_bytes()))?;
     let n: usize = cal.scores.values().map(Vec::len).sum();
     println!(
         "{}: {n} placements of {} categories",

@@ -7,7 +7,7 @@ use super::args::InspectArgs;
 use super::progress::Spinner;
 use super::{inspect_text, Internal, Usage};
 use anyhow::Context;
-use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
+use place_cloud::atomic_write::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::cloud::{PointCloud, ScanSource};
 use place_cloud::job::{self, ms, ScanSettings};
 use place_cloud::report::{color_surfaces, write_surfaces_ply};

@@ -8,7 +8,7 @@ use super::progress::Spinner;
 use super::{Internal, Usage};
 use anyhow::Context;
 use clap::Subcommand;
-use place_cloud::atomic::{check_replaceable, FolderKind, StagedDir};
+use place_cloud::atomic_write::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::job::{
     export_sheets, is_frame_set, list_batch, write_export, BatchScan, Export, FittedMethod,
     ScanDefaults, ScanSettings,

@@ -82,7 +82,7 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
         a.seed
     );
     let json = model.to_json();
-    place_cloud::atomic::write_atomic(&a.out, |w| w.write_all(json.as_bytes())).map_err(
+    place_cloud::atomic_write::write_atomic(&a.out, |w| w.write_all(json.as_bytes())).map_err(
         |source| Internal {
             what: format!("writing {}", a.out.display()),
             source,

@@ -186,25 +186,25 @@ pub fn write_ply(path: &Path, cloud: &PointCloud, encoding: PlyEncoding) -> Resu
     check_len(&cloud.normals, n, "normals")?;
     check_len(&cloud.labels, n, "labels")?;
     let header = header_text(cloud, encoding);
-    crate::atomic::write_atomic(path, |w| {
+    crate::atomic_write::write_atomic(path, |w| {
         w.write_all(header.as_bytes())?;
         write_body(w, cloud, encoding)
     })
 }
 
 /// [`write_ply`] to a staged temporary file, renamed into place by
-/// [`crate::atomic::commit`] with the other files of an output set.
+/// [`crate::atomic_write::commit`] with the other files of an output set.
 pub fn stage_ply(
     path: &Path,
     cloud: &PointCloud,
     encoding: PlyEncoding,
-) -> Result<crate::atomic::Staged> {
+) -> Result<crate::atomic_write::Staged> {
     let n = cloud.points.len();
     check_len(&cloud.colors, n, "colours")?;
     check_len(&cloud.normals, n, "normals")?;
     check_len(&cloud.labels, n, "labels")?;
     let header = header_text(cloud, encoding);
-    crate::atomic::stage(path, |w| {
+    crate::atomic_write::stage(path, |w| {
         w.write_all(header.as_bytes())?;
         write_body(w, cloud, encoding)
     })

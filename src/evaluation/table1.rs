@@ -328,15 +328,15 @@ pub fn write_results(dir: &Path, results: &EvalResults, facts: &RunFacts) -> Res
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, e))?;
     let csv_path = dir.join("table1.csv");
     let text = csv(results);
-    crate::atomic::write_atomic(&csv_path, |w| w.write_all(text.as_bytes()))?;
+    crate::atomic_write::write_atomic(&csv_path, |w| w.write_all(text.as_bytes()))?;
     let md_path = dir.join("table1.md");
     let text = markdown(results);
-    crate::atomic::write_atomic(&md_path, |w| w.write_all(text.as_bytes()))?;
+    crate::atomic_write::write_atomic(&md_path, |w| w.write_all(text.as_bytes()))?;
     let json_path = dir.join("eval.json");
     // a Value first: its keys come out sorted, as before the typed file
     let value = serde_json::to_value(EvalFile::of(results, facts))
         .map_err(|e| crate::Error::invalid("eval.json", format!("cannot serialise: {e}")))?;
-    crate::atomic::write_atomic(&json_path, |w| {
+    crate::atomic_write::write_atomic(&json_path, |w| {
         serde_json::to_writer_pretty(&mut *w, &value).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
     })?;

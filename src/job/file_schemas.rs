@@ -137,7 +137,7 @@ pub fn write_schemas(dir: &Path) -> Result<Vec<PathBuf>> {
     for s in file_schemas() {
         let path = dir.join(s.file);
         let text = schema_text(&s);
-        crate::atomic::write_atomic(&path, |w| w.write_all(text.as_bytes()))?;
+        crate::atomic_write::write_atomic(&path, |w| w.write_all(text.as_bytes()))?;
         out.push(path);
     }
     Ok(out)

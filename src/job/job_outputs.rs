@@ -1,11 +1,11 @@
 //! The output folder of one scan (SPEC 6): `arrangement.ply` (the scan with the
 //! boxes and the explaining skeletons drawn in), the pictures, and `arrangement.json`.
 //! The folder is written whole under a staging name beside it and swapped in
-//! ([`crate::atomic::StagedDir`]), so a reused folder holds only the new run's
+//! ([`crate::atomic_write::StagedDir`]), so a reused folder holds only the new run's
 //! files, and a failed or interrupted run leaves the previous one as it was.
 
 use super::{JobResult, PreparedScan};
-use crate::atomic::{FolderKind, StagedDir};
+use crate::atomic_write::{FolderKind, StagedDir};
 use crate::cloud::PointCloud;
 use crate::humans::Skeleton;
 use crate::humans::{Activity, Joint, PoseType};

@@ -259,20 +259,20 @@ pub fn write_export(dir: &Path, sheets: &[(String, String)], key: &RatingKey) ->
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut staged = Vec::new();
     for (file, html) in sheets {
-        staged.push(crate::atomic::stage(&dir.join(file), |w| {
+        staged.push(crate::atomic_write::stage(&dir.join(file), |w| {
             w.write_all(html.as_bytes())
         })?);
     }
     let readme = readme_text(key);
-    staged.push(crate::atomic::stage(&dir.join("README.txt"), |w| {
+    staged.push(crate::atomic_write::stage(&dir.join("README.txt"), |w| {
         w.write_all(readme.as_bytes())
     })?);
     let json = key.to_json();
-    staged.push(crate::atomic::stage(&dir.join(KEY_FILE), |w| {
+    staged.push(crate::atomic_write::stage(&dir.join(KEY_FILE), |w| {
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
     })?);
-    crate::atomic::commit(staged)
+    crate::atomic_write::commit(staged)
 }
 
 #[cfg(test)]

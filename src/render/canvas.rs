@@ -323,7 +323,7 @@ impl Canvas {
     /// Writes the image as an 8-bit RGBA PNG to `path`, atomically (a failed write
     /// leaves no file).
     pub fn write_png(&self, path: &Path) -> crate::Result<()> {
-        crate::atomic::write_atomic(path, |w| self.encode_png(w))
+        crate::atomic_write::write_atomic(path, |w| self.encode_png(w))
     }
 
     fn encode_png(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {

@@ -418,7 +418,7 @@ pub fn synth_room_from_seed(
 
 /// Writes `value` as pretty JSON, atomically.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    crate::atomic::write_atomic(path, |w| {
+    crate::atomic_write::write_atomic(path, |w| {
         serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
     })

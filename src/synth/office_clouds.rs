@@ -233,7 +233,7 @@ fn facts(
 }
 
 fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    crate::atomic::write_atomic(path, |w| {
+    crate::atomic_write::write_atomic(path, |w| {
         serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
     })
@@ -277,7 +277,7 @@ fn write_png(
     depth: png::BitDepth,
     bytes: &[u8],
 ) -> Result<()> {
-    crate::atomic::write_atomic(path, |w| {
+    crate::atomic_write::write_atomic(path, |w| {
         let mut enc = png::Encoder::new(w, width, height);
         enc.set_color(color);
         enc.set_depth(depth);

@@ -199,8 +199,8 @@ fn embedded_fmm() -> &'static HumanModel {
     static MODEL: std::sync::OnceLock<HumanModel> = std::sync::OnceLock::new();
     MODEL.get_or_init(|| {
         HumanModel::from_json(
-            include_str!("../default_fmm_model.json"),
-            std::path::Path::new("src/placement/default_fmm_model.json"),
+            include_str!("../../model/default_fmm_model.json"),
+            std::path::Path::new("src/model/default_fmm_model.json"),
         )
         .expect("the embedded FMM model is valid (a test checks it)")
     })
