@@ -48,7 +48,7 @@ def is_method_literal(text):
 
 literals, allowed = [], []
 for path in rs_files():
-    if os.path.samefile(path, REGISTRY):
+    if os.path.exists(REGISTRY) and os.path.samefile(path, REGISTRY):
         continue
     rel = os.path.relpath(path, src)
     for n, line in enumerate(open(path), 1):

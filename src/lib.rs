@@ -47,6 +47,7 @@ pub mod cloud;
 pub mod csv_text;
 pub mod error;
 pub mod evaluation;
+pub mod file_schemas;
 pub mod humans;
 pub mod inference;
 pub mod input_file;

@@ -4,7 +4,7 @@
 //! objects' triangle mesh.
 
 use crate::util::repo_cloud;
-use place_cloud::job::{file_schemas, schema_text};
+use place_cloud::file_schemas::{file_schemas, schema_text};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -170,7 +170,7 @@ fn run(parsed: Parsed) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Parsed::Run(args::Command::Schemas(dir)) => {
-            for p in place_cloud::job::write_schemas(&dir)? {
+            for p in place_cloud::file_schemas::write_schemas(&dir)? {
                 println!("{}", p.display());
             }
             Ok(ExitCode::SUCCESS)

@@ -9,13 +9,10 @@
 //! 4. [`write_outputs`]: the output folder, written whole beside it and swapped in;
 //! 5. [`run_batch`]: many scans, sharded, resumable, a failed scan reported and skipped;
 //! 6. [`rate_export`]: every method on every scan, drawn blind for raters.
-//!
-//! And [`write_schemas`]: the JSON Schemas of every file the jobs write.
 
 mod batch_run;
 mod batch_summary;
 mod existing_objects;
-mod file_schemas;
 mod fitted_method;
 mod job_outputs;
 mod prepare;
@@ -29,7 +26,6 @@ pub use batch_run::{
 };
 pub use batch_summary::{BatchSummary, BATCH_SUMMARY_FORMAT};
 pub use existing_objects::read_existing;
-pub use file_schemas::{file_schemas, schema_text, write_schemas, FileSchema};
 pub use fitted_method::FittedMethod;
 pub use job_outputs::{
     arrangement_pictures, folder_complete, outputs_complete, picture_objects, write_outputs,

@@ -20,7 +20,7 @@ pub struct FileSchema {
 
 /// Every schema, in documentation order.
 pub fn file_schemas() -> Vec<FileSchema> {
-    use super::BatchSummary;
+    use crate::job::BatchSummary;
     use crate::rating::{RatingKey, RatingTable, KEY_FORMAT};
     use crate::report::{ArrangementReport, InspectReport};
     use crate::synth::benchmark::{BenchmarkIndex, INDEX_FORMAT};
@@ -43,7 +43,7 @@ pub fn file_schemas() -> Vec<FileSchema> {
             "batch-summary.schema.json",
             "summary.json (or summary-I-of-N.json) of `batch`",
             of(schemars::schema_for!(BatchSummary<'static>)),
-            Some(super::BATCH_SUMMARY_FORMAT),
+            Some(crate::job::BATCH_SUMMARY_FORMAT),
         ),
         entry(
             "scene.schema.json",
