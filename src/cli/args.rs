@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use place_cloud::cloud::{DepthSettings, ScanSource, DEFAULT_DEPTH_TRUNC_M};
 use place_cloud::objects::{self, Catalogue, ObjectRequest};
-use place_cloud::placement::Method;
+use place_cloud::placement::{method, Method};
 use place_cloud::PerceptionConfig;
 use std::path::{Path, PathBuf};
 
@@ -172,16 +172,16 @@ pub enum RawCommand {
     /// Learn the human-context model (Eq. 4) from a labelled benchmark.
     Train(RawTrain),
     /// Run the main job on many scans (a folder or a list), resumable and shardable.
-    Batch(super::batch::RawBatch),
+    Batch(RawBatch),
     /// Blind rating sheets: export arrangements for people to rate, then summarise.
     #[command(subcommand)]
-    Rate(super::rate::RawRate),
+    Rate(RawRate),
     /// Regenerate the committed clouds in clouds/ (deterministic from the seed).
     #[command(hide = true)]
     MakeClouds(RawMakeClouds),
     /// Score a benchmark's labelled placements under a model, for plausibility.
     #[command(hide = true)]
-    Calibrate(super::calibrate::RawCalibrate),
+    Calibrate(RawCalibrate),
     /// Regenerate the JSON Schemas of the output files in docs/schemas/.
     #[command(hide = true)]
     Schemas(RawSchemas),
@@ -322,11 +322,11 @@ pub enum Command {
     /// `train` (validated by `cli/train.rs`).
     Train(RawTrain),
     /// `batch` (validated by `cli/batch.rs`).
-    Batch(Box<super::batch::RawBatch>),
+    Batch(Box<RawBatch>),
     /// `rate export|summarize` (validated by `cli/rate.rs`).
-    Rate(Box<super::rate::RawRate>),
+    Rate(Box<RawRate>),
     /// `calibrate` (hidden).
-    Calibrate(super::calibrate::RawCalibrate),
+    Calibrate(RawCalibrate),
     /// `make-clouds`.
     MakeClouds {
         /// Output folder.
@@ -639,4 +639,152 @@ mod tests {
         use clap::CommandFactory;
         RawCli::command().debug_assert();
     }
+}
+
+/// Raw flags of `batch`.
+#[derive(Debug, Args)]
+#[command(after_help = "\
+Examples:
+  place-cloud batch scans/ --objects laptop,mouse,book:3 --out results/
+  place-cloud batch list.txt --objects @objects.txt --out results/ --jobs 2
+  place-cloud batch manifest.txt --out results/     (each line: PATH [--objects LIST] [flags])
+  place-cloud batch rgbd/ --objects laptop,book --out results/  (depth/ and color/ frames)
+  place-cloud batch scans/ --objects monitor,keyboard --out results/ --shard $SLURM_ARRAY_TASK_ID/8
+
+Each scan gets OUT/<its path, with the extension's dot made _>/ holding arrangement.json,
+arrangement.ply and the pictures; OUT/summary.json and OUT/summary.csv (summary-I-of-N.* with
+--shard) say what happened to every scan. Re-running skips scans whose arrangement.json is
+complete and was made with the same method, model, seed and objects (--force redoes them).
+Exit status: 0 when every scan succeeded, 2 when any failed (the others are still done).")]
+pub struct RawBatch {
+    /// A folder of scans (searched recursively for .ply and .pcd files), an RGB-D frame
+    /// set (a folder with depth/ and color/, frames matched by file stem), or a manifest:
+    /// one scan per line, `PATH [flags]`, or `depth color` associations (relative to
+    /// its folder; # comments).
+    #[arg(value_name = "DIR|MANIFEST")]
+    pub scans: PathBuf,
+    /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE; a
+    /// manifest line's own --objects wins.
+    #[arg(long, value_name = "LIST")]
+    pub objects: Option<String>,
+    /// Output folder: one sub-folder per scan, and the summary.
+    #[arg(long, value_name = "OUT")]
+    pub out: PathBuf,
+    /// Scans run at once [default: the number of cores].
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Run only shard I of N (0-based: scan k of the sorted list belongs to shard k mod N),
+    /// for a Slurm array, a Kubernetes indexed job or GNU parallel.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// The method, its model and training rooms, and the seed.
+    #[command(flatten)]
+    pub run: MethodFlags,
+    /// Redo scans whose output is already complete.
+    #[arg(long)]
+    pub force: bool,
+    /// Write only arrangement.json and arrangement.ply, no pictures.
+    #[arg(long)]
+    pub no_pictures: bool,
+    /// Scan flags shared with the main job (--intrinsics for frame sets and depth PNGs).
+    #[command(flatten)]
+    pub scan_flags: RawScanFlags,
+}
+
+const EXPORT_EXAMPLES: &str = "\
+Examples:
+  place-cloud rate export --scans office1.pcd apt.ply --objects monitor,keyboard,book:3 \\
+      --train bench/ --out sheets/
+  place-cloud rate export --scans scans/ --objects @objects.txt --methods dp,fmm --out sheets/
+  place-cloud rate export --scans @scans.txt --objects laptop,mouse --train bench/ --out sheets/
+  place-cloud rate export --manifest scripts/real_scans/manifest.txt --methods human,dp,dp+obj,height \
+      --train bench/ --out sheets/     # each line's --objects: objects that suit that room
+
+--scans takes .ply/.pcd files, depth PNGs (with --intrinsics), folders (their .ply and .pcd
+files, sorted), RGB-D frame sets (folders with depth/ and color/) and @FILE lists; --manifest
+FILE takes batch's manifest (one scan per line with its own flags, relative to its folder;
+a line's --objects is that sheet's list). Writes SHEET/<scan>.html per scan,
+SHEET/README.txt (how to rate, the CSV format) and SHEET/key.json (which letter is which
+method: keep it from the raters), all or nothing.";
+
+const SUMMARIZE_EXAMPLES: &str = "\
+Examples:
+  place-cloud rate summarize sheets/ ana-office1.csv ana-apt.csv ben-office1.csv ben-apt.csv
+  place-cloud rate summarize sheets/ ratings/*.csv --json > table2.json
+
+Co = % of objects rated semantically correct (every rater's labels pooled), Sc = mean
+overall score 0-5, Average = mean over the scenes. Agreement: Krippendorff's alpha
+(nominal) of the correct labels, Fleiss' kappa when each object has the same number of
+raters, and the mean pairwise Spearman rho (and Pearson r) of the scores.";
+
+/// The default methods of `rate export` (the paper's Table 2 rows we have).
+fn default_methods() -> String {
+    method::join(&Method::RATED).replace(' ', "")
+}
+
+/// Raw flags of `rate`.
+#[derive(Debug, Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once; boxing would not help a reader
+pub enum RawRate {
+    /// Run each method on each scan and write one blind rating sheet per scan.
+    #[command(after_help = EXPORT_EXAMPLES)]
+    Export {
+        /// The scans: .ply/.pcd files, depth PNGs, folders of them, RGB-D frame sets, or
+        /// @FILE lists.
+        #[arg(long, value_name = "SCAN", num_args = 1.., required_unless_present = "manifest")]
+        scans: Vec<PathBuf>,
+        /// A manifest as `batch` takes: one scan per line, `PATH [flags]`; a line's
+        /// --objects gives that scan its own objects (the paper's protocol: objects
+        /// that suit each room), else --objects applies.
+        #[arg(long, value_name = "FILE")]
+        manifest: Option<PathBuf>,
+        /// Objects to place in every scan without its own (a manifest line's):
+        /// `name[:count]` comma-separated, or @FILE.
+        #[arg(long, value_name = "LIST", required_unless_present = "manifest")]
+        objects: Option<String>,
+        /// Methods to rate, comma-separated (open, height, room, obj, class, fmm, dp,
+        /// dp+obj, human).
+        #[arg(long, value_name = "LIST", default_value_t = default_methods())]
+        methods: String,
+        /// A labelled benchmark (from `place-cloud synth`) to fit the baselines and
+        /// dp+obj on; needed unless every method is dp or fmm.
+        #[arg(long, value_name = "DIR")]
+        train: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, value_name = "SHEET")]
+        out: PathBuf,
+        /// Seed of every method and of the letter shuffle.
+        #[arg(long, value_name = "S", default_value_t = 0)]
+        seed: u64,
+        /// Scan flags shared with the main job (--intrinsics for depth PNGs and frame sets).
+        #[command(flatten)]
+        scan_flags: RawScanFlags,
+    },
+    /// Un-blind rating CSVs and print Table 2.
+    #[command(after_help = SUMMARIZE_EXAMPLES)]
+    Summarize {
+        /// The folder `rate export` wrote.
+        #[arg(value_name = "SHEET")]
+        sheet: PathBuf,
+        /// The raters' CSVs (as the sheets' Download CSV button saves them).
+        #[arg(value_name = "RATINGS.csv", num_args = 1.., required = true)]
+        ratings: Vec<PathBuf>,
+        /// Print Table 2 as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Raw flags of `calibrate`.
+#[derive(Debug, Args)]
+pub struct RawCalibrate {
+    /// A labelled benchmark written by `place-cloud synth`.
+    #[arg(value_name = "BENCH")]
+    pub bench: PathBuf,
+    /// Output file (JSON, `place-cloud/calibration@1`).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// A model file; the embedded DP model by default.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
 }

@@ -3,14 +3,11 @@
 //! across machines. A bad scan is reported and the others go on; the exit status is
 //! 2 when any scan failed.
 
-use super::args::{
-    check_method, check_out_dir, parse_objects, validate_scan_flags, MethodFlags, RawScanFlags,
-};
+use super::args::{check_method, check_out_dir, parse_objects, validate_scan_flags, RawBatch};
 use super::progress::Bar;
 use super::train::load_training;
 use super::{Internal, Usage};
 use anyhow::Context;
-use clap::Args;
 use place_cloud::job::{
     list_batch, run_batch, summary_csv, BatchSettings, FittedMethod, OutputSettings, ScanDefaults,
     ScanOutcome, ScanSettings, Shard,
@@ -18,59 +15,9 @@ use place_cloud::job::{
 use place_cloud::job::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use place_cloud::model::HumanModel;
 use place_cloud::Progress as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::sync::Arc;
-
-/// Raw flags of `batch`.
-#[derive(Debug, Args)]
-#[command(after_help = "\
-Examples:
-  place-cloud batch scans/ --objects laptop,mouse,book:3 --out results/
-  place-cloud batch list.txt --objects @objects.txt --out results/ --jobs 2
-  place-cloud batch manifest.txt --out results/     (each line: PATH [--objects LIST] [flags])
-  place-cloud batch rgbd/ --objects laptop,book --out results/  (depth/ and color/ frames)
-  place-cloud batch scans/ --objects monitor,keyboard --out results/ --shard $SLURM_ARRAY_TASK_ID/8
-
-Each scan gets OUT/<its path, with the extension's dot made _>/ holding arrangement.json,
-arrangement.ply and the pictures; OUT/summary.json and OUT/summary.csv (summary-I-of-N.* with
---shard) say what happened to every scan. Re-running skips scans whose arrangement.json is
-complete and was made with the same method, model, seed and objects (--force redoes them).
-Exit status: 0 when every scan succeeded, 2 when any failed (the others are still done).")]
-pub struct RawBatch {
-    /// A folder of scans (searched recursively for .ply and .pcd files), an RGB-D frame
-    /// set (a folder with depth/ and color/, frames matched by file stem), or a manifest:
-    /// one scan per line, `PATH [flags]`, or `depth color` associations (relative to
-    /// its folder; # comments).
-    #[arg(value_name = "DIR|MANIFEST")]
-    pub scans: PathBuf,
-    /// Objects to place in every scan: `name[:count]` comma-separated, or @FILE; a
-    /// manifest line's own --objects wins.
-    #[arg(long, value_name = "LIST")]
-    pub objects: Option<String>,
-    /// Output folder: one sub-folder per scan, and the summary.
-    #[arg(long, value_name = "OUT")]
-    pub out: PathBuf,
-    /// Scans run at once [default: the number of cores].
-    #[arg(long, value_name = "N")]
-    pub jobs: Option<usize>,
-    /// Run only shard I of N (0-based: scan k of the sorted list belongs to shard k mod N),
-    /// for a Slurm array, a Kubernetes indexed job or GNU parallel.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
-    /// The method, its model and training rooms, and the seed.
-    #[command(flatten)]
-    pub run: MethodFlags,
-    /// Redo scans whose output is already complete.
-    #[arg(long)]
-    pub force: bool,
-    /// Write only arrangement.json and arrangement.ply, no pictures.
-    #[arg(long)]
-    pub no_pictures: bool,
-    /// Scan flags shared with the main job (--intrinsics for frame sets and depth PNGs).
-    #[command(flatten)]
-    pub scan_flags: RawScanFlags,
-}
 
 /// Runs `batch`.
 pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {

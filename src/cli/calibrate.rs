@@ -3,28 +3,13 @@
 //! plausibility is a percentile. `scripts/train_default_model.sh` writes the embedded
 //! one, `src/model/default_calibration.json`.
 
+use super::args::RawCalibrate;
 use super::train::load_training;
 use anyhow::Context as _;
-use clap::Args;
 use place_cloud::evaluation::training_examples;
 use place_cloud::model::{calibrate, HumanModel};
 use place_cloud::placement::human::training_scenes;
-use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// Raw flags of `calibrate`.
-#[derive(Debug, Args)]
-pub struct RawCalibrate {
-    /// A labelled benchmark written by `place-cloud synth`.
-    #[arg(value_name = "BENCH")]
-    pub bench: PathBuf,
-    /// Output file (JSON, `place-cloud/calibration@1`).
-    #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
-    /// A model file; the embedded DP model by default.
-    #[arg(long, value_name = "FILE")]
-    pub model: Option<PathBuf>,
-}
 
 /// Runs `calibrate`.
 pub fn run(a: &RawCalibrate) -> anyhow::Result<ExitCode> {

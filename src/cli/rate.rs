@@ -3,11 +3,12 @@
 //! per scan with the arrangements under shuffled letters, the key apart; `summarize`
 //! un-blinds the raters' CSVs into Table 2. The work is [`place_cloud::rating`]'s.
 
-use super::args::{check_out_dir, parse_objects, validate_scan_flags, RawScanFlags, ScanFlags};
+use super::args::{
+    check_out_dir, parse_objects, validate_scan_flags, RawRate, RawScanFlags, ScanFlags,
+};
 use super::progress::Spinner;
 use super::{Internal, Usage};
 use anyhow::Context;
-use clap::Subcommand;
 use place_cloud::atomic_write::{check_replaceable, FolderKind, StagedDir};
 use place_cloud::job::{
     export_sheets, is_frame_set, list_batch, write_export, BatchScan, Export, FittedMethod,
@@ -21,96 +22,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-const EXPORT_EXAMPLES: &str = "\
-Examples:
-  place-cloud rate export --scans office1.pcd apt.ply --objects monitor,keyboard,book:3 \\
-      --train bench/ --out sheets/
-  place-cloud rate export --scans scans/ --objects @objects.txt --methods dp,fmm --out sheets/
-  place-cloud rate export --scans @scans.txt --objects laptop,mouse --train bench/ --out sheets/
-  place-cloud rate export --manifest scripts/real_scans/manifest.txt --methods human,dp,dp+obj,height \
-      --train bench/ --out sheets/     # each line's --objects: objects that suit that room
-
---scans takes .ply/.pcd files, depth PNGs (with --intrinsics), folders (their .ply and .pcd
-files, sorted), RGB-D frame sets (folders with depth/ and color/) and @FILE lists; --manifest
-FILE takes batch's manifest (one scan per line with its own flags, relative to its folder;
-a line's --objects is that sheet's list). Writes SHEET/<scan>.html per scan,
-SHEET/README.txt (how to rate, the CSV format) and SHEET/key.json (which letter is which
-method: keep it from the raters), all or nothing.";
-
-const SUMMARIZE_EXAMPLES: &str = "\
-Examples:
-  place-cloud rate summarize sheets/ ana-office1.csv ana-apt.csv ben-office1.csv ben-apt.csv
-  place-cloud rate summarize sheets/ ratings/*.csv --json > table2.json
-
-Co = % of objects rated semantically correct (every rater's labels pooled), Sc = mean
-overall score 0-5, Average = mean over the scenes. Agreement: Krippendorff's alpha
-(nominal) of the correct labels, Fleiss' kappa when each object has the same number of
-raters, and the mean pairwise Spearman rho (and Pearson r) of the scores.";
-
 /// `rate export --out`'s folder, for [`StagedDir`].
 const SHEET_FOLDER: FolderKind = FolderKind {
     what: "rate export",
     marker: rating::KEY_FILE,
     files: &["*.html", "README.txt"],
 };
-
-/// The default methods of `rate export` (the paper's Table 2 rows we have).
-fn default_methods() -> String {
-    method::join(&Method::RATED).replace(' ', "")
-}
-
-/// Raw flags of `rate`.
-#[derive(Debug, Subcommand)]
-#[allow(clippy::large_enum_variant)] // parsed once; boxing would not help a reader
-pub enum RawRate {
-    /// Run each method on each scan and write one blind rating sheet per scan.
-    #[command(after_help = EXPORT_EXAMPLES)]
-    Export {
-        /// The scans: .ply/.pcd files, depth PNGs, folders of them, RGB-D frame sets, or
-        /// @FILE lists.
-        #[arg(long, value_name = "SCAN", num_args = 1.., required_unless_present = "manifest")]
-        scans: Vec<PathBuf>,
-        /// A manifest as `batch` takes: one scan per line, `PATH [flags]`; a line's
-        /// --objects gives that scan its own objects (the paper's protocol: objects
-        /// that suit each room), else --objects applies.
-        #[arg(long, value_name = "FILE")]
-        manifest: Option<PathBuf>,
-        /// Objects to place in every scan without its own (a manifest line's):
-        /// `name[:count]` comma-separated, or @FILE.
-        #[arg(long, value_name = "LIST", required_unless_present = "manifest")]
-        objects: Option<String>,
-        /// Methods to rate, comma-separated (open, height, room, obj, class, fmm, dp,
-        /// dp+obj, human).
-        #[arg(long, value_name = "LIST", default_value_t = default_methods())]
-        methods: String,
-        /// A labelled benchmark (from `place-cloud synth`) to fit the baselines and
-        /// dp+obj on; needed unless every method is dp or fmm.
-        #[arg(long, value_name = "DIR")]
-        train: Option<PathBuf>,
-        /// Output folder.
-        #[arg(long, value_name = "SHEET")]
-        out: PathBuf,
-        /// Seed of every method and of the letter shuffle.
-        #[arg(long, value_name = "S", default_value_t = 0)]
-        seed: u64,
-        /// Scan flags shared with the main job (--intrinsics for depth PNGs and frame sets).
-        #[command(flatten)]
-        scan_flags: RawScanFlags,
-    },
-    /// Un-blind rating CSVs and print Table 2.
-    #[command(after_help = SUMMARIZE_EXAMPLES)]
-    Summarize {
-        /// The folder `rate export` wrote.
-        #[arg(value_name = "SHEET")]
-        sheet: PathBuf,
-        /// The raters' CSVs (as the sheets' Download CSV button saves them).
-        #[arg(value_name = "RATINGS.csv", num_args = 1.., required = true)]
-        ratings: Vec<PathBuf>,
-        /// Print Table 2 as JSON instead of text.
-        #[arg(long)]
-        json: bool,
-    },
-}
 
 /// Runs `rate`.
 pub fn run(raw: &RawRate) -> anyhow::Result<ExitCode> {

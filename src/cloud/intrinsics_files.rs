@@ -2,10 +2,27 @@
 //! JSON, the flat JSON place-cloud writes, and the ROS/TUM `camera_info` YAML (a
 //! small hand parser of its flat subset). The PCL grabber XML is read in `rgbd.rs`.
 
-use super::rgbd::CameraFile;
 use crate::{Error, Result};
 use serde_json::Value;
 use std::path::Path;
+
+/// What an intrinsics file says, before the depth scale is settled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraFile {
+    /// Focal length x, pixels.
+    pub fx: f64,
+    /// Focal length y, pixels.
+    pub fy: f64,
+    /// Principal point x, pixels.
+    pub cx: f64,
+    /// Principal point y, pixels.
+    pub cy: f64,
+    /// Image width and height, pixels, when the file gives them.
+    pub size: Option<[u32; 2]>,
+    /// Metres per depth unit, when the file gives one (the flat JSON's `depth_scale`,
+    /// the grabber XML's `z_multiplication_factor`).
+    pub metres_per_unit: Option<f64>,
+}
 
 /// A JSON intrinsics file: Open3D's `{"width", "height", "intrinsic_matrix": [9,
 /// column-major]}`, or `{"fx", "fy", "cx", "cy"[, "depth_scale"][, "width",

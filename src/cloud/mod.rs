@@ -11,6 +11,7 @@ mod ply;
 mod ply_body;
 mod ply_header;
 mod read;
+mod read_limits;
 mod rgbd;
 
 pub use filter::{

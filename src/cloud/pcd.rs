@@ -9,16 +9,16 @@ use std::borrow::Cow;
 use std::path::Path;
 
 /// Reads a PCD file (a regular file, checked before it is opened, of at most
-/// [`super::read::scan_byte_cap`] bytes for the default point limit).
+/// [`super::read_limits::scan_byte_cap`] bytes for the default point limit).
 pub fn read_pcd(path: &Path) -> Result<PointCloud> {
-    let max = super::read::DEFAULT_MAX_POINTS;
-    let bytes = crate::input_file::read_regular_file(path, super::read::scan_byte_cap(max))?;
+    let max = super::read_limits::DEFAULT_MAX_POINTS;
+    let bytes = crate::input_file::read_regular_file(path, super::read_limits::scan_byte_cap(max))?;
     read_pcd_bytes_limited(&bytes, path, max)
 }
 
 /// Reads PCD data from memory; `path` is only used in messages and provenance.
 pub fn read_pcd_bytes(bytes: &[u8], path: &Path) -> Result<PointCloud> {
-    read_pcd_bytes_limited(bytes, path, super::read::DEFAULT_MAX_POINTS)
+    read_pcd_bytes_limited(bytes, path, super::read_limits::DEFAULT_MAX_POINTS)
 }
 
 /// [`read_pcd_bytes`] refusing a header that declares more than `max_points` points.
@@ -32,7 +32,7 @@ pub(super) fn read_pcd_bytes_limited(
     }
     let header = Header::parse(bytes).map_err(|p| Error::format(path, p))?;
     if header.points > max_points {
-        return Err(super::read::too_many_points(
+        return Err(super::read_limits::too_many_points(
             path,
             header.points,
             max_points,

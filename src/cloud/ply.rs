@@ -36,7 +36,7 @@ pub fn read_ply(path: &Path) -> Result<PointCloud> {
     if !meta.is_file() {
         return Err(Error::format(path, "is not a regular file"));
     }
-    let max_points = super::read::DEFAULT_MAX_POINTS;
+    let max_points = super::read_limits::DEFAULT_MAX_POINTS;
     // Read the first 64 KiB: the header is almost always within it. A binary body
     // of fixed-size records is then streamed; anything else is read whole.
     let mut head = Vec::with_capacity(HEAD_BYTES);
@@ -53,13 +53,13 @@ pub fn read_ply(path: &Path) -> Result<PointCloud> {
         }
     }
     // decode_stream read nothing when it declined: the file is at head.len().
-    let cap = super::read::scan_byte_cap(max_points);
+    let cap = super::read_limits::scan_byte_cap(max_points);
     (&mut file)
         .take(cap.saturating_sub(head.len() as u64).saturating_add(1))
         .read_to_end(&mut head)
         .map_err(io)?;
     if head.len() as u64 > cap {
-        return Err(super::read::too_many_bytes(
+        return Err(super::read_limits::too_many_bytes(
             path,
             head.len() as u64,
             max_points,
@@ -73,7 +73,7 @@ const HEAD_BYTES: usize = 64 << 10;
 
 /// Reads a PLY file held in memory; `name` is the file named in errors and provenance.
 pub fn read_ply_bytes(bytes: &[u8], name: &Path) -> Result<PointCloud> {
-    read_ply_bytes_limited(bytes, name, super::read::DEFAULT_MAX_POINTS)
+    read_ply_bytes_limited(bytes, name, super::read_limits::DEFAULT_MAX_POINTS)
 }
 
 /// [`read_ply_bytes`] refusing a file that declares more than `max_points` vertices.
@@ -93,7 +93,7 @@ fn check_vertex_count(
     max: usize,
 ) -> Result<()> {
     match header.elements.iter().find(|e| e.name == "vertex") {
-        Some(el) if el.count > max => Err(super::read::too_many_points(path, el.count, max)),
+        Some(el) if el.count > max => Err(super::read_limits::too_many_points(path, el.count, max)),
         _ => Ok(()),
     }
 }

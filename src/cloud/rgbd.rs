@@ -82,23 +82,7 @@ impl DepthSettings {
     }
 }
 
-/// What an intrinsics file says, before the depth scale is settled.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CameraFile {
-    /// Focal length x, pixels.
-    pub fx: f64,
-    /// Focal length y, pixels.
-    pub fy: f64,
-    /// Principal point x, pixels.
-    pub cx: f64,
-    /// Principal point y, pixels.
-    pub cy: f64,
-    /// Image width and height, pixels, when the file gives them.
-    pub size: Option<[u32; 2]>,
-    /// Metres per depth unit, when the file gives one (the flat JSON's `depth_scale`,
-    /// the grabber XML's `z_multiplication_factor`).
-    pub metres_per_unit: Option<f64>,
-}
+pub use super::intrinsics_files::CameraFile;
 
 impl CameraFile {
     /// Reads an intrinsics file: Open3D's PinholeCameraIntrinsic JSON, the flat JSON

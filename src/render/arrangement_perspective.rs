@@ -12,7 +12,7 @@ use super::palette::ramp;
 use super::pinhole_camera::PinholeCamera;
 use super::raster::{self, Pt};
 use super::text::TextStyle;
-use crate::cloud::PointCloud;
+use super::topdown_map::point_spacing;
 use crate::humans::skeleton::bones;
 use crate::humans::{Joint, Skeleton};
 use crate::math::Point3;
@@ -79,30 +79,6 @@ impl DepthImage {
         }
         self.depth[(y * self.width + x) as usize]
     }
-}
-
-/// The typical distance between neighbouring points of a surface-sampled cloud,
-/// metres: from the mean count of points per occupied 5 cm cell, `m`, as
-/// `0.05 sqrt(1.3 / m)` (a surface cuts a cell over about 1.3 cell faces of area on
-/// average). 0.01 for fewer than 10 points.
-pub fn point_spacing(cloud: &PointCloud) -> f32 {
-    let n = cloud.points.len();
-    if n < 10 {
-        return 0.01;
-    }
-    let step = (n / 100_000).max(1);
-    let mut cells = std::collections::HashSet::new();
-    let mut count = 0usize;
-    for p in cloud.points.iter().step_by(step) {
-        cells.insert((
-            (p.x / 0.05).floor() as i32,
-            (p.y / 0.05).floor() as i32,
-            (p.z / 0.05).floor() as i32,
-        ));
-        count += 1;
-    }
-    let m = count as f32 * step as f32 / cells.len().max(1) as f32;
-    (0.05 * (1.3 / m).sqrt()).clamp(0.001, 0.05)
 }
 
 /// Splats `pic.cloud` through `camera` into a depth image: each point a square of

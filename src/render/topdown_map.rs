@@ -148,7 +148,7 @@ pub fn merge_by_position(points: impl Iterator<Item = ([f32; 2], f32)>) -> Vec<(
 pub fn draw_grey_scan(canvas: &mut Canvas, view: &TopdownView, cloud: &PointCloud) {
     let (w, h) = (canvas.width() as usize, canvas.height() as usize);
     let mut top = vec![f32::NEG_INFINITY; w * h];
-    let side = (super::arrangement_perspective::point_spacing(cloud) * view.px_per_m)
+    let side = (point_spacing(cloud) * view.px_per_m)
         .round()
         .clamp(1.0, 4.0) as usize;
     for p in &cloud.points {
@@ -459,6 +459,30 @@ pub fn draw_map_scale(canvas: &mut Canvas, view: &TopdownView, heights: Option<&
         );
         canvas.text(x + w + 4.0, y - 7.0, &format!("{} m", h.top), &small, ink);
     }
+}
+
+/// The typical distance between neighbouring points of a surface-sampled cloud,
+/// metres: from the mean count of points per occupied 5 cm cell, `m`, as
+/// `0.05 sqrt(1.3 / m)` (a surface cuts a cell over about 1.3 cell faces of area on
+/// average). 0.01 for fewer than 10 points.
+pub fn point_spacing(cloud: &PointCloud) -> f32 {
+    let n = cloud.points.len();
+    if n < 10 {
+        return 0.01;
+    }
+    let step = (n / 100_000).max(1);
+    let mut cells = std::collections::HashSet::new();
+    let mut count = 0usize;
+    for p in cloud.points.iter().step_by(step) {
+        cells.insert((
+            (p.x / 0.05).floor() as i32,
+            (p.y / 0.05).floor() as i32,
+            (p.z / 0.05).floor() as i32,
+        ));
+        count += 1;
+    }
+    let m = count as f32 * step as f32 / cells.len().max(1) as f32;
+    (0.05 * (1.3 / m).sqrt()).clamp(0.001, 0.05)
 }
 
 #[cfg(test)]
