@@ -80,7 +80,7 @@ fn gibbs(c: &mut Criterion) {
         ..GibbsSettings::default()
     };
     let sweeps = (per_sweep.burn_in + per_sweep.samples) as u64;
-    let probe = sample_posterior(&room, &per_sweep, 7).unwrap();
+    let probe = sample_posterior(&room, &per_sweep, place_cloud::rng::Stream::root(7)).unwrap();
     let evals = probe.psi_evaluations;
     eprintln!(
         "gibbs_room: {sweeps} sweeps make {evals} Psi evaluations ({} per sweep); \
@@ -96,18 +96,39 @@ fn gibbs(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1));
     g.throughput(Throughput::Elements(sweeps));
     g.bench_function("sweeps_1_chain", |b| {
-        b.iter(|| sample_posterior(black_box(&room), &per_sweep, 7).unwrap())
+        b.iter(|| {
+            sample_posterior(
+                black_box(&room),
+                &per_sweep,
+                place_cloud::rng::Stream::root(7),
+            )
+            .unwrap()
+        })
     });
     let no_jumps = GibbsSettings {
         jumps: false,
         ..per_sweep
     };
     g.bench_function("sweeps_1_chain_no_jumps", |b| {
-        b.iter(|| sample_posterior(black_box(&room), &no_jumps, 7).unwrap())
+        b.iter(|| {
+            sample_posterior(
+                black_box(&room),
+                &no_jumps,
+                place_cloud::rng::Stream::root(7),
+            )
+            .unwrap()
+        })
     });
     g.throughput(Throughput::Elements(evals));
     g.bench_function("psi_evaluations_1_chain", |b| {
-        b.iter(|| sample_posterior(black_box(&room), &per_sweep, 7).unwrap())
+        b.iter(|| {
+            sample_posterior(
+                black_box(&room),
+                &per_sweep,
+                place_cloud::rng::Stream::root(7),
+            )
+            .unwrap()
+        })
     });
     // The main job's default sampler (2 chains x 800 sweeps).
     let main_job = GibbsSettings::default();
@@ -115,7 +136,14 @@ fn gibbs(c: &mut Criterion) {
         (main_job.chains * (main_job.burn_in + main_job.samples)) as u64,
     ));
     g.bench_function("main_job_default_sampler", |b| {
-        b.iter(|| sample_posterior(black_box(&room), &main_job, 7).unwrap())
+        b.iter(|| {
+            sample_posterior(
+                black_box(&room),
+                &main_job,
+                place_cloud::rng::Stream::root(7),
+            )
+            .unwrap()
+        })
     });
     g.finish();
 }
@@ -127,7 +155,14 @@ fn fmm(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(10))
         .warm_up_time(Duration::from_secs(1));
     g.bench_function("fit_default", |b| {
-        b.iter(|| fit_fmm(black_box(&room), &FmmSettings::default(), 7).unwrap())
+        b.iter(|| {
+            fit_fmm(
+                black_box(&room),
+                &FmmSettings::default(),
+                place_cloud::rng::Stream::root(7),
+            )
+            .unwrap()
+        })
     });
     g.finish();
 }

@@ -449,7 +449,7 @@ impl Placer for HeightCentrePlacer {
     fn place(
         &self,
         task: &PlacementTask<'_>,
-        _rng: &mut place_cloud::rng::Rng,
+        _run: place_cloud::rng::Stream,
     ) -> place_cloud::Result<Vec<Placement>> {
         let mut out = Vec::new();
         for r in task.request {
@@ -499,8 +499,9 @@ impl Placer for RandomCandidate {
     fn place(
         &self,
         task: &PlacementTask<'_>,
-        rng: &mut place_cloud::rng::Rng,
+        run: place_cloud::rng::Stream,
     ) -> place_cloud::Result<Vec<Placement>> {
+        let mut rng = run.rng();
         let mut out = Vec::new();
         for r in task.request {
             let all = candidates(task.room, r.category);
@@ -948,12 +949,12 @@ impl Placer for ShoeAllergicPlacer {
     fn place(
         &self,
         task: &PlacementTask<'_>,
-        rng: &mut place_cloud::rng::Rng,
+        run: place_cloud::rng::Stream,
     ) -> place_cloud::Result<Vec<Placement>> {
         if task.request.iter().any(|r| r.category == Category::Shoe) {
             return Err(place_cloud::Error::invalid("shoe", "no shoes here"));
         }
-        self.0.place(task, rng)
+        self.0.place(task, run)
     }
 }
 

@@ -4,8 +4,10 @@
 //! the finite mixture's EM.
 
 use place_cloud::inference::{
-    sample_posterior, sample_posterior_with, GibbsSettings, Posterior, Samples, StopRule,
+    sample_posterior, sample_posterior_with, DpSampler, FmmSettings, GibbsSettings, Posterior,
+    SamplerSettings, Samples, StopRule,
 };
+use place_cloud::rng::Stream;
 use rand::{Rng, SeedableRng};
 use std::collections::HashMap;
 
@@ -206,7 +208,7 @@ fn compare(
     seed: u64,
 ) -> Vec<(String, f64)> {
     let ex = exact(post, alpha);
-    let s = sample_posterior(post, settings, seed).unwrap();
+    let s = sample_posterior(post, settings, place_cloud::rng::Stream::root(seed)).unwrap();
     assert_eq!(s.sweeps, settings.chains * settings.samples);
     assert_eq!(s.states.len(), s.sweeps);
     let g = gibbs_marginals(post, &s);
@@ -249,7 +251,7 @@ fn s_jumps(post: &TablePosterior, settings: &GibbsSettings) -> u64 {
         samples: 2000,
         ..*settings
     };
-    let out = sample_posterior(post, &s, 1).unwrap();
+    let out = sample_posterior(post, &s, place_cloud::rng::Stream::root(1)).unwrap();
     assert!(out.jumps_taken <= out.jumps_tried);
     out.jumps_taken
 }
@@ -336,7 +338,7 @@ fn gibbs_matches_brute_force_with_many_conflicting_favourites() {
         jumps: true,
     };
     let ex = exact(&post, alpha);
-    let s = sample_posterior(&post, &settings, 13).unwrap();
+    let s = sample_posterior(&post, &settings, place_cloud::rng::Stream::root(13)).unwrap();
     let g = gibbs_marginals(&post, &s);
     let d_o1 = tv(&ex.placement[1], &g.placement[1]);
     let d_o2 = tv(&ex.placement[2], &g.placement[2]);
@@ -401,7 +403,7 @@ fn with_constant_psi_the_number_of_components_is_ewens() {
             keep_states: false,
             jumps: true,
         };
-        let s = sample_posterior(&post, &settings, 21).unwrap();
+        let s = sample_posterior(&post, &settings, place_cloud::rng::Stream::root(21)).unwrap();
         let got: Vec<f64> = s
             .components
             .iter()
@@ -423,6 +425,56 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
+/// `s` run on `post` as `run` under 1 and 2 threads, and as another run, printed.
+fn three_runs<S>(s: &S, post: &TablePosterior, run: Stream) -> [String; 3]
+where
+    S: SamplerSettings,
+    S::Output: std::fmt::Debug,
+{
+    let one = in_pool(1, || format!("{:?}", s.sample(post, run).unwrap()));
+    let two = in_pool(2, || format!("{:?}", s.sample(post, run).unwrap()));
+    let other = format!("{:?}", s.sample(post, run.child("other", 0)).unwrap());
+    [one, two, other]
+}
+
+#[test]
+fn one_settings_trait_runs_the_dp_and_the_fmm_from_a_stream() {
+    let post = random_table(3, 5, 8, 20);
+    let run = Stream::root(5).child("arrange", 0);
+    let dp = DpSampler {
+        gibbs: GibbsSettings {
+            burn_in: 50,
+            samples: 100,
+            chains: 2,
+            ..GibbsSettings::default()
+        },
+        stop: StopRule::default(),
+    };
+    let [a, b, c] = three_runs(&dp, &post, run);
+    assert_eq!(a, b, "the DP depends on the thread count");
+    assert_ne!(a, c, "two runs of the DP gave the same samples");
+    let direct = sample_posterior_with(&post, &dp.gibbs, &dp.stop, run).unwrap();
+    assert_eq!(a, format!("{direct:?}"));
+    let fmm = FmmSettings::default();
+    let [a, b, c] = three_runs(&fmm, &post, run);
+    assert_eq!(a, b, "the FMM depends on the thread count");
+    assert_ne!(a, c, "two runs of the FMM gave the same fit");
+    // Chain k of a run is the run's child (stage, k), whatever the sampler.
+    let first = |mut r: place_cloud::rng::Rng| r.random::<u64>();
+    assert_eq!(
+        first(DpSampler::chain_rng(&run, 1)),
+        first(run.child("gibbs", 1).rng())
+    );
+    assert_eq!(
+        first(FmmSettings::chain_rng(&run, 2)),
+        first(run.child("fmm", 2).rng())
+    );
+    assert_ne!(
+        first(DpSampler::chain_rng(&run, 0)),
+        first(FmmSettings::chain_rng(&run, 0))
+    );
+}
+
 #[test]
 fn same_seed_same_samples_for_any_thread_count() {
     let post = tiny();
@@ -432,15 +484,19 @@ fn same_seed_same_samples_for_any_thread_count() {
         keep_states: true,
         ..GibbsSettings::default()
     };
-    let one = in_pool(1, || sample_posterior(&post, &settings, 77).unwrap());
-    let two = in_pool(2, || sample_posterior(&post, &settings, 77).unwrap());
+    let one = in_pool(1, || {
+        sample_posterior(&post, &settings, place_cloud::rng::Stream::root(77)).unwrap()
+    });
+    let two = in_pool(2, || {
+        sample_posterior(&post, &settings, place_cloud::rng::Stream::root(77)).unwrap()
+    });
     assert_eq!(one.states, two.states);
     assert_eq!(one.placement_counts, two.placement_counts);
     assert_eq!(one.pose_counts, two.pose_counts);
     assert_eq!(one.joint_counts, two.joint_counts);
     assert_eq!(one.components, two.components);
     assert_eq!(one.psi_evaluations, two.psi_evaluations);
-    let other = sample_posterior(&post, &settings, 78).unwrap();
+    let other = sample_posterior(&post, &settings, place_cloud::rng::Stream::root(78)).unwrap();
     assert_ne!(one.states, other.states);
 }
 
@@ -463,10 +519,10 @@ fn the_stop_rule_is_deterministic_bounded_and_matches_brute_force() {
         ..StopRule::default()
     };
     let one = in_pool(1, || {
-        sample_posterior_with(&post, &settings, &stop, 3).unwrap()
+        sample_posterior_with(&post, &settings, &stop, place_cloud::rng::Stream::root(3)).unwrap()
     });
     let two = in_pool(2, || {
-        sample_posterior_with(&post, &settings, &stop, 3).unwrap()
+        sample_posterior_with(&post, &settings, &stop, place_cloud::rng::Stream::root(3)).unwrap()
     });
     assert_eq!(one.placement_counts, two.placement_counts);
     assert_eq!(one.placement_conditionals, two.placement_conditionals);
@@ -499,8 +555,9 @@ fn the_stop_rule_is_deterministic_bounded_and_matches_brute_force() {
         samples: 300,
         ..settings
     };
-    let a = sample_posterior_with(&post, &short, &fixed, 4).unwrap();
-    let b = sample_posterior(&post, &short, 4).unwrap();
+    let a =
+        sample_posterior_with(&post, &short, &fixed, place_cloud::rng::Stream::root(4)).unwrap();
+    let b = sample_posterior(&post, &short, place_cloud::rng::Stream::root(4)).unwrap();
     assert_eq!(a.placement_counts, b.placement_counts);
     assert_eq!(a.placement_conditionals, b.placement_conditionals);
     assert_eq!(a.sweeps, b.sweeps);
@@ -516,7 +573,7 @@ fn samples_are_consistent() {
         keep_states: true,
         ..GibbsSettings::default()
     };
-    let s = sample_posterior(&post, &settings, 1).unwrap();
+    let s = sample_posterior(&post, &settings, place_cloud::rng::Stream::root(1)).unwrap();
     assert_eq!(s.sweeps, 600);
     assert_eq!(s.states.len(), 600);
     assert_eq!(s.components.len(), 4);
@@ -570,7 +627,9 @@ fn bad_settings_are_named() {
     for (s, name) in cases {
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains(name), "{e} does not name {name}");
-        let e = sample_posterior(&post, &s, 0).unwrap_err().to_string();
+        let e = sample_posterior(&post, &s, place_cloud::rng::Stream::root(0))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(name), "{e} does not name {name}");
     }
     // burn-in 0 is fine.
@@ -584,7 +643,11 @@ fn bad_posteriors_are_errors_not_panics() {
         burn_in: 0,
         ..GibbsSettings::default()
     };
-    let err = |p: &TablePosterior| sample_posterior(p, &s, 0).unwrap_err().to_string();
+    let err = |p: &TablePosterior| {
+        sample_posterior(p, &s, place_cloud::rng::Stream::root(0))
+            .unwrap_err()
+            .to_string()
+    };
     let mut p = tiny();
     p.ln_psi[1][1][2] = f64::NAN;
     let e = err(&p);
@@ -618,7 +681,7 @@ fn bad_posteriors_are_errors_not_panics() {
         ln_psi: vec![],
         conflicts: vec![],
     };
-    let out = sample_posterior(&p, &s, 0).unwrap();
+    let out = sample_posterior(&p, &s, place_cloud::rng::Stream::root(0)).unwrap();
     assert_eq!(out.sweeps, 10);
     assert_eq!(out.components, vec![10]);
 }
@@ -633,7 +696,7 @@ fn impossible_poses_of_p0_are_never_used() {
             samples: 2000,
             ..GibbsSettings::default()
         },
-        3,
+        place_cloud::rng::Stream::root(3),
     )
     .unwrap();
     for i in 0..3 {
@@ -644,7 +707,7 @@ fn impossible_poses_of_p0_are_never_used() {
 // ---------------------------------------------------------------------------------
 // The finite mixture (Eq. 5).
 
-use place_cloud::inference::{fit_fmm, FmmSettings};
+use place_cloud::inference::fit_fmm;
 
 /// Poses on a 0.25 m grid over [-2, 12] x [-2, 2]; Psi a ring of radius 0.5 m around
 /// the pose. Objects 0-2 (given) sit on the ring around (0, 0), objects 3-5 (given) on
@@ -695,7 +758,7 @@ fn fmm_finds_two_separated_pose_groups() {
         iterations: 100,
         restarts: 6,
     };
-    let fit = fit_fmm(&post, &s, 3).unwrap();
+    let fit = fit_fmm(&post, &s, place_cloud::rng::Stream::root(3)).unwrap();
     let mut centres: Vec<[f64; 2]> = fit.poses.iter().map(|&h| grid[h]).collect();
     centres.sort_by(|a, b| a[0].total_cmp(&b[0]));
     eprintln!(
@@ -759,7 +822,7 @@ fn fmm_log_likelihood_never_decreases() {
             iterations: 200,
             restarts: 2,
         };
-        let fit = fit_fmm(&post, &s, seed).unwrap();
+        let fit = fit_fmm(&post, &s, place_cloud::rng::Stream::root(seed)).unwrap();
         assert!(fit.trace.len() >= 2);
         for w in fit.trace.windows(2) {
             assert!(
@@ -792,8 +855,12 @@ fn fmm_log_likelihood_never_decreases() {
 fn fmm_is_deterministic_and_validates() {
     let post = random_table(5, 7, 12, 40);
     let s = FmmSettings::default();
-    let one = in_pool(1, || fit_fmm(&post, &s, 4).unwrap());
-    let two = in_pool(2, || fit_fmm(&post, &s, 4).unwrap());
+    let one = in_pool(1, || {
+        fit_fmm(&post, &s, place_cloud::rng::Stream::root(4)).unwrap()
+    });
+    let two = in_pool(2, || {
+        fit_fmm(&post, &s, place_cloud::rng::Stream::root(4)).unwrap()
+    });
     assert_eq!(one.poses, two.poses);
     assert_eq!(one.weights, two.weights);
     assert_eq!(one.placements, two.placements);
@@ -804,14 +871,16 @@ fn fmm_is_deterministic_and_validates() {
         (FmmSettings { iterations: 0, ..s }, "iterations"),
         (FmmSettings { restarts: 0, ..s }, "restarts"),
     ] {
-        let e = fit_fmm(&post, &bad, 0).unwrap_err().to_string();
+        let e = fit_fmm(&post, &bad, place_cloud::rng::Stream::root(0))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(name), "{e}");
     }
     let mut p = post.clone();
     p.ln_psi[1][3][7] = f64::NAN;
     let s1 = FmmSettings { restarts: 1, ..s };
     // NaN is an error wherever the fit meets it (it reads every placement of object 1).
-    assert!(fit_fmm(&p, &s1, 0)
+    assert!(fit_fmm(&p, &s1, place_cloud::rng::Stream::root(0))
         .unwrap_err()
         .to_string()
         .contains("ln_psi"));
@@ -875,7 +944,7 @@ fn placement_jumps_cross_between_modes() {
             jumps,
             ..GibbsSettings::default()
         };
-        let s = sample_posterior(&post, &settings, 2).unwrap();
+        let s = sample_posterior(&post, &settings, place_cloud::rng::Stream::root(2)).unwrap();
         let p: Vec<f64> = s.placement_counts[0]
             .iter()
             .map(|&c| c as f64 / s.sweeps as f64)
@@ -913,7 +982,7 @@ fn frequencies_and_explaining_poses_follow_the_counts() {
             samples: 1000,
             ..GibbsSettings::default()
         },
-        8,
+        place_cloud::rng::Stream::root(8),
     )
     .unwrap();
     for i in 0..3 {
@@ -958,7 +1027,7 @@ fn rao_blackwellised_placements_match_brute_force() {
             jumps: true,
         };
         let ex = exact(&post, alpha);
-        let s = sample_posterior(&post, &settings, 21).unwrap();
+        let s = sample_posterior(&post, &settings, place_cloud::rng::Stream::root(21)).unwrap();
         for i in 0..post.n_objects() {
             if post.is_given(i) {
                 assert!(s.placement_conditionals[i].is_empty());
@@ -1016,7 +1085,7 @@ fn jumps_take_an_object_away_from_a_shared_pose_exactly() {
         keep_states: true,
         ..GibbsSettings::default()
     };
-    let s = sample_posterior(&post, &settings, 6).unwrap();
+    let s = sample_posterior(&post, &settings, place_cloud::rng::Stream::root(6)).unwrap();
     let p: Vec<f64> = s.placement_counts[1]
         .iter()
         .map(|&c| c as f64 / s.sweeps as f64)

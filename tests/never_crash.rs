@@ -116,8 +116,8 @@ fn arrange_and_check_with(
         request,
     };
     let method = FittedMethod::fit(method, None, &[], seed).expect("no training needed");
-    let mut rng = place_cloud::rng::stream(seed, "arrange", 0);
-    let arr = method.arrange(&task, &mut rng).expect("an arrangement");
+    let run = place_cloud::rng::Stream::root(seed).child("arrange", 0);
+    let arr = method.arrange(&task, run).expect("an arrangement");
     let instances: usize = request.iter().map(|r| r.count).sum();
     assert_eq!(arr.placements.len(), instances);
     let mut boxes: Vec<OrientedBox> = Vec::new();

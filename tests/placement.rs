@@ -94,7 +94,9 @@ fn office_small() -> &'static Fixture {
             .collect();
         let world_from_cloud = Matrix4::from_row_slice(&w);
         let raw = place_cloud::cloud::read_ply(&repo_cloud("office_small.ply")).unwrap();
-        let scene = Perception::new(&Default::default()).run(&raw).unwrap();
+        let scene = Perception::new(&Default::default())
+            .run(&raw)
+            .unwrap();
         let c = scene.frame.canonical_from_sensor.to_homogeneous();
         let m = c * world_from_cloud.try_inverse().unwrap();
         Fixture::new("office_small", scene, m)
@@ -106,7 +108,9 @@ fn office1() -> Option<&'static Fixture> {
     F.get_or_init(|| {
         let path = crate::util::shared_cloud("pcl/office1.pcd")?;
         let raw = place_cloud::cloud::read_pcd(&path).unwrap();
-        let scene = Perception::new(&Default::default()).run(&raw).unwrap();
+        let scene = Perception::new(&Default::default())
+            .run(&raw)
+            .unwrap();
         Some(Fixture::new("office1", scene, Matrix4::identity()))
     })
     .as_ref()
@@ -242,7 +246,7 @@ fn every_baseline_places_valid_non_overlapping_candidates_deterministically() {
         };
         let t = std::time::Instant::now();
         let a = placer
-            .place(&task, &mut place_cloud::rng::stream(3, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(3).child("test", 0))
             .unwrap();
         let place_ms = t.elapsed().as_secs_f64() * 1e3;
         eprintln!("{name}: fit {fit_ms:.1} ms, place 9 objects {place_ms:.1} ms");
@@ -263,13 +267,13 @@ fn every_baseline_places_valid_non_overlapping_candidates_deterministically() {
         }
         check_valid(&f.room, &given, &a);
         let b = placer
-            .place(&task, &mut place_cloud::rng::stream(3, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(3).child("test", 0))
             .unwrap();
         assert_eq!(a, b, "{name} is not deterministic for a seed");
         // Refitting with the same seed gives the same placer.
         let again = method.settings().fit(&ex, 7).unwrap();
         let c = again
-            .place(&task, &mut place_cloud::rng::stream(3, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(3).child("test", 0))
             .unwrap();
         assert_eq!(a, c, "{name}: refit differs");
     }
@@ -295,7 +299,7 @@ fn height_preference_puts_desk_things_on_the_desk_and_shoes_on_the_floor() {
             request: &request,
         };
         let a = placer
-            .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
             .unwrap();
         check_valid(&room.room, &[], &a);
         for p in &a {
@@ -355,7 +359,7 @@ fn object_context_puts_the_mouse_beside_a_given_keyboard() {
             request: &[req(Category::Mouse, 1)],
         };
         let a = placer
-            .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
             .unwrap();
         check_valid(&f.room, &given, &a);
         let (pos, _, _) = placed(&a[0]).unwrap();
@@ -372,7 +376,7 @@ fn object_context_puts_the_mouse_beside_a_given_keyboard() {
         request: &[req(Category::Mouse, 1)],
     };
     let a = placer
-        .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+        .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
         .unwrap();
     let (pos, _, s) = placed(&a[0]).unwrap();
     assert_eq!(surface_kind(&f.room, s).0, SurfaceKind::Table);
@@ -416,7 +420,7 @@ fn room_relative_follows_the_training_location_in_the_room() {
         request: &[req(Category::Shoe, 1)],
     };
     let a = placer
-        .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+        .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
         .unwrap();
     let (pos, _, s) = placed(&a[0]).unwrap();
     assert_eq!(surface_kind(&f.room, s).0, SurfaceKind::Floor);
@@ -479,7 +483,7 @@ fn open_area_takes_the_most_open_candidate_and_keeps_off_given_objects() {
         request: &[req(Category::Deco, 2)],
     };
     let a = placer
-        .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+        .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
         .unwrap();
     check_valid(&f.room, &given, &a);
     let info = placement::room_info::RoomInfo::of(&f.room);
@@ -520,7 +524,7 @@ fn classifier_learns_that_monitors_go_on_the_desk() {
         request: &[req(Category::Monitor, 1), req(Category::Shoe, 1)],
     };
     let a = placer
-        .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+        .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
         .unwrap();
     check_valid(&f.room, &given, &a);
     let (m, _, ms) = placed(&a[0]).unwrap();
@@ -550,7 +554,7 @@ fn a_full_room_and_a_missing_candidate_set_are_unplaced_with_a_reason() {
             request: &[req(Category::FloorLight, 200)],
         };
         let a = placer
-            .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
             .unwrap();
         assert_eq!(a.len(), 200);
         check_valid(&f.room, &[], &a);
@@ -575,7 +579,7 @@ fn a_full_room_and_a_missing_candidate_set_are_unplaced_with_a_reason() {
                 given: &[],
                 request: &[req(Category::Pen, 2)],
             },
-            &mut place_cloud::rng::stream(1, "test", 0),
+            place_cloud::rng::Stream::root(1).child("test", 0),
         )
         .unwrap();
     assert_eq!(a.len(), 2);
@@ -598,7 +602,7 @@ fn fitting_on_no_examples_still_places() {
             request: &[req(Category::Book, 1), req(Category::Tv, 1)],
         };
         let a = placer
-            .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
             .unwrap();
         check_valid(&f.room, &[], &a);
         assert!(a.iter().all(|p| placed(p).is_some()), "{name}");
@@ -641,7 +645,7 @@ fn dp_obj_puts_the_mouse_beside_a_given_keyboard_unlike_dp() {
         };
         let mouse = |p: &dyn Placer| {
             let a = p
-                .place(&task, &mut place_cloud::rng::stream(1, "test", 0))
+                .place(&task, place_cloud::rng::Stream::root(1).child("test", 0))
                 .unwrap();
             check_valid(&f.room, &given, &a);
             let w = f.to_world(&placed(&a[0]).expect("a placed mouse").0);
@@ -702,7 +706,7 @@ fn human_keeps_the_screen_set_together_and_desk_things_off_the_seat() {
     };
     for seed in [0, 1] {
         let out = human
-            .place(&task, &mut place_cloud::rng::stream(seed, "test", 0))
+            .place(&task, place_cloud::rng::Stream::root(seed).child("test", 0))
             .unwrap();
         check_valid(&f.room, &[], &out);
         for p in &out {

@@ -19,7 +19,6 @@ use crate::placement::{
     Example, MethodSettings, Outcome, PlacedObject, Placement, PlacementTask, Placer,
 };
 use crate::{Error, Result};
-use rand::Rng as _;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -245,7 +244,10 @@ pub fn evaluate(
                     })
                 })
                 .collect();
-            let fit_seed: u64 = crate::rng::stream(settings.seed, "eval-fit", f as u64).random();
+            // A trained model records its seed: the key of the fold's stream.
+            let fit_seed = crate::rng::Stream::root(settings.seed)
+                .child("eval-fit", f as u64)
+                .key();
             let placer = methods[m].fit(&examples, fit_seed).map_err(|e| {
                 Error::invalid(
                     "method",
@@ -367,7 +369,7 @@ fn summarise(
 /// Places one task and scores it against the labelling(s).
 fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> Result<TaskErrors> {
     let room = &dataset.rooms[task.room];
-    let mut rng = crate::rng::stream(seed, "eval-task", task.index);
+    let run = crate::rng::Stream::root(seed).child("eval-task", task.index);
     let mut failure = None;
     let mut fail = |e: Error| {
         failure = Some(format!(
@@ -401,7 +403,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                         given: &given,
                         request: &request,
                     },
-                    &mut rng,
+                    run,
                 )
                 .unwrap_or_else(&mut fail);
             Ok(TaskErrors {
@@ -435,7 +437,7 @@ fn run_task(dataset: &Dataset, task: &Task, placer: &dyn Placer, seed: u64) -> R
                         given: &[],
                         request: &request,
                     },
-                    &mut rng,
+                    run,
                 )
                 .unwrap_or_else(&mut fail);
             let errors = room

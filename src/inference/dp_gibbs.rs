@@ -7,7 +7,9 @@ use super::dp_chain::{Chain, ChainOutput, Shared};
 pub use super::dp_settings::{ChainState, GibbsSettings};
 use super::jump_proposal::JumpProposal;
 use super::psi_rows::fixed_row;
+use super::sampler::SamplerSettings;
 use super::Posterior;
+use crate::rng::Stream;
 use rayon::prelude::*;
 
 /// When the chains stop, and how often a kept sweep records its conditional: the
@@ -251,24 +253,24 @@ impl Samples {
 }
 
 /// Runs `settings.chains` chains on `post`, chain `k` drawing from
-/// `crate::rng::stream(seed, "gibbs", k)`, for exactly `burn_in` + `samples` sweeps
-/// each ([`StopRule::FIXED`]), and sums their samples. Identical for a seed whatever
+/// `run.child("gibbs", k)` ([`SamplerSettings::chain_rng`]), for exactly `burn_in` + `samples` sweeps
+/// each ([`StopRule::FIXED`]), and sums their samples. Identical for a run whatever
 /// the thread count.
 pub fn sample_posterior<P: Posterior>(
     post: &P,
     settings: &GibbsSettings,
-    seed: u64,
+    run: Stream,
 ) -> crate::Result<Samples> {
-    sample_posterior_with(post, settings, &StopRule::FIXED, seed)
+    sample_posterior_with(post, settings, &StopRule::FIXED, run)
 }
 
 /// [`sample_posterior`] with the chains' length decided by `stop` (`burn_in` and
-/// `samples` then maxima). Identical for a seed whatever the thread count.
+/// `samples` then maxima). Identical for a run whatever the thread count.
 pub fn sample_posterior_with<P: Posterior>(
     post: &P,
     settings: &GibbsSettings,
     stop: &StopRule,
-    seed: u64,
+    run: Stream,
 ) -> crate::Result<Samples> {
     settings.validate()?;
     stop.validate()?;
@@ -299,7 +301,7 @@ pub fn sample_posterior_with<P: Posterior>(
             if !settings.jumps || post.is_given(i) || post.n_placements(i) < 2 {
                 return Ok(None);
             }
-            let mut rng = crate::rng::stream(seed, "gibbs-jumps", i as u64);
+            let mut rng = run.child("gibbs-jumps", i as u64).rng();
             JumpProposal::new(post, &p0, i, &mut rng).map(Some)
         })
         .collect::<crate::Result<_>>()?;
@@ -320,7 +322,7 @@ pub fn sample_posterior_with<P: Posterior>(
         let outputs = (0..settings.chains)
             .into_par_iter()
             .map(|k| {
-                let rng = crate::rng::stream(seed, "gibbs", k as u64);
+                let rng = GibbsSettings::chain_rng(&run, k);
                 let mut chain = Chain::new(&shared, rng)?;
                 let mut out = chain.output();
                 chain.burn(settings.burn_in, None)?;
@@ -331,7 +333,7 @@ pub fn sample_posterior_with<P: Posterior>(
             .collect::<crate::Result<_>>()?;
         (outputs, settings.burn_in, settings.samples)
     } else {
-        run_until_converged(&shared, stop, seed)?
+        run_until_converged(&shared, stop, run)?
     };
     let mut samples = merge(outputs, settings.chains * kept, fixed_evals);
     samples.burn_in = burn_in;
@@ -376,7 +378,7 @@ fn same_place<P: Posterior>(post: &P, i: usize, a: Option<usize>, b: Option<usiz
 fn run_until_converged<P: Posterior>(
     shared: &Shared<'_, P>,
     stop: &StopRule,
-    seed: u64,
+    run: Stream,
 ) -> crate::Result<(Vec<ChainOutput>, usize, usize)> {
     let set = shared.settings;
     struct Run<'s, 'a, P: Posterior> {
@@ -387,7 +389,7 @@ fn run_until_converged<P: Posterior>(
     let mut runs: Vec<Run<'_, '_, P>> = (0..set.chains)
         .into_par_iter()
         .map(|k| {
-            let rng = crate::rng::stream(seed, "gibbs", k as u64);
+            let rng = GibbsSettings::chain_rng(&run, k);
             let chain = Chain::new(shared, rng)?;
             let out = chain.output();
             Ok(Run {

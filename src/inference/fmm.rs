@@ -15,7 +15,9 @@
 //! free, as in the DP.
 
 use super::psi_rows::{bad_psi, RowCache};
+use super::sampler::SamplerSettings;
 use super::Posterior;
+use crate::rng::Stream;
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -81,13 +83,14 @@ pub struct FmmResult {
     pub restart: usize,
 }
 
-/// Fits Eq. 5 on `post` by EM; restart `r` draws from `crate::rng::stream(seed, "fmm", r)`.
+/// Fits Eq. 5 on `post` by EM; restart `r` draws from `run.child("fmm", r)`
+/// ([`SamplerSettings::chain_rng`]).
 /// Restarts run in parallel; the best log-likelihood wins (the lowest restart on a
 /// tie), so the result is the same for any thread count.
 pub fn fit_fmm<P: Posterior>(
     post: &P,
     settings: &FmmSettings,
-    seed: u64,
+    run: Stream,
 ) -> crate::Result<FmmResult> {
     settings.validate()?;
     let n = post.n_objects();
@@ -109,7 +112,7 @@ pub fn fit_fmm<P: Posterior>(
     let fits: Vec<Fit> = (0..settings.restarts)
         .into_par_iter()
         .map(|r| {
-            let rng = crate::rng::stream(seed, "fmm", r as u64);
+            let rng = FmmSettings::chain_rng(&run, r);
             Em::new(post, settings.components, rng).fit(settings.iterations)
         })
         .collect::<crate::Result<_>>()?;

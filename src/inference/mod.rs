@@ -49,6 +49,7 @@ mod dp_settings;
 pub mod fmm;
 mod jump_proposal;
 mod psi_rows;
+mod sampler;
 
 pub(crate) use conflict_index::ConflictIndex;
 pub use dp_gibbs::{
@@ -56,6 +57,7 @@ pub use dp_gibbs::{
     StopRule,
 };
 pub use fmm::{fit_fmm, FmmResult, FmmSettings};
+pub use sampler::{DpSampler, SamplerSettings};
 
 /// One scene's posterior, as the samplers see it.
 ///

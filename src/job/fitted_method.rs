@@ -80,8 +80,8 @@ impl FittedMethod {
     pub fn arrange(
         &self,
         task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
+        run: crate::rng::Stream,
     ) -> Result<Arrangement> {
-        self.placer.arrange(task, rng)
+        self.placer.arrange(task, run)
     }
 }

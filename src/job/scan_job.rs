@@ -29,11 +29,11 @@ impl PreparedScan {
         }
     }
 
-    /// Places and explains the objects with `method`; `seed` seeds the method's one
-    /// RNG stream (`arrange`, 0); `model_name` is recorded in the report.
+    /// Places and explains the objects with `method` on the run `Stream::root(seed)
+    /// .child("arrange", 0)`; `model_name` is recorded in the report.
     pub fn arrange(&self, method: &FittedMethod, seed: u64, model_name: &str) -> Result<JobResult> {
-        let mut rng = crate::rng::stream(seed, "arrange", 0);
-        let arrangement = method.arrange(&self.task(), &mut rng)?;
+        let run = crate::rng::Stream::root(seed).child("arrange", 0);
+        let arrangement = method.arrange(&self.task(), run)?;
         let mut timings = self.timings.clone();
         for (name, t) in &arrangement.timings_ms {
             timings.push(name, *t);

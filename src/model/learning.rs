@@ -9,7 +9,7 @@ use crate::humans::{Activity, Joint, PoseCandidate, PoseSet, PoseType};
 use crate::inference::{GibbsSettings, Samples};
 use crate::math::Point3;
 use crate::objects::Category;
-use rand::RngCore;
+use crate::rng::Stream;
 use rayon::prelude::*;
 
 /// One weighted observation for Eq. 4: an object and the pose (with activity) it was
@@ -351,9 +351,9 @@ pub fn mean_log_likelihood(model: &HumanModel, observations: &[Observation]) -> 
     s / w
 }
 
-/// The seed of scene `scene` at iteration `iteration` of [`learn`].
-fn scene_seed(seed: u64, iteration: usize, scene: usize) -> u64 {
-    crate::rng::stream(seed, "learn", ((iteration as u64) << 32) ^ scene as u64).next_u64()
+/// The run of scene `scene` at iteration `iteration` of [`learn`].
+fn scene_run(seed: u64, iteration: usize, scene: usize) -> Stream {
+    Stream::root(seed).child("learn", ((iteration as u64) << 32) ^ scene as u64)
 }
 
 /// One scene's weighted observations: each object with each pose it was assigned
@@ -362,14 +362,14 @@ fn scene_observations<F>(
     model: &HumanModel,
     scene: &TrainingScene,
     gibbs: &GibbsSettings,
-    seed: u64,
+    run: Stream,
     sampler: &F,
 ) -> crate::Result<Vec<Observation>>
 where
-    F: Fn(&ScenePosterior, &GibbsSettings, u64) -> crate::Result<Samples> + Sync,
+    F: Fn(&ScenePosterior, &GibbsSettings, Stream) -> crate::Result<Samples> + Sync,
 {
     let post = ScenePosterior::new(model, &scene.poses, scene.objects.clone());
-    let samples = sampler(&post, gibbs, seed)?;
+    let samples = sampler(&post, gibbs, run)?;
     let mut out = Vec::new();
     for (i, o) in scene.objects.iter().enumerate() {
         let at = o.placements[0];
@@ -399,7 +399,7 @@ where
 /// refit Theta on all samples, until the mean log-likelihood stops improving.
 ///
 /// Each iteration samples every scene with `settings.gibbs` (alpha taken from the
-/// current model) on the stream `crate::rng::stream(seed, "learn", iteration << 32 ^
+/// current model) on the run `Stream::root(seed).child("learn", iteration << 32 ^
 /// scene)`, in parallel (collected in scene order, so the result does not depend on
 /// the thread count), then [`fit_theta`] with `init` as the guarding prior. Stops
 /// after `iterations`, or when the mean log-likelihood per object improves by less
@@ -413,8 +413,8 @@ pub fn learn(
     seed: u64,
 ) -> crate::Result<HumanModel> {
     settings.gibbs.validate()?;
-    learn_with(scenes, init, settings, seed, |post, gibbs, seed| {
-        crate::inference::sample_posterior(post, gibbs, seed)
+    learn_with(scenes, init, settings, seed, |post, gibbs, run| {
+        crate::inference::sample_posterior(post, gibbs, run)
     })
 }
 
@@ -430,7 +430,7 @@ pub fn learn_with<F>(
     sampler: F,
 ) -> crate::Result<HumanModel>
 where
-    F: Fn(&ScenePosterior, &GibbsSettings, u64) -> crate::Result<Samples> + Sync,
+    F: Fn(&ScenePosterior, &GibbsSettings, Stream) -> crate::Result<Samples> + Sync,
 {
     settings.validate()?;
     for (k, sc) in scenes.iter().enumerate() {
@@ -471,9 +471,7 @@ where
         let per_scene: Vec<crate::Result<Vec<Observation>>> = used
             .par_iter()
             .enumerate()
-            .map(|(k, sc)| {
-                scene_observations(&model, sc, &gibbs, scene_seed(seed, it, k), &sampler)
-            })
+            .map(|(k, sc)| scene_observations(&model, sc, &gibbs, scene_run(seed, it, k), &sampler))
             .collect();
         let mut obs = Vec::new();
         for r in per_scene {

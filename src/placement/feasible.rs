@@ -267,9 +267,9 @@ macro_rules! greedy_placer {
             fn place(
                 &self,
                 task: &$crate::placement::PlacementTask<'_>,
-                rng: &mut $crate::rng::Rng,
+                run: $crate::rng::Stream,
             ) -> $crate::Result<Vec<$crate::placement::Placement>> {
-                $crate::placement::feasible::place_greedy(task, rng, self)
+                $crate::placement::feasible::place_greedy(task, &mut run.rng(), self)
             }
         }
     };

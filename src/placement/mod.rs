@@ -152,11 +152,12 @@ pub trait Placer: Send + Sync {
     fn name(&self) -> &'static str;
     /// Places every instance of `task.request`, one [`Placement`] per instance, in
     /// request order. Placed objects are feasible candidates that overlap neither
-    /// `task.given` nor each other. Deterministic for a given `rng` state.
+    /// `task.given` nor each other. Deterministic for a run: a baseline draws from
+    /// `run.rng()`, a sampler splits `run` into its chains.
     fn place(
         &self,
         task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
+        run: crate::rng::Stream,
     ) -> crate::Result<Vec<Placement>>;
 
     /// Places `task` and explains it: the human-context methods give the pose behind
@@ -164,10 +165,10 @@ pub trait Placer: Send + Sync {
     fn arrange(
         &self,
         task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
+        run: crate::rng::Stream,
     ) -> crate::Result<Arrangement> {
         let clock = std::time::Instant::now();
-        let placements = self.place(task, rng)?;
+        let placements = self.place(task, run)?;
         Ok(Arrangement::placements_only(
             placements,
             clock.elapsed().as_secs_f64() * 1e3,

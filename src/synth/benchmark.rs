@@ -23,7 +23,6 @@ use crate::objects::{blocking_unknown, check_placement, CandidateSettings};
 use crate::scene::OrientedBox;
 use crate::synth::office_clouds::{write_color_png, write_depth_png, PartRecord};
 use crate::{Error, Perception, PerceptionConfig, Result, Scene};
-use rand::Rng as _;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -122,7 +121,9 @@ pub fn room_plan(n: usize) -> Vec<RoomSlot> {
 
 /// The seed of one room, from the benchmark seed, its type and index.
 pub fn room_seed(seed: u64, room_type: RoomType, index: usize) -> u64 {
-    crate::rng::stream(seed, &format!("synth-{}", room_type.name()), index as u64).random()
+    crate::rng::Stream::root(seed)
+        .child(&format!("synth-{}", room_type.name()), index as u64)
+        .key()
 }
 
 /// Places a room's objects: returns the object list and the labellings. The default,
@@ -295,12 +296,12 @@ pub fn synth_room(
         let seed = if attempt == 0 {
             room_seed(settings.seed, slot.room_type, slot.index)
         } else {
-            crate::rng::stream(
-                settings.seed,
-                &format!("synth-{}-retry", slot.room_type.name()),
-                slot.index as u64 * MAX_ATTEMPTS + attempt,
-            )
-            .random()
+            crate::rng::Stream::root(settings.seed)
+                .child(
+                    &format!("synth-{}-retry", slot.room_type.name()),
+                    slot.index as u64 * MAX_ATTEMPTS + attempt,
+                )
+                .key()
         };
         match synth_room_from_seed(slot, seed, settings, labeller) {
             Ok(mut room) => {

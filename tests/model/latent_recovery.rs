@@ -83,7 +83,7 @@ fn scenes(n: usize, seed: u64) -> Vec<TrainingScene> {
 fn one_pose_sampler(
     post: &ScenePosterior,
     _: &GibbsSettings,
-    _: u64,
+    _: place_cloud::rng::Stream,
 ) -> place_cloud::Result<Samples> {
     let n = post.n_objects();
     let lw: Vec<f64> = (0..post.n_poses())

@@ -2,21 +2,79 @@
 //! marginal, the FMM's, `dp+obj`'s object context, and the heat maps people see.
 
 use super::{free_pos, Slot};
-use crate::inference::{Posterior, Samples};
+use crate::inference::{FmmResult, Posterior, SamplerSettings, Samples};
 use crate::model::ScenePosterior;
 use crate::placement::arrangement_choice::Distribution;
 use crate::placement::feasible::{Instance, ScoreContext, Scorer};
 use crate::placement::object_context::ObjectContextPlacer;
 use crate::placement::{HeatPoint, PlacedObject, UsedPose};
 
+/// What the placer takes from a sampler's run: each free instance's distribution, the
+/// poses that explain them, and the sweeps (DP) or restarts (FMM) it took.
+pub(super) struct Mixture {
+    pub distributions: Vec<Distribution>,
+    pub used: Vec<UsedPose>,
+    pub sweeps: usize,
+}
+
+/// A sampler's output, read as a [`Mixture`].
+pub(super) trait MixtureOutput {
+    fn mixture(&self, post: &ScenePosterior<'_>, n_given: usize, chains: usize) -> Mixture;
+}
+
+impl MixtureOutput for Samples {
+    fn mixture(&self, post: &ScenePosterior<'_>, n_given: usize, _chains: usize) -> Mixture {
+        Mixture {
+            distributions: dp_distributions(post, self, n_given),
+            used: used_poses(post, self),
+            sweeps: self.sweeps,
+        }
+    }
+}
+
+impl MixtureOutput for FmmResult {
+    fn mixture(&self, post: &ScenePosterior<'_>, n_given: usize, chains: usize) -> Mixture {
+        let used = (self.poses.iter().zip(&self.weights))
+            .map(|(&h, &w)| {
+                let (g, activity) = post.pose_of(h);
+                UsedPose {
+                    pose: post.poses.candidates[g],
+                    activity,
+                    count: (w * 1000.0).round() as u64,
+                }
+            })
+            .collect();
+        Mixture {
+            distributions: fmm_distributions(post, self, n_given),
+            used,
+            sweeps: chains,
+        }
+    }
+}
+
+/// Runs `sampler` on `post` as the run `run` (the DP's chains or the FMM's restarts,
+/// the one path for both), timed as its chain stage.
+pub(super) fn mixture<S>(
+    sampler: &S,
+    post: &ScenePosterior<'_>,
+    n_given: usize,
+    run: crate::rng::Stream,
+    lap: &mut impl FnMut(&'static str, &mut Vec<(&'static str, f64)>),
+    timings: &mut Vec<(&'static str, f64)>,
+) -> crate::Result<Mixture>
+where
+    S: SamplerSettings,
+    S::Output: MixtureOutput,
+{
+    let out = sampler.sample(post, run)?;
+    lap(S::CHAIN_STAGE, timings);
+    Ok(out.mixture(post, n_given, sampler.num_chains()))
+}
+
 /// The DP's per-instance distributions: the Rao-Blackwellised placement marginal
 /// (each recorded kept sweep's full conditional of O given its pose, averaged), keeping the
 /// candidates within a factor 1000 of the best and at most [`SUPPORT_MAX`] of them.
-pub(super) fn dp_distributions(
-    post: &ScenePosterior<'_>,
-    s: &Samples,
-    n_given: usize,
-) -> Vec<Distribution> {
+fn dp_distributions(post: &ScenePosterior<'_>, s: &Samples, n_given: usize) -> Vec<Distribution> {
     (n_given..post.n_objects())
         .map(|i| {
             let total = s.conditional_sweeps.max(1) as f64;
@@ -112,9 +170,9 @@ pub(super) fn sparsify(w: &mut [f64], max: usize) {
 }
 
 /// The FMM's per-instance distributions, with the best component as explanation.
-pub(super) fn fmm_distributions(
+fn fmm_distributions(
     post: &ScenePosterior<'_>,
-    fit: &crate::inference::FmmResult,
+    fit: &FmmResult,
     n_given: usize,
 ) -> Vec<Distribution> {
     (n_given..post.n_objects())
@@ -191,7 +249,7 @@ pub(super) fn heat_of(
 }
 
 /// Every pose the samples used, most used first.
-pub(super) fn used_poses(post: &ScenePosterior<'_>, s: &Samples) -> Vec<UsedPose> {
+fn used_poses(post: &ScenePosterior<'_>, s: &Samples) -> Vec<UsedPose> {
     let mut counts: std::collections::BTreeMap<usize, u64> = Default::default();
     for per in &s.pose_counts {
         for &(h, c) in per {

@@ -2,13 +2,12 @@
 //! the DP's chains or the FMM's EM, and the conflict-free choice (SPEC 3.9).
 
 use super::distributions::{
-    dp_distributions, fmm_distributions, heat_of, object_context_probs, uniform_distributions,
-    used_poses, viewer_distributions,
+    heat_of, mixture, object_context_probs, uniform_distributions, viewer_distributions,
 };
 use super::support::{walkway_factor, RAISED_CATEGORIES, REACH_TOP};
 use super::{free_pos, given_slot, spread, HumanPlacer, Slot, Variant};
 use crate::humans::{PoseSet, PoseSettings};
-use crate::inference::{fit_fmm, sample_posterior_with, Posterior};
+use crate::inference::{DpSampler, Posterior};
 use crate::model::{best_ln_psi, SupportPrior};
 use crate::model::{ObjectSlot, ScenePosterior, SlotPlacement};
 use crate::objects::{Candidate, Category};
@@ -16,11 +15,11 @@ use crate::placement::arrangement_choice::{choose_arrangement, Choice, Distribut
 use crate::placement::feasible::{is_free, ScoreContext};
 use crate::placement::room_info::RoomInfo;
 use crate::placement::{
-    Arrangement, Explanation, Method, Outcome, PlacedObject, Placement, PlacementTask, Placer,
-    UsedPose, POSES_REPORTED,
+    Arrangement, Explanation, Outcome, PlacedObject, Placement, PlacementTask, Placer, UsedPose,
+    POSES_REPORTED,
 };
+use crate::rng::Stream;
 use crate::scene::{Furniture, SurfaceKind};
-use rand::Rng as _;
 use std::time::Instant;
 
 impl HumanPlacer {
@@ -29,10 +28,9 @@ impl HumanPlacer {
     pub fn arrange_with(
         &self,
         task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
+        run: Stream,
         omegas: &[f64],
     ) -> crate::Result<Vec<Arrangement>> {
-        let seed: u64 = rng.random();
         let mut timings = Vec::new();
         let mut clock = Instant::now();
         let mut lap = |name: &'static str, t: &mut Vec<(&'static str, f64)>| {
@@ -106,24 +104,24 @@ impl HumanPlacer {
             ));
             (uniform_distributions(&post, n_given), 0)
         } else if self.variant == Variant::Fmm {
-            let fit = fit_fmm(&post, &self.settings.fmm, seed)?;
-            lap(Method::Fmm.name(), &mut timings);
-            let d = fmm_distributions(&post, &fit, n_given);
-            for (k, &h) in fit.poses.iter().enumerate() {
-                let (g, activity) = post.pose_of(h);
-                used.push(UsedPose {
-                    pose: poses.candidates[g],
-                    activity,
-                    count: (fit.weights[k] * 1000.0).round() as u64,
-                });
-            }
-            (d, self.settings.fmm.restarts)
+            let mixture = mixture(
+                &self.settings.fmm,
+                &post,
+                n_given,
+                run,
+                &mut lap,
+                &mut timings,
+            )?;
+            used = mixture.used;
+            (mixture.distributions, mixture.sweeps)
         } else {
-            let samples =
-                sample_posterior_with(&post, &self.settings.gibbs, &self.settings.stop, seed)?;
-            lap("gibbs", &mut timings);
-            used = used_poses(&post, &samples);
-            (dp_distributions(&post, &samples, n_given), samples.sweeps)
+            let dp = DpSampler {
+                gibbs: self.settings.gibbs,
+                stop: self.settings.stop,
+            };
+            let mixture = mixture(&dp, &post, n_given, run, &mut lap, &mut timings)?;
+            used = mixture.used;
+            (mixture.distributions, mixture.sweeps)
         };
 
         let mut dists = dists;
@@ -578,21 +576,13 @@ impl Placer for HumanPlacer {
         self.variant.method().name()
     }
 
-    fn place(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Vec<Placement>> {
-        Ok(self.arrange(task, rng)?.placements)
+    fn place(&self, task: &PlacementTask<'_>, run: Stream) -> crate::Result<Vec<Placement>> {
+        Ok(self.arrange(task, run)?.placements)
     }
 
     /// Places `task` and explains each placement.
-    fn arrange(
-        &self,
-        task: &PlacementTask<'_>,
-        rng: &mut crate::rng::Rng,
-    ) -> crate::Result<Arrangement> {
-        let mut v = self.arrange_with(task, rng, &[self.omega])?;
+    fn arrange(&self, task: &PlacementTask<'_>, run: Stream) -> crate::Result<Arrangement> {
+        let mut v = self.arrange_with(task, run, &[self.omega])?;
         Ok(v.remove(0))
     }
 

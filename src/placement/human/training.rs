@@ -8,6 +8,7 @@ use crate::placement::room_info::RoomInfo;
 use crate::placement::{
     Arrangement, Example, Method, Outcome, PlacedObject, PlacementTask, Placer,
 };
+use crate::rng::Stream;
 
 /// The labelled objects of `examples` as training scenes (every object given).
 pub fn training_scenes(examples: &[Example<'_>]) -> Vec<TrainingScene> {
@@ -82,8 +83,8 @@ pub fn train_fmm(
             .enumerate()
             .map(|(s, scene)| {
                 let post = ScenePosterior::new(&model, &scene.poses, scene.objects.clone());
-                let fit_seed = seed ^ ((it as u64) << 32) ^ s as u64;
-                let fit = fit_fmm(&post, &settings.fmm, fit_seed)?;
+                let run = Stream::root(seed ^ ((it as u64) << 32) ^ s as u64);
+                let fit = fit_fmm(&post, &settings.fmm, run)?;
                 let mut obs = Vec::new();
                 for (i, slot) in scene.objects.iter().enumerate() {
                     let p = slot.placements[0];
@@ -183,8 +184,8 @@ pub(super) fn choose_omega(
 ) -> crate::Result<f64> {
     let mut errors = [0.0f64; OMEGAS.len()];
     let n = for_each_held_out(examples, 8, |task, k, target| {
-        let mut rng = crate::rng::stream(seed, "omega", k);
-        let outs = placer.arrange_with(task, &mut rng, &OMEGAS)?;
+        let run = Stream::root(seed).child("omega", k);
+        let outs = placer.arrange_with(task, run, &OMEGAS)?;
         for (w, out) in outs.iter().enumerate() {
             errors[w] += held_out_error(out, target);
         }
@@ -218,8 +219,8 @@ pub(super) fn choose_support_weight(
         let mut p = placer.clone();
         p.settings.support_weight = beta;
         for_each_held_out(examples, 4, |task, k, target| {
-            let mut rng = crate::rng::stream(seed, "support-weight", k);
-            errors[w] += held_out_error(&p.arrange(task, &mut rng)?, target);
+            let run = Stream::root(seed).child("support-weight", k);
+            errors[w] += held_out_error(&p.arrange(task, run)?, target);
             Ok(())
         })?;
     }
