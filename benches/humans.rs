@@ -30,7 +30,7 @@ fn report(name: &str, scene: &Scene) {
 }
 
 fn poses(c: &mut Criterion) {
-    let perception = Perception::new(&PerceptionConfig::default());
+    let perception = Perception::new(&PerceptionConfig::default()).unwrap();
     let mut scenes: Vec<(&str, Scene)> = Vec::new();
     let office = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/clouds/pcl/office1.pcd");
     if office.exists() {

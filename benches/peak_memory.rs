@@ -37,6 +37,7 @@ fn write_room(n: usize, path: &Path) {
 fn child(path: &Path) {
     let cloud = read_scan(&ScanSource::File(path.to_path_buf())).expect("read the room");
     let scene = Perception::new(&PerceptionConfig::default())
+        .unwrap()
         .run(&cloud)
         .expect("perceive the room");
     println!("{} {} {}", cloud.len(), peak_rss(), scene.surfaces.len());

@@ -49,7 +49,7 @@ fn pipeline(c: &mut Criterion) {
         .iter()
         .map(|r| (r.category, catalogue.size_of(r)))
         .collect();
-    let perception = Perception::new(&PerceptionConfig::default());
+    let perception = Perception::new(&PerceptionConfig::default()).unwrap();
 
     // One run up front: print the per-stage split so the bench log carries it.
     let cloud = read_ply(&path).unwrap();

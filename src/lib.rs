@@ -30,7 +30,7 @@
 //!
 //! // A generated office, scanned by a virtual depth sensor (committed in clouds/).
 //! let raw = read_scan(&ScanSource::File("clouds/office_small.ply".into()))?;
-//! let scene = Perception::new(&PerceptionConfig::default()).run(&raw)?;
+//! let scene = Perception::new(&PerceptionConfig::default())?.run(&raw)?;
 //! let desk = scene.surfaces.iter().find(|s| s.kind == SurfaceKind::Table).unwrap();
 //! assert!((desk.height - 0.73).abs() < 0.03); // metres above the floor
 //!

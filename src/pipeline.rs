@@ -47,6 +47,37 @@ impl Default for PerceptionConfig {
     }
 }
 
+impl PerceptionConfig {
+    /// Smallest and largest `downsample`, metres.
+    pub const DOWNSAMPLE_RANGE: std::ops::RangeInclusive<f32> = 0.001..=0.5;
+
+    /// An error naming the bad setting, or Ok: `downsample` within
+    /// [`Self::DOWNSAMPLE_RANGE`], `gravity.up_hint` a direction
+    /// ([`crate::scene::unit_up`]), `single_view` finite.
+    pub fn validate(&self) -> crate::Result<()> {
+        let (lo, hi) = Self::DOWNSAMPLE_RANGE.into_inner();
+        let v = self.downsample;
+        if !(v.is_finite() && Self::DOWNSAMPLE_RANGE.contains(&v)) {
+            return Err(crate::Error::invalid(
+                "downsample",
+                format!("must be between {lo} and {hi} metres, got {v}"),
+            ));
+        }
+        if let Some(up) = self.gravity.up_hint {
+            crate::scene::unit_up(up)?;
+        }
+        if let Some(o) = self.single_view {
+            if !o.iter().all(|x| x.is_finite()) {
+                return Err(crate::Error::invalid(
+                    "single_view",
+                    format!("the view origin must be finite, got {o:?}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A perceived scene in the canonical frame (z up, floor at z = 0).
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -71,9 +102,10 @@ pub struct Perception {
 }
 
 impl Perception {
-    /// A pipeline with `config`.
-    pub fn new(config: &PerceptionConfig) -> Self {
-        Perception { config: *config }
+    /// A pipeline with `config`, or the error of [`PerceptionConfig::validate`].
+    pub fn new(config: &PerceptionConfig) -> crate::Result<Self> {
+        config.validate()?;
+        Ok(Perception { config: *config })
     }
 
     /// Its settings.

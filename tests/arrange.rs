@@ -76,6 +76,7 @@ fn v3(v: &Value) -> [f32; 3] {
 fn assert_physically_valid(scan: &Path, report: &Value) {
     let raw = read_scan(&ScanSource::File(scan.to_path_buf())).unwrap();
     let scene = Perception::new(&PerceptionConfig::default())
+        .unwrap()
         .run(&raw)
         .unwrap();
     let mut pts = raw.points.clone();

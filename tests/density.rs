@@ -145,6 +145,7 @@ fn summary(surfaces: &[Surface]) -> Vec<(SurfaceKind, f32, f32)> {
 
 fn surfaces_of(raw: &PointCloud) -> Vec<(SurfaceKind, f32, f32)> {
     let scene = Perception::new(&PerceptionConfig::default())
+        .unwrap()
         .run(raw)
         .expect("perception");
     summary(&scene.surfaces)
@@ -224,7 +225,10 @@ fn perceive_at(raw: &PointCloud, voxel: f32) -> (Vec<(SurfaceKind, f32, f32)>, V
         downsample: voxel,
         ..PerceptionConfig::default()
     };
-    let scene = Perception::new(&config).run(raw).expect("perception");
+    let scene = Perception::new(&config)
+        .unwrap()
+        .run(raw)
+        .expect("perception");
     (summary(&scene.surfaces), scene.frame.warnings)
 }
 

@@ -802,7 +802,7 @@ fn eval_command_rejects_bad_flags_helpfully() {
     };
     let (usage, err) = base(&["--folds", "1"]);
     assert!(
-        usage && err.contains("--folds 1") && err.contains("at least 2"),
+        usage && err.contains("--folds: ") && err.contains("at least 2 folds, got 1"),
         "{err}"
     );
     let (usage, err) = base(&["--folds", "4"]);

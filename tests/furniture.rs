@@ -19,6 +19,7 @@ fn perceive(parts: Vec<place_cloud::synth::Part>, target: [f32; 3]) -> Vec<Surfa
     let room = Room::from_parts("bedroom", [5.0, 5.0], 2.6, all);
     let cloud = view(&room, [2.5, 0.4, 1.6], target, 320, 240);
     Perception::new(&PerceptionConfig::default())
+        .unwrap()
         .run(&cloud)
         .expect("perceived")
         .surfaces

@@ -608,9 +608,11 @@ fn mutants_of_real_and_committed_clouds_never_panic_or_hang() {
             if t.mutants % perceive_every == 0 && t.perceived < MAX_PERCEIVED {
                 let small = strided(&cloud, 20_000);
                 t.perceived += 1;
-                if let Err(p) =
-                    guarded(|| Perception::new(&PerceptionConfig::default()).run(&small))
-                {
+                if let Err(p) = guarded(|| {
+                    Perception::new(&PerceptionConfig::default())
+                        .unwrap()
+                        .run(&small)
+                }) {
                     t.failures
                         .push(format!("{what}: perception panicked at {p}"));
                 }

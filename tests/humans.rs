@@ -15,6 +15,7 @@ use std::time::Instant;
 fn perceive(path: &std::path::Path) -> Scene {
     let raw = read_scan(&ScanSource::File(path.to_path_buf())).unwrap();
     Perception::new(&PerceptionConfig::default())
+        .unwrap()
         .run(&raw)
         .unwrap()
 }

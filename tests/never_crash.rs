@@ -82,7 +82,7 @@ fn arrange_and_check_with(
         seed,
         ..PerceptionConfig::default()
     };
-    let scene = match Perception::new(&config).run(cloud) {
+    let scene = match Perception::new(&config).unwrap().run(cloud) {
         Ok(s) => s,
         // A scan perception refuses (too few points, no plane) is a clean error.
         Err(e) => {

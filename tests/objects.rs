@@ -933,6 +933,7 @@ fn office1_candidates_desk_and_floor_and_never_inside_the_scan() {
     let path = crate::shared_or_skip!("pcl/office1.pcd");
     let raw = place_cloud::cloud::read_pcd(&path).unwrap();
     let scene = place_cloud::Perception::new(&Default::default())
+        .unwrap()
         .run(&raw)
         .unwrap();
     let g = &scene.voxels;
@@ -1098,6 +1099,7 @@ fn raw_points_in_candidates(
     let path = crate::util::shared_cloud(rel)?;
     let raw = place_cloud::cloud::read_pcd(&path).unwrap();
     let scene = place_cloud::Perception::new(&Default::default())
+        .unwrap()
         .run(&raw)
         .unwrap();
     let voxels = if from_raw {

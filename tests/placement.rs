@@ -95,6 +95,7 @@ fn office_small() -> &'static Fixture {
         let world_from_cloud = Matrix4::from_row_slice(&w);
         let raw = place_cloud::cloud::read_ply(&repo_cloud("office_small.ply")).unwrap();
         let scene = Perception::new(&Default::default())
+            .unwrap()
             .run(&raw)
             .unwrap();
         let c = scene.frame.canonical_from_sensor.to_homogeneous();
@@ -109,6 +110,7 @@ fn office1() -> Option<&'static Fixture> {
         let path = crate::util::shared_cloud("pcl/office1.pcd")?;
         let raw = place_cloud::cloud::read_pcd(&path).unwrap();
         let scene = Perception::new(&Default::default())
+            .unwrap()
             .run(&raw)
             .unwrap();
         Some(Fixture::new("office1", scene, Matrix4::identity()))
@@ -778,6 +780,7 @@ fn the_solid_field_ignores_the_edge_of_the_view_and_finds_the_wall() {
         120,
     );
     let scene = Perception::new(&place_cloud::PerceptionConfig::default())
+        .unwrap()
         .run(&cloud)
         .unwrap();
     let floor = scene

@@ -836,6 +836,7 @@ fn world_frame_room_with_origin_on_the_floor_keeps_z_up() {
     }
     let raw = PointCloud::from_points(points);
     let scene = place_cloud::Perception::new(&Default::default())
+        .unwrap()
         .run(&raw)
         .unwrap();
     assert_eq!(scene.frame.source, UpSource::Floor);

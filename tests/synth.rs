@@ -730,6 +730,7 @@ fn labels_on_disk_pass_the_perception_check_of_their_scan() {
         let scene = SceneFile::load(&dir.join(&slot.name).join("scene.json")).unwrap();
         let cloud = read_scan(&ScanSource::File(dir.join(&slot.name).join(&scene.scan))).unwrap();
         let perceived = Perception::new(&PerceptionConfig::default())
+            .unwrap()
             .run(&cloud)
             .unwrap();
         let world_from_scan = rigid_from_row_major(&scene.world_from_scan);

@@ -26,5 +26,6 @@ mod render_arrangement;
 mod rgbd_sets;
 mod scene;
 mod schemas;
+mod settings;
 mod synth;
 mod util;

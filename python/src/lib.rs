@@ -11,6 +11,7 @@ mod report_objects;
 
 use cloud_arrays::{cloud_from_arrays, cloud_to_dict, ArrayGuards, Arrays, Organised};
 use place_cloud::cloud::{read_scan, PointCloud, ScanSource};
+use place_cloud::job::setting_flags::as_flag;
 use place_cloud::job::{prepare_cloud, prepare_scan, FittedMethod, ScanSettings};
 use place_cloud::model::HumanModel;
 use place_cloud::placement::Method;
@@ -30,6 +31,17 @@ fn py_err(e: place_cloud::Error) -> PyErr {
     match e {
         place_cloud::Error::Io { .. } => PyOSError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// A library error about a setting, named by the keyword that set it.
+fn keyword_err(e: place_cloud::Error) -> PyErr {
+    match &e {
+        place_cloud::Error::Invalid { name, .. } => {
+            let keyword = if *name == "downsample" { "voxel" } else { name };
+            PyValueError::new_err(as_flag(keyword, &e))
+        }
+        _ => py_err(e),
     }
 }
 
@@ -112,16 +124,13 @@ fn parse_up(up: &Bound<'_, PyAny>) -> PyResult<[f32; 3]> {
             PyValueError::new_err("up: expected three numbers x, y, z or a string \"x,y,z\"")
         })?,
     };
-    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+    if v.len() != 3 {
         return Err(PyValueError::new_err(format!(
-            "up: expected three finite numbers x, y, z, got {v:?}"
+            "up: expected three numbers x, y, z, got {v:?}"
         )));
     }
-    let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if n < 1e-6 {
-        return Err(PyValueError::new_err("up: the up vector must not be zero"));
-    }
-    Ok([v[0], v[1], v[2]].map(|x| (x / n) as f32))
+    place_cloud::scene::unit_up([v[0] as f32, v[1] as f32, v[2] as f32])
+        .map_err(|e| PyValueError::new_err(as_flag("up", &e)))
 }
 
 fn inputs(
@@ -130,11 +139,6 @@ fn inputs(
     up: Option<&Bound<'_, PyAny>>,
     voxel: f32,
 ) -> PyResult<Inputs> {
-    if !(voxel.is_finite() && (0.001..=0.5).contains(&voxel)) {
-        return Err(PyValueError::new_err(format!(
-            "voxel {voxel}: must be between 0.001 and 0.5 metres"
-        )));
-    }
     let mut config = PerceptionConfig {
         downsample: voxel,
         seed,
@@ -143,6 +147,7 @@ fn inputs(
     if let Some(up) = up {
         config.gravity.up_hint = Some(parse_up(up)?);
     }
+    config.validate().map_err(keyword_err)?;
     Ok(Inputs {
         objects: match objects {
             Some(o) => parse_objects(o)?,

@@ -5,6 +5,7 @@ use super::Usage;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use place_cloud::cloud::{DepthSettings, ScanSource, DEFAULT_DEPTH_TRUNC_M};
+use place_cloud::job::ScanSettings;
 use place_cloud::objects::{self, Catalogue, ObjectRequest};
 use place_cloud::placement::{method, Method};
 use place_cloud::PerceptionConfig;
@@ -426,16 +427,6 @@ pub struct ScanFlags {
 
 /// Checks the scan flags on their own.
 pub fn validate_scan_flags(seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanFlags> {
-    if f.max_points == 0 {
-        return Err(Usage("--max-points 0: must be at least 1".into()).into());
-    }
-    if !(f.voxel.is_finite() && (0.001..=0.5).contains(&f.voxel)) {
-        return Err(Usage(format!(
-            "--voxel {}: must be between 0.001 and 0.5 metres",
-            f.voxel
-        ))
-        .into());
-    }
     let mut config = PerceptionConfig {
         downsample: f.voxel,
         seed,
@@ -458,7 +449,7 @@ pub fn validate_scan_flags(seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanFl
         Some(p) => Catalogue::from_file(p)?,
         None => Catalogue::default(),
     };
-    Ok(ScanFlags {
+    let flags = ScanFlags {
         catalogue,
         units_scale: match f.units {
             None | Some(Units::M) => None,
@@ -470,10 +461,25 @@ pub fn validate_scan_flags(seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanFl
         depth,
         depth_given: f.depth_scale.is_some() || f.depth_trunc.is_some(),
         max_points: f.max_points,
-    })
+    };
+    flags
+        .scan_settings()
+        .validate()
+        .map_err(super::flag_error)?;
+    Ok(flags)
 }
 
 impl ScanFlags {
+    /// How each scan is read and perceived under these flags.
+    pub fn scan_settings(&self) -> ScanSettings {
+        ScanSettings {
+            config: self.config,
+            catalogue: self.catalogue.clone(),
+            units_scale: self.units_scale,
+            max_points: self.max_points,
+        }
+    }
+
     /// The source of `scan` under these flags: an RGB-D frame with `--intrinsics`,
     /// else a file (a PNG without intrinsics, or depth flags on a PLY/PCD, is an error).
     pub fn source(&self, scan: &Path) -> anyhow::Result<ScanSource> {
@@ -521,18 +527,11 @@ pub fn validate_scan(scan: &Path, seed: u64, f: &RawScanFlags) -> anyhow::Result
     })
 }
 
-/// A method that learns from labelled rooms needs `--train DIR`.
+/// A method that learns from labelled rooms needs `--train DIR`
+/// ([`place_cloud::placement::method::check_training`], before the scan is read).
 pub fn check_method(method: Method, train: Option<&Path>) -> anyhow::Result<()> {
-    if method.needs_training() && train.is_none() {
-        return Err(Usage(format!(
-            "--method {method} learns from labelled rooms: add --train DIR (a benchmark written by \
-             `place-cloud synth --out DIR`), or use {} or {}, whose models are built in",
-            Method::Dp,
-            Method::Fmm
-        ))
-        .into());
-    }
-    Ok(())
+    place_cloud::placement::method::check_training(&[method], train.is_some())
+        .map_err(super::flag_error)
 }
 
 /// `--out DIR` must be a folder or not exist.
@@ -571,11 +570,7 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
 /// Parses `x,y,z` into a unit vector.
 pub fn parse_up(s: &str) -> anyhow::Result<[f32; 3]> {
     let v = parse_point(s)?;
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if n < 1e-6 {
-        return Err(Usage("the up vector must not be zero".into()).into());
-    }
-    Ok(v.map(|x| x / n))
+    place_cloud::scene::unit_up(v).map_err(|e| Usage(e.to_string()).into())
 }
 
 /// Parses `x,y,z` into three finite numbers.

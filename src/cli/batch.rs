@@ -10,7 +10,7 @@ use super::{Internal, Usage};
 use anyhow::Context;
 use place_cloud::job::{
     list_batch, run_batch, summary_csv, BatchSettings, FittedMethod, OutputSettings, ScanDefaults,
-    ScanOutcome, ScanSettings, Shard,
+    ScanOutcome, Shard,
 };
 use place_cloud::job::{BatchSummary, BATCH_SUMMARY_FORMAT};
 use place_cloud::model::HumanModel;
@@ -43,12 +43,7 @@ pub fn run(raw: &RawBatch) -> anyhow::Result<ExitCode> {
     }
     check_out_dir(Some(&raw.out))?;
     let flags = validate_scan_flags(raw.run.seed, &raw.scan_flags)?;
-    let scan_settings = ScanSettings {
-        config: flags.config,
-        catalogue: flags.catalogue,
-        units_scale: flags.units_scale,
-        max_points: flags.max_points,
-    };
+    let scan_settings = flags.scan_settings();
     let defaults = ScanDefaults {
         settings: scan_settings.clone(),
         intrinsics: flags.intrinsics,

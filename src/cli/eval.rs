@@ -23,20 +23,13 @@ fn bar(len: usize, what: &str) -> Bar {
 pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
     let scenarios =
         Scenario::parse_list(&args.scenario).map_err(|e| usage(format!("--scenario: {e}")))?;
-    if args.folds < 2 {
-        return Err(usage(format!(
-            "--folds {}: cross-validation needs at least 2 folds",
-            args.folds
-        )));
-    }
+    let settings = EvalSettings {
+        folds: args.folds,
+        scenarios,
+        seed: args.seed,
+    };
     let paths = evaluation::scene_paths(&args.dir)?;
-    if args.folds > paths.len() {
-        return Err(usage(format!(
-            "--folds {}: the benchmark has only {} rooms (at most one fold per room)",
-            args.folds,
-            paths.len()
-        )));
-    }
+    settings.validate(paths.len()).map_err(super::flag_error)?;
     let methods: Vec<Box<dyn MethodSettings>> = Method::parse_list(&args.methods)
         .map_err(|e| usage(format!("--methods: {e}")))?
         .into_iter()
@@ -52,11 +45,6 @@ pub fn run(args: &RawEval) -> anyhow::Result<ExitCode> {
     }
     let load_wall_ms = clock.elapsed().as_secs_f64() * 1e3;
 
-    let settings = EvalSettings {
-        folds: args.folds,
-        scenarios,
-        seed: args.seed,
-    };
     let refs: Vec<&dyn MethodSettings> = methods.iter().map(|m| m.as_ref()).collect();
     let working = bar(0, "placing");
     let results = evaluation::evaluate(&dataset, &refs, &settings, &working)?;

@@ -26,6 +26,15 @@ use std::process::ExitCode;
 #[error("{0}")]
 pub struct Usage(pub String);
 
+/// A library error about a setting, as a usage error naming the flag that set it
+/// ([`place_cloud::job::setting_flags`]); any other error as it is.
+pub fn flag_error(e: place_cloud::Error) -> anyhow::Error {
+    match place_cloud::job::setting_flags::flag_message(&e) {
+        Some(m) => Usage(m).into(),
+        None => e.into(),
+    }
+}
+
 /// A failure that is not the user's input: writing results, a broken invariant
 /// (exit status 1).
 #[derive(Debug, thiserror::Error)]

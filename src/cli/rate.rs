@@ -10,6 +10,7 @@ use super::progress::Spinner;
 use super::{Internal, Usage};
 use anyhow::Context;
 use place_cloud::atomic_write::{check_replaceable, FolderKind, StagedDir};
+use place_cloud::job::setting_flags::as_flag;
 use place_cloud::job::{
     export_sheets, is_frame_set, list_batch, write_export, BatchScan, Export, FittedMethod,
     ScanDefaults, ScanSettings,
@@ -143,23 +144,8 @@ fn one_scan(p: &Path, flags: &ScanFlags) -> anyhow::Result<BatchScan> {
 /// Parses `--methods` and checks that --train is there when one needs it.
 fn parse_methods(list: &str, train: Option<&Path>) -> anyhow::Result<Vec<Method>> {
     let methods = Method::parse_list(list).map_err(|e| Usage(format!("--methods: {e}")))?;
-    let need: Vec<Method> = methods
-        .iter()
-        .copied()
-        .filter(|m| m.needs_training())
-        .collect();
-    if train.is_none() && !need.is_empty() {
-        return Err(Usage(format!(
-            "--methods {}: {} learn(s) from labelled rooms: add --train DIR (a benchmark \
-             written by `place-cloud synth --out DIR`), or rate only {} and {}, whose \
-             models are built in",
-            list.replace(' ', ""),
-            method::join(&need),
-            Method::Dp,
-            Method::Fmm
-        ))
-        .into());
-    }
+    method::check_training(&methods, train.is_some())
+        .map_err(|e| Usage(as_flag("--methods", &e)))?;
     Ok(methods)
 }
 
@@ -180,12 +166,7 @@ fn export(
     // Refused before any work: the folder is replaced as a whole.
     check_replaceable(out, &SHEET_FOLDER).map_err(|e| Usage(format!("--out {e}")))?;
     let flags = validate_scan_flags(seed, scan_flags)?;
-    let settings = ScanSettings {
-        config: flags.config,
-        catalogue: flags.catalogue.clone(),
-        units_scale: flags.units_scale,
-        max_points: flags.max_points,
-    };
+    let settings = flags.scan_settings();
     let scans = expand_scans(scans, manifest, &flags, &settings)?;
     // Each sheet's objects: its manifest line's, else --objects.
     let requests: Vec<Vec<ObjectRequest>> = scans

@@ -6,29 +6,21 @@ use super::Usage;
 use place_cloud::synth::benchmark::{self as synth, SynthSettings};
 use std::process::ExitCode;
 
-/// Most rooms one run makes.
-const MAX_ROOMS: usize = 1000;
-
 fn parse_resolution(s: &str) -> anyhow::Result<[u32; 2]> {
+    let (lo, hi) = SynthSettings::RESOLUTION_RANGE.into_inner();
     let bad = || {
         Usage(format!(
-            "--resolution {s}: expected WxH, e.g. 320x240 (16-1280 each)"
+            "--resolution {s}: expected WxH, e.g. 320x240 ({lo}-{hi} each)"
         ))
     };
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
-    if !(16..=1280).contains(&w) || !(16..=1280).contains(&h) {
-        return Err(bad().into());
-    }
     Ok([w, h])
 }
 
 /// Validates the flags and writes the benchmark.
 pub fn run(args: &RawSynth) -> anyhow::Result<ExitCode> {
-    if args.rooms == 0 || args.rooms > MAX_ROOMS {
-        return Err(Usage(format!("--rooms {}: must be 1-{MAX_ROOMS}", args.rooms)).into());
-    }
     let mut settings = SynthSettings {
         seed: args.seed,
         rooms: args.rooms,
@@ -37,6 +29,7 @@ pub fn run(args: &RawSynth) -> anyhow::Result<ExitCode> {
         ..SynthSettings::default()
     };
     settings.scan.resolution = parse_resolution(&args.resolution)?;
+    settings.validate().map_err(super::flag_error)?;
     synth::check_output_dir(&args.out).map_err(|e| Usage(e.to_string()))?;
 
     let bar = Bar::new(

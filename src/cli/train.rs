@@ -26,9 +26,9 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
         ))
         .into());
     }
-    if a.iterations == 0 || a.iterations > 100 {
-        return Err(Usage(format!("--iterations {}: must be 1-100", a.iterations)).into());
-    }
+    let mut settings = HumanSettings::default();
+    settings.learn.iterations = a.iterations;
+    settings.validate().map_err(super::flag_error)?;
     if a.out.is_dir() {
         return Err(Usage(format!(
             "--out {}: is a folder; give a file name such as model.json",
@@ -57,8 +57,6 @@ pub fn run(a: &RawTrain) -> anyhow::Result<ExitCode> {
         dataset.rooms.len(),
         dataset.skipped.len()
     );
-    let mut settings = HumanSettings::default();
-    settings.learn.iterations = a.iterations;
     // A spinner on a terminal; the lines above and below otherwise.
     let progress = Spinner::start();
     progress.stage(&format!(

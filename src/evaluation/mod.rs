@@ -19,7 +19,7 @@ pub mod table1;
 pub mod validity;
 
 pub use dataset::{load_benchmark, load_room, scene_paths, training_examples, Dataset, EvalRoom};
-pub use folds::assign_folds;
+pub use folds::{assign_folds, check_folds};
 pub use matching::{hungarian, match_category, InstanceError};
 pub use metrics::Summary;
 pub use run::{evaluate, CategoryResult, EvalResults, EvalSettings, MethodResult, Scenario};

@@ -74,6 +74,18 @@ pub struct EvalSettings {
     pub seed: u64,
 }
 
+impl EvalSettings {
+    /// An error naming the bad setting, or Ok: 2-`rooms` folds
+    /// ([`super::folds::check_folds`]), at least one scenario.
+    pub fn validate(&self, rooms: usize) -> Result<()> {
+        super::folds::check_folds(self.folds, rooms)?;
+        if self.scenarios.is_empty() {
+            return Err(Error::invalid("scenarios", "no scenario to run"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for EvalSettings {
     fn default() -> Self {
         EvalSettings {
@@ -215,6 +227,7 @@ pub fn evaluate(
     progress: &dyn crate::Progress,
 ) -> Result<EvalResults> {
     let clock = Instant::now();
+    settings.validate(dataset.rooms.len())?;
     let k = settings.folds;
     let types: Vec<_> = dataset.rooms.iter().map(|r| r.room_type).collect();
     let folds = assign_folds(&types, k, settings.seed)?;

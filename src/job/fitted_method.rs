@@ -4,7 +4,7 @@
 use crate::model::HumanModel;
 use crate::placement::human::default_model;
 use crate::placement::{Arrangement, Example, HumanContext, Method, PlacementTask, Placer};
-use crate::{Error, Result};
+use crate::Result;
 use std::sync::Arc;
 
 /// A fitted method, ready for any number of scans.
@@ -29,18 +29,7 @@ impl FittedMethod {
         examples: &[Example<'_>],
         seed: u64,
     ) -> Result<FittedMethod> {
-        if method.needs_training() && examples.is_empty() {
-            return Err(Error::invalid(
-                "method",
-                format!(
-                    "{method} learns from labelled rooms: give it a benchmark written by \
-                     `place-cloud synth --out DIR` (--train DIR), or use {} or {}, whose \
-                     models are built in",
-                    Method::Dp,
-                    Method::Fmm
-                ),
-            ));
-        }
+        crate::placement::method::check_training(&[method], !examples.is_empty())?;
         match method.human_variant() {
             Some(v) => {
                 let default = model.is_none();

@@ -19,6 +19,7 @@ mod prepare;
 pub mod rate_export;
 mod scan_job;
 mod scan_manifest;
+pub mod setting_flags;
 
 pub use batch_run::{
     isolated, list_batch, list_scans, output_dir, run_batch, summary_csv, BatchScan, BatchSettings,

@@ -47,6 +47,27 @@ impl Default for ScanSettings {
     }
 }
 
+impl ScanSettings {
+    /// An error naming the bad setting, or Ok: a valid perception config
+    /// ([`PerceptionConfig::validate`]), `max_points` at least 1, `units_scale`
+    /// finite and > 0.
+    pub fn validate(&self) -> Result<()> {
+        self.config.validate()?;
+        if self.max_points == 0 {
+            return Err(Error::invalid("max_points", "must be at least 1, got 0"));
+        }
+        if let Some(u) = self.units_scale {
+            if !(u.is_finite() && u > 0.0) {
+                return Err(Error::invalid(
+                    "units_scale",
+                    format!("must be finite and > 0, got {u}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A scan read, perceived, with its placement candidates: ready for any method.
 #[derive(Debug)]
 pub struct PreparedScan {
@@ -78,6 +99,7 @@ pub fn prepare_scan(
     settings: &ScanSettings,
     progress: &dyn crate::Progress,
 ) -> Result<PreparedScan> {
+    settings.validate()?;
     let path = source.path().to_path_buf();
     progress.stage("reading the scan");
     let clock = Instant::now();
@@ -108,6 +130,7 @@ pub fn prepare_cloud(
     settings: &ScanSettings,
     progress: &dyn crate::Progress,
 ) -> Result<PreparedScan> {
+    settings.validate()?;
     let mut timings = Timings::default();
     let path = raw.provenance.path.clone();
     progress.stage(PERCEIVING);
@@ -182,7 +205,7 @@ pub fn read_source(
 /// from memory.
 pub fn perceive(raw: &PointCloud, config: &PerceptionConfig, name: &str) -> Result<Scene> {
     let path = &raw.provenance.path;
-    Perception::new(config).run(raw).map_err(|e| {
+    Perception::new(config)?.run(raw).map_err(|e| {
         e.in_file(if path.as_os_str().is_empty() {
             Path::new(name)
         } else {
@@ -219,6 +242,7 @@ pub fn inspect_scan(
     settings: &ScanSettings,
     progress: &dyn crate::Progress,
 ) -> Result<(Scene, InspectReport)> {
+    settings.validate()?;
     let mut timings = Timings::default();
     timings.push("read", read_ms);
     progress.stage(PERCEIVING);

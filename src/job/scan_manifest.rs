@@ -17,6 +17,7 @@
 //! A line's flags override the command line's; a line without `--objects` uses the
 //! command line's. A line with only a path is a plain scan list, as before.
 
+use super::setting_flags::{as_flag, flag_message};
 use super::{BatchScan, ScanSettings};
 use crate::cloud::{DepthSettings, ScanSource};
 use crate::objects::{parse_object_file, parse_object_list, Catalogue};
@@ -334,18 +335,12 @@ fn manifest_scan(
     let mut settings = defaults.settings.clone();
     let mut changed = false;
     if let Some(v) = flags.voxel {
-        if !(0.001..=0.5).contains(&v) {
-            return Err(format!("--voxel {v}: must be between 0.001 and 0.5 metres"));
-        }
         settings.config.downsample = v;
         changed = true;
     }
     if let Some(u) = flags.up {
-        let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-        if n < 1e-6 {
-            return Err("--up: the up vector must not be zero".into());
-        }
-        settings.config.gravity.up_hint = Some(u.map(|x| x / n));
+        let up = crate::scene::unit_up(u).map_err(|e| as_flag("--up", &e))?;
+        settings.config.gravity.up_hint = Some(up);
         changed = true;
     }
     if let Some(o) = flags.single_view {
@@ -365,6 +360,9 @@ fn manifest_scan(
         trunc: flags.depth_trunc.unwrap_or(defaults.depth.trunc),
     };
     depth.validate().map_err(|e| e.to_string())?;
+    settings
+        .validate()
+        .map_err(|e| flag_message(&e).unwrap_or_else(|| e.to_string()))?;
     let intrinsics = flags.intrinsics.or_else(|| defaults.intrinsics.clone());
     let source = match intrinsics {
         Some(intrinsics) if ext_of(&path) == "png" => ScanSource::Rgbd {

@@ -42,7 +42,7 @@ pub struct LearnSettings {
     /// Pseudo-observations of the prior per category, so a rare category cannot
     /// collapse (default 2).
     pub prior_weight: f64,
-    /// Alternations at most (default 10).
+    /// Alternations at most (default 10; 1-[`LearnSettings::MAX_ITERATIONS`]).
     pub iterations: usize,
     /// Stop when the mean log-likelihood per object improves by less (default 1e-3).
     pub tolerance: f64,
@@ -74,6 +74,9 @@ pub struct TrainingScene {
 }
 
 impl LearnSettings {
+    /// Most alternations (each samples every scene).
+    pub const MAX_ITERATIONS: usize = 100;
+
     /// An error naming the bad field, or Ok.
     pub fn validate(&self) -> crate::Result<()> {
         let bad = |name: &'static str, what: &str, v: f64| {
@@ -91,8 +94,15 @@ impl LearnSettings {
         if !(self.prior_weight.is_finite() && self.prior_weight >= 0.0) {
             return bad("prior_weight", "must be finite and >= 0", self.prior_weight);
         }
-        if self.iterations == 0 {
-            return bad("iterations", "must be >= 1", 0.0);
+        if !(1..=Self::MAX_ITERATIONS).contains(&self.iterations) {
+            return Err(crate::Error::invalid(
+                "iterations",
+                format!(
+                    "must be 1-{}, got {}",
+                    Self::MAX_ITERATIONS,
+                    self.iterations
+                ),
+            ));
         }
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
             return bad("tolerance", "must be finite and >= 0", self.tolerance);

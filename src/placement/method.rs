@@ -157,6 +157,36 @@ impl Method {
     }
 }
 
+/// An error unless every method of `methods` that [`Method::needs_training`] has
+/// labelled rooms to learn from (`has_examples`): [`crate::job::FittedMethod::fit`]'s
+/// check, callable before a scan is read.
+pub fn check_training(methods: &[Method], has_examples: bool) -> crate::Result<()> {
+    let need: Vec<Method> = methods
+        .iter()
+        .copied()
+        .filter(|m| m.needs_training())
+        .collect();
+    if has_examples || need.is_empty() {
+        return Ok(());
+    }
+    let (verb, them) = if need.len() == 1 {
+        ("learns", "it")
+    } else {
+        ("learn", "them")
+    };
+    Err(crate::Error::invalid(
+        "method",
+        format!(
+            "{} {verb} from labelled rooms: give {them} a benchmark written by \
+             `place-cloud synth --out DIR` (--train DIR), or use {} or {}, whose models \
+             are built in",
+            join(&need),
+            Method::Dp,
+            Method::Fmm
+        ),
+    ))
+}
+
 /// `methods` as a comma-separated list of names.
 pub fn join(methods: &[Method]) -> String {
     methods

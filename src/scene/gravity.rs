@@ -51,6 +51,22 @@ pub struct GravitySettings {
     pub min_floor_fraction: f32,
 }
 
+/// `up` scaled to unit length; an error unless it is finite and longer than 1e-6.
+pub fn unit_up(up: [f32; 3]) -> crate::Result<[f32; 3]> {
+    let v = Vector3::from(up);
+    let n = v.norm();
+    if !(n.is_finite() && n > 1e-6) {
+        return Err(crate::Error::invalid(
+            "up",
+            format!(
+                "{},{},{} is not a direction: the up vector must be finite and not zero",
+                up[0], up[1], up[2]
+            ),
+        ));
+    }
+    Ok((v / n).into())
+}
+
 impl Default for GravitySettings {
     fn default() -> Self {
         GravitySettings {
@@ -175,14 +191,7 @@ pub fn find_frame_explained<R: rand::Rng>(
     let mut warnings = Vec::new();
 
     if let Some(h) = settings.up_hint {
-        let up = Vector3::new(h[0], h[1], h[2]);
-        if up.norm().is_nan() || up.norm() <= 1e-6 || !up.iter().all(|v| v.is_finite()) {
-            return Err(crate::Error::invalid(
-                "up",
-                format!("{h:?}: not a direction"),
-            ));
-        }
-        let up = up.normalize();
+        let up = Vector3::from(unit_up(h)?);
         let fit = lowest_plane(&pts, nrm, &up, t, settings.min_floor_fraction, true, rng);
         let plane = match fit {
             Some(f) => f.plane,

@@ -18,7 +18,7 @@ pub use furniture::{
     classify_furniture, classify_surfaces, furniture_cues, Furniture, FurnitureCues,
 };
 pub use gravity::{
-    find_frame, find_frame_explained, FloorHypothesis, Frame, GravitySettings, UpSource,
+    find_frame, find_frame_explained, unit_up, FloorHypothesis, Frame, GravitySettings, UpSource,
     FALLBACK_TABLE_HEIGHT,
 };
 pub use plane::{

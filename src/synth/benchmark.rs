@@ -60,6 +60,33 @@ pub struct SynthSettings {
     pub height_tolerance: f32,
 }
 
+impl SynthSettings {
+    /// Most rooms one benchmark holds.
+    pub const MAX_ROOMS: usize = 1000;
+    /// Smallest and largest side of a view, pixels.
+    pub const RESOLUTION_RANGE: std::ops::RangeInclusive<u32> = 16..=1280;
+
+    /// An error naming the bad setting, or Ok: `rooms` 1-[`Self::MAX_ROOMS`], each side
+    /// of `scan.resolution` within [`Self::RESOLUTION_RANGE`], a valid `perception`.
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=Self::MAX_ROOMS).contains(&self.rooms) {
+            return Err(Error::invalid(
+                "rooms",
+                format!("must be 1-{}, got {}", Self::MAX_ROOMS, self.rooms),
+            ));
+        }
+        let [w, h] = self.scan.resolution;
+        let (lo, hi) = Self::RESOLUTION_RANGE.into_inner();
+        if !Self::RESOLUTION_RANGE.contains(&w) || !Self::RESOLUTION_RANGE.contains(&h) {
+            return Err(Error::invalid(
+                "resolution",
+                format!("each side must be {lo}-{hi} pixels, got {w}x{h}"),
+            ));
+        }
+        self.perception.validate()
+    }
+}
+
 impl Default for SynthSettings {
     fn default() -> Self {
         SynthSettings {
@@ -119,7 +146,8 @@ pub fn room_plan(n: usize) -> Vec<RoomSlot> {
     out
 }
 
-/// The seed of one room, from the benchmark seed, its type and index.
+/// The seed of one room (recorded in its scene file): the key of the benchmark's
+/// stream for its type and index.
 pub fn room_seed(seed: u64, room_type: RoomType, index: usize) -> u64 {
     crate::rng::Stream::root(seed)
         .child(&format!("synth-{}", room_type.name()), index as u64)
@@ -358,7 +386,7 @@ pub fn synth_room_from_seed(
         seed,
         ..settings.perception
     };
-    let perceived = Perception::new(&config).run(&scan).map_err(|e| {
+    let perceived = Perception::new(&config)?.run(&scan).map_err(|e| {
         Error::content(
             format!("generated room {}", slot.name),
             format!("perception failed on its scan: {e}"),
@@ -562,9 +590,7 @@ pub fn write_benchmark(
     labeller: &Labeller,
     progress: &dyn crate::Progress,
 ) -> Result<Vec<RoomReport>> {
-    if settings.rooms == 0 {
-        return Err(Error::invalid("rooms", "must be at least 1"));
-    }
+    settings.validate()?;
     check_output_dir(dir)?;
     let staging = sibling(dir, "synth-tmp")?;
     if staging.exists() {

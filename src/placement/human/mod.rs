@@ -66,7 +66,7 @@ pub struct HumanSettings {
     /// The finite mixture.
     pub fmm: FmmSettings,
     /// Radius of the neighbourhood Omega over which sample counts are pooled, metres
-    /// (default 0.10).
+    /// (default 0.20).
     pub neighbourhood: f32,
     /// Candidates kept per instance, spread evenly over the feasible ones
     /// (default 3000).
@@ -78,6 +78,45 @@ pub struct HumanSettings {
     /// is below this are not placed at; None (the default, and the paper's methods
     /// in evaluation) keeps every candidate. The main job uses 0.05.
     pub min_plausibility: Option<f64>,
+}
+
+impl HumanSettings {
+    /// An error naming the bad setting, or Ok: the samplers' and learning's own checks,
+    /// `neighbourhood` finite and > 0, `max_placements` at least 1, `support_weight`
+    /// finite and >= 0, `min_plausibility` within 0-1.
+    pub fn validate(&self) -> crate::Result<()> {
+        use crate::inference::SamplerSettings;
+        let dp = crate::inference::DpSampler {
+            gibbs: self.gibbs,
+            stop: self.stop,
+        };
+        dp.validate()?;
+        self.learn.validate()?;
+        SamplerSettings::validate(&self.fmm)?;
+        let bad =
+            |name: &'static str, what: &str| Err(crate::Error::invalid(name, what.to_string()));
+        if !(self.neighbourhood.is_finite() && self.neighbourhood > 0.0) {
+            return bad(
+                "neighbourhood",
+                &format!("must be finite and > 0 metres, got {}", self.neighbourhood),
+            );
+        }
+        if self.max_placements == 0 {
+            return bad("max_placements", "must be at least 1, got 0");
+        }
+        if !(self.support_weight.is_finite() && self.support_weight >= 0.0) {
+            return bad(
+                "support_weight",
+                &format!("must be finite and >= 0, got {}", self.support_weight),
+            );
+        }
+        if let Some(p) = self.min_plausibility {
+            if !(0.0..=1.0).contains(&p) {
+                return bad("min_plausibility", &format!("must be within 0-1, got {p}"));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for HumanSettings {

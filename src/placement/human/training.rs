@@ -29,6 +29,7 @@ pub fn train(
     settings: &HumanSettings,
     seed: u64,
 ) -> crate::Result<HumanModel> {
+    settings.validate()?;
     match method {
         Method::Dp => train_dp(examples, settings, seed),
         Method::Fmm => train_fmm(examples, settings, seed),
