@@ -16,9 +16,8 @@
 //! a read slower than 5 s fails the test with the mutant's description. Of those that
 //! still parse, some are perceived (at most 20k points, strided) and a few mutants of
 //! `clouds/office_small.ply` (a scan with a floor) run the main job's placement
-//! (`prepare_scan` + `arrange`, dp, one laptop). A placement panic at the known site
-//! `src/placement/human_context.rs:521` (no candidate poses; fixed elsewhere) is
-//! counted and printed, not failed; any other panic fails.
+//! (`prepare_scan` + `arrange`, dp, one laptop). Any panic there fails too (the one
+//! site once allowed, with no candidate poses, was fixed in issue 14).
 
 use crate::util::{repo_cloud, shared_dir};
 use place_cloud::cloud::{
@@ -45,8 +44,6 @@ const MAX_PLACED: usize = 4;
 const BUDGET: Duration = Duration::from_secs(95);
 /// A single read slower than this counts as a hang.
 const SLOW: Duration = Duration::from_secs(5);
-/// The one known panic site (issue 14, fixed by another change).
-const KNOWN_SITE: &str = "src/placement/human_context.rs:521";
 
 thread_local! {
     /// Where the last panic on this thread happened (`file:line`).
@@ -507,7 +504,6 @@ struct Tally {
     parsed: usize,
     perceived: usize,
     placed: usize,
-    known_panics: Vec<String>,
     failures: Vec<String>,
 }
 
@@ -622,7 +618,6 @@ fn mutants_of_real_and_committed_clouds_never_panic_or_hang() {
                 t.placed += 1;
                 match guarded(|| place(&src)) {
                     Ok(_) => {}
-                    Err(p) if p.contains(KNOWN_SITE) => t.known_panics.push(format!("{what}: {p}")),
                     Err(p) => t
                         .failures
                         .push(format!("{what}: placement panicked at {p}")),
@@ -631,19 +626,15 @@ fn mutants_of_real_and_committed_clouds_never_panic_or_hang() {
         }
     }
     eprintln!(
-        "fuzz_mutants: {} mutants of {} bases in {:.1} s: {} parsed, {} perceived, {} placed; {} known placement panics ({KNOWN_SITE}), {} failures",
+        "fuzz_mutants: {} mutants of {} bases in {:.1} s: {} parsed, {} perceived, {} placed; {} failures",
         t.mutants,
         bases.len(),
         start.elapsed().as_secs_f64(),
         t.parsed,
         t.perceived,
         t.placed,
-        t.known_panics.len(),
         t.failures.len()
     );
-    for k in &t.known_panics {
-        eprintln!("  known: {k}");
-    }
     assert!(
         t.failures.is_empty(),
         "{} failures:\n{}",
