@@ -28,9 +28,10 @@ NOT_METHODS = {
     ("cli/inspect_text.rs", "open"): "inspect's open-area column",
     ("cli/inspect_text.rs", "height"): "inspect's height column",
 }
-# A literal naming an RNG stream (`rng::stream(seed, "room", k)`) names a stream, and
-# renaming it would change every draw from it.
-STREAM = re.compile(r"rng::stream\(")
+# A literal naming an RNG stream (`rng::stream(seed, "room", k)`, `run.child("fmm", r)`,
+# a sampler's `CHAIN_STAGE`) names a stream, and renaming it would change every draw
+# from it.
+STREAM = re.compile(r"rng::stream\(|\.child\(|CHAIN_STAGE")
 LIT = re.compile(r'"((?:[^"\\]|\\.)*)"')
 
 
