@@ -8,6 +8,9 @@ use crate::rng::{Rng, Stream};
 
 /// A sampler's settings. A run is named by one [`Stream`]; chain `k` draws only from
 /// [`SamplerSettings::chain_rng`], so the result is the same whatever the thread count.
+/// Unlike nuts-rs, the settings run their chains themselves ([`Self::sample`]) rather
+/// than hand out one chain at a time: the DP's [`StopRule`] steps its chains in
+/// lockstep and stops them on checks across chains (split R-hat, stable modes).
 pub trait SamplerSettings: Send + Sync {
     /// What a run gives: the DP's [`super::Samples`], the FMM's [`super::FmmResult`].
     type Output;
