@@ -433,7 +433,7 @@ pub fn validate_scan_flags(seed: u64, f: &RawScanFlags) -> anyhow::Result<ScanFl
         ..PerceptionConfig::default()
     };
     if let Some(up) = &f.up {
-        config.gravity.up_hint = Some(parse_up(up).with_context(|| format!("--up {up}"))?);
+        config.gravity.up_hint = Some(parse_up(up)?);
     }
     if let Some(v) = &f.single_view {
         config.single_view = Some(parse_point(v).with_context(|| {
@@ -569,8 +569,9 @@ fn validate_inspect(r: RawInspect) -> anyhow::Result<InspectArgs> {
 
 /// Parses `x,y,z` into a unit vector.
 pub fn parse_up(s: &str) -> anyhow::Result<[f32; 3]> {
-    let v = parse_point(s)?;
-    place_cloud::scene::unit_up(v).map_err(|e| Usage(e.to_string()).into())
+    let v = parse_point(s).with_context(|| format!("--up {s}"))?;
+    place_cloud::scene::unit_up(v)
+        .map_err(|e| Usage(place_cloud::job::setting_flags::as_flag("--up", &e)).into())
 }
 
 /// Parses `x,y,z` into three finite numbers.

@@ -59,7 +59,7 @@ pub fn unit_up(up: [f32; 3]) -> crate::Result<[f32; 3]> {
         return Err(crate::Error::invalid(
             "up",
             format!(
-                "{},{},{} is not a direction: the up vector must be finite and not zero",
+                "not a direction (the up vector must be finite and not zero), got {},{},{}",
                 up[0], up[1], up[2]
             ),
         ));
