@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 /// Longest message part shown, characters (a file's text beyond it is cut, `...`).
-const MAX_SHOWN: usize = 2000;
+pub const MAX_SHOWN: usize = 2000;
 
 /// A path as shown in messages: escaped, at most 500 characters.
 fn shown_path(path: &std::path::Path) -> String {

@@ -32,16 +32,13 @@ pub fn flag_message(e: &Error) -> Option<String> {
 /// `"FLAG: problem"` for an invalid setting, whatever its name (the caller knows the
 /// flag); any other error as it prints.
 pub fn as_flag(flag: &str, e: &Error) -> String {
-    let shown = e.to_string();
     match e {
-        // Display is "invalid NAME: problem"; the flag replaces "invalid NAME".
-        Error::Invalid { name, .. } => {
-            let problem = shown
-                .strip_prefix(&format!("invalid {name}: "))
-                .unwrap_or(&shown);
-            format!("{flag}: {problem}")
-        }
-        _ => shown,
+        // Escaped as Display escapes it.
+        Error::Invalid { problem, .. } => format!(
+            "{flag}: {}",
+            crate::error::escape_text(problem, crate::error::MAX_SHOWN)
+        ),
+        _ => e.to_string(),
     }
 }
 

@@ -85,14 +85,10 @@ impl HumanSettings {
     /// `neighbourhood` finite and > 0, `max_placements` at least 1, `support_weight`
     /// finite and >= 0, `min_plausibility` within 0-1.
     pub fn validate(&self) -> crate::Result<()> {
-        use crate::inference::SamplerSettings;
-        let dp = crate::inference::DpSampler {
-            gibbs: self.gibbs,
-            stop: self.stop,
-        };
-        dp.validate()?;
+        self.gibbs.validate()?;
+        self.stop.validate()?;
         self.learn.validate()?;
-        SamplerSettings::validate(&self.fmm)?;
+        self.fmm.validate()?;
         let bad =
             |name: &'static str, what: &str| Err(crate::Error::invalid(name, what.to_string()));
         if !(self.neighbourhood.is_finite() && self.neighbourhood > 0.0) {

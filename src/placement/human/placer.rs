@@ -103,23 +103,23 @@ impl HumanPlacer {
                 task.room.name
             ));
             (uniform_distributions(&post, n_given), 0)
-        } else if self.variant == Variant::Fmm {
-            let mixture = mixture(
-                &self.settings.fmm,
-                &post,
-                n_given,
-                run,
-                &mut lap,
-                &mut timings,
-            )?;
-            used = mixture.used;
-            (mixture.distributions, mixture.sweeps)
         } else {
-            let dp = DpSampler {
-                gibbs: self.settings.gibbs,
-                stop: self.settings.stop,
+            let mixture = if self.variant == Variant::Fmm {
+                mixture(
+                    &self.settings.fmm,
+                    &post,
+                    n_given,
+                    run,
+                    &mut lap,
+                    &mut timings,
+                )?
+            } else {
+                let dp = DpSampler {
+                    gibbs: self.settings.gibbs,
+                    stop: self.settings.stop,
+                };
+                mixture(&dp, &post, n_given, run, &mut lap, &mut timings)?
             };
-            let mixture = mixture(&dp, &post, n_given, run, &mut lap, &mut timings)?;
             used = mixture.used;
             (mixture.distributions, mixture.sweeps)
         };
